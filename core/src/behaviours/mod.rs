@@ -1,0 +1,112 @@
+//! Behaviours (thesis ch. 7, "forces"): each physical model is one behaviour in
+//! its own file, named after its method, with its own parameter struct.
+//!
+//! A behaviour declares the [`Stage`]s of the step it joins. The scene decides per
+//! material which behaviours are active (a material's table in the scene file
+//! names them, `[materials.water.viscosity_monaghan1992]`); [`build`] creates only
+//! behaviours some material uses, so an unused model costs nothing: it is not in
+//! the pipeline at all.
+
+pub mod surface_tension_becker2007;
+pub mod viscosity_monaghan1992;
+
+use crate::boundary::BoundaryParticles;
+use crate::materials::Material;
+use crate::neighbours::NeighbourLists;
+use crate::particles::Particles;
+use crate::Real;
+
+/// The stages of one step, in order (DESIGN.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// Evaluate the timeline: keyframes, emitters, behaviour weights.
+    Timeline,
+    /// One neighbour search shared by every behaviour.
+    Neighbours,
+    /// Density (Eq 3.5), capillary potential, pore pressure.
+    Density,
+    /// Pressure, viscosity, surface tension, boundary forces, displacement gradients.
+    PairForces,
+    /// Elastic and frictional forces from the gradients of the pair pass.
+    Stress,
+    /// Rigid bodies and rigid sand clusters (Eq 4.7–4.10).
+    Clusters,
+    /// Porous diffusion, absorption, emission (ch. 6).
+    MassExchange,
+    /// Integrate, collide, choose the next time step (Eq 3.15).
+    Integrate,
+}
+
+impl Stage {
+    pub const ALL: [Stage; 8] = [
+        Stage::Timeline,
+        Stage::Neighbours,
+        Stage::Density,
+        Stage::PairForces,
+        Stage::Stress,
+        Stage::Clusters,
+        Stage::MassExchange,
+        Stage::Integrate,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Timeline => "timeline",
+            Stage::Neighbours => "neighbours",
+            Stage::Density => "density",
+            Stage::PairForces => "pair_forces",
+            Stage::Stress => "stress",
+            Stage::Clusters => "clusters",
+            Stage::MassExchange => "mass_exchange",
+            Stage::Integrate => "integrate",
+        }
+    }
+}
+
+/// What a behaviour sees of the simulation during a stage.
+pub struct StepContext<'a> {
+    pub particles: &'a mut Particles,
+    /// Particle–particle candidates (within max(hi, hj) + skin; test the distance).
+    pub neighbours: &'a NeighbourLists,
+    pub boundary: &'a BoundaryParticles,
+    /// Particle–boundary candidates, indices into `boundary`.
+    pub boundary_neighbours: &'a NeighbourLists,
+    pub materials: &'a [Material],
+    pub time_s: Real,
+    pub step: u64,
+}
+
+/// One physical model that joins some stages of the step.
+pub trait Behaviour: Send + Sync {
+    /// Method name, as in the scene file.
+    fn name(&self) -> &'static str;
+    /// Stages this behaviour runs in.
+    fn stages(&self) -> &'static [Stage];
+    /// Runs the behaviour's part of `stage`: adds to accelerations, or updates fields.
+    fn run(&mut self, stage: Stage, ctx: &mut StepContext);
+    /// Bound on the time step this behaviour needs (s), if any.
+    fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
+        None
+    }
+}
+
+/// Creates every behaviour some material uses, in a fixed order.
+pub fn build(materials: &[Material]) -> Vec<Box<dyn Behaviour>> {
+    let mut out: Vec<Box<dyn Behaviour>> = Vec::new();
+    if let Some(b) = viscosity_monaghan1992::ViscosityMonaghan1992::for_materials(materials) {
+        out.push(Box::new(b));
+    }
+    if let Some(b) = surface_tension_becker2007::SurfaceTensionBecker2007::for_materials(materials) {
+        out.push(Box::new(b));
+    }
+    out
+}
+
+/// Per-material parameters of one behaviour, indexed by material; `None` where inactive.
+pub(crate) fn per_material<P: Clone>(
+    materials: &[Material],
+    pick: impl Fn(&Material) -> Option<P>,
+) -> Option<Vec<Option<P>>> {
+    let table: Vec<Option<P>> = materials.iter().map(pick).collect();
+    table.iter().any(Option::is_some).then_some(table)
+}

@@ -1,0 +1,122 @@
+//! Artificial viscosity of Monaghan (1992), as the thesis gives it (Eq 3.11–3.13):
+//! a_i −= Σ_j m_j Π_ij ∇W_ij for approaching pairs (v_ij·x_ij < 0), with
+//! Π_ij = −ν (v_ij·x_ij)/(|x_ij|² + ε h²), ν = 2 α h c_s/(ρ_i + ρ_j), ε = 0.01.
+//! Walls (boundary particles, Akinci et al. 2012) act the same way with their own
+//! coefficient `wall_alpha` and mass Ψ_b = ρ0 V_b; 0 gives free-slip walls.
+//! Π_ij is symmetric and ∇W antisymmetric, so fluid pairs conserve momentum exactly.
+//! Kernel: Spiky gradient (Eq 3.16), averaged for mixed sizes (Eq 3.20).
+
+use super::{per_material, Behaviour, Stage, StepContext};
+use crate::kernels::{averaged_gradient, Spiky};
+use crate::materials::Material;
+use crate::neighbours::{for_each_neighbour, PointSet};
+use crate::scene::ranges::{NonNegative, Ranged};
+use crate::{Real, Vec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Scene parameters (`[materials.NAME.viscosity_monaghan1992]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViscosityParams {
+    /// Viscosity constant α (dimensionless, called µ in Eq 3.13), ≥ 0. Default 0.02.
+    #[serde(default = "default_alpha")]
+    pub alpha: Ranged<NonNegative>,
+    /// α against walls, ≥ 0. Default 0 (free slip: walls neither stick nor leak).
+    #[serde(default = "default_wall_alpha")]
+    pub wall_alpha: Ranged<NonNegative>,
+}
+
+fn default_alpha() -> Ranged<NonNegative> {
+    Ranged::new(0.02)
+}
+
+fn default_wall_alpha() -> Ranged<NonNegative> {
+    Ranged::new(0.0)
+}
+
+impl Default for ViscosityParams {
+    fn default() -> Self {
+        Self { alpha: default_alpha(), wall_alpha: default_wall_alpha() }
+    }
+}
+
+const EPSILON: Real = 0.01;
+
+#[derive(Clone, Copy, Debug)]
+struct Coefficients {
+    alpha: Real,
+    wall_alpha: Real,
+    speed_of_sound: Real,
+    rest_density: Real,
+}
+
+pub struct ViscosityMonaghan1992 {
+    table: Vec<Option<Coefficients>>,
+}
+
+impl ViscosityMonaghan1992 {
+    pub fn for_materials(materials: &[Material]) -> Option<Self> {
+        per_material(materials, |m| {
+            m.viscosity.as_ref().map(|p| Coefficients {
+                alpha: p.alpha.get(),
+                wall_alpha: p.wall_alpha.get(),
+                speed_of_sound: m.speed_of_sound_m_s,
+                rest_density: m.rest_density_kg_m3,
+            })
+        })
+        .map(|table| Self { table })
+    }
+}
+
+impl Behaviour for ViscosityMonaghan1992 {
+    fn name(&self) -> &'static str {
+        "viscosity_monaghan1992"
+    }
+
+    fn stages(&self) -> &'static [Stage] {
+        &[Stage::PairForces]
+    }
+
+    fn run(&mut self, _stage: Stage, ctx: &mut StepContext) {
+        let p = &mut *ctx.particles;
+        let (x, v, h, mass, rho, material) = (&p.x, &p.v, &p.h, &p.mass, &p.density, &p.material);
+        let fluid = PointSet { x, h };
+        let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
+        let (wall_v, wall_volume) = (&ctx.boundary.v, &ctx.boundary.volume_m3);
+        let table = &self.table;
+        let (lists, wall_lists) = (ctx.neighbours, ctx.boundary_neighbours);
+        p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
+            let Some(ci) = table[material[i] as usize] else { return };
+            let (xi, vi, hi, rhoi) = (x[i], v[i], h[i], rho[i]);
+            let mut acc = Vec3::zeros();
+            for_each_neighbour(lists, i, &xi, hi, fluid, |j, xij, r| {
+                let Some(cj) = table[material[j] as usize] else { return };
+                let vij = vi - v[j];
+                let vx = vij.dot(xij);
+                if vx >= 0.0 {
+                    return;
+                }
+                let hij = 0.5 * (hi + h[j]);
+                let alpha = 0.5 * (ci.alpha + cj.alpha);
+                let cs = 0.5 * (ci.speed_of_sound + cj.speed_of_sound);
+                let nu = 2.0 * alpha * hij * cs / (rhoi + rho[j]);
+                let pi_ij = -nu * vx / (r * r + EPSILON * hij * hij);
+                acc -= averaged_gradient::<Spiky>(xij, r, hi, h[j]) * (mass[j] * pi_ij);
+            });
+            if ci.wall_alpha > 0.0 {
+                for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, xib, r| {
+                    let vx = (vi - wall_v[b]).dot(xib);
+                    if vx >= 0.0 {
+                        return;
+                    }
+                    let nu = 2.0 * ci.wall_alpha * hi * ci.speed_of_sound / (rhoi + ci.rest_density);
+                    let pi_ib = -nu * vx / (r * r + EPSILON * hi * hi);
+                    let psi = ci.rest_density * wall_volume[b];
+                    acc -= averaged_gradient::<Spiky>(xib, r, hi, walls.h[b]) * (psi * pi_ib);
+                });
+            }
+            *ai += acc;
+        });
+    }
+}

@@ -1,0 +1,95 @@
+//! Analytic colliders: the last guard after the boundary particles, for a
+//! particle that got through a wall anyway (for example after a violent impact).
+//! They project the position back and remove the velocity into the surface;
+//! they are not how walls act on the fluid.
+
+use crate::{Real, Vec3};
+use serde::{Deserialize, Serialize};
+
+/// An analytic shape that keeps particles on one side of it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Collider {
+    /// Keeps particles inside the box [min, max]; with `open_top` the +y side is open.
+    Container { min: [Real; 3], max: [Real; 3], #[serde(default)] open_top: bool },
+    /// Keeps particles outside a sphere.
+    Sphere { centre: [Real; 3], radius_m: Real },
+    /// Keeps particles on the side of the plane the normal points to.
+    Plane { point: [Real; 3], normal: [Real; 3] },
+}
+
+impl Collider {
+    /// Pushes `x` back to the allowed side and removes the normal velocity into
+    /// the surface. Returns true when the particle had to be corrected.
+    #[inline]
+    pub fn enforce(&self, x: &mut Vec3, v: &mut Vec3) -> bool {
+        match self {
+            Collider::Container { min, max, open_top } => {
+                let mut hit = false;
+                for a in 0..3 {
+                    if x[a] < min[a] {
+                        x[a] = min[a];
+                        v[a] = v[a].max(0.0);
+                        hit = true;
+                    }
+                    if x[a] > max[a] && !(a == 1 && *open_top) {
+                        x[a] = max[a];
+                        v[a] = v[a].min(0.0);
+                        hit = true;
+                    }
+                }
+                hit
+            }
+            Collider::Sphere { centre, radius_m } => {
+                let c = Vec3::from(*centre);
+                let d = *x - c;
+                let r = d.norm();
+                if r >= *radius_m {
+                    return false;
+                }
+                let n = if r > 0.0 { d / r } else { Vec3::y() };
+                *x = c + n * *radius_m;
+                let vn = v.dot(&n);
+                if vn < 0.0 {
+                    *v -= n * vn;
+                }
+                true
+            }
+            Collider::Plane { point, normal } => {
+                let n = Vec3::from(*normal).normalize();
+                let depth = (*x - Vec3::from(*point)).dot(&n);
+                if depth >= 0.0 {
+                    return false;
+                }
+                *x -= n * depth;
+                let vn = v.dot(&n);
+                if vn < 0.0 {
+                    *v -= n * vn;
+                }
+                true
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn container_projects_and_stops_outward_motion() {
+        let c = Collider::Container { min: [0.0; 3], max: [1.0; 3], open_top: true };
+        let (mut x, mut v) = (Vec3::new(-0.1, 2.0, 0.5), Vec3::new(-1.0, 1.0, 0.3));
+        assert!(c.enforce(&mut x, &mut v));
+        assert_eq!(x, Vec3::new(0.0, 2.0, 0.5));
+        assert_eq!(v, Vec3::new(0.0, 1.0, 0.3));
+    }
+
+    #[test]
+    fn sphere_pushes_out() {
+        let c = Collider::Sphere { centre: [0.0; 3], radius_m: 1.0 };
+        let (mut x, mut v) = (Vec3::new(0.5, 0.0, 0.0), Vec3::new(-1.0, 0.0, 0.0));
+        assert!(c.enforce(&mut x, &mut v));
+        assert!((x.norm() - 1.0).abs() < 1e-12 && v.x == 0.0);
+    }
+}

@@ -1,0 +1,48 @@
+//! Per-step diagnostics and the non-finite guard.
+
+use crate::behaviours::Stage;
+use crate::Real;
+
+/// What one step measured (DESIGN.md, "Diagnostics every step").
+#[derive(Clone, Debug, Default)]
+pub struct StepDiagnostics {
+    pub step: u64,
+    pub time_s: Real,
+    pub dt_s: Real,
+    pub particles: usize,
+    /// Particle count per material, indexed like the scene's materials.
+    pub particles_per_material: Vec<usize>,
+    pub boundary_particles: usize,
+    /// Total fluid mass (free; absorbed mass joins with porous materials).
+    pub fluid_mass_kg: Real,
+    pub kinetic_energy_j: Real,
+    /// Gravitational potential energy −Σ m g·x (J).
+    pub potential_energy_j: Real,
+    /// Mean and largest compression max(0, ρ/ρ0 − 1) over fluid particles.
+    pub mean_density_error: Real,
+    pub max_density_error: Real,
+    pub max_speed_m_s: Real,
+    /// Wall time spent in each stage of this step (s), in [`Stage::ALL`] order.
+    pub stage_seconds: [f64; 8],
+    /// Whether this step rebuilt the neighbour lists.
+    pub neighbours_rebuilt: bool,
+    /// Candidate pairs in the neighbour lists.
+    pub neighbour_pairs: usize,
+    /// Particles the analytic colliders had to correct this step.
+    pub collider_corrections: usize,
+}
+
+impl StepDiagnostics {
+    pub fn stage_time(&self, stage: Stage) -> f64 {
+        self.stage_seconds[Stage::ALL.iter().position(|&s| s == stage).unwrap_or(0)]
+    }
+}
+
+/// Why a step could not complete.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum StepError {
+    #[error("non-finite {field} of particle id {id} after stage {stage} at step {step} (t = {time_s} s)")]
+    NonFinite { field: &'static str, id: u32, stage: &'static str, step: u64, time_s: Real },
+    #[error("time step collapsed to {dt_s:e} s at step {step} (t = {time_s} s); the simulation is unstable")]
+    TimeStepCollapsed { dt_s: Real, step: u64, time_s: Real },
+}

@@ -1,0 +1,102 @@
+//! Regular lattice sampling of shapes into particle positions, and the lattice
+//! kernel sums used to calibrate particle mass and boundary volume.
+
+use crate::kernels::Kernel;
+use crate::{Real, Vec3};
+
+/// Cell-centred lattice points of spacing `dx` filling the box [min, max]:
+/// the first layer sits dx/2 inside each face, so a filled box meets a wall
+/// sampled dx/2 outside the same face at exactly one spacing.
+pub fn fill_box(min: Vec3, max: Vec3, dx: Real) -> Vec<Vec3> {
+    let n = counts(max - min, dx);
+    let mut out = Vec::with_capacity(n[0] * n[1] * n[2]);
+    for i in 0..n[0] {
+        for j in 0..n[1] {
+            for k in 0..n[2] {
+                out.push(min + Vec3::new(i as Real + 0.5, j as Real + 0.5, k as Real + 0.5) * dx);
+            }
+        }
+    }
+    out
+}
+
+/// Lattice points of spacing `dx` on the shell of the box [min − dx/2, max + dx/2]:
+/// one layer of wall particles dx/2 outside each face of [min, max]. With
+/// `open_top` the +y face is left out. No point appears twice on edges.
+pub fn box_shell(min: Vec3, max: Vec3, dx: Real, open_top: bool) -> Vec<Vec3> {
+    let n = counts(max - min, dx);
+    let origin = min - Vec3::repeat(0.5 * dx);
+    let mut out = Vec::new();
+    for i in 0..=n[0] {
+        for j in 0..=n[1] {
+            for k in 0..=n[2] {
+                let on_x = i == 0 || i == n[0];
+                let on_y_bottom = j == 0;
+                let on_y_top = j == n[1];
+                let on_z = k == 0 || k == n[2];
+                let on_shell = on_x || on_y_bottom || on_z || (on_y_top && !open_top);
+                if !on_shell || (open_top && on_y_top && !(on_x || on_z)) {
+                    continue;
+                }
+                out.push(origin + Vec3::new(i as Real, j as Real, k as Real) * dx);
+            }
+        }
+    }
+    out
+}
+
+/// Number of cells of size `dx` along each side (rounded to the nearest integer, at least 1).
+pub fn counts(size: Vec3, dx: Real) -> [usize; 3] {
+    [0, 1, 2].map(|a| ((size[a] / dx).round() as usize).max(1))
+}
+
+/// Σ_j W(|x_j|, h) over an infinite cubic lattice of spacing dx, including the origin:
+/// the raw SPH density of a particle of unit mass in the interior of a lattice.
+pub fn lattice_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
+    let n = (h / dx).ceil() as i32 + 1;
+    let mut sum = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let r = Vec3::new(i as Real, j as Real, k as Real).norm() * dx;
+                sum += K::w(r, h);
+            }
+        }
+    }
+    sum
+}
+
+/// Σ_k W(|x_k|, h) over an infinite square lattice of spacing dx in a plane,
+/// including the origin: what one flat wall layer sees of itself.
+pub fn planar_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
+    let n = (h / dx).ceil() as i32 + 1;
+    let mut sum = 0.0;
+    for i in -n..=n {
+        for k in -n..=n {
+            let r = Vec3::new(i as Real, 0.0, k as Real).norm() * dx;
+            sum += K::w(r, h);
+        }
+    }
+    sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fill_box_counts_match_volume() {
+        let p = fill_box(Vec3::zeros(), Vec3::new(0.5, 1.0, 0.5), 0.025);
+        assert_eq!(p.len(), 20 * 40 * 20);
+        assert!((p[0] - Vec3::repeat(0.0125)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn box_shell_has_no_duplicates() {
+        let p = box_shell(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), 0.025, false);
+        // (n+1)³ − (n−1)³ with n = 4
+        assert_eq!(p.len(), 125 - 27);
+        let open = box_shell(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), 0.025, true);
+        assert_eq!(open.len(), 125 - 27 - 9);
+    }
+}

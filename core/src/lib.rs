@@ -1,0 +1,38 @@
+//! soak-core: the simulation core of soak, a unified SPH framework after
+//! Lenaerts' thesis (2009). Particles, kernels, neighbour search, behaviours,
+//! the staged step pipeline, scenes and validation cases live here.
+//!
+//! The crate does no I/O and knows nothing of ROS, MCAP or Rerun, so it builds
+//! and tests in seconds. SI units throughout; `Real` is `f64` unless the `f32`
+//! feature is enabled.
+
+pub mod behaviours;
+pub mod boundary;
+pub mod colliders;
+pub mod diagnostics;
+pub mod emitters;
+pub mod kernels;
+pub mod lattice;
+pub mod materials;
+pub mod neighbours;
+pub mod particles;
+pub mod scene;
+pub mod simulation;
+pub mod solvers;
+pub mod timestep;
+pub mod validation;
+
+/// Floating-point type of every simulated quantity.
+#[cfg(not(feature = "f32"))]
+pub type Real = f64;
+/// Floating-point type of every simulated quantity.
+#[cfg(feature = "f32")]
+pub type Real = f32;
+
+/// A 3-vector of `Real`.
+pub type Vec3 = nalgebra::Vector3<Real>;
+
+pub use diagnostics::{StepDiagnostics, StepError};
+pub use particles::{Particles, Phase};
+pub use scene::{Scene, SceneError};
+pub use simulation::Simulation;

@@ -1,0 +1,29 @@
+//! Materials resolved from a scene: the constants every behaviour reads.
+
+use crate::behaviours::surface_tension_becker2007::SurfaceTensionParams;
+use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
+use crate::particles::Phase;
+use crate::Real;
+
+/// Tait exponent γ of Eq 3.6.
+pub const TAIT_GAMMA: i32 = 7;
+
+/// One material of a scene, with the parameters of the behaviours it uses.
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    pub phase: Phase,
+    pub rest_density_kg_m3: Real,
+    pub speed_of_sound_m_s: Real,
+    /// Display colour (sRGB) before any wetness darkening.
+    pub colour_rgb: [u8; 3],
+    pub viscosity: Option<ViscosityParams>,
+    pub surface_tension: Option<SurfaceTensionParams>,
+}
+
+impl Material {
+    /// B = ρ0 cs² / γ (Eq 3.7).
+    pub fn tait_stiffness_pa(&self) -> Real {
+        self.rest_density_kg_m3 * self.speed_of_sound_m_s.powi(2) / TAIT_GAMMA as Real
+    }
+}

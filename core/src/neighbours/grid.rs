@@ -1,0 +1,157 @@
+//! Uniform-grid neighbour search: cells of size max support + skin, hashed by
+//! Morton code into an open-addressing table, 27-cell queries in parallel.
+
+use super::morton::{cell_of, morton};
+use super::{NeighbourLists, NeighbourSearch, PointSet};
+use crate::Real;
+use rayon::prelude::*;
+
+/// Cell coordinates are clamped here so that neighbouring cells never wrap
+/// around the 21-bit Morton range (far-away particles share edge cells).
+const CELL_LIMIT: i64 = (1 << 20) - 2;
+const EMPTY: u64 = u64::MAX;
+/// Query points per parallel task.
+const CHUNK: usize = 512;
+
+/// Reusable uniform-grid search (keeps its buffers between calls).
+#[derive(Default, Debug)]
+pub struct GridSearch {
+    keyed: Vec<(u64, u32)>,
+    sorted: Vec<u32>,
+    table: Vec<(u64, u32, u32)>,
+    mask: usize,
+    cell_size: Real,
+}
+
+impl GridSearch {
+    fn build(&mut self, target: PointSet, cell_size: Real) {
+        self.cell_size = cell_size;
+        let inv = 1.0 / cell_size;
+        self.keyed.clear();
+        self.keyed.par_extend(
+            target
+                .x
+                .par_iter()
+                .enumerate()
+                .map(|(i, x)| (morton(clamp(cell_of(x, inv))), i as u32)),
+        );
+        self.keyed.par_sort_unstable();
+        self.sorted.clear();
+        self.sorted.extend(self.keyed.iter().map(|&(_, i)| i));
+
+        let cells = self.keyed.chunk_by(|a, b| a.0 == b.0).count();
+        let capacity = (2 * cells).next_power_of_two().max(16);
+        self.mask = capacity - 1;
+        self.table.clear();
+        self.table.resize(capacity, (EMPTY, 0, 0));
+        let mut start = 0usize;
+        for run in self.keyed.chunk_by(|a, b| a.0 == b.0) {
+            let key = run[0].0;
+            let mut slot = hash(key) & self.mask;
+            while self.table[slot].0 != EMPTY {
+                slot = (slot + 1) & self.mask;
+            }
+            self.table[slot] = (key, start as u32, (start + run.len()) as u32);
+            start += run.len();
+        }
+    }
+
+    #[inline]
+    fn cell_range(&self, key: u64) -> &[u32] {
+        let mut slot = hash(key) & self.mask;
+        loop {
+            let (k, s, e) = self.table[slot];
+            if k == key {
+                return &self.sorted[s as usize..e as usize];
+            }
+            if k == EMPTY {
+                return &[];
+            }
+            slot = (slot + 1) & self.mask;
+        }
+    }
+
+    fn query_chunk(
+        &self,
+        query: PointSet,
+        target: PointSet,
+        exclude_self: bool,
+        skin: Real,
+        range: std::ops::Range<usize>,
+    ) -> (Vec<u32>, Vec<u32>) {
+        let inv = 1.0 / self.cell_size;
+        let mut counts = Vec::with_capacity(range.len());
+        let mut indices = Vec::with_capacity(range.len() * 32);
+        for i in range {
+            let xi = query.x[i];
+            let hi = query.h[i];
+            let c = clamp(cell_of(&xi, inv));
+            let before = indices.len();
+            for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let key = morton([c[0] + dx, c[1] + dy, c[2] + dz]);
+                        for &j in self.cell_range(key) {
+                            let j_us = j as usize;
+                            if exclude_self && j_us == i {
+                                continue;
+                            }
+                            let reach = hi.max(target.h[j_us]) + skin;
+                            if (xi - target.x[j_us]).norm_squared() < reach * reach {
+                                indices.push(j);
+                            }
+                        }
+                    }
+                }
+            }
+            counts.push((indices.len() - before) as u32);
+        }
+        (counts, indices)
+    }
+}
+
+impl NeighbourSearch for GridSearch {
+    fn search(
+        &mut self,
+        query: PointSet,
+        target: PointSet,
+        exclude_self: bool,
+        skin: Real,
+        out: &mut NeighbourLists,
+    ) {
+        out.clear();
+        if query.x.is_empty() {
+            return;
+        }
+        let max_h = |s: PointSet| s.h.iter().copied().fold(0.0, Real::max);
+        let cell_size = (max_h(query).max(max_h(target)) + skin).max(Real::MIN_POSITIVE);
+        self.build(target, cell_size);
+        let n = query.x.len();
+        let this = &*self;
+        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let range = c * CHUNK..((c + 1) * CHUNK).min(n);
+                this.query_chunk(query, target, exclude_self, skin, range)
+            })
+            .collect();
+        out.indices.reserve(chunks.iter().map(|c| c.1.len()).sum());
+        for (counts, indices) in chunks {
+            let mut at = 0usize;
+            for count in counts {
+                out.push_list(&indices[at..at + count as usize]);
+                at += count as usize;
+            }
+        }
+    }
+}
+
+#[inline]
+fn clamp(c: [i64; 3]) -> [i64; 3] {
+    c.map(|v| v.clamp(-CELL_LIMIT, CELL_LIMIT))
+}
+
+#[inline]
+fn hash(key: u64) -> usize {
+    (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 17) as usize
+}

@@ -1,0 +1,103 @@
+//! Neighbour search (thesis 2.3 and 3.4).
+//!
+//! Pairs are accepted when |xi − xj| < max(hi, hj) (+ a Verlet skin), as the
+//! shooting–gathering scheme of Eq 3.20 needs. [`GridSearch`] is the fast
+//! uniform-grid search; [`NaiveSearch`] is an O(N²) oracle for tests.
+//! [`zorder_permutation`] sorts particles by the Z-order (Morton) code of their
+//! grid cell so that neighbours are close in memory.
+
+mod grid;
+mod morton;
+mod naive;
+
+pub use grid::GridSearch;
+pub use morton::zorder_permutation;
+pub use naive::NaiveSearch;
+
+use crate::{Real, Vec3};
+
+/// Positions and support radii of a set of points.
+#[derive(Clone, Copy)]
+pub struct PointSet<'a> {
+    pub x: &'a [Vec3],
+    pub h: &'a [Real],
+}
+
+/// Compressed neighbour lists: the neighbours of query point `i` are
+/// `indices[offsets[i]..offsets[i + 1]]`, indices into the target set.
+#[derive(Clone, Debug, Default)]
+pub struct NeighbourLists {
+    offsets: Vec<u32>,
+    indices: Vec<u32>,
+}
+
+impl NeighbourLists {
+    #[inline]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Number of query points.
+    pub fn len(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Total number of stored pairs.
+    pub fn pair_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    pub(crate) fn clear(&mut self) {
+        self.offsets.clear();
+        self.offsets.push(0);
+        self.indices.clear();
+    }
+
+    pub(crate) fn push_list(&mut self, neighbours: &[u32]) {
+        self.indices.extend_from_slice(neighbours);
+        self.offsets.push(self.indices.len() as u32);
+    }
+}
+
+/// A neighbour search: fills `out` with, for every query point, the target
+/// points within max(h_query, h_target) + `skin`. With `exclude_self` the query
+/// and target are the same set and a point is not its own neighbour.
+pub trait NeighbourSearch {
+    fn search(
+        &mut self,
+        query: PointSet,
+        target: PointSet,
+        exclude_self: bool,
+        skin: Real,
+        out: &mut NeighbourLists,
+    );
+}
+
+#[cfg(test)]
+mod tests;
+
+/// Calls `f(j, xi − xj, |xi − xj|)` for every candidate `j` of query `i` that lies
+/// within max(hi, hj): the exact pair set, whatever skin the lists were built with.
+#[inline(always)]
+pub fn for_each_neighbour(
+    lists: &NeighbourLists,
+    i: usize,
+    xi: &Vec3,
+    hi: Real,
+    target: PointSet,
+    mut f: impl FnMut(usize, &Vec3, Real),
+) {
+    for &j in lists.of(i) {
+        let j = j as usize;
+        let d = xi - target.x[j];
+        let r2 = d.norm_squared();
+        let reach = hi.max(target.h[j]);
+        if r2 < reach * reach {
+            f(j, &d, r2.sqrt());
+        }
+    }
+}

@@ -1,0 +1,87 @@
+use super::*;
+use crate::Vec3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn sorted_lists(lists: &NeighbourLists) -> Vec<Vec<u32>> {
+    (0..lists.len())
+        .map(|i| {
+            let mut l = lists.of(i).to_vec();
+            l.sort_unstable();
+            l
+        })
+        .collect()
+}
+
+fn assert_grid_matches_oracle(x: &[Vec3], h: &[Real], skin: Real) {
+    let set = PointSet { x, h };
+    let (mut fast, mut slow) = (NeighbourLists::default(), NeighbourLists::default());
+    GridSearch::default().search(set, set, true, skin, &mut fast);
+    NaiveSearch.search(set, set, true, skin, &mut slow);
+    assert_eq!(sorted_lists(&fast), sorted_lists(&slow));
+    assert!(slow.pair_count() > 0, "test input has no pairs");
+}
+
+#[test]
+fn grid_matches_oracle_on_uniform_random_points() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let x: Vec<Vec3> = (0..1500)
+        .map(|_| Vec3::new(rng.gen(), rng.gen(), rng.gen()))
+        .collect();
+    let h = vec![0.08; x.len()];
+    assert_grid_matches_oracle(&x, &h, 0.0);
+    assert_grid_matches_oracle(&x, &h, 0.02);
+}
+
+#[test]
+fn grid_matches_oracle_on_clustered_mixed_size_points() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let centres = [Vec3::new(0.1, 0.1, 0.1), Vec3::new(-2.0, 0.5, 3.0), Vec3::new(0.12, 0.1, 0.1)];
+    let mut x = Vec::new();
+    let mut h = Vec::new();
+    for (k, c) in centres.iter().enumerate() {
+        for _ in 0..500 {
+            let d = Vec3::new(rng.gen::<Real>() - 0.5, rng.gen::<Real>() - 0.5, rng.gen::<Real>() - 0.5);
+            x.push(c + d * 0.1);
+            // Mixed sizes: pairs must be found when |xij| < max(hi, hj).
+            h.push(if k == 1 { 0.03 } else { 0.01 + 0.02 * rng.gen::<Real>() });
+        }
+    }
+    // Coincident points and points on cell borders.
+    x.push(x[0]);
+    h.push(0.02);
+    x.push(Vec3::new(0.0, 0.0, 0.0));
+    h.push(0.02);
+    assert_grid_matches_oracle(&x, &h, 0.0);
+    assert_grid_matches_oracle(&x, &h, 0.005);
+}
+
+#[test]
+fn grid_handles_far_away_points() {
+    let x = vec![Vec3::new(1e9, 0.0, 0.0), Vec3::new(1e9 + 0.01, 0.0, 0.0), Vec3::new(-1e9, 5.0, 0.0), Vec3::zeros()];
+    let h = vec![0.05; 4];
+    assert_grid_matches_oracle(&x, &h, 0.0);
+}
+
+#[test]
+fn cross_query_matches_oracle() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let q: Vec<Vec3> = (0..300).map(|_| Vec3::new(rng.gen(), rng.gen(), rng.gen())).collect();
+    let t: Vec<Vec3> = (0..700).map(|_| Vec3::new(rng.gen(), rng.gen(), rng.gen())).collect();
+    let (hq, ht) = (vec![0.1; q.len()], vec![0.07; t.len()]);
+    let (mut fast, mut slow) = (NeighbourLists::default(), NeighbourLists::default());
+    let (qs, ts) = (PointSet { x: &q, h: &hq }, PointSet { x: &t, h: &ht });
+    GridSearch::default().search(qs, ts, false, 0.0, &mut fast);
+    NaiveSearch.search(qs, ts, false, 0.0, &mut slow);
+    assert_eq!(sorted_lists(&fast), sorted_lists(&slow));
+}
+
+#[test]
+fn zorder_permutation_is_a_permutation_grouping_cells() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let x: Vec<Vec3> = (0..1000).map(|_| Vec3::new(rng.gen(), rng.gen(), rng.gen())).collect();
+    let order = zorder_permutation(&x, 0.1);
+    let mut seen = order.clone();
+    seen.sort_unstable();
+    assert_eq!(seen, (0..1000).collect::<Vec<u32>>());
+}

@@ -1,0 +1,177 @@
+//! Struct-of-arrays particle storage with stable ids.
+//!
+//! Every particle has the fields every model needs (position, velocity,
+//! acceleration, mass, smoothing length, density, pressure, material, phase).
+//! Fields that only some materials need live in optional blocks that are
+//! allocated only when a scene uses them (see [`OptionalFields`]).
+//! Sorting (Z-order reordering for the neighbour search), deletion and creation
+//! keep `id` attached to the same physical particle.
+
+use crate::{Real, Vec3};
+
+/// Material kind of a particle (the `phase` code of PLY and PointCloud2 output).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[repr(u8)]
+pub enum Phase {
+    Fluid = 0,
+    Boundary = 1,
+    Rigid = 2,
+    Elastic = 3,
+    Shell = 4,
+    Granular = 5,
+    Control = 6,
+}
+
+/// Fields allocated only when a scene needs them. `None` costs nothing.
+#[derive(Clone, Debug, Default)]
+pub struct OptionalFields {
+    /// Per-particle colour override (0xRRGGBBAA), used by scenes that tint bodies.
+    pub tint: Option<Vec<u32>>,
+}
+
+/// All dynamic particles of a simulation (boundary particles live in
+/// [`crate::boundary::BoundaryParticles`]).
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    pub id: Vec<u32>,
+    pub x: Vec<Vec3>,
+    pub v: Vec<Vec3>,
+    /// Acceleration accumulated by the force stages of the current step.
+    pub a: Vec<Vec3>,
+    pub mass: Vec<Real>,
+    /// Support radius h of the particle's kernels (Eq 3.19).
+    pub h: Vec<Real>,
+    /// CNSPH-normalised density ρ' (Eq 3.5).
+    pub density: Vec<Real>,
+    pub pressure: Vec<Real>,
+    /// Index into the scene's material table.
+    pub material: Vec<u16>,
+    pub phase: Vec<Phase>,
+    pub optional: OptionalFields,
+    next_id: u32,
+}
+
+/// What a new particle starts with.
+#[derive(Clone, Copy, Debug)]
+pub struct NewParticle {
+    pub x: Vec3,
+    pub v: Vec3,
+    pub mass: Real,
+    pub h: Real,
+    pub rest_density: Real,
+    pub material: u16,
+    pub phase: Phase,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends a particle with a fresh id and returns that id.
+    pub fn push(&mut self, p: NewParticle) -> u32 {
+        let id = self.next_id;
+        self.next_id += 1;
+        self.id.push(id);
+        self.x.push(p.x);
+        self.v.push(p.v);
+        self.a.push(Vec3::zeros());
+        self.mass.push(p.mass);
+        self.h.push(p.h);
+        self.density.push(p.rest_density);
+        self.pressure.push(0.0);
+        self.material.push(p.material);
+        self.phase.push(p.phase);
+        if let Some(tint) = &mut self.optional.tint {
+            tint.push(0);
+        }
+        id
+    }
+
+    /// Reorders every field so that new index `k` holds old index `order[k]`.
+    /// `order` must be a permutation of `0..len()`; `scratch` avoids allocation.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        debug_assert_eq!(order.len(), self.len());
+        permute_field(&mut self.id, order, &mut scratch.u32s);
+        permute_field(&mut self.x, order, &mut scratch.vecs);
+        permute_field(&mut self.v, order, &mut scratch.vecs);
+        permute_field(&mut self.a, order, &mut scratch.vecs);
+        permute_field(&mut self.mass, order, &mut scratch.reals);
+        permute_field(&mut self.h, order, &mut scratch.reals);
+        permute_field(&mut self.density, order, &mut scratch.reals);
+        permute_field(&mut self.pressure, order, &mut scratch.reals);
+        permute_field(&mut self.material, order, &mut scratch.u16s);
+        permute_field(&mut self.phase, order, &mut scratch.phases);
+        if let Some(tint) = &mut self.optional.tint {
+            permute_field(tint, order, &mut scratch.u32s);
+        }
+    }
+
+    /// Index of the particle with the given id (linear scan; for tests and tools).
+    pub fn index_of(&self, id: u32) -> Option<usize> {
+        self.id.iter().position(|&k| k == id)
+    }
+
+    /// Largest support radius, or 0 without particles.
+    pub fn max_h(&self) -> Real {
+        self.h.iter().copied().fold(0.0, Real::max)
+    }
+}
+
+/// Reusable buffers for [`Particles::permute`].
+#[derive(Default, Debug)]
+pub struct PermuteScratch {
+    u32s: Vec<u32>,
+    u16s: Vec<u16>,
+    reals: Vec<Real>,
+    vecs: Vec<Vec3>,
+    phases: Vec<Phase>,
+}
+
+fn permute_field<T: Copy>(field: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
+    scratch.clear();
+    scratch.extend(order.iter().map(|&k| field[k as usize]));
+    std::mem::swap(field, scratch);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn particle(x: Real) -> NewParticle {
+        NewParticle {
+            x: Vec3::new(x, 0.0, 0.0),
+            v: Vec3::zeros(),
+            mass: 1.0,
+            h: 0.1,
+            rest_density: 1000.0,
+            material: 0,
+            phase: Phase::Fluid,
+        }
+    }
+
+    #[test]
+    fn permute_keeps_ids_with_their_particles() {
+        let mut p = Particles::default();
+        for k in 0..5 {
+            p.push(particle(k as Real));
+        }
+        let mut scratch = PermuteScratch::default();
+        p.permute(&[4, 2, 0, 1, 3], &mut scratch);
+        for i in 0..5 {
+            assert_eq!(p.x[i].x, p.id[i] as Real, "id {} moved without its position", p.id[i]);
+        }
+        assert_eq!(p.index_of(4), Some(0));
+    }
+
+    #[test]
+    fn optional_fields_are_absent_unless_asked_for() {
+        let mut p = Particles::default();
+        p.push(particle(0.0));
+        assert!(p.optional.tint.is_none());
+    }
+}

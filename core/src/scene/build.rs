@@ -1,0 +1,213 @@
+//! From a checked scene to a running [`Simulation`].
+//!
+//! Choices the thesis leaves open, written down here:
+//! - h = ε dx with ε = `smoothing_ratio` (Eq 3.19 with the nominal volume dx³).
+//! - Particle mass m = ρ0 / Σ_lattice W(h): the mass for which the raw density
+//!   (Eq 3.4) of a particle inside the sampling lattice is exactly ρ0, so a
+//!   freshly sampled body starts at rest density instead of a few % off.
+//! - Walls are one layer of boundary particles dx/2 outside the wall surface
+//!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
+
+use super::{MaterialKind, Scene, SceneError, Shape, WallSpec};
+use crate::boundary::BoundaryParticles;
+use crate::colliders::Collider;
+use crate::emitters::{fluid_template, Jet};
+use crate::kernels::Poly6;
+use crate::lattice::{box_shell, fill_box, lattice_kernel_sum};
+use crate::materials::Material;
+use crate::particles::{NewParticle, Particles, Phase};
+use crate::simulation::{Simulation, SolverSettings};
+use crate::solvers::wcsph_becker2007::WcsphBecker2007;
+use crate::{Real, Vec3};
+
+/// Scenes larger than this are refused rather than exhausting memory.
+pub const MAX_PARTICLES: usize = 20_000_000;
+
+const FLUID_COLOUR: [u8; 3] = [40, 110, 230];
+
+pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
+    let dx = scene.spacing_m();
+    if scene.materials.is_empty() {
+        return Err(SceneError::at(&scene.source.file, &scene.source.text, 0, "the scene has no [materials]".into()));
+    }
+    let mut estimate: f64 = 0.0;
+    for body in &scene.bodies {
+        let span = body.span();
+        let b = body.get_ref();
+        check_material(scene, &b.material, span.clone())?;
+        match &b.shape {
+            Shape::Box { min, max } => {
+                check_box(scene, span.clone(), min.vec(), max.vec(), dx, "body box")?;
+                estimate += (max.vec() - min.vec()).product() / dx.powi(3);
+            }
+            Shape::Sphere { radius_m, .. } => {
+                if radius_m.get() < 0.5 * dx {
+                    return Err(scene.error_at(
+                        span,
+                        format!("sphere radius {} m is below half the particle spacing ({} m)", radius_m.get(), 0.5 * dx),
+                    ));
+                }
+                estimate += 4.19 * radius_m.get().powi(3) / dx.powi(3);
+            }
+        }
+    }
+    for wall in &scene.walls {
+        let WallSpec::Container { min, max, .. } = wall.get_ref();
+        check_box(scene, wall.span(), min.vec(), max.vec(), dx, "wall container")?;
+        let s = max.vec() - min.vec();
+        estimate += 2.0 * (s.x * s.y + s.y * s.z + s.x * s.z) / (dx * dx);
+    }
+    for emitter in &scene.emitters {
+        let e = emitter.get_ref();
+        check_material(scene, &e.material, emitter.span())?;
+        if e.jet.direction.vec().norm() == 0.0 {
+            return Err(scene.error_at(emitter.span(), "jet direction is zero; give a non-zero vector".into()));
+        }
+    }
+    for collider in &scene.colliders {
+        let bad = match collider.get_ref() {
+            Collider::Container { min, max, .. } => (0..3).any(|a| !(min[a] < max[a])).then_some("container min must be below max on every axis"),
+            Collider::Sphere { centre, radius_m } => (!(radius_m.is_finite() && *radius_m > 0.0) || !centre.iter().all(|c| c.is_finite()))
+                .then_some("sphere needs a finite centre and a radius in (0, inf)"),
+            Collider::Plane { point, normal } => (!point.iter().chain(normal).all(|c| c.is_finite())
+                || Vec3::from(*normal).norm() == 0.0)
+                .then_some("plane needs a finite point and a finite, non-zero normal"),
+        };
+        if let Some(message) = bad {
+            return Err(scene.error_at(collider.span(), message.into()));
+        }
+    }
+    if estimate > MAX_PARTICLES as f64 {
+        return Err(SceneError::at(
+            &scene.source.file,
+            &scene.source.text,
+            0,
+            format!(
+                "the scene would create about {estimate:.0} particles at spacing {dx} m; the limit is {MAX_PARTICLES}: raise solver.particle_spacing_m"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn check_material(scene: &Scene, name: &str, span: std::ops::Range<usize>) -> Result<(), SceneError> {
+    if scene.materials.contains_key(name) {
+        return Ok(());
+    }
+    let known: Vec<&str> = scene.materials.keys().map(String::as_str).collect();
+    Err(scene.error_at(span, format!("unknown material \"{name}\", the scene defines: {}", known.join(", "))))
+}
+
+fn check_box(scene: &Scene, span: std::ops::Range<usize>, min: Vec3, max: Vec3, dx: Real, what: &str) -> Result<(), SceneError> {
+    for (a, axis) in ["x", "y", "z"].iter().enumerate() {
+        if max[a] - min[a] < dx {
+            return Err(scene.error_at(
+                span,
+                format!(
+                    "{what} is {} m wide along {axis} (min {} m, max {} m); it must be at least one particle spacing ({dx} m) with min < max",
+                    max[a] - min[a],
+                    min[a],
+                    max[a]
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl Scene {
+    /// Samples the scene into particles and builds its simulation.
+    pub fn instantiate(&self) -> Result<Simulation, SceneError> {
+        let dx = self.spacing_m();
+        let h = self.solver.smoothing_ratio.get() * dx;
+        let names: Vec<&String> = self.materials.keys().collect();
+        let materials: Vec<Material> = self
+            .materials
+            .iter()
+            .map(|(name, m)| Material {
+                name: name.clone(),
+                phase: match m.kind {
+                    MaterialKind::Fluid => Phase::Fluid,
+                },
+                rest_density_kg_m3: m.rest_density_kg_m3.get(),
+                speed_of_sound_m_s: m.speed_of_sound_m_s.get(),
+                colour_rgb: m.colour_rgb.unwrap_or(FLUID_COLOUR),
+                viscosity: m.viscosity_monaghan1992.clone(),
+                surface_tension: m.surface_tension_becker2007.clone(),
+            })
+            .collect();
+        let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;
+        let lattice_sum = lattice_kernel_sum::<Poly6>(dx, h);
+        let mass_of = |m: u16| materials[m as usize].rest_density_kg_m3 / lattice_sum;
+
+        let mut particles = Particles::default();
+        for body in &self.bodies {
+            let b = body.get_ref();
+            let material = index_of(&b.material);
+            let points = match &b.shape {
+                Shape::Box { min, max } => fill_box(min.vec(), max.vec(), dx),
+                Shape::Sphere { centre, radius_m } => {
+                    let (c, r) = (centre.vec(), radius_m.get());
+                    fill_box(c - Vec3::repeat(r), c + Vec3::repeat(r), dx)
+                        .into_iter()
+                        .filter(|x| (x - c).norm() <= r)
+                        .collect()
+                }
+            };
+            for x in points {
+                particles.push(NewParticle {
+                    x,
+                    v: b.velocity_m_s.vec(),
+                    mass: mass_of(material),
+                    h,
+                    rest_density: materials[material as usize].rest_density_kg_m3,
+                    material,
+                    phase: materials[material as usize].phase,
+                });
+            }
+        }
+
+        let mut boundary = BoundaryParticles::default();
+        let mut colliders: Vec<Collider> = Vec::new();
+        for wall in &self.walls {
+            let WallSpec::Container { min, max, open_top } = wall.get_ref();
+            boundary.extend_static(&box_shell(min.vec(), max.vec(), dx, *open_top), h);
+            colliders.push(Collider::Container { min: min.0, max: max.0, open_top: *open_top });
+        }
+        boundary.compute_volumes(dx);
+        colliders.extend(self.colliders.iter().map(|c| c.get_ref().clone()));
+
+        let emitters = self
+            .emitters
+            .iter()
+            .map(|e| {
+                let e = e.get_ref();
+                let m = index_of(&e.material);
+                let template = fluid_template(mass_of(m), h, materials[m as usize].rest_density_kg_m3, m);
+                Jet::new(e.jet.clone(), dx, template)
+            })
+            .collect();
+
+        let max_alpha = materials
+            .iter()
+            .filter_map(|m| m.viscosity.as_ref().map(|v| v.alpha.get()))
+            .fold(0.0, Real::max);
+        let settings = SolverSettings {
+            gravity_m_s2: self.solver.gravity_m_s2.vec(),
+            cfl_factor: self.solver.cfl_factor.get(),
+            max_dt_s: self.solver.max_dt_s.get(),
+            min_dt_s: 1e-9,
+            particle_spacing_m: dx,
+            neighbour_skin_ratio: self.solver.neighbour_skin_ratio.get(),
+        };
+        Ok(Simulation::new(
+            particles,
+            boundary,
+            materials,
+            colliders,
+            emitters,
+            Box::new(WcsphBecker2007::new(max_alpha)),
+            settings,
+        ))
+    }
+}

@@ -1,0 +1,22 @@
+//! Built-in scenes, compiled in from `core/scenes/*.toml` (`soak scenes` lists them).
+
+use super::{Scene, SceneError};
+
+/// (name, TOML text) of every built-in scene; the first is the default.
+pub const BUILTIN_SCENES: &[(&str, &str)] = &[
+    ("dam_break", include_str!("../../scenes/dam_break.toml")),
+    ("hydrostatic", include_str!("../../scenes/hydrostatic.toml")),
+    ("jet_into_tank", include_str!("../../scenes/jet_into_tank.toml")),
+];
+
+pub fn builtin_names() -> impl Iterator<Item = &'static str> {
+    BUILTIN_SCENES.iter().map(|(n, _)| *n)
+}
+
+/// The built-in scene `name`, if there is one.
+pub fn builtin(name: &str) -> Option<Result<Scene, SceneError>> {
+    BUILTIN_SCENES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(n, text)| Scene::parse(text, &format!("builtin:{n}")))
+}

@@ -1,0 +1,276 @@
+//! Scenes: TOML files (serde, `deny_unknown_fields`) and built-in scenes.
+//!
+//! A scene names the solver settings, the materials with their behaviours and
+//! parameters, bodies sampled into particles, walls sampled into boundary
+//! particles, emitters, analytic colliders and the output cadence. Every error
+//! names the file, line and column and the allowed range; nothing runs on an
+//! invalid scene.
+
+mod build;
+mod builtin;
+mod error;
+pub mod ranges;
+
+pub use builtin::{builtin, builtin_names, BUILTIN_SCENES};
+pub use error::SceneError;
+
+use crate::behaviours::surface_tension_becker2007::SurfaceTensionParams;
+use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
+use crate::colliders::Collider;
+use crate::emitters::JetSpec;
+use crate::Real;
+use ranges::{Finite3, Positive, Ranged, SmoothingRatio, UnitInterval};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use toml::Spanned;
+
+/// A parsed scene, with the text it came from (kept for error positions and recordings).
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub solver: SolverSpec,
+    pub materials: BTreeMap<String, MaterialSpec>,
+    #[serde(default)]
+    pub bodies: Vec<Spanned<BodySpec>>,
+    #[serde(default)]
+    pub walls: Vec<Spanned<WallSpec>>,
+    #[serde(default)]
+    pub emitters: Vec<Spanned<EmitterSpec>>,
+    #[serde(default)]
+    pub colliders: Vec<Spanned<Collider>>,
+    #[serde(default)]
+    pub output: OutputSpec,
+    #[serde(skip)]
+    source: Source,
+}
+
+/// Where a scene came from.
+#[derive(Clone, Debug, Default)]
+struct Source {
+    file: String,
+    text: String,
+}
+
+/// `[solver]`
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// Pressure solver. Default `wcsph_becker2007`.
+    #[serde(default)]
+    pub pressure: PressureSolverKind,
+    /// Particle spacing dx (m), > 0: bodies are sampled on a lattice of this spacing.
+    pub particle_spacing_m: Ranged<Positive>,
+    /// ε of Eq 3.19 (h = ε dx), in [1, 4]. Default 1.55 (the thesis' value).
+    #[serde(default = "default_smoothing_ratio")]
+    pub smoothing_ratio: Ranged<SmoothingRatio>,
+    /// λ scaling Eq 3.15, in (0, 1]. Default 1.
+    #[serde(default = "one")]
+    pub cfl_factor: Ranged<UnitInterval>,
+    /// Largest time step (s), > 0. Default 0.005.
+    #[serde(default = "default_max_dt")]
+    pub max_dt_s: Ranged<Positive>,
+    /// Verlet skin of the neighbour lists as a fraction of h, in [0, 1]. Default 0.25.
+    #[serde(default = "default_skin")]
+    pub neighbour_skin_ratio: Ranged<ranges::Fraction>,
+    /// Gravity (m/s²). Default [0, −9.81, 0].
+    #[serde(default = "default_gravity")]
+    pub gravity_m_s2: Finite3,
+    /// Simulated time `soak run` stops at unless `--until` says otherwise (s), > 0. Default 2.
+    #[serde(default = "default_end_time")]
+    pub end_time_s: Ranged<Positive>,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PressureSolverKind {
+    #[default]
+    WcsphBecker2007,
+}
+
+/// `[materials.NAME]`: a material and the behaviours it uses.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    pub kind: MaterialKind,
+    /// ρ0 (kg/m³), > 0. Default 1000.
+    #[serde(default = "default_rest_density")]
+    pub rest_density_kg_m3: Ranged<Positive>,
+    /// c_s of Eq 3.7 (m/s), > 0: about 10× the fastest expected flow keeps
+    /// density variations near 1 %. Default 44.3 (a 1 m water column).
+    #[serde(default = "default_speed_of_sound")]
+    pub speed_of_sound_m_s: Ranged<Positive>,
+    /// Display colour. Default per kind.
+    #[serde(default)]
+    pub colour_rgb: Option<[u8; 3]>,
+    #[serde(default)]
+    pub viscosity_monaghan1992: Option<ViscosityParams>,
+    #[serde(default)]
+    pub surface_tension_becker2007: Option<SurfaceTensionParams>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MaterialKind {
+    Fluid,
+}
+
+/// `[[bodies]]`: a shape filled with particles of one material.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    pub material: String,
+    pub shape: Shape,
+    /// Initial velocity (m/s). Default 0.
+    #[serde(default)]
+    pub velocity_m_s: Finite3,
+}
+
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Shape {
+    /// Axis-aligned box [min, max] (m).
+    Box { min: Finite3, max: Finite3 },
+    /// Ball (m).
+    Sphere { centre: Finite3, radius_m: Ranged<Positive> },
+}
+
+/// `[[walls]]`: static geometry sampled into boundary particles.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum WallSpec {
+    /// The inside of the box [min, max] holds fluid; walls sit on its faces.
+    Container {
+        min: Finite3,
+        max: Finite3,
+        #[serde(default)]
+        open_top: bool,
+    },
+}
+
+/// `[[emitters]]`
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmitterSpec {
+    pub material: String,
+    pub jet: JetSpec,
+}
+
+/// `[output]`
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Simulated time between output frames (s), > 0. Default 1/30.
+    #[serde(default = "default_output_interval")]
+    pub interval_s: Ranged<Positive>,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self { interval_s: default_output_interval() }
+    }
+}
+
+fn default_smoothing_ratio() -> Ranged<SmoothingRatio> {
+    Ranged::new(1.55)
+}
+fn one() -> Ranged<UnitInterval> {
+    Ranged::new(1.0)
+}
+fn default_max_dt() -> Ranged<Positive> {
+    Ranged::new(0.005)
+}
+fn default_skin() -> Ranged<ranges::Fraction> {
+    Ranged::new(0.25)
+}
+fn default_gravity() -> Finite3 {
+    Finite3([0.0, -9.81, 0.0])
+}
+fn default_end_time() -> Ranged<Positive> {
+    Ranged::new(2.0)
+}
+fn default_rest_density() -> Ranged<Positive> {
+    Ranged::new(1000.0)
+}
+fn default_speed_of_sound() -> Ranged<Positive> {
+    Ranged::new(44.3)
+}
+fn default_output_interval() -> Ranged<Positive> {
+    Ranged::new(1.0 / 30.0)
+}
+
+impl Scene {
+    /// Parses a scene from TOML text; `file` names it in errors.
+    pub fn parse(text: &str, file: &str) -> Result<Scene, SceneError> {
+        let mut scene: Scene = toml::from_str(text).map_err(|e| SceneError::from_toml(&e, file, text))?;
+        scene.source = Source { file: file.to_string(), text: text.to_string() };
+        scene.check()?;
+        Ok(scene)
+    }
+
+    /// Parses a scene and applies `name=value` overrides (dotted TOML paths,
+    /// values in TOML syntax, e.g. `solver.cfl_factor=0.5`).
+    pub fn parse_with_overrides(text: &str, file: &str, overrides: &[String]) -> Result<Scene, SceneError> {
+        let scene = Scene::parse(text, file)?;
+        if overrides.is_empty() {
+            return Ok(scene);
+        }
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| SceneError::from_toml(&e, file, text))?;
+        for o in overrides {
+            apply_override(&mut table, o).map_err(|m| SceneError::unlocated(file, format!("--set {o}: {m}")))?;
+        }
+        let patched = toml::to_string(&table).map_err(|e| SceneError::unlocated(file, e.to_string()))?;
+        let name = format!("{file} (with --set)");
+        Scene::parse(&patched, &name)
+    }
+
+    /// The TOML text the scene was read from.
+    pub fn source_text(&self) -> &str {
+        &self.source.text
+    }
+
+    /// The file (or built-in name) the scene was read from.
+    pub fn source_file(&self) -> &str {
+        &self.source.file
+    }
+
+    /// An error located at a span of the source text.
+    pub(crate) fn error_at(&self, span: std::ops::Range<usize>, message: String) -> SceneError {
+        SceneError::at(&self.source.file, &self.source.text, span.start, message)
+    }
+
+    /// Spacing dx (m).
+    pub fn spacing_m(&self) -> Real {
+        self.solver.particle_spacing_m.get()
+    }
+
+    /// Checks what the types alone cannot: shapes, names, sizes.
+    fn check(&self) -> Result<(), SceneError> {
+        build::check(self)
+    }
+}
+
+fn apply_override(table: &mut toml::Table, assignment: &str) -> Result<(), String> {
+    let (path, value) = assignment.split_once('=').ok_or("expected name=value")?;
+    let value: toml::Value = toml::from_str::<toml::Table>(&format!("v = {}", value.trim()))
+        .map_err(|e| format!("value is not TOML: {}", e.message()))?
+        .remove("v")
+        .ok_or("missing value")?;
+    let keys: Vec<&str> = path.trim().split('.').collect();
+    let (last, parents) = keys.split_last().ok_or("empty name")?;
+    let mut at = table;
+    for k in parents {
+        at = at
+            .entry(k.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()))
+            .as_table_mut()
+            .ok_or_else(|| format!("{k} is not a table"))?;
+    }
+    at.insert(last.to_string(), value);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,85 @@
+use super::*;
+
+const GOOD: &str = r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.05
+[materials.water]
+kind = "fluid"
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.2, 0.2] } }
+[[walls]]
+container = { min = [0.0, 0.0, 0.0], max = [0.4, 0.4, 0.4], open_top = true }
+"#;
+
+fn error_of(text: &str) -> SceneError {
+    match Scene::parse(text, "bad.toml") {
+        Ok(_) => panic!("scene should have been refused:\n{text}"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn every_builtin_scene_parses_and_instantiates() {
+    for name in builtin_names() {
+        let scene = builtin(name).unwrap().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let sim = scene.instantiate().unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(sim.particles.len() + sim.boundary.len() > 0, "{name} is empty");
+    }
+}
+
+#[test]
+fn dam_break_has_the_canonical_particle_count() {
+    let sim = builtin("dam_break").unwrap().unwrap().instantiate().unwrap();
+    assert_eq!(sim.particles.len(), 20 * 40 * 20);
+}
+
+#[test]
+fn good_scene_parses() {
+    let s = Scene::parse(GOOD, "good.toml").unwrap();
+    assert_eq!(s.instantiate().unwrap().particles.len(), 64);
+}
+
+#[test]
+fn overrides_change_values_and_are_checked() {
+    let s = Scene::parse_with_overrides(GOOD, "good.toml", &["solver.cfl_factor=0.5".into()]).unwrap();
+    assert_eq!(s.solver.cfl_factor.get(), 0.5);
+    let e = Scene::parse_with_overrides(GOOD, "good.toml", &["solver.cfl_factor=2.0".into()]).unwrap_err();
+    assert!(e.message.contains("(0, 1]"), "{e}");
+}
+
+/// Each malformed scene must be refused with its position and a useful message.
+#[test]
+fn malformed_scenes_get_clear_errors() {
+    let cases: &[(&str, usize, &str)] = &[
+        // (text, expected line, text the message must contain)
+        ("name = \"t\"\n[solver\nparticle_spacing_m = 0.05\n", 2, ""),
+        (&GOOD.replace("particle_spacing_m = 0.05", "particle_spacing_m = -0.05"), 4, "(0, inf)"),
+        (&GOOD.replace("particle_spacing_m = 0.05", "particle_spacing_m = \"fine\""), 4, "expected f64"),
+        (&GOOD.replace("particle_spacing_m = 0.05", "particle_spacing_m = 0.05\ncfl_factor = 1.5"), 5, "(0, 1]"),
+        (&GOOD.replace("particle_spacing_m = 0.05", "particle_spacing_m = nan"), 4, "out of range"),
+        (&GOOD.replace("kind = \"fluid\"", "kind = \"lava\""), 6, "fluid"),
+        (&GOOD.replace("kind = \"fluid\"", "kind = \"fluid\"\nviscosity = 3"), 7, "viscosity_monaghan1992"),
+        (&GOOD.replace("material = \"water\"", "material = \"oil\""), 7, "unknown material \"oil\""),
+        (&GOOD.replace("max = [0.2, 0.2, 0.2]", "max = [-0.2, 0.2, 0.2]"), 7, "at least one particle spacing"),
+        (&GOOD.replace("max = [0.2, 0.2, 0.2]", "max = [0.2, 0.2]"), 9, "3"),
+        (&GOOD.replace("max = [0.2, 0.2, 0.2]", "max = [0.2, inf, 0.2]"), 9, "non-finite"),
+        (&GOOD.replace("shape = { box", "shape = { cube"), 9, "box"),
+        (&GOOD.replace("particle_spacing_m = 0.05", "particle_spacing_m = 0.0001"), 1, "limit"),
+        (&GOOD.replace("[solver]\nparticle_spacing_m = 0.05\n", ""), 1, "solver"),
+        (&format!("{GOOD}[[emitters]]\nmaterial = \"water\"\njet = {{ origin = [0,1,0], direction = [0,0,0], radius_m = 0.1, speed_m_s = 1 }}\n"), 12, "direction is zero"),
+        (&format!("{GOOD}[[colliders]]\nsphere = {{ centre = [0,0,0], radius_m = -1 }}\n"), 12, "radius"),
+        (&format!("{GOOD}[materials.water.viscosity_monaghan1992]\nalpha = -0.1\n"), 13, "[0, inf)"),
+        (&format!("unknown_key = 1\n{GOOD}"), 1, "unknown field"),
+    ];
+    assert!(cases.len() >= 10);
+    let mut wrong = Vec::new();
+    for (text, line, needle) in cases {
+        let e = error_of(text);
+        if e.file != "bad.toml" || e.line != *line || e.column < 1 || !e.message.contains(needle) {
+            wrong.push(format!("expected line {line} and {needle:?}, got: {e}"));
+        }
+    }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
+}

@@ -1,0 +1,381 @@
+//! The simulation and its step. [`Simulation::step`] reads like the stage list
+//! of DESIGN.md; each stage is a short method below it.
+
+use crate::behaviours::{self, Behaviour, Stage, StepContext};
+use crate::boundary::BoundaryParticles;
+use crate::colliders::Collider;
+use crate::diagnostics::{StepDiagnostics, StepError};
+use crate::emitters::Jet;
+use crate::materials::Material;
+use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, NeighbourSearch, PointSet};
+use crate::particles::{Particles, PermuteScratch, Phase};
+use crate::solvers::PressureSolver;
+use crate::timestep::force_limited_dt_s;
+use crate::{Real, Vec3};
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Global solver settings (scene `[solver]`).
+#[derive(Clone, Debug)]
+pub struct SolverSettings {
+    pub gravity_m_s2: Vec3,
+    /// λ of Eq 3.15, in (0, 1].
+    pub cfl_factor: Real,
+    pub max_dt_s: Real,
+    /// A step below this is reported as a collapse instead of crawling on.
+    pub min_dt_s: Real,
+    pub particle_spacing_m: Real,
+    /// Verlet skin of the neighbour lists as a fraction of the largest h.
+    pub neighbour_skin_ratio: Real,
+}
+
+/// Neighbour lists and what is needed to know when they are stale.
+#[derive(Default)]
+struct Neighbours {
+    search: GridSearch,
+    fluid: NeighbourLists,
+    walls: NeighbourLists,
+    x_at_build: Vec<Vec3>,
+    valid: bool,
+    scratch: PermuteScratch,
+    rebuilds: u64,
+}
+
+/// A running simulation: particles, walls, materials and the step pipeline.
+pub struct Simulation {
+    pub particles: Particles,
+    pub boundary: BoundaryParticles,
+    pub materials: Vec<Material>,
+    pub colliders: Vec<Collider>,
+    pub settings: SolverSettings,
+    emitters: Vec<Jet>,
+    solver: Box<dyn PressureSolver>,
+    behaviours: Vec<Box<dyn Behaviour>>,
+    neighbours: Neighbours,
+    time_s: Real,
+    step: u64,
+    diagnostics: StepDiagnostics,
+}
+
+impl Simulation {
+    pub fn new(
+        particles: Particles,
+        boundary: BoundaryParticles,
+        materials: Vec<Material>,
+        colliders: Vec<Collider>,
+        emitters: Vec<Jet>,
+        solver: Box<dyn PressureSolver>,
+        settings: SolverSettings,
+    ) -> Self {
+        let behaviours = behaviours::build(&materials);
+        let mut sim = Self {
+            particles,
+            boundary,
+            materials,
+            colliders,
+            settings,
+            emitters,
+            solver,
+            behaviours,
+            neighbours: Neighbours::default(),
+            time_s: 0.0,
+            step: 0,
+            diagnostics: StepDiagnostics::default(),
+        };
+        sim.update_diagnostics([0.0; 8], 0);
+        sim
+    }
+
+    /// Advances the simulation by one adaptive time step.
+    pub fn step(&mut self) -> Result<&StepDiagnostics, StepError> {
+        let mut clock = StageClock::start();
+        self.evaluate_timeline();
+        clock.lap(Stage::Timeline);
+        self.find_neighbours();
+        clock.lap(Stage::Neighbours);
+        self.density_pass()?;
+        clock.lap(Stage::Density);
+        self.pair_force_pass()?;
+        clock.lap(Stage::PairForces);
+        self.run_behaviours(Stage::Stress);
+        clock.lap(Stage::Stress);
+        self.run_behaviours(Stage::Clusters);
+        clock.lap(Stage::Clusters);
+        self.run_behaviours(Stage::MassExchange);
+        clock.lap(Stage::MassExchange);
+        let corrections = self.integrate()?;
+        clock.lap(Stage::Integrate);
+        self.update_diagnostics(clock.seconds, corrections);
+        Ok(&self.diagnostics)
+    }
+
+    /// Stage 1: emitters (keyframes and behaviour weights join here later).
+    fn evaluate_timeline(&mut self) {
+        let before = self.particles.len();
+        for jet in &mut self.emitters {
+            jet.emit(self.time_s, &mut self.particles);
+        }
+        if self.particles.len() != before {
+            self.neighbours.valid = false;
+        }
+    }
+
+    /// Stage 2: rebuilds the neighbour lists (and reorders the particles in
+    /// Z-order) only when some particle moved more than half the skin since the
+    /// last build, so the lists always hold every pair within max(hi, hj).
+    fn find_neighbours(&mut self) {
+        let max_h = self.particles.max_h().max(self.boundary.h.iter().copied().fold(0.0, Real::max));
+        let skin = self.settings.neighbour_skin_ratio * max_h;
+        let nb = &mut self.neighbours;
+        if nb.valid {
+            let moved2 = self
+                .particles
+                .x
+                .par_iter()
+                .zip(nb.x_at_build.par_iter())
+                .map(|(x, x0)| (x - x0).norm_squared())
+                .reduce(|| 0.0, Real::max);
+            if moved2 < 0.25 * skin * skin {
+                self.diagnostics.neighbours_rebuilt = false;
+                return;
+            }
+        }
+        let order = zorder_permutation(&self.particles.x, max_h + skin);
+        self.particles.permute(&order, &mut nb.scratch);
+        let fluid = PointSet { x: &self.particles.x, h: &self.particles.h };
+        let walls = PointSet { x: &self.boundary.x, h: &self.boundary.h };
+        nb.search.search(fluid, fluid, true, skin, &mut nb.fluid);
+        nb.search.search(fluid, walls, false, skin, &mut nb.walls);
+        nb.x_at_build.clone_from(&self.particles.x);
+        nb.valid = true;
+        nb.rebuilds += 1;
+        self.diagnostics.neighbours_rebuilt = true;
+    }
+
+    /// Stage 3: densities and pressures.
+    fn density_pass(&mut self) -> Result<(), StepError> {
+        let mut ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        self.solver.density(&mut ctx);
+        for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::Density)) {
+            b.run(Stage::Density, &mut ctx);
+        }
+        check_finite_scalars(&self.particles, &self.particles.density, "density", Stage::Density, self.step, self.time_s)?;
+        check_finite_scalars(&self.particles, &self.particles.pressure, "pressure", Stage::Density, self.step, self.time_s)
+    }
+
+    /// Stage 4: accelerations start from gravity, then pressure and every pair behaviour add to them.
+    fn pair_force_pass(&mut self) -> Result<(), StepError> {
+        let g = self.settings.gravity_m_s2;
+        self.particles.a.par_iter_mut().for_each(|a| *a = g);
+        let mut ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        self.solver.pressure_accelerations(&mut ctx);
+        for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::PairForces)) {
+            b.run(Stage::PairForces, &mut ctx);
+        }
+        check_finite_vectors(&self.particles, &self.particles.a, "acceleration", Stage::PairForces, self.step, self.time_s)
+    }
+
+    /// Stages 5–7: behaviours only (none of the fluid models joins them).
+    fn run_behaviours(&mut self, stage: Stage) {
+        let mut ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
+            b.run(stage, &mut ctx);
+        }
+    }
+
+    /// Stage 8: choose Δt (Eq 3.15), symplectic Euler, analytic colliders.
+    fn integrate(&mut self) -> Result<usize, StepError> {
+        let dt = self.next_dt_s();
+        if !(dt >= self.settings.min_dt_s) {
+            return Err(StepError::TimeStepCollapsed { dt_s: dt, step: self.step, time_s: self.time_s });
+        }
+        let colliders = &self.colliders;
+        let p = &mut self.particles;
+        let corrections: usize = p
+            .x
+            .par_iter_mut()
+            .zip(p.v.par_iter_mut())
+            .zip(p.a.par_iter())
+            .map(|((x, v), a)| {
+                *v += a * dt;
+                *x += *v * dt;
+                colliders.iter().filter(|c| c.enforce(x, v)).count()
+            })
+            .sum();
+        self.time_s += dt;
+        self.step += 1;
+        self.diagnostics.dt_s = dt;
+        check_finite_vectors(&self.particles, &self.particles.v, "velocity", Stage::Integrate, self.step, self.time_s)?;
+        check_finite_vectors(&self.particles, &self.particles.x, "position", Stage::Integrate, self.step, self.time_s)?;
+        Ok(corrections)
+    }
+
+    /// Δt of Eq 3.15 for the current accelerations, velocities and behaviours.
+    fn next_dt_s(&mut self) -> Real {
+        let ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let mut dt = self.solver.max_dt_s(&ctx).min(force_limited_dt_s(ctx.particles));
+        for b in &self.behaviours {
+            if let Some(limit) = b.max_dt_s(&ctx) {
+                dt = dt.min(limit);
+            }
+        }
+        (self.settings.cfl_factor * dt).min(self.settings.max_dt_s)
+    }
+
+    fn update_diagnostics(&mut self, stage_seconds: [f64; 8], collider_corrections: usize) {
+        let p = &self.particles;
+        let materials = &self.materials;
+        let g = self.settings.gravity_m_s2;
+        let d = &mut self.diagnostics;
+        d.step = self.step;
+        d.time_s = self.time_s;
+        d.particles = p.len();
+        d.boundary_particles = self.boundary.len();
+        d.stage_seconds = stage_seconds;
+        d.collider_corrections = collider_corrections;
+        d.neighbour_pairs = self.neighbours.fluid.pair_count();
+        d.particles_per_material.clear();
+        d.particles_per_material.resize(materials.len(), 0);
+        for &m in &p.material {
+            d.particles_per_material[m as usize] += 1;
+        }
+        let sums = (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                let m = p.mass[i];
+                let speed2 = p.v[i].norm_squared();
+                let fluid = p.phase[i] == Phase::Fluid;
+                let rest = materials[p.material[i] as usize].rest_density_kg_m3;
+                let compression = if fluid { (p.density[i] / rest - 1.0).max(0.0) } else { 0.0 };
+                Sums {
+                    fluid_mass: if fluid { m } else { 0.0 },
+                    fluid_count: fluid as usize,
+                    kinetic: 0.5 * m * speed2,
+                    potential: -m * g.dot(&p.x[i]),
+                    compression,
+                    max_compression: compression,
+                    max_speed2: speed2,
+                }
+            })
+            .reduce(Sums::default, Sums::merge);
+        d.fluid_mass_kg = sums.fluid_mass;
+        d.kinetic_energy_j = sums.kinetic;
+        d.potential_energy_j = sums.potential;
+        d.mean_density_error = sums.compression / sums.fluid_count.max(1) as Real;
+        d.max_density_error = sums.max_compression;
+        d.max_speed_m_s = sums.max_speed2.sqrt();
+    }
+
+    pub fn time_s(&self) -> Real {
+        self.time_s
+    }
+
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    pub fn diagnostics(&self) -> &StepDiagnostics {
+        &self.diagnostics
+    }
+
+    /// How often the neighbour lists were rebuilt.
+    pub fn neighbour_rebuilds(&self) -> u64 {
+        self.neighbours.rebuilds
+    }
+
+    /// Names of the behaviours in the pipeline (the pressure solver first).
+    pub fn pipeline(&self) -> Vec<&'static str> {
+        std::iter::once(self.solver.name()).chain(self.behaviours.iter().map(|b| b.name())).collect()
+    }
+}
+
+#[derive(Default, Clone, Copy)]
+struct Sums {
+    fluid_mass: Real,
+    fluid_count: usize,
+    kinetic: Real,
+    potential: Real,
+    compression: Real,
+    max_compression: Real,
+    max_speed2: Real,
+}
+
+impl Sums {
+    fn merge(a: Sums, b: Sums) -> Sums {
+        Sums {
+            fluid_mass: a.fluid_mass + b.fluid_mass,
+            fluid_count: a.fluid_count + b.fluid_count,
+            kinetic: a.kinetic + b.kinetic,
+            potential: a.potential + b.potential,
+            compression: a.compression + b.compression,
+            max_compression: a.max_compression.max(b.max_compression),
+            max_speed2: a.max_speed2.max(b.max_speed2),
+        }
+    }
+}
+
+fn context<'a>(
+    particles: &'a mut Particles,
+    neighbours: &'a Neighbours,
+    boundary: &'a BoundaryParticles,
+    materials: &'a [Material],
+    time_s: Real,
+    step: u64,
+) -> StepContext<'a> {
+    StepContext {
+        particles,
+        neighbours: &neighbours.fluid,
+        boundary,
+        boundary_neighbours: &neighbours.walls,
+        materials,
+        time_s,
+        step,
+    }
+}
+
+/// Wall time per stage.
+struct StageClock {
+    last: Instant,
+    seconds: [f64; 8],
+}
+
+impl StageClock {
+    fn start() -> Self {
+        Self { last: Instant::now(), seconds: [0.0; 8] }
+    }
+
+    fn lap(&mut self, stage: Stage) {
+        let now = Instant::now();
+        let k = Stage::ALL.iter().position(|&s| s == stage).unwrap_or(0);
+        self.seconds[k] += (now - self.last).as_secs_f64();
+        self.last = now;
+    }
+}
+
+fn check_finite_scalars(
+    p: &Particles,
+    values: &[Real],
+    field: &'static str,
+    stage: Stage,
+    step: u64,
+    time_s: Real,
+) -> Result<(), StepError> {
+    match values.par_iter().position_first(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(StepError::NonFinite { field, id: p.id[i], stage: stage.name(), step, time_s }),
+    }
+}
+
+fn check_finite_vectors(
+    p: &Particles,
+    values: &[Vec3],
+    field: &'static str,
+    stage: Stage,
+    step: u64,
+    time_s: Real,
+) -> Result<(), StepError> {
+    match values.par_iter().position_first(|v| !v.iter().all(|c| c.is_finite())) {
+        None => Ok(()),
+        Some(i) => Err(StepError::NonFinite { field, id: p.id[i], stage: stage.name(), step, time_s }),
+    }
+}

@@ -1,0 +1,119 @@
+//! Weakly compressible SPH after Becker & Teschner (2007) as the thesis uses it.
+//!
+//! - Density: raw sum ρ*_i = Σ_j m_j W_ij (Eq 3.4), walls adding Ψ_b = ρ0 V_b,
+//!   then CNSPH normalisation ρ_i = ρ*_i / Σ_j (m_j/ρ*_j) W_ij (Eq 3.5), walls
+//!   adding V_b; Poly6 kernel (Eq 2.4), averaged for mixed sizes (Eq 3.20).
+//! - Pressure: Tait, P = B((ρ/ρ0)^γ − 1), γ = 7, B = ρ0 c_s²/γ (Eq 3.6–3.7),
+//!   clamped to P ≥ 0 (thesis 3.2, "Surface Tension").
+//! - Force: the symmetric a_i = −Σ_j m_j (P_i/ρ_i² + P_j/ρ_j²) ∇W_ij (Eq 3.10),
+//!   Spiky gradient (Eq 3.16). Walls mirror the particle's own pressure
+//!   (P_b = P_i, ρ_b = ρ_i) with mass Ψ_b (Akinci et al. 2012).
+//! - Time step: 0.4 h / (c_s (1 + 0.6 α) + |v|max) (Eq 3.15; the |v| term is
+//!   soak's guard for flows that approach the speed of sound).
+
+use super::PressureSolver;
+use crate::behaviours::StepContext;
+use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
+use crate::materials::TAIT_GAMMA;
+use crate::neighbours::{for_each_neighbour, PointSet};
+use crate::{Real, Vec3};
+use rayon::prelude::*;
+
+#[derive(Default)]
+pub struct WcsphBecker2007 {
+    raw_density: Vec<Real>,
+    /// Largest viscosity α of any material (enters Eq 3.15).
+    pub max_alpha: Real,
+}
+
+impl WcsphBecker2007 {
+    pub fn new(max_alpha: Real) -> Self {
+        Self { raw_density: Vec::new(), max_alpha }
+    }
+}
+
+impl PressureSolver for WcsphBecker2007 {
+    fn name(&self) -> &'static str {
+        "wcsph_becker2007"
+    }
+
+    fn density(&mut self, ctx: &mut StepContext) {
+        let p = &mut *ctx.particles;
+        let n = p.len();
+        let (x, h, mass, material) = (&p.x, &p.h, &p.mass, &p.material);
+        let fluid = PointSet { x, h };
+        let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
+        let wall_volume = &ctx.boundary.volume_m3;
+        let (lists, wall_lists, materials) = (ctx.neighbours, ctx.boundary_neighbours, ctx.materials);
+
+        // Eq 3.4, walls included.
+        self.raw_density.resize(n, 0.0);
+        self.raw_density.par_iter_mut().enumerate().for_each(|(i, raw)| {
+            let (xi, hi) = (x[i], h[i]);
+            let mut sum = mass[i] * Poly6::w(0.0, hi);
+            for_each_neighbour(lists, i, &xi, hi, fluid, |j, _, r| {
+                sum += mass[j] * averaged_w::<Poly6>(r, hi, h[j]);
+            });
+            let rest = materials[material[i] as usize].rest_density_kg_m3;
+            for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, _, r| {
+                sum += rest * wall_volume[b] * averaged_w::<Poly6>(r, hi, walls.h[b]);
+            });
+            *raw = sum;
+        });
+
+        // Eq 3.5, then Eq 3.6 with the positive clamp.
+        let raw = &self.raw_density;
+        p.density
+            .par_iter_mut()
+            .zip(p.pressure.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (rho, pressure))| {
+                let (xi, hi) = (x[i], h[i]);
+                let mut shepard = mass[i] / raw[i] * Poly6::w(0.0, hi);
+                for_each_neighbour(lists, i, &xi, hi, fluid, |j, _, r| {
+                    shepard += mass[j] / raw[j] * averaged_w::<Poly6>(r, hi, h[j]);
+                });
+                for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, _, r| {
+                    shepard += wall_volume[b] * averaged_w::<Poly6>(r, hi, walls.h[b]);
+                });
+                *rho = raw[i] / shepard;
+                let m = &materials[material[i] as usize];
+                let ratio = *rho / m.rest_density_kg_m3;
+                *pressure = (m.tait_stiffness_pa() * (ratio.powi(TAIT_GAMMA) - 1.0)).max(0.0);
+            });
+    }
+
+    fn pressure_accelerations(&mut self, ctx: &mut StepContext) {
+        let p = &mut *ctx.particles;
+        let (x, h, mass, rho, pressure, material) = (&p.x, &p.h, &p.mass, &p.density, &p.pressure, &p.material);
+        let fluid = PointSet { x, h };
+        let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
+        let wall_volume = &ctx.boundary.volume_m3;
+        let (lists, wall_lists, materials) = (ctx.neighbours, ctx.boundary_neighbours, ctx.materials);
+        p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
+            let (xi, hi) = (x[i], h[i]);
+            let pi_rho2 = pressure[i] / (rho[i] * rho[i]);
+            let mut acc = Vec3::zeros();
+            for_each_neighbour(lists, i, &xi, hi, fluid, |j, xij, r| {
+                let pj_rho2 = pressure[j] / (rho[j] * rho[j]);
+                acc -= averaged_gradient::<Spiky>(xij, r, hi, h[j]) * (mass[j] * (pi_rho2 + pj_rho2));
+            });
+            if pi_rho2 > 0.0 {
+                let rest = materials[material[i] as usize].rest_density_kg_m3;
+                for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, xib, r| {
+                    let psi = rest * wall_volume[b];
+                    acc -= averaged_gradient::<Spiky>(xib, r, hi, walls.h[b]) * (psi * 2.0 * pi_rho2);
+                });
+            }
+            *ai += acc;
+        });
+    }
+
+    fn max_dt_s(&self, ctx: &StepContext) -> Real {
+        let p = &*ctx.particles;
+        let cs = ctx.materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
+        let h_min = p.h.par_iter().copied().reduce(|| Real::INFINITY, Real::min);
+        let v_max = p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, Real::max);
+        0.4 * h_min / (cs * (1.0 + 0.6 * self.max_alpha) + v_max)
+    }
+}

@@ -1,0 +1,94 @@
+//! `hydrostatic` case: the built-in `hydrostatic` scene (a 1 m column) settles
+//! for `SETTLE_S`, then rests for `REST_S`. Against p(y) = ρ0 g (H − y)
+//! (VALIDATION.md) it reports the compression, the pressure profile's relative
+//! L2 error and the drift of the free surface over the rest period.
+
+use super::{CaseReport, Check};
+use crate::particles::Phase;
+use crate::scene::builtin;
+use crate::{Real, Simulation};
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+pub const SETTLE_S: Real = 1.0;
+pub const REST_S: Real = 2.0;
+
+pub fn run() -> Result<CaseReport, String> {
+    let scene = builtin("hydrostatic").ok_or("built-in scene hydrostatic is missing")?.map_err(|e| e.to_string())?;
+    let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
+    let start = Instant::now();
+    advance(&mut sim, SETTLE_S)?;
+    let h_settled = surface_height(&sim);
+    advance(&mut sim, SETTLE_S + REST_S)?;
+    let h_end = surface_height(&sim);
+    let errors = profile_errors(&sim, h_end);
+    let depth = 1.0;
+    Ok(CaseReport::from_checks(
+        "hydrostatic",
+        sim.particles.len(),
+        sim.step_count(),
+        start.elapsed().as_secs_f64(),
+        "p = ρ0 g (H − y); compression |ρ − ρ0|/ρ0; surface drift over 2 s of rest / H".into(),
+        vec![
+            Check::bounded("mean_density_error", errors.mean_density, 0.005),
+            Check::reported("max_density_error", errors.max_density),
+            Check::bounded("pressure_rel_l2", errors.pressure_rel_l2, 0.03),
+            Check::bounded("surface_drift_rel", (h_end - h_settled).abs() / depth, 0.01),
+            Check::reported("surface_height_m", h_end),
+        ],
+    ))
+}
+
+fn advance(sim: &mut Simulation, until_s: Real) -> Result<(), String> {
+    while sim.time_s() < until_s {
+        sim.step().map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
+/// Free-surface height: the top particle of each lattice column, averaged,
+/// plus half a spacing (the particle's own extent).
+pub fn surface_height(sim: &Simulation) -> Real {
+    let dx = sim.settings.particle_spacing_m;
+    let mut top: BTreeMap<(i64, i64), Real> = BTreeMap::new();
+    for (x, phase) in sim.particles.x.iter().zip(&sim.particles.phase) {
+        if *phase != Phase::Fluid {
+            continue;
+        }
+        let key = ((x.x / dx).floor() as i64, (x.z / dx).floor() as i64);
+        let y = top.entry(key).or_insert(Real::MIN);
+        *y = y.max(x.y);
+    }
+    top.values().sum::<Real>() / top.len().max(1) as Real + 0.5 * dx
+}
+
+pub struct ProfileErrors {
+    pub mean_density: Real,
+    pub max_density: Real,
+    pub pressure_rel_l2: Real,
+}
+
+/// Density and pressure errors of the fluid against the hydrostatic profile below `surface_m`.
+pub fn profile_errors(sim: &Simulation, surface_m: Real) -> ProfileErrors {
+    let g = sim.settings.gravity_m_s2.norm();
+    let p = &sim.particles;
+    let (mut sum_d, mut max_d, mut err2, mut ref2, mut n) = (0.0, 0.0 as Real, 0.0, 0.0, 0usize);
+    for i in 0..p.len() {
+        if p.phase[i] != Phase::Fluid {
+            continue;
+        }
+        let rho0 = sim.materials[p.material[i] as usize].rest_density_kg_m3;
+        let d = (p.density[i] - rho0).abs() / rho0;
+        sum_d += d;
+        max_d = max_d.max(d);
+        let expected = rho0 * g * (surface_m - p.x[i].y).max(0.0);
+        err2 += (p.pressure[i] - expected).powi(2);
+        ref2 += expected * expected;
+        n += 1;
+    }
+    ProfileErrors {
+        mean_density: sum_d / n.max(1) as Real,
+        max_density: max_d,
+        pressure_rel_l2: (err2 / ref2.max(Real::MIN_POSITIVE)).sqrt(),
+    }
+}
