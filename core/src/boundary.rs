@@ -8,7 +8,7 @@
 //! spacing dx has exactly the volume of a fluid particle of the same lattice and a
 //! wall looks to the fluid like more fluid of the same density (no gap, no clumping).
 //! A fluid particle sees the wall as mass Ψ_b = ρ0,i V_b in its density (Eq 3.5)
-//! and as a mirrored pressure in its pressure force (Eq 3.10 with P_b = P_i, ρ_b = ρ_i).
+//! and as the pressure term −Ψ_b (P_i/ρ_i²) ∇W_ib in its pressure force.
 //! The same mechanism couples moving bodies later: give the particles a velocity.
 
 use crate::kernels::{Kernel, Poly6};

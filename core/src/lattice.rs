@@ -24,7 +24,8 @@ pub fn fill_box(min: Vec3, max: Vec3, dx: Real) -> Vec<Vec3> {
 /// one layer of wall particles dx/2 outside each face of [min, max]. With
 /// `open_top` the +y face is left out. No point appears twice on edges.
 pub fn box_shell(min: Vec3, max: Vec3, dx: Real, open_top: bool) -> Vec<Vec3> {
-    let n = counts(max - min, dx);
+    // The shell spans (max − min) + dx: n + 1 spacings for n cells inside.
+    let n = counts(max - min, dx).map(|c| c + 1);
     let origin = min - Vec3::repeat(0.5 * dx);
     let mut out = Vec::new();
     for i in 0..=n[0] {
@@ -94,9 +95,13 @@ mod tests {
     #[test]
     fn box_shell_has_no_duplicates() {
         let p = box_shell(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), 0.025, false);
-        // (n+1)³ − (n−1)³ with n = 4
-        assert_eq!(p.len(), 125 - 27);
+        // 4 cells inside: 6 points per side on the shell, 4 inside.
+        assert_eq!(p.len(), 216 - 64);
         let open = box_shell(Vec3::zeros(), Vec3::new(0.1, 0.1, 0.1), 0.025, true);
-        assert_eq!(open.len(), 125 - 27 - 9);
+        assert_eq!(open.len(), 216 - 64 - 16);
+        // The walls sit half a spacing outside the box on both sides.
+        let max_x = p.iter().map(|x| x.x).fold(Real::MIN, Real::max);
+        let min_x = p.iter().map(|x| x.x).fold(Real::MAX, Real::min);
+        assert!((max_x - 0.1125).abs() < 1e-12 && (min_x + 0.0125).abs() < 1e-12);
     }
 }

@@ -1,1 +1,10 @@
+//! soak-node: the `soak` binary's library: CLI, headless runner, PLY export,
+//! validation and benchmark reports. (The ROS 2 node, MCAP and Rerun join here.)
 
+pub mod bench;
+pub mod cli;
+pub mod ply;
+pub mod plot;
+pub mod report;
+pub mod run;
+pub mod scene_arg;

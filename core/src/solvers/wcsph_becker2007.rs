@@ -6,8 +6,9 @@
 //! - Pressure: Tait, P = B((ρ/ρ0)^γ − 1), γ = 7, B = ρ0 c_s²/γ (Eq 3.6–3.7),
 //!   clamped to P ≥ 0 (thesis 3.2, "Surface Tension").
 //! - Force: the symmetric a_i = −Σ_j m_j (P_i/ρ_i² + P_j/ρ_j²) ∇W_ij (Eq 3.10),
-//!   Spiky gradient (Eq 3.16). Walls mirror the particle's own pressure
-//!   (P_b = P_i, ρ_b = ρ_i) with mass Ψ_b (Akinci et al. 2012).
+//!   Spiky gradient (Eq 3.16). Walls push with Akinci et al.'s (2012) single
+//!   term −Ψ_b (P_i/ρ_i²) ∇W_ib. (Full mirroring, P_b = P_i, doubles it; measured
+//!   here it pumps energy into a resting column, so soak keeps Akinci's form.)
 //! - Time step: 0.4 h / (c_s (1 + 0.6 α) + |v|max) (Eq 3.15; the |v| term is
 //!   soak's guard for flows that approach the speed of sound).
 
@@ -102,7 +103,7 @@ impl PressureSolver for WcsphBecker2007 {
                 let rest = materials[material[i] as usize].rest_density_kg_m3;
                 for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, xib, r| {
                     let psi = rest * wall_volume[b];
-                    acc -= averaged_gradient::<Spiky>(xib, r, hi, walls.h[b]) * (psi * 2.0 * pi_rho2);
+                    acc -= averaged_gradient::<Spiky>(xib, r, hi, walls.h[b]) * (psi * pi_rho2);
                 });
             }
             *ai += acc;
@@ -117,3 +118,4 @@ impl PressureSolver for WcsphBecker2007 {
         0.4 * h_min / (cs * (1.0 + 0.6 * self.max_alpha) + v_max)
     }
 }
+

@@ -1,0 +1,62 @@
+//! Command-line interface (DESIGN.md, "Node contract").
+
+use crate::{bench, report, run, scene_arg};
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(name = "soak", version, about = "Particle simulator for things that get wet (unified SPH after Lenaerts 2009)")]
+pub struct Cli {
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Run a scene headless (default: the built-in dam_break).
+    Run(run::RunArgs),
+    /// List the built-in scenes, or print one as TOML.
+    Scenes {
+        /// Print this scene's TOML.
+        #[arg(long)]
+        show: Option<String>,
+    },
+    /// Run validation cases against their references (all by default).
+    Validate {
+        /// Cases to run: kernels, momentum, hydrostatic, dam_break.
+        cases: Vec<String>,
+        /// Write the results as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+    /// Benchmark speed against error (dam break at several resolutions, with a peer).
+    Bench(bench::BenchArgs),
+}
+
+pub fn execute(cli: Cli) -> Result<ExitCode> {
+    if let Some(n) = cli.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global()?;
+    }
+    match cli.command {
+        Command::Run(args) => run::run(args).map(|_| ExitCode::SUCCESS),
+        Command::Scenes { show } => {
+            match show {
+                Some(name) => print!("{}", scene_arg::builtin_text(&name)?),
+                None => {
+                    for (name, text) in soak_core::scene::BUILTIN_SCENES {
+                        let description = soak_core::Scene::parse(text, name).map(|s| s.description).unwrap_or_default();
+                        println!("{name:<16} {description}");
+                    }
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Validate { cases, json } => report::validate(&cases, json.as_deref()),
+        Command::Bench(args) => bench::bench(args),
+    }
+}

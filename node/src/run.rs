@@ -1,0 +1,126 @@
+//! `soak run`: headless simulation with a progress bar and optional PLY export.
+
+use crate::{ply, scene_arg};
+use anyhow::{anyhow, Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use soak_core::Simulation;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug, Clone)]
+pub struct RunArgs {
+    /// Built-in scene name or scene TOML file (default: dam_break).
+    pub scene: Option<String>,
+    /// Simulated seconds to run (default: the scene's solver.end_time_s).
+    #[arg(long)]
+    pub until: Option<f64>,
+    /// Write one PLY file per output frame into this directory.
+    #[arg(long)]
+    pub export: Option<PathBuf>,
+    /// Override a scene value, e.g. --set solver.cfl_factor=0.5 (TOML syntax, repeatable).
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// Print a diagnostics line every this many simulated seconds.
+    #[arg(long, value_name = "SECONDS")]
+    pub log_interval: Option<f64>,
+}
+
+/// What a run did, for the summary line and tests.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub particles: usize,
+    pub simulated_s: f64,
+    pub wall_s: f64,
+    pub frames_written: usize,
+}
+
+pub fn run(args: RunArgs) -> Result<RunSummary> {
+    let name = args.scene.as_deref().unwrap_or(scene_arg::DEFAULT_SCENE);
+    let scene = scene_arg::load(name, &args.set)?;
+    let until = match args.until {
+        Some(t) if t.is_finite() && t > 0.0 => t,
+        Some(t) => return Err(anyhow!("--until {t}: must be a positive number of seconds")),
+        None => scene.solver.end_time_s.get(),
+    };
+    let interval = scene.output.interval_s.get();
+    let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
+    if let Some(dir) = &args.export {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating export directory {}", dir.display()))?;
+    }
+    eprintln!(
+        "soak: scene {} ({} particles, {} wall particles), pipeline: {}",
+        scene.name,
+        sim.particles.len(),
+        sim.boundary.len(),
+        sim.pipeline().join(" → ")
+    );
+
+    let bar = ProgressBar::new((until * 1000.0).round() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} ms simulated, {elapsed_precise} elapsed, ETA {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let start = Instant::now();
+    let mut frames = 0usize;
+    let mut next_frame = 0.0;
+    let mut next_log = 0.0;
+    let export = |sim: &Simulation, frames: &mut usize| -> Result<()> {
+        if let Some(dir) = &args.export {
+            ply::write_frame(dir, *frames, sim)?;
+        }
+        *frames += 1;
+        Ok(())
+    };
+    while sim.time_s() < until {
+        if sim.time_s() >= next_frame {
+            export(&sim, &mut frames)?;
+            next_frame += interval;
+        }
+        let d = sim.step().map_err(|e| anyhow!("simulation stopped: {e}"))?;
+        if let Some(every) = args.log_interval {
+            if d.time_s >= next_log {
+                let line = format!(
+                    "t {:.4} s step {} dt {:.3e} s: {} particles, max speed {:.3} m/s, compression mean {:.4} % max {:.4} %, KE {:.4e} J, PE {:.4e} J",
+                    d.time_s, d.step, d.dt_s, d.particles, d.max_speed_m_s, 100.0 * d.mean_density_error,
+                    100.0 * d.max_density_error, d.kinetic_energy_j, d.potential_energy_j
+                );
+                if bar.is_hidden() {
+                    eprintln!("{line}");
+                } else {
+                    bar.println(line);
+                }
+                next_log += every;
+            }
+        }
+        if d.step % 20 == 0 {
+            bar.set_position((d.time_s * 1000.0) as u64);
+            bar.set_message(format!("step {} dt {:.2e} s, {} particles", d.step, d.dt_s, d.particles));
+        }
+    }
+    export(&sim, &mut frames)?;
+    bar.finish_and_clear();
+    let wall_s = start.elapsed().as_secs_f64();
+    let d = sim.diagnostics();
+    let summary = RunSummary {
+        steps: sim.step_count(),
+        particles: sim.particles.len(),
+        simulated_s: sim.time_s(),
+        wall_s,
+        frames_written: if args.export.is_some() { frames } else { 0 },
+    };
+    eprintln!(
+        "soak: {:.3} s simulated in {} steps, {:.1} s wall ({:.2} M particle-steps/s); max speed {:.2} m/s, mean compression {:.3} %",
+        summary.simulated_s,
+        summary.steps,
+        wall_s,
+        summary.particles as f64 * summary.steps as f64 / wall_s / 1e6,
+        d.max_speed_m_s,
+        100.0 * d.mean_density_error
+    );
+    if let Some(dir) = &args.export {
+        eprintln!("soak: {} PLY frames in {}", summary.frames_written, dir.display());
+    }
+    Ok(summary)
+}
