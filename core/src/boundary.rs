@@ -11,7 +11,7 @@
 //! and as the pressure term −Ψ_b (P_i/ρ_i²) ∇W_ib in its pressure force.
 //! The same mechanism couples moving bodies later: give the particles a velocity.
 
-use crate::kernels::{Kernel, Poly6};
+use crate::kernels::{averaged_w, Kernel, Poly6};
 use crate::lattice::{lattice_kernel_sum, planar_kernel_sum};
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::{Real, Vec3};
@@ -56,11 +56,11 @@ impl BoundaryParticles {
         GridSearch::default().search(set, set, true, 0.0, &mut lists);
         let (x, hs) = (&self.x, &self.h);
         self.volume_m3.par_iter_mut().enumerate().for_each(|(b, vol)| {
-            let mut sum = Poly6::w(0.0, hs[b]);
+            let kernel = Poly6::new(hs[b]);
+            let mut sum = kernel.w(0.0);
             for &k in lists.of(b) {
                 let k = k as usize;
-                let r = (x[b] - x[k]).norm();
-                sum += crate::kernels::averaged_w::<Poly6>(r, hs[b], hs[k]);
+                sum += averaged_w(&kernel, hs[k], (x[b] - x[k]).norm());
             }
             *vol = calibration / sum;
         });

@@ -54,13 +54,14 @@ pub fn counts(size: Vec3, dx: Real) -> [usize; 3] {
 /// Σ_j W(|x_j|, h) over an infinite cubic lattice of spacing dx, including the origin:
 /// the raw SPH density of a particle of unit mass in the interior of a lattice.
 pub fn lattice_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
+    let kernel = K::new(h);
     let n = (h / dx).ceil() as i32 + 1;
     let mut sum = 0.0;
     for i in -n..=n {
         for j in -n..=n {
             for k in -n..=n {
                 let r = Vec3::new(i as Real, j as Real, k as Real).norm() * dx;
-                sum += K::w(r, h);
+                sum += kernel.w(r);
             }
         }
     }
@@ -70,12 +71,13 @@ pub fn lattice_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
 /// Σ_k W(|x_k|, h) over an infinite square lattice of spacing dx in a plane,
 /// including the origin: what one flat wall layer sees of itself.
 pub fn planar_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
+    let kernel = K::new(h);
     let n = (h / dx).ceil() as i32 + 1;
     let mut sum = 0.0;
     for i in -n..=n {
         for k in -n..=n {
             let r = Vec3::new(i as Real, 0.0, k as Real).norm() * dx;
-            sum += K::w(r, h);
+            sum += kernel.w(r);
         }
     }
     sum

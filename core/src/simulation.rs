@@ -7,7 +7,7 @@ use crate::colliders::Collider;
 use crate::diagnostics::{StepDiagnostics, StepError};
 use crate::emitters::Jet;
 use crate::materials::Material;
-use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, NeighbourSearch, PointSet};
+use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, NeighbourSearch, PairLists, PointSet};
 use crate::particles::{Particles, PermuteScratch, Phase};
 use crate::solvers::PressureSolver;
 use crate::timestep::force_limited_dt_s;
@@ -33,8 +33,15 @@ pub struct SolverSettings {
 #[derive(Default)]
 struct Neighbours {
     search: GridSearch,
+    /// Grid of the (static) wall particles, built once with this cell size.
+    wall_grid: GridSearch,
+    wall_grid_cell: Real,
+    /// Verlet candidates, rebuilt when particles moved more than half the skin.
     fluid: NeighbourLists,
     walls: NeighbourLists,
+    /// This step's exact pairs.
+    fluid_pairs: PairLists,
+    wall_pairs: PairLists,
     x_at_build: Vec<Vec3>,
     valid: bool,
     scratch: PermuteScratch,
@@ -120,10 +127,20 @@ impl Simulation {
         }
     }
 
-    /// Stage 2: rebuilds the neighbour lists (and reorders the particles in
+    /// Stage 2: rebuilds the candidate lists (and reorders the particles in
     /// Z-order) only when some particle moved more than half the skin since the
-    /// last build, so the lists always hold every pair within max(hi, hj).
+    /// last build, so they always hold every pair within max(hi, hj); then keeps
+    /// this step's exact pairs.
     fn find_neighbours(&mut self) {
+        self.rebuild_candidates_if_stale();
+        let nb = &mut self.neighbours;
+        let fluid = PointSet { x: &self.particles.x, h: &self.particles.h };
+        let walls = PointSet { x: &self.boundary.x, h: &self.boundary.h };
+        nb.fluid_pairs.refresh(&nb.fluid, fluid, fluid);
+        nb.wall_pairs.refresh(&nb.walls, fluid, walls);
+    }
+
+    fn rebuild_candidates_if_stale(&mut self) {
         let max_h = self.particles.max_h().max(self.boundary.h.iter().copied().fold(0.0, Real::max));
         let skin = self.settings.neighbour_skin_ratio * max_h;
         let nb = &mut self.neighbours;
@@ -145,7 +162,11 @@ impl Simulation {
         let fluid = PointSet { x: &self.particles.x, h: &self.particles.h };
         let walls = PointSet { x: &self.boundary.x, h: &self.boundary.h };
         nb.search.search(fluid, fluid, true, skin, &mut nb.fluid);
-        nb.search.search(fluid, walls, false, skin, &mut nb.walls);
+        if nb.wall_grid_cell < max_h + skin {
+            nb.wall_grid_cell = max_h + skin;
+            nb.wall_grid.build(walls, nb.wall_grid_cell);
+        }
+        nb.wall_grid.query(fluid, walls, false, skin, &mut nb.walls);
         nb.x_at_build.clone_from(&self.particles.x);
         nb.valid = true;
         nb.rebuilds += 1;
@@ -233,7 +254,7 @@ impl Simulation {
         d.boundary_particles = self.boundary.len();
         d.stage_seconds = stage_seconds;
         d.collider_corrections = collider_corrections;
-        d.neighbour_pairs = self.neighbours.fluid.pair_count();
+        d.neighbour_pairs = self.neighbours.fluid_pairs.pair_count();
         d.particles_per_material.clear();
         d.particles_per_material.resize(materials.len(), 0);
         for &m in &p.material {
@@ -324,9 +345,9 @@ fn context<'a>(
 ) -> StepContext<'a> {
     StepContext {
         particles,
-        neighbours: &neighbours.fluid,
+        neighbours: &neighbours.fluid_pairs,
         boundary,
-        boundary_neighbours: &neighbours.walls,
+        boundary_neighbours: &neighbours.wall_pairs,
         materials,
         time_s,
         step,

@@ -66,6 +66,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let mut frames = 0usize;
     let mut next_frame = 0.0;
     let mut next_log = 0.0;
+    let mut stage_totals = [0.0f64; 8];
     let export = |sim: &Simulation, frames: &mut usize| -> Result<()> {
         if let Some(dir) = &args.export {
             ply::write_frame(dir, *frames, sim)?;
@@ -79,6 +80,9 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             next_frame += interval;
         }
         let d = sim.step().map_err(|e| anyhow!("simulation stopped: {e}"))?;
+        for (total, s) in stage_totals.iter_mut().zip(d.stage_seconds) {
+            *total += s;
+        }
         if let Some(every) = args.log_interval {
             if d.time_s >= next_log {
                 let line = format!(
@@ -119,6 +123,13 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         d.max_speed_m_s,
         100.0 * d.mean_density_error
     );
+    let stages: Vec<String> = soak_core::behaviours::Stage::ALL
+        .iter()
+        .zip(stage_totals)
+        .filter(|(_, t)| *t > 0.0005 * wall_s)
+        .map(|(s, t)| format!("{} {:.0} %", s.name(), 100.0 * t / wall_s))
+        .collect();
+    eprintln!("soak: time per stage: {}; neighbour lists rebuilt {} times", stages.join(", "), sim.neighbour_rebuilds());
     if let Some(dir) = &args.export {
         eprintln!("soak: {} PLY frames in {}", summary.frames_written, dir.display());
     }

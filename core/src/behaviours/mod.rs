@@ -12,7 +12,7 @@ pub mod viscosity_monaghan1992;
 
 use crate::boundary::BoundaryParticles;
 use crate::materials::Material;
-use crate::neighbours::NeighbourLists;
+use crate::neighbours::PairLists;
 use crate::particles::Particles;
 use crate::Real;
 
@@ -66,11 +66,11 @@ impl Stage {
 /// What a behaviour sees of the simulation during a stage.
 pub struct StepContext<'a> {
     pub particles: &'a mut Particles,
-    /// Particle–particle candidates (within max(hi, hj) + skin; test the distance).
-    pub neighbours: &'a NeighbourLists,
+    /// Particle–particle pairs (|xij| < max(hi, hj)) with their distances.
+    pub neighbours: &'a PairLists,
     pub boundary: &'a BoundaryParticles,
-    /// Particle–boundary candidates, indices into `boundary`.
-    pub boundary_neighbours: &'a NeighbourLists,
+    /// Particle–boundary pairs, indices into `boundary`.
+    pub boundary_neighbours: &'a PairLists,
     pub materials: &'a [Material],
     pub time_s: Real,
     pub step: u64,

@@ -7,9 +7,9 @@
 //! Kernel: Poly6 (Eq 2.4), averaged for mixed sizes (Eq 3.20). κ in m³/s².
 
 use super::{per_material, Behaviour, Stage, StepContext};
-use crate::kernels::{averaged_w, Poly6};
+use crate::kernels::{averaged_w, Kernel, Poly6};
 use crate::materials::Material;
-use crate::neighbours::{for_each_neighbour, PointSet};
+use crate::neighbours::for_each_neighbour;
 use crate::scene::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -45,16 +45,16 @@ impl Behaviour for SurfaceTensionBecker2007 {
     fn run(&mut self, _stage: Stage, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
         let (x, h, mass, material) = (&p.x, &p.h, &p.mass, &p.material);
-        let fluid = PointSet { x, h };
         let kappa = &self.kappa;
         let lists = ctx.neighbours;
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let Some(ki) = kappa[material[i] as usize] else { return };
+            let kernel = Poly6::new(h[i]);
             let mut acc = Vec3::zeros();
-            for_each_neighbour(lists, i, &x[i], h[i], fluid, |j, xij, r| {
+            for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
                 let Some(kj) = kappa[material[j] as usize] else { return };
                 let pair_mass = 2.0 * mass[i] * mass[j] / (mass[i] + mass[j]);
-                acc -= xij * (0.5 * (ki + kj) * pair_mass * averaged_w::<Poly6>(r, h[i], h[j]));
+                acc -= xij * (0.5 * (ki + kj) * pair_mass * averaged_w(&kernel, h[j], r));
             });
             *ai += acc / mass[i];
         });

@@ -7,7 +7,7 @@
 //! Kernel: Spiky gradient (Eq 3.16), averaged for mixed sizes (Eq 3.20).
 
 use super::{per_material, Behaviour, Stage, StepContext};
-use crate::kernels::{averaged_gradient, Spiky};
+use crate::kernels::{averaged_gradient, Kernel, Spiky};
 use crate::materials::Material;
 use crate::neighbours::{for_each_neighbour, PointSet};
 use crate::scene::ranges::{NonNegative, Ranged};
@@ -81,7 +81,6 @@ impl Behaviour for ViscosityMonaghan1992 {
     fn run(&mut self, _stage: Stage, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
         let (x, v, h, mass, rho, material) = (&p.x, &p.v, &p.h, &p.mass, &p.density, &p.material);
-        let fluid = PointSet { x, h };
         let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
         let (wall_v, wall_volume) = (&ctx.boundary.v, &ctx.boundary.volume_m3);
         let table = &self.table;
@@ -89,8 +88,9 @@ impl Behaviour for ViscosityMonaghan1992 {
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let Some(ci) = table[material[i] as usize] else { return };
             let (xi, vi, hi, rhoi) = (x[i], v[i], h[i], rho[i]);
+            let kernel = Spiky::new(hi);
             let mut acc = Vec3::zeros();
-            for_each_neighbour(lists, i, &xi, hi, fluid, |j, xij, r| {
+            for_each_neighbour(lists, i, &xi, x, |j, xij, r| {
                 let Some(cj) = table[material[j] as usize] else { return };
                 let vij = vi - v[j];
                 let vx = vij.dot(xij);
@@ -102,10 +102,10 @@ impl Behaviour for ViscosityMonaghan1992 {
                 let cs = 0.5 * (ci.speed_of_sound + cj.speed_of_sound);
                 let nu = 2.0 * alpha * hij * cs / (rhoi + rho[j]);
                 let pi_ij = -nu * vx / (r * r + EPSILON * hij * hij);
-                acc -= averaged_gradient::<Spiky>(xij, r, hi, h[j]) * (mass[j] * pi_ij);
+                acc -= averaged_gradient(&kernel, h[j], xij, r) * (mass[j] * pi_ij);
             });
             if ci.wall_alpha > 0.0 {
-                for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, xib, r| {
+                for_each_neighbour(wall_lists, i, &xi, walls.x, |b, xib, r| {
                     let vx = (vi - wall_v[b]).dot(xib);
                     if vx >= 0.0 {
                         return;
@@ -113,7 +113,7 @@ impl Behaviour for ViscosityMonaghan1992 {
                     let nu = 2.0 * ci.wall_alpha * hi * ci.speed_of_sound / (rhoi + ci.rest_density);
                     let pi_ib = -nu * vx / (r * r + EPSILON * hi * hi);
                     let psi = ci.rest_density * wall_volume[b];
-                    acc -= averaged_gradient::<Spiky>(xib, r, hi, walls.h[b]) * (psi * pi_ib);
+                    acc -= averaged_gradient(&kernel, walls.h[b], xib, r) * (psi * pi_ib);
                 });
             }
             *ai += acc;

@@ -22,63 +22,68 @@ pub use viscosity::ViscosityKernel;
 
 use crate::{Real, Vec3};
 
-/// A radially symmetric kernel with compact support `h`.
+/// A radially symmetric kernel with compact support `h`. A value holds the
+/// constants for one `h`, so hot loops pay no division or power per pair.
 pub trait Kernel: Copy + Send + Sync + 'static {
     /// Short name used in reports.
     const NAME: &'static str;
-    /// W(r, h) for r = |x| ≥ 0.
-    fn w(r: Real, h: Real) -> Real;
+    /// The kernel of support `h` (> 0).
+    fn new(h: Real) -> Self;
+    fn support(&self) -> Real;
+    /// W(r) for r = |x| ≥ 0.
+    fn w(&self, r: Real) -> Real;
     /// dW/dr at r; the gradient is `dw_dr · x / r`.
-    fn dw_dr(r: Real, h: Real) -> Real;
-    /// ∇²W(r, h).
-    fn laplacian(r: Real, h: Real) -> Real;
+    fn dw_dr(&self, r: Real) -> Real;
+    /// ∇²W(r).
+    fn laplacian(&self, r: Real) -> Real;
 
     /// ∇W at offset `x` with |x| = `r` (0 at r = 0, where the kernel is flat or undefined).
     #[inline]
-    fn gradient(x: &Vec3, r: Real, h: Real) -> Vec3 {
-        if r <= Real::EPSILON * h {
+    fn gradient(&self, x: &Vec3, r: Real) -> Vec3 {
+        if r <= Real::EPSILON * self.support() {
             return Vec3::zeros();
         }
-        x * (Self::dw_dr(r, h) / r)
+        x * (self.dw_dr(r) / r)
     }
 }
 
-/// W(r, hij) = (W(r, hi) + W(r, hj)) / 2 (Eq 3.20); exact single evaluation when hi = hj.
+/// W(r, hij) = (W(r, hi) + W(r, hj)) / 2 (Eq 3.20) for the kernel `ki` of
+/// particle i; a single evaluation when hi = hj.
 #[inline]
-pub fn averaged_w<K: Kernel>(r: Real, hi: Real, hj: Real) -> Real {
-    if hi == hj {
-        K::w(r, hi)
+pub fn averaged_w<K: Kernel>(ki: &K, hj: Real, r: Real) -> Real {
+    if hj == ki.support() {
+        ki.w(r)
     } else {
-        0.5 * (K::w(r, hi) + K::w(r, hj))
+        0.5 * (ki.w(r) + K::new(hj).w(r))
     }
 }
 
 /// dW/dr averaged like Eq 3.20.
 #[inline]
-pub fn averaged_dw_dr<K: Kernel>(r: Real, hi: Real, hj: Real) -> Real {
-    if hi == hj {
-        K::dw_dr(r, hi)
+pub fn averaged_dw_dr<K: Kernel>(ki: &K, hj: Real, r: Real) -> Real {
+    if hj == ki.support() {
+        ki.dw_dr(r)
     } else {
-        0.5 * (K::dw_dr(r, hi) + K::dw_dr(r, hj))
+        0.5 * (ki.dw_dr(r) + K::new(hj).dw_dr(r))
     }
 }
 
 /// Averaged gradient ∇W(x, hij) (Eq 3.20); antisymmetric in x for any hi, hj.
 #[inline]
-pub fn averaged_gradient<K: Kernel>(x: &Vec3, r: Real, hi: Real, hj: Real) -> Vec3 {
-    if r <= Real::EPSILON * hi.min(hj) {
+pub fn averaged_gradient<K: Kernel>(ki: &K, hj: Real, x: &Vec3, r: Real) -> Vec3 {
+    if r <= Real::EPSILON * ki.support().min(hj) {
         return Vec3::zeros();
     }
-    x * (averaged_dw_dr::<K>(r, hi, hj) / r)
+    x * (averaged_dw_dr(ki, hj, r) / r)
 }
 
 /// Averaged Laplacian ∇²W(r, hij) (Eq 3.20).
 #[inline]
-pub fn averaged_laplacian<K: Kernel>(r: Real, hi: Real, hj: Real) -> Real {
-    if hi == hj {
-        K::laplacian(r, hi)
+pub fn averaged_laplacian<K: Kernel>(ki: &K, hj: Real, r: Real) -> Real {
+    if hj == ki.support() {
+        ki.laplacian(r)
     } else {
-        0.5 * (K::laplacian(r, hi) + K::laplacian(r, hj))
+        0.5 * (ki.laplacian(r) + K::new(hj).laplacian(r))
     }
 }
 

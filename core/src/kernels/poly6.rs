@@ -3,36 +3,50 @@
 use super::{Kernel, PI};
 use crate::Real;
 
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Poly6;
+#[derive(Clone, Copy, Debug)]
+pub struct Poly6 {
+    h: Real,
+    h2: Real,
+    /// 315/(64 π h⁹)
+    c: Real,
+}
 
 impl Kernel for Poly6 {
     const NAME: &'static str = "poly6";
 
-    #[inline]
-    fn w(r: Real, h: Real) -> Real {
-        if r >= h {
-            return 0.0;
-        }
-        let d = h * h - r * r;
-        315.0 / (64.0 * PI * h.powi(9)) * d * d * d
+    fn new(h: Real) -> Self {
+        Self { h, h2: h * h, c: 315.0 / (64.0 * PI * h.powi(9)) }
     }
 
     #[inline]
-    fn dw_dr(r: Real, h: Real) -> Real {
-        if r >= h {
-            return 0.0;
-        }
-        let d = h * h - r * r;
-        -945.0 / (32.0 * PI * h.powi(9)) * r * d * d
+    fn support(&self) -> Real {
+        self.h
     }
 
     #[inline]
-    fn laplacian(r: Real, h: Real) -> Real {
-        if r >= h {
+    fn w(&self, r: Real) -> Real {
+        if r >= self.h {
             return 0.0;
         }
-        let (h2, r2) = (h * h, r * r);
-        -945.0 / (32.0 * PI * h.powi(9)) * (h2 - r2) * (3.0 * h2 - 7.0 * r2)
+        let d = self.h2 - r * r;
+        self.c * d * d * d
+    }
+
+    #[inline]
+    fn dw_dr(&self, r: Real) -> Real {
+        if r >= self.h {
+            return 0.0;
+        }
+        let d = self.h2 - r * r;
+        -6.0 * self.c * r * d * d
+    }
+
+    #[inline]
+    fn laplacian(&self, r: Real) -> Real {
+        if r >= self.h {
+            return 0.0;
+        }
+        let r2 = r * r;
+        -6.0 * self.c * (self.h2 - r2) * (3.0 * self.h2 - 7.0 * r2)
     }
 }

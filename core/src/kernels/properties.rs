@@ -24,6 +24,7 @@ pub struct KernelErrors {
 
 /// Evaluates all property errors of `K` at support `h`.
 pub fn kernel_errors<K: Kernel>(h: Real, resolution: usize) -> KernelErrors {
+    let k = K::new(h);
     KernelErrors {
         normalisation: normalisation_error::<K>(h, resolution),
         gradient_sum: gradient_sum_error::<K>(h),
@@ -31,7 +32,7 @@ pub fn kernel_errors<K: Kernel>(h: Real, resolution: usize) -> KernelErrors {
         derivative: derivative_error::<K>(h),
         laplacian: laplacian_error::<K>(h),
         min_value: (0..1000)
-            .map(|k| K::w(h * (k as Real + 0.5) / 1000.0, h))
+            .map(|i| k.w(h * (i as Real + 0.5) / 1000.0))
             .fold(Real::INFINITY, Real::min),
     }
 }
@@ -39,6 +40,7 @@ pub fn kernel_errors<K: Kernel>(h: Real, resolution: usize) -> KernelErrors {
 /// |Σ W dV − 1| on a cell-centred lattice (avoids the origin, where the
 /// viscosity kernel is singular).
 pub fn normalisation_error<K: Kernel>(h: Real, resolution: usize) -> Real {
+    let kernel = K::new(h);
     let dx = 2.0 * h / resolution as Real;
     let dv = dx * dx * dx;
     let mut sum = 0.0;
@@ -48,7 +50,7 @@ pub fn normalisation_error<K: Kernel>(h: Real, resolution: usize) -> Real {
             let y = -h + (j as Real + 0.5) * dx;
             for k in 0..resolution {
                 let z = -h + (k as Real + 0.5) * dx;
-                sum += K::w((x * x + y * y + z * z).sqrt(), h) * dv;
+                sum += kernel.w((x * x + y * y + z * z).sqrt()) * dv;
             }
         }
     }
@@ -59,6 +61,7 @@ pub fn normalisation_error<K: Kernel>(h: Real, resolution: usize) -> Real {
 /// neighbourhood of spacing h/4 around it, relative to Σ|∇W|. A symmetric
 /// neighbourhood sums to zero, so what remains is round-off.
 pub fn gradient_sum_error<K: Kernel>(h: Real) -> Real {
+    let kernel = K::new(h);
     let dx = h / 4.0;
     let n = 5i32;
     let xi = Vec3::zeros();
@@ -70,7 +73,7 @@ pub fn gradient_sum_error<K: Kernel>(h: Real) -> Real {
                 let xj = Vec3::new(i as Real, j as Real, k as Real) * dx;
                 let d = xi - xj;
                 let r = d.norm();
-                let g = K::gradient(&d, r, h);
+                let g = kernel.gradient(&d, r);
                 sum += g;
                 norm += g.norm();
             }
@@ -80,46 +83,49 @@ pub fn gradient_sum_error<K: Kernel>(h: Real) -> Real {
 }
 
 fn symmetry_error<K: Kernel>(h: Real) -> Real {
-    let scale = K::w(0.1 * h, h).abs().max(Real::MIN_POSITIVE);
+    let k = K::new(h);
+    let scale = k.w(0.1 * h).abs().max(Real::MIN_POSITIVE);
     let mut worst: Real = 0.0;
-    for k in 1..200 {
-        let t = k as Real * 0.37;
-        let x = Vec3::new(t.sin(), (1.3 * t).cos(), (0.7 * t).sin()) * (h * k as Real / 200.0);
+    for i in 1..200 {
+        let t = i as Real * 0.37;
+        let x = Vec3::new(t.sin(), (1.3 * t).cos(), (0.7 * t).sin()) * (h * i as Real / 200.0);
         let r = x.norm();
-        let dw = (K::w(r, h) - K::w((-x).norm(), h)).abs();
-        let dg = (K::gradient(&x, r, h) + K::gradient(&-x, r, h)).norm() * h;
+        let dw = (k.w(r) - k.w((-x).norm())).abs();
+        let dg = (k.gradient(&x, r) + k.gradient(&-x, r)).norm() * h;
         worst = worst.max((dw + dg) / scale);
     }
     worst
 }
 
 fn derivative_error<K: Kernel>(h: Real) -> Real {
+    let k = K::new(h);
     let eps = 1e-6 * h;
     let mut worst: Real = 0.0;
     let mut scale: Real = 0.0;
-    for k in 1..100 {
-        let r = h * (0.05 + 0.9 * k as Real / 100.0);
-        let fd = (K::w(r + eps, h) - K::w(r - eps, h)) / (2.0 * eps);
-        worst = worst.max((K::dw_dr(r, h) - fd).abs());
-        scale = scale.max(K::dw_dr(r, h).abs());
+    for i in 1..100 {
+        let r = h * (0.05 + 0.9 * i as Real / 100.0);
+        let fd = (k.w(r + eps) - k.w(r - eps)) / (2.0 * eps);
+        worst = worst.max((k.dw_dr(r) - fd).abs());
+        scale = scale.max(k.dw_dr(r).abs());
     }
     worst / scale.max(Real::MIN_POSITIVE)
 }
 
 fn laplacian_error<K: Kernel>(h: Real) -> Real {
+    let k = K::new(h);
     let eps = 1e-5 * h;
     let mut worst: Real = 0.0;
     let mut scale: Real = 0.0;
-    for k in 1..100 {
-        let r = h * (0.05 + 0.9 * k as Real / 100.0);
+    for i in 1..100 {
+        let r = h * (0.05 + 0.9 * i as Real / 100.0);
         // Avoid the cubic spline's kink at q = 1/2, where W'' jumps.
         if (r / h - 0.5).abs() < 2e-3 {
             continue;
         }
-        let w2 = (K::dw_dr(r + eps, h) - K::dw_dr(r - eps, h)) / (2.0 * eps);
-        let fd = w2 + 2.0 * K::dw_dr(r, h) / r;
-        worst = worst.max((K::laplacian(r, h) - fd).abs());
-        scale = scale.max(K::laplacian(r, h).abs());
+        let w2 = (k.dw_dr(r + eps) - k.dw_dr(r - eps)) / (2.0 * eps);
+        let fd = w2 + 2.0 * k.dw_dr(r) / r;
+        worst = worst.max((k.laplacian(r) - fd).abs());
+        scale = scale.max(k.laplacian(r).abs());
     }
     worst / scale.max(Real::MIN_POSITIVE)
 }

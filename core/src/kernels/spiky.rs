@@ -4,37 +4,50 @@
 use super::{Kernel, PI};
 use crate::Real;
 
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Spiky;
+#[derive(Clone, Copy, Debug)]
+pub struct Spiky {
+    h: Real,
+    /// 15/(π h⁶)
+    c: Real,
+}
 
 impl Kernel for Spiky {
     const NAME: &'static str = "spiky";
 
-    #[inline]
-    fn w(r: Real, h: Real) -> Real {
-        if r >= h {
-            return 0.0;
-        }
-        let d = h - r;
-        15.0 / (PI * h.powi(6)) * d * d * d
+    fn new(h: Real) -> Self {
+        Self { h, c: 15.0 / (PI * h.powi(6)) }
     }
 
     #[inline]
-    fn dw_dr(r: Real, h: Real) -> Real {
-        if r >= h {
-            return 0.0;
-        }
-        let d = h - r;
-        -45.0 / (PI * h.powi(6)) * d * d
+    fn support(&self) -> Real {
+        self.h
     }
 
     #[inline]
-    fn laplacian(r: Real, h: Real) -> Real {
-        if r >= h || r <= 0.0 {
+    fn w(&self, r: Real) -> Real {
+        if r >= self.h {
+            return 0.0;
+        }
+        let d = self.h - r;
+        self.c * d * d * d
+    }
+
+    #[inline]
+    fn dw_dr(&self, r: Real) -> Real {
+        if r >= self.h {
+            return 0.0;
+        }
+        let d = self.h - r;
+        -3.0 * self.c * d * d
+    }
+
+    #[inline]
+    fn laplacian(&self, r: Real) -> Real {
+        if r >= self.h || r <= 0.0 {
             return 0.0;
         }
         // ∇²W = W'' + 2W'/r
-        let d = h - r;
-        90.0 / (PI * h.powi(6)) * d * (1.0 - d / r)
+        let d = self.h - r;
+        6.0 * self.c * d * (1.0 - d / r)
     }
 }

@@ -31,27 +31,27 @@ fn cubic_spline_properties() {
 fn viscosity_kernel_properties() {
     // The 1/r singularity at the origin makes the midpoint rule converge slowly.
     check_all::<ViscosityKernel>(0.04, 2e-2);
-    assert!(ViscosityKernel::laplacian(0.5, 1.0) > 0.0);
+    assert!(ViscosityKernel::new(1.0).laplacian(0.5) > 0.0);
 }
 
 #[test]
 fn kernels_vanish_outside_support() {
     for r in [1.0, 1.0001, 2.0] {
-        assert_eq!(Poly6::w(r, 1.0), 0.0);
-        assert_eq!(Spiky::w(r, 1.0), 0.0);
-        assert_eq!(CubicSpline::w(r, 1.0), 0.0);
-        assert_eq!(ViscosityKernel::w(r, 1.0), 0.0);
-        assert_eq!(Spiky::dw_dr(r, 1.0), 0.0);
+        assert_eq!(Poly6::new(1.0).w(r), 0.0);
+        assert_eq!(Spiky::new(1.0).w(r), 0.0);
+        assert_eq!(CubicSpline::new(1.0).w(r), 0.0);
+        assert_eq!(ViscosityKernel::new(1.0).w(r), 0.0);
+        assert_eq!(Spiky::new(1.0).dw_dr(r), 0.0);
     }
 }
 
 #[test]
 fn averaged_kernel_is_symmetric_in_the_pair() {
     let (hi, hj, r) = (0.03, 0.05, 0.02);
-    assert_eq!(averaged_w::<Poly6>(r, hi, hj), averaged_w::<Poly6>(r, hj, hi));
+    assert_eq!(averaged_w(&Poly6::new(hi), hj, r), averaged_w(&Poly6::new(hj), hi, r));
     let x = Vec3::new(0.01, 0.012, -0.005);
-    let gij = averaged_gradient::<Spiky>(&x, x.norm(), hi, hj);
-    let gji = averaged_gradient::<Spiky>(&-x, x.norm(), hj, hi);
+    let gij = averaged_gradient(&Spiky::new(hi), hj, &x, x.norm());
+    let gji = averaged_gradient(&Spiky::new(hj), hi, &-x, x.norm());
     assert_eq!(gij, -gji);
 }
 
@@ -70,8 +70,9 @@ proptest! {
     fn gradient_is_antisymmetric(x in -1.0f64..1.0, y in -1.0f64..1.0, z in -1.0f64..1.0, h in 0.5f64..3.0) {
         let d = Vec3::new(x as Real, y as Real, z as Real);
         let r = d.norm();
-        prop_assert_eq!(Spiky::gradient(&d, r, h as Real), -Spiky::gradient(&-d, r, h as Real));
-        prop_assert_eq!(Poly6::gradient(&d, r, h as Real), -Poly6::gradient(&-d, r, h as Real));
+        let (s, p) = (Spiky::new(h as Real), Poly6::new(h as Real));
+        prop_assert_eq!(s.gradient(&d, r), -s.gradient(&-d, r));
+        prop_assert_eq!(p.gradient(&d, r), -p.gradient(&-d, r));
     }
 
     #[test]

@@ -6,38 +6,49 @@
 use super::{Kernel, PI};
 use crate::Real;
 
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ViscosityKernel;
+#[derive(Clone, Copy, Debug)]
+pub struct ViscosityKernel {
+    h: Real,
+    /// 15/(2π h³)
+    c: Real,
+}
 
 impl Kernel for ViscosityKernel {
     const NAME: &'static str = "viscosity";
 
+    fn new(h: Real) -> Self {
+        Self { h, c: 15.0 / (2.0 * PI * h.powi(3)) }
+    }
+
     #[inline]
-    fn w(r: Real, h: Real) -> Real {
-        if r >= h {
+    fn support(&self) -> Real {
+        self.h
+    }
+
+    #[inline]
+    fn w(&self, r: Real) -> Real {
+        if r >= self.h {
             return 0.0;
         }
         // W is singular at r = 0 (the h/2r term); clamp r to a tiny fraction of h.
-        let r = r.max(1e-6 * h);
-        let q = r / h;
-        15.0 / (2.0 * PI * h.powi(3)) * (-0.5 * q * q * q + q * q + 0.5 / q - 1.0)
+        let q = r.max(1e-6 * self.h) / self.h;
+        self.c * (-0.5 * q * q * q + q * q + 0.5 / q - 1.0)
     }
 
     #[inline]
-    fn dw_dr(r: Real, h: Real) -> Real {
-        if r >= h {
+    fn dw_dr(&self, r: Real) -> Real {
+        if r >= self.h {
             return 0.0;
         }
-        let r = r.max(1e-6 * h);
-        let q = r / h;
-        15.0 / (2.0 * PI * h.powi(4)) * (-1.5 * q * q + 2.0 * q - 0.5 / (q * q))
+        let q = r.max(1e-6 * self.h) / self.h;
+        self.c / self.h * (-1.5 * q * q + 2.0 * q - 0.5 / (q * q))
     }
 
     #[inline]
-    fn laplacian(r: Real, h: Real) -> Real {
-        if r >= h {
+    fn laplacian(&self, r: Real) -> Real {
+        if r >= self.h {
             return 0.0;
         }
-        45.0 / (PI * h.powi(6)) * (h - r)
+        6.0 * self.c / self.h.powi(3) * (self.h - r)
     }
 }

@@ -24,7 +24,9 @@ pub struct GridSearch {
 }
 
 impl GridSearch {
-    fn build(&mut self, target: PointSet, cell_size: Real) {
+    /// Hashes `target` into cells of `cell_size`; [`GridSearch::query`] then
+    /// finds neighbours among these points until the next build.
+    pub fn build(&mut self, target: PointSet, cell_size: Real) {
         self.cell_size = cell_size;
         let inv = 1.0 / cell_size;
         self.keyed.clear();
@@ -77,33 +79,49 @@ impl GridSearch {
         target: PointSet,
         exclude_self: bool,
         skin: Real,
+        uniform_reach: Option<Real>,
         range: std::ops::Range<usize>,
     ) -> (Vec<u32>, Vec<u32>) {
         let inv = 1.0 / self.cell_size;
         let mut counts = Vec::with_capacity(range.len());
         let mut indices = Vec::with_capacity(range.len() * 32);
+        // Query points sorted by cell share their 27 neighbouring cell ranges.
+        let mut cached_cell = None;
+        let mut ranges: [&[u32]; 27] = [&[]; 27];
         for i in range {
             let xi = query.x[i];
             let hi = query.h[i];
             let c = clamp(cell_of(&xi, inv));
-            let before = indices.len();
-            for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let key = morton([c[0] + dx, c[1] + dy, c[2] + dz]);
-                        for &j in self.cell_range(key) {
-                            let j_us = j as usize;
-                            if exclude_self && j_us == i {
-                                continue;
-                            }
-                            let reach = hi.max(target.h[j_us]) + skin;
-                            if (xi - target.x[j_us]).norm_squared() < reach * reach {
-                                indices.push(j);
-                            }
+            if cached_cell != Some(c) {
+                let mut k = 0;
+                for dx in -1..=1 {
+                    for dy in -1..=1 {
+                        for dz in -1..=1 {
+                            ranges[k] = self.cell_range(morton([c[0] + dx, c[1] + dy, c[2] + dz]));
+                            k += 1;
                         }
                     }
                 }
+                cached_cell = Some(c);
             }
+            // Branch-free compaction: write every candidate, advance only for a pair.
+            let before = indices.len();
+            let total: usize = ranges.iter().map(|r| r.len()).sum();
+            indices.resize(before + total, 0);
+            let mut kept = before;
+            for cell in &ranges {
+                for &j in *cell {
+                    let j_us = j as usize;
+                    let reach = match uniform_reach {
+                        Some(r) => r,
+                        None => hi.max(target.h[j_us]) + skin,
+                    };
+                    let inside = (xi - target.x[j_us]).norm_squared() < reach * reach;
+                    indices[kept] = j;
+                    kept += (inside & !(exclude_self & (j_us == i))) as usize;
+                }
+            }
+            indices.truncate(kept);
             counts.push((indices.len() - before) as u32);
         }
         (counts, indices)
@@ -119,20 +137,29 @@ impl NeighbourSearch for GridSearch {
         skin: Real,
         out: &mut NeighbourLists,
     ) {
+        let max_h = |s: PointSet| s.h.iter().copied().fold(0.0, Real::max);
+        let cell_size = (max_h(query).max(max_h(target)) + skin).max(Real::MIN_POSITIVE);
+        self.build(target, cell_size);
+        self.query(query, target, exclude_self, skin, out);
+    }
+}
+
+impl GridSearch {
+    /// Neighbours in the points of the last [`GridSearch::build`] (`target` must be
+    /// those points) within max(hi, hj) + `skin`; the cell size must cover that reach.
+    pub fn query(&self, query: PointSet, target: PointSet, exclude_self: bool, skin: Real, out: &mut NeighbourLists) {
         out.clear();
         if query.x.is_empty() {
             return;
         }
-        let max_h = |s: PointSet| s.h.iter().copied().fold(0.0, Real::max);
-        let cell_size = (max_h(query).max(max_h(target)) + skin).max(Real::MIN_POSITIVE);
-        self.build(target, cell_size);
         let n = query.x.len();
-        let this = &*self;
+        let uniform_reach = uniform_h(query, target).map(|h| h + skin);
+        let this = self;
         let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-                this.query_chunk(query, target, exclude_self, skin, range)
+                this.query_chunk(query, target, exclude_self, skin, uniform_reach, range)
             })
             .collect();
         out.indices.reserve(chunks.iter().map(|c| c.1.len()).sum());
@@ -144,6 +171,13 @@ impl NeighbourSearch for GridSearch {
             }
         }
     }
+}
+
+/// The common support radius when every query and target point has the same one.
+fn uniform_h(query: PointSet, target: PointSet) -> Option<Real> {
+    let first = *query.h.first()?;
+    let same = |s: &[Real]| s.iter().all(|&h| h == first);
+    (same(query.h) && same(target.h)).then_some(first)
 }
 
 #[inline]

@@ -9,10 +9,12 @@
 mod grid;
 mod morton;
 mod naive;
+mod pairs;
 
 pub use grid::GridSearch;
 pub use morton::zorder_permutation;
 pub use naive::NaiveSearch;
+pub use pairs::PairLists;
 
 use crate::{Real, Vec3};
 
@@ -80,24 +82,13 @@ pub trait NeighbourSearch {
 #[cfg(test)]
 mod tests;
 
-/// Calls `f(j, xi − xj, |xi − xj|)` for every candidate `j` of query `i` that lies
-/// within max(hi, hj): the exact pair set, whatever skin the lists were built with.
+/// Calls `f(j, xi − xj, |xi − xj|)` for every neighbour `j` of query `i`
+/// (every `j` with |xi − xj| < max(hi, hj)).
 #[inline(always)]
-pub fn for_each_neighbour(
-    lists: &NeighbourLists,
-    i: usize,
-    xi: &Vec3,
-    hi: Real,
-    target: PointSet,
-    mut f: impl FnMut(usize, &Vec3, Real),
-) {
-    for &j in lists.of(i) {
+pub fn for_each_neighbour(pairs: &PairLists, i: usize, xi: &Vec3, target: &[Vec3], mut f: impl FnMut(usize, &Vec3, Real)) {
+    let (js, rs) = pairs.of(i);
+    for (&j, &r) in js.iter().zip(rs) {
         let j = j as usize;
-        let d = xi - target.x[j];
-        let r2 = d.norm_squared();
-        let reach = hi.max(target.h[j]);
-        if r2 < reach * reach {
-            f(j, &d, r2.sqrt());
-        }
+        f(j, &(xi - target[j]), r);
     }
 }

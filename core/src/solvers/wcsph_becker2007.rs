@@ -23,13 +23,19 @@ use rayon::prelude::*;
 #[derive(Default)]
 pub struct WcsphBecker2007 {
     raw_density: Vec<Real>,
+    /// Σ_b V_b W_ib of each particle: the walls' share of the Shepard sum of Eq 3.5.
+    wall_shepard: Vec<Real>,
+    /// m_i / ρ*_i, the volumes of Eq 3.5 (one division per particle, not per pair).
+    raw_volume: Vec<Real>,
+    /// P_i / ρ_i² of Eq 3.10.
+    pressure_over_rho2: Vec<Real>,
     /// Largest viscosity α of any material (enters Eq 3.15).
     pub max_alpha: Real,
 }
 
 impl WcsphBecker2007 {
     pub fn new(max_alpha: Real) -> Self {
-        Self { raw_density: Vec::new(), max_alpha }
+        Self { max_alpha, ..Default::default() }
     }
 }
 
@@ -42,68 +48,81 @@ impl PressureSolver for WcsphBecker2007 {
         let p = &mut *ctx.particles;
         let n = p.len();
         let (x, h, mass, material) = (&p.x, &p.h, &p.mass, &p.material);
-        let fluid = PointSet { x, h };
         let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
         let wall_volume = &ctx.boundary.volume_m3;
         let (lists, wall_lists, materials) = (ctx.neighbours, ctx.boundary_neighbours, ctx.materials);
 
-        // Eq 3.4, walls included.
+        // Eq 3.4, walls included; the walls' Shepard share is kept for Eq 3.5.
         self.raw_density.resize(n, 0.0);
-        self.raw_density.par_iter_mut().enumerate().for_each(|(i, raw)| {
-            let (xi, hi) = (x[i], h[i]);
-            let mut sum = mass[i] * Poly6::w(0.0, hi);
-            for_each_neighbour(lists, i, &xi, hi, fluid, |j, _, r| {
-                sum += mass[j] * averaged_w::<Poly6>(r, hi, h[j]);
+        self.wall_shepard.resize(n, 0.0);
+        self.raw_density
+            .par_iter_mut()
+            .zip(self.wall_shepard.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (raw, wall_share))| {
+                let (xi, hi) = (x[i], h[i]);
+                let kernel = Poly6::new(hi);
+                let mut sum = mass[i] * kernel.w(0.0);
+                for_each_neighbour(lists, i, &xi, x, |j, _, r| {
+                    sum += mass[j] * averaged_w(&kernel, h[j], r);
+                });
+                let mut share = 0.0;
+                for_each_neighbour(wall_lists, i, &xi, walls.x, |b, _, r| {
+                    share += wall_volume[b] * averaged_w(&kernel, walls.h[b], r);
+                });
+                *raw = sum + materials[material[i] as usize].rest_density_kg_m3 * share;
+                *wall_share = share;
             });
-            let rest = materials[material[i] as usize].rest_density_kg_m3;
-            for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, _, r| {
-                sum += rest * wall_volume[b] * averaged_w::<Poly6>(r, hi, walls.h[b]);
-            });
-            *raw = sum;
-        });
+
+        self.raw_volume.resize(n, 0.0);
+        self.raw_volume
+            .par_iter_mut()
+            .zip(self.raw_density.par_iter())
+            .zip(mass.par_iter())
+            .for_each(|((v, raw), m)| *v = m / raw);
 
         // Eq 3.5, then Eq 3.6 with the positive clamp.
-        let raw = &self.raw_density;
+        let (raw, raw_volume, wall_share) = (&self.raw_density, &self.raw_volume, &self.wall_shepard);
+        self.pressure_over_rho2.resize(n, 0.0);
         p.density
             .par_iter_mut()
             .zip(p.pressure.par_iter_mut())
+            .zip(self.pressure_over_rho2.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (rho, pressure))| {
+            .for_each(|(i, ((rho, pressure), p_rho2))| {
                 let (xi, hi) = (x[i], h[i]);
-                let mut shepard = mass[i] / raw[i] * Poly6::w(0.0, hi);
-                for_each_neighbour(lists, i, &xi, hi, fluid, |j, _, r| {
-                    shepard += mass[j] / raw[j] * averaged_w::<Poly6>(r, hi, h[j]);
-                });
-                for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, _, r| {
-                    shepard += wall_volume[b] * averaged_w::<Poly6>(r, hi, walls.h[b]);
+                let kernel = Poly6::new(hi);
+                let mut shepard = raw_volume[i] * kernel.w(0.0) + wall_share[i];
+                for_each_neighbour(lists, i, &xi, x, |j, _, r| {
+                    shepard += raw_volume[j] * averaged_w(&kernel, h[j], r);
                 });
                 *rho = raw[i] / shepard;
                 let m = &materials[material[i] as usize];
                 let ratio = *rho / m.rest_density_kg_m3;
                 *pressure = (m.tait_stiffness_pa() * (ratio.powi(TAIT_GAMMA) - 1.0)).max(0.0);
+                *p_rho2 = *pressure / (*rho * *rho);
             });
     }
 
     fn pressure_accelerations(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
-        let (x, h, mass, rho, pressure, material) = (&p.x, &p.h, &p.mass, &p.density, &p.pressure, &p.material);
-        let fluid = PointSet { x, h };
+        let (x, h, mass, material) = (&p.x, &p.h, &p.mass, &p.material);
+        let p_rho2 = &self.pressure_over_rho2;
         let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
         let wall_volume = &ctx.boundary.volume_m3;
         let (lists, wall_lists, materials) = (ctx.neighbours, ctx.boundary_neighbours, ctx.materials);
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let (xi, hi) = (x[i], h[i]);
-            let pi_rho2 = pressure[i] / (rho[i] * rho[i]);
+            let kernel = Spiky::new(hi);
+            let pi_rho2 = p_rho2[i];
             let mut acc = Vec3::zeros();
-            for_each_neighbour(lists, i, &xi, hi, fluid, |j, xij, r| {
-                let pj_rho2 = pressure[j] / (rho[j] * rho[j]);
-                acc -= averaged_gradient::<Spiky>(xij, r, hi, h[j]) * (mass[j] * (pi_rho2 + pj_rho2));
+            for_each_neighbour(lists, i, &xi, x, |j, xij, r| {
+                acc -= averaged_gradient(&kernel, h[j], xij, r) * (mass[j] * (pi_rho2 + p_rho2[j]));
             });
             if pi_rho2 > 0.0 {
-                let rest = materials[material[i] as usize].rest_density_kg_m3;
-                for_each_neighbour(wall_lists, i, &xi, hi, walls, |b, xib, r| {
-                    let psi = rest * wall_volume[b];
-                    acc -= averaged_gradient::<Spiky>(xib, r, hi, walls.h[b]) * (psi * pi_rho2);
+                let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pi_rho2;
+                for_each_neighbour(wall_lists, i, &xi, walls.x, |b, xib, r| {
+                    acc -= averaged_gradient(&kernel, walls.h[b], xib, r) * (wall_volume[b] * psi_scale);
                 });
             }
             *ai += acc;
@@ -118,4 +137,3 @@ impl PressureSolver for WcsphBecker2007 {
         0.4 * h_min / (cs * (1.0 + 0.6 * self.max_alpha) + v_max)
     }
 }
-

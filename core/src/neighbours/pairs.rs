@@ -1,0 +1,80 @@
+//! Exact pair lists, refreshed every step from the Verlet candidate lists.
+//!
+//! The candidate lists hold every pair within max(hi, hj) + skin and live for
+//! several steps; each step [`PairLists::refresh`] keeps, branch-free, the
+//! candidates now within max(hi, hj) together with their distance, so every
+//! later pass of the step walks only true pairs and never tests a distance.
+
+use super::{NeighbourLists, PointSet};
+use crate::{Real, Vec3};
+use rayon::prelude::*;
+
+/// Query points per parallel task.
+const BLOCK: usize = 256;
+
+/// For each query point i: its neighbours `j` and distances `r`, stored in the
+/// slot range of its candidate list, of which the first `count[i]` are valid.
+#[derive(Clone, Debug, Default)]
+pub struct PairLists {
+    offsets: Vec<u32>,
+    count: Vec<u32>,
+    j: Vec<u32>,
+    r: Vec<Real>,
+}
+
+impl PairLists {
+    /// Neighbours of `i` and their distances.
+    #[inline]
+    pub fn of(&self, i: usize) -> (&[u32], &[Real]) {
+        let start = self.offsets[i] as usize;
+        let end = start + self.count[i] as usize;
+        (&self.j[start..end], &self.r[start..end])
+    }
+
+    /// Number of true pairs.
+    pub fn pair_count(&self) -> usize {
+        self.count.iter().map(|&c| c as usize).sum()
+    }
+
+    /// Keeps the candidates of `lists` that lie within max(h_query, h_target).
+    pub fn refresh(&mut self, lists: &NeighbourLists, query: PointSet, target: PointSet) {
+        let n = lists.len();
+        self.offsets.clone_from(&lists.offsets);
+        self.count.resize(n, 0);
+        let slots = lists.indices.len();
+        self.j.resize(slots, 0);
+        self.r.resize(slots, 0.0);
+
+        // Split the slot arrays into one disjoint piece per block of query points.
+        let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+        let (mut j_rest, mut r_rest, mut c_rest) = (&mut self.j[..], &mut self.r[..], &mut self.count[..]);
+        for block_start in (0..n).step_by(BLOCK) {
+            let block_end = (block_start + BLOCK).min(n);
+            let len = (lists.offsets[block_end] - lists.offsets[block_start]) as usize;
+            let (jb, jr) = j_rest.split_at_mut(len);
+            let (rb, rr) = r_rest.split_at_mut(len);
+            let (cb, cr) = c_rest.split_at_mut(block_end - block_start);
+            pieces.push((block_start, jb, rb, cb));
+            (j_rest, r_rest, c_rest) = (jr, rr, cr);
+        }
+        pieces.into_par_iter().for_each(|(block_start, jb, rb, cb)| {
+            let base = lists.offsets[block_start] as usize;
+            for (k, count) in cb.iter_mut().enumerate() {
+                let i = block_start + k;
+                let (xi, hi): (Vec3, Real) = (query.x[i], query.h[i]);
+                let start = lists.offsets[i] as usize - base;
+                let mut kept = 0usize;
+                for &j in lists.of(i) {
+                    let ju = j as usize;
+                    let r2 = (xi - target.x[ju]).norm_squared();
+                    let reach = hi.max(target.h[ju]);
+                    // Write always, advance only for a true pair: no branch to mispredict.
+                    jb[start + kept] = j;
+                    rb[start + kept] = r2.sqrt();
+                    kept += (r2 < reach * reach) as usize;
+                }
+                *count = kept as u32;
+            }
+        });
+    }
+}
