@@ -10,7 +10,7 @@ use crate::materials::Material;
 use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, NeighbourSearch, PairLists, PointSet};
 use crate::particles::{Particles, PermuteScratch, Phase};
 use crate::solvers::PressureSolver;
-use crate::timestep::force_limited_dt_s;
+use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -212,29 +212,42 @@ impl Simulation {
         }
         let colliders = &self.colliders;
         let p = &mut self.particles;
-        let corrections: usize = p
+        // One pass: integrate, collide, and find the first non-finite particle.
+        let (corrections, first_bad) = p
             .x
             .par_iter_mut()
             .zip(p.v.par_iter_mut())
             .zip(p.a.par_iter())
-            .map(|((x, v), a)| {
+            .enumerate()
+            .map(|(i, ((x, v), a))| {
                 *v += a * dt;
                 *x += *v * dt;
-                colliders.iter().filter(|c| c.enforce(x, v)).count()
+                let hits = colliders.iter().filter(|c| c.enforce(x, v)).count();
+                let finite = x.iter().chain(v.iter()).all(|c| c.is_finite());
+                (hits, if finite { usize::MAX } else { i })
             })
-            .sum();
+            .reduce(|| (0, usize::MAX), |p, q| (p.0 + q.0, p.1.min(q.1)));
         self.time_s += dt;
         self.step += 1;
         self.diagnostics.dt_s = dt;
-        check_finite_vectors(&self.particles, &self.particles.v, "velocity", Stage::Integrate, self.step, self.time_s)?;
-        check_finite_vectors(&self.particles, &self.particles.x, "position", Stage::Integrate, self.step, self.time_s)?;
+        if first_bad != usize::MAX {
+            let field = if self.particles.v[first_bad].iter().all(|c| c.is_finite()) { "position" } else { "velocity" };
+            return Err(StepError::NonFinite {
+                field,
+                id: self.particles.id[first_bad],
+                stage: Stage::Integrate.name(),
+                step: self.step,
+                time_s: self.time_s,
+            });
+        }
         Ok(corrections)
     }
 
     /// Δt of Eq 3.15 for the current accelerations, velocities and behaviours.
     fn next_dt_s(&mut self) -> Real {
+        let limits = FlowLimits::of(&self.particles);
+        let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
         let ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
-        let mut dt = self.solver.max_dt_s(&ctx).min(force_limited_dt_s(ctx.particles));
         for b in &self.behaviours {
             if let Some(limit) = b.max_dt_s(&ctx) {
                 dt = dt.min(limit);

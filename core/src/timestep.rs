@@ -8,19 +8,26 @@ use crate::particles::Particles;
 use crate::Real;
 use rayon::prelude::*;
 
-/// The force criterion 0.25 min_i √(h_i/|a_i|) (∞ without accelerations).
-pub fn force_limited_dt_s(particles: &Particles) -> Real {
-    particles
-        .a
-        .par_iter()
-        .zip(particles.h.par_iter())
-        .map(|(a, &h)| {
-            let a = a.norm();
-            if a > 0.0 {
-                0.25 * (h / a).sqrt()
-            } else {
-                Real::INFINITY
-            }
-        })
-        .reduce(|| Real::INFINITY, Real::min)
+/// What the time-step criteria read of the particles, gathered in one pass.
+#[derive(Clone, Copy, Debug)]
+pub struct FlowLimits {
+    /// 0.25 min_i √(h_i/|a_i|) (∞ without accelerations).
+    pub force_dt_s: Real,
+    pub min_h_m: Real,
+    pub max_speed_m_s: Real,
+}
+
+impl FlowLimits {
+    pub fn of(particles: &Particles) -> Self {
+        let (a2h, min_h, max_v2) = (0..particles.len())
+            .into_par_iter()
+            .map(|i| {
+                let h = particles.h[i];
+                // max |a|/h, so that the square root is taken once.
+                (particles.a[i].norm() / h, h, particles.v[i].norm_squared())
+            })
+            .reduce(|| (0.0, Real::INFINITY, 0.0), |p, q| (p.0.max(q.0), p.1.min(q.1), p.2.max(q.2)));
+        let force_dt_s = if a2h > 0.0 { 0.25 / a2h.sqrt() } else { Real::INFINITY };
+        Self { force_dt_s, min_h_m: min_h, max_speed_m_s: max_v2.sqrt() }
+    }
 }

@@ -90,3 +90,4 @@ fn format_value(v: f64) -> String {
         format!("{v:.3e}")
     }
 }
+

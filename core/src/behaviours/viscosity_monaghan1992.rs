@@ -90,13 +90,16 @@ impl Behaviour for ViscosityMonaghan1992 {
             let (xi, vi, hi, rhoi) = (x[i], v[i], h[i], rho[i]);
             let kernel = Spiky::new(hi);
             let mut acc = Vec3::zeros();
+            let mi = material[i];
             for_each_neighbour(lists, i, &xi, x, |j, xij, r| {
-                let Some(cj) = table[material[j] as usize] else { return };
-                let vij = vi - v[j];
-                let vx = vij.dot(xij);
-                if vx >= 0.0 {
-                    return;
-                }
+                let cj = if material[j] == mi {
+                    ci
+                } else {
+                    let Some(cj) = table[material[j] as usize] else { return };
+                    cj
+                };
+                // Only approaching pairs (Eq 3.11); min() instead of a branch that mispredicts half the time.
+                let vx = (vi - v[j]).dot(xij).min(0.0);
                 let hij = 0.5 * (hi + h[j]);
                 let alpha = 0.5 * (ci.alpha + cj.alpha);
                 let cs = 0.5 * (ci.speed_of_sound + cj.speed_of_sound);

@@ -85,20 +85,23 @@ impl GridSearch {
         let inv = 1.0 / self.cell_size;
         let mut counts = Vec::with_capacity(range.len());
         let mut indices = Vec::with_capacity(range.len() * 32);
-        // Query points sorted by cell share their 27 neighbouring cell ranges.
+        // Query points sorted by cell share their candidates: gather the 27
+        // neighbouring cells' points once per cell into flat arrays, then test
+        // each query point against them in a tight loop.
         let mut cached_cell = None;
-        let mut ranges: [&[u32]; 27] = [&[]; 27];
+        let mut cand = Candidates::default();
         for i in range {
             let xi = query.x[i];
             let hi = query.h[i];
             let c = clamp(cell_of(&xi, inv));
             if cached_cell != Some(c) {
-                let mut k = 0;
+                cand.clear();
                 for dx in -1..=1 {
                     for dy in -1..=1 {
                         for dz in -1..=1 {
-                            ranges[k] = self.cell_range(morton([c[0] + dx, c[1] + dy, c[2] + dz]));
-                            k += 1;
+                            for &j in self.cell_range(morton([c[0] + dx, c[1] + dy, c[2] + dz])) {
+                                cand.push(j, &target.x[j as usize], target.h[j as usize]);
+                            }
                         }
                     }
                 }
@@ -106,25 +109,52 @@ impl GridSearch {
             }
             // Branch-free compaction: write every candidate, advance only for a pair.
             let before = indices.len();
-            let total: usize = ranges.iter().map(|r| r.len()).sum();
-            indices.resize(before + total, 0);
+            indices.resize(before + cand.j.len(), 0);
             let mut kept = before;
-            for cell in &ranges {
-                for &j in *cell {
-                    let j_us = j as usize;
-                    let reach = match uniform_reach {
-                        Some(r) => r,
-                        None => hi.max(target.h[j_us]) + skin,
-                    };
-                    let inside = (xi - target.x[j_us]).norm_squared() < reach * reach;
-                    indices[kept] = j;
-                    kept += (inside & !(exclude_self & (j_us == i))) as usize;
-                }
+            for k in 0..cand.j.len() {
+                let reach = match uniform_reach {
+                    Some(r) => r,
+                    None => hi.max(cand.h[k]) + skin,
+                };
+                let (dx, dy, dz) = (xi.x - cand.x[k], xi.y - cand.y[k], xi.z - cand.z[k]);
+                let inside = dx * dx + dy * dy + dz * dz < reach * reach;
+                let j = cand.j[k];
+                indices[kept] = j;
+                kept += (inside & !(exclude_self & (j as usize == i))) as usize;
             }
             indices.truncate(kept);
             counts.push((indices.len() - before) as u32);
         }
         (counts, indices)
+    }
+}
+
+/// Candidate points of one cell's neighbourhood, struct-of-arrays.
+#[derive(Default)]
+struct Candidates {
+    j: Vec<u32>,
+    x: Vec<Real>,
+    y: Vec<Real>,
+    z: Vec<Real>,
+    h: Vec<Real>,
+}
+
+impl Candidates {
+    fn clear(&mut self) {
+        self.j.clear();
+        self.x.clear();
+        self.y.clear();
+        self.z.clear();
+        self.h.clear();
+    }
+
+    #[inline]
+    fn push(&mut self, j: u32, x: &crate::Vec3, h: Real) {
+        self.j.push(j);
+        self.x.push(x.x);
+        self.y.push(x.y);
+        self.z.push(x.z);
+        self.h.push(h);
     }
 }
 

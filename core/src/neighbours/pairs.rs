@@ -70,8 +70,12 @@ impl PairLists {
                     let reach = hi.max(target.h[ju]);
                     // Write always, advance only for a true pair: no branch to mispredict.
                     jb[start + kept] = j;
-                    rb[start + kept] = r2.sqrt();
+                    rb[start + kept] = r2;
                     kept += (r2 < reach * reach) as usize;
+                }
+                // Square roots only of the pairs kept.
+                for r in &mut rb[start..start + kept] {
+                    *r = r.sqrt();
                 }
                 *count = kept as u32;
             }

@@ -5,6 +5,8 @@
 pub mod wcsph_becker2007;
 
 use crate::behaviours::StepContext;
+use crate::materials::Material;
+use crate::timestep::FlowLimits;
 use crate::Real;
 
 pub trait PressureSolver: Send + Sync {
@@ -14,5 +16,5 @@ pub trait PressureSolver: Send + Sync {
     /// Stage 4: adds the pressure accelerations (fluid pairs and walls).
     fn pressure_accelerations(&mut self, ctx: &mut StepContext);
     /// Bound on the time step the solver needs (s).
-    fn max_dt_s(&self, ctx: &StepContext) -> Real;
+    fn max_dt_s(&self, materials: &[Material], limits: &FlowLimits) -> Real;
 }

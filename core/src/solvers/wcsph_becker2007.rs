@@ -15,7 +15,8 @@
 use super::PressureSolver;
 use crate::behaviours::StepContext;
 use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
-use crate::materials::TAIT_GAMMA;
+use crate::materials::{Material, TAIT_GAMMA};
+use crate::timestep::FlowLimits;
 use crate::neighbours::{for_each_neighbour, PointSet};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -129,11 +130,8 @@ impl PressureSolver for WcsphBecker2007 {
         });
     }
 
-    fn max_dt_s(&self, ctx: &StepContext) -> Real {
-        let p = &*ctx.particles;
-        let cs = ctx.materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
-        let h_min = p.h.par_iter().copied().reduce(|| Real::INFINITY, Real::min);
-        let v_max = p.v.par_iter().map(|v| v.norm()).reduce(|| 0.0, Real::max);
-        0.4 * h_min / (cs * (1.0 + 0.6 * self.max_alpha) + v_max)
+    fn max_dt_s(&self, materials: &[Material], limits: &FlowLimits) -> Real {
+        let cs = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
+        0.4 * limits.min_h_m / (cs * (1.0 + 0.6 * self.max_alpha) + limits.max_speed_m_s)
     }
 }

@@ -89,14 +89,14 @@ pub fn scene(spacing_m: Real, extra: &[String]) -> Result<Scene, SceneError> {
     Scene::parse_with_overrides(text, "builtin:dam_break", &overrides)
 }
 
-/// Runs a dam break until `END_TIME_S` and measures its front.
-pub fn run(mut sim: Simulation) -> Result<DamBreakRun, String> {
+/// Runs a dam break until `until_s` and measures its front.
+pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
     let dx = sim.settings.particle_spacing_m;
     let g = sim.settings.gravity_m_s2.norm();
     let time_scale = (2.0 * g / COLUMN_WIDTH_M).sqrt();
     let mut front = vec![(0.0, front_z(&sim) / COLUMN_WIDTH_M)];
     let start = Instant::now();
-    while sim.time_s() < END_TIME_S {
+    while sim.time_s() < until_s {
         sim.step().map_err(|e| e.to_string())?;
         front.push((sim.time_s() * time_scale, front_z(&sim) / COLUMN_WIDTH_M));
     }
@@ -123,7 +123,7 @@ pub fn run(mut sim: Simulation) -> Result<DamBreakRun, String> {
 /// The default case of `soak validate`.
 pub fn run_case() -> Result<CaseReport, String> {
     let scene = builtin("dam_break").ok_or("built-in scene dam_break is missing")?.map_err(|e| e.to_string())?;
-    let r = run(scene.instantiate().map_err(|e| e.to_string())?)?;
+    let r = run(scene.instantiate().map_err(|e| e.to_string())?, END_TIME_S)?;
     Ok(CaseReport::from_checks(
         "dam_break",
         r.particles,
