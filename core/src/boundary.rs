@@ -81,9 +81,7 @@ mod tests {
         b.compute_volumes(dx);
         // A particle in the middle of the bottom face.
         let centre = Vec3::new(0.25 + 0.0125 - 0.0125, -0.0125, 0.25);
-        let i = (0..b.len())
-            .min_by(|&p, &q| (b.x[p] - centre).norm().total_cmp(&(b.x[q] - centre).norm()))
-            .unwrap();
+        let i = (0..b.len()).min_by(|&p, &q| (b.x[p] - centre).norm().total_cmp(&(b.x[q] - centre).norm())).unwrap();
         let fluid_volume = 1.0 / lattice_kernel_sum::<Poly6>(dx, h);
         assert!((b.volume_m3[i] / fluid_volume - 1.0).abs() < 1e-9);
         // Edges and corners see other faces but miss half their own: similar volumes.

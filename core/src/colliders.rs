@@ -11,7 +11,12 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum Collider {
     /// Keeps particles inside the box [min, max]; with `open_top` the +y side is open.
-    Container { min: [Real; 3], max: [Real; 3], #[serde(default)] open_top: bool },
+    Container {
+        min: [Real; 3],
+        max: [Real; 3],
+        #[serde(default)]
+        open_top: bool,
+    },
     /// Keeps particles outside a sphere.
     Sphere { centre: [Real; 3], radius_m: Real },
     /// Keeps particles on the side of the plane the normal points to.

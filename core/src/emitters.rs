@@ -8,8 +8,8 @@
 //! left exactly on time, so the spacing along the jet is exact whatever the step.
 
 use crate::particles::{NewParticle, Particles, Phase};
-use crate::{Real, Vec3};
 use crate::scene::ranges::{Finite3, NonNegative, Positive, Ranged};
+use crate::{Real, Vec3};
 use serde::{Deserialize, Serialize};
 
 /// Scene description of a jet.
@@ -108,15 +108,7 @@ impl Jet {
 
 /// A template for fluid particles of one material.
 pub fn fluid_template(mass: Real, h: Real, rest_density: Real, material: u16) -> NewParticle {
-    NewParticle {
-        x: Vec3::zeros(),
-        v: Vec3::zeros(),
-        mass,
-        h,
-        rest_density,
-        material,
-        phase: Phase::Fluid,
-    }
+    NewParticle { x: Vec3::zeros(), v: Vec3::zeros(), mass, h, rest_density, material, phase: Phase::Fluid }
 }
 
 #[cfg(test)]

@@ -36,3 +36,10 @@ pub use diagnostics::{StepDiagnostics, StepError};
 pub use particles::{Particles, Phase};
 pub use scene::{Scene, SceneError};
 pub use simulation::Simulation;
+
+/// `Real` as `f64` for reports (a no-op unless the `f32` feature is on).
+#[inline]
+#[allow(clippy::unnecessary_cast)]
+pub fn real_to_f64(v: Real) -> f64 {
+    v as f64
+}

@@ -175,30 +175,54 @@ impl Simulation {
 
     /// Stage 3: densities and pressures.
     fn density_pass(&mut self) -> Result<(), StepError> {
-        let mut ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let mut ctx =
+            context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
         self.solver.density(&mut ctx);
         for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::Density)) {
             b.run(Stage::Density, &mut ctx);
         }
-        check_finite_scalars(&self.particles, &self.particles.density, "density", Stage::Density, self.step, self.time_s)?;
-        check_finite_scalars(&self.particles, &self.particles.pressure, "pressure", Stage::Density, self.step, self.time_s)
+        check_finite_scalars(
+            &self.particles,
+            &self.particles.density,
+            "density",
+            Stage::Density,
+            self.step,
+            self.time_s,
+        )?;
+        check_finite_scalars(
+            &self.particles,
+            &self.particles.pressure,
+            "pressure",
+            Stage::Density,
+            self.step,
+            self.time_s,
+        )
     }
 
     /// Stage 4: accelerations start from gravity, then pressure and every pair behaviour add to them.
     fn pair_force_pass(&mut self) -> Result<(), StepError> {
         let g = self.settings.gravity_m_s2;
         self.particles.a.par_iter_mut().for_each(|a| *a = g);
-        let mut ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let mut ctx =
+            context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
         self.solver.pressure_accelerations(&mut ctx);
         for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::PairForces)) {
             b.run(Stage::PairForces, &mut ctx);
         }
-        check_finite_vectors(&self.particles, &self.particles.a, "acceleration", Stage::PairForces, self.step, self.time_s)
+        check_finite_vectors(
+            &self.particles,
+            &self.particles.a,
+            "acceleration",
+            Stage::PairForces,
+            self.step,
+            self.time_s,
+        )
     }
 
     /// Stages 5–7: behaviours only (none of the fluid models joins them).
     fn run_behaviours(&mut self, stage: Stage) {
-        let mut ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let mut ctx =
+            context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
         for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
             b.run(stage, &mut ctx);
         }
@@ -207,26 +231,26 @@ impl Simulation {
     /// Stage 8: choose Δt (Eq 3.15), symplectic Euler, analytic colliders.
     fn integrate(&mut self) -> Result<usize, StepError> {
         let dt = self.next_dt_s();
-        if !(dt >= self.settings.min_dt_s) {
+        // NaN compares false, so a NaN step is refused here too.
+        if dt.is_nan() || dt < self.settings.min_dt_s {
             return Err(StepError::TimeStepCollapsed { dt_s: dt, step: self.step, time_s: self.time_s });
         }
         let colliders = &self.colliders;
         let p = &mut self.particles;
         // One pass: integrate, collide, and find the first non-finite particle.
-        let (corrections, first_bad) = p
-            .x
-            .par_iter_mut()
-            .zip(p.v.par_iter_mut())
-            .zip(p.a.par_iter())
-            .enumerate()
-            .map(|(i, ((x, v), a))| {
-                *v += a * dt;
-                *x += *v * dt;
-                let hits = colliders.iter().filter(|c| c.enforce(x, v)).count();
-                let finite = x.iter().chain(v.iter()).all(|c| c.is_finite());
-                (hits, if finite { usize::MAX } else { i })
-            })
-            .reduce(|| (0, usize::MAX), |p, q| (p.0 + q.0, p.1.min(q.1)));
+        let (corrections, first_bad) =
+            p.x.par_iter_mut()
+                .zip(p.v.par_iter_mut())
+                .zip(p.a.par_iter())
+                .enumerate()
+                .map(|(i, ((x, v), a))| {
+                    *v += a * dt;
+                    *x += *v * dt;
+                    let hits = colliders.iter().filter(|c| c.enforce(x, v)).count();
+                    let finite = x.iter().chain(v.iter()).all(|c| c.is_finite());
+                    (hits, if finite { usize::MAX } else { i })
+                })
+                .reduce(|| (0, usize::MAX), |p, q| (p.0 + q.0, p.1.min(q.1)));
         self.time_s += dt;
         self.step += 1;
         self.diagnostics.dt_s = dt;
@@ -247,7 +271,8 @@ impl Simulation {
     fn next_dt_s(&mut self) -> Real {
         let limits = FlowLimits::of(&self.particles);
         let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
-        let ctx = context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let ctx =
+            context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
         for b in &self.behaviours {
             if let Some(limit) = b.max_dt_s(&ctx) {
                 dt = dt.min(limit);

@@ -128,7 +128,9 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
             steps: run.steps,
             wall_s: run.wall_s,
             metrics,
-            reference: "throughput ≥ 3× SPlisHSPlasH WCSPH; front error ≤ SPlisHSPlasH DFSPH's (same geometry, spacing, run)".into(),
+            reference:
+                "throughput ≥ 3× SPlisHSPlasH WCSPH; front error ≤ SPlisHSPlasH DFSPH's (same geometry, spacing, run)"
+                    .into(),
             passed: ratio.is_some_and(|r| r >= 3.0) && front_ok.unwrap_or(false),
         });
     }
@@ -167,7 +169,9 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
         steps: args.overhead_steps,
         wall_s: base + with_unused,
         metrics,
-        reference: "dam break with an extra material whose behaviours no particle uses, against the plain dam break: ≤ 3 %".into(),
+        reference:
+            "dam break with an extra material whose behaviours no particle uses, against the plain dam break: ≤ 3 %"
+                .into(),
         passed: with_unused / base - 1.0 <= 0.03,
     });
 
@@ -199,7 +203,9 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
         "front RMS relative error",
         &series,
     ) {
-        Ok(()) => eprintln!("soak bench: wrote {}, {} and {}", md_path.display(), json_path.display(), png_path.display()),
+        Ok(()) => {
+            eprintln!("soak bench: wrote {}, {} and {}", md_path.display(), json_path.display(), png_path.display())
+        }
         Err(e) => eprintln!("soak bench: plot not written: {e:#}"),
     }
     print!("{md}");
@@ -320,7 +326,11 @@ fn overhead(steps: u64) -> Result<(f64, f64)> {
 }
 
 fn write_markdown(md: &mut String, runs: &[DamBreakRun], peers: &[PeerRun], cases: &[CaseJson]) {
-    let _ = writeln!(md, "Dam break (VALIDATION.md), {} s simulated; front error = RMS relative error of the surge front.\n", runs.first().map(|r| r.simulated_s).unwrap_or(0.0));
+    let _ = writeln!(
+        md,
+        "Dam break (VALIDATION.md), {} s simulated; front error = RMS relative error of the surge front.\n",
+        runs.first().map(|r| r.simulated_s).unwrap_or(0.0)
+    );
     let _ = writeln!(md, "| solver | spacing m | particles | steps | mean dt s | wall s / sim s | M particle-steps/s | front RMS (M&M) | front RMS (K&O) |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for r in runs {
@@ -340,9 +350,8 @@ fn write_markdown(md: &mut String, runs: &[DamBreakRun], peers: &[PeerRun], case
     for p in peers {
         let _ = writeln!(
             md,
-            "| SPlisHSPlasH {} | {} | {} | {} | {} | {:.1} | {} | {:.3} | {:.3} |",
+            "| SPlisHSPlasH {} | same | {} | {} | {} | {:.1} | {} | {:.3} | {:.3} |",
             p.method.to_uppercase(),
-            "same",
             p.particles,
             p.steps.map(|s| s.to_string()).unwrap_or("?".into()),
             p.mean_dt_s.map(|d| format!("{d:.2e}")).unwrap_or("?".into()),

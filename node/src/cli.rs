@@ -7,7 +7,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "soak", version, about = "Particle simulator for things that get wet (unified SPH after Lenaerts 2009)")]
+#[command(
+    name = "soak",
+    version,
+    about = "Particle simulator for things that get wet (unified SPH after Lenaerts 2009)"
+)]
 pub struct Cli {
     /// Worker threads (default: all cores).
     #[arg(long, global = true)]
@@ -49,7 +53,8 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
                 Some(name) => print!("{}", scene_arg::builtin_text(&name)?),
                 None => {
                     for (name, text) in soak_core::scene::BUILTIN_SCENES {
-                        let description = soak_core::Scene::parse(text, name).map(|s| s.description).unwrap_or_default();
+                        let description =
+                            soak_core::Scene::parse(text, name).map(|s| s.description).unwrap_or_default();
                         println!("{name:<16} {description}");
                     }
                 }

@@ -3,8 +3,8 @@
 
 pub mod bench;
 pub mod cli;
-pub mod ply;
 pub mod plot;
+pub mod ply;
 pub mod report;
 pub mod run;
 pub mod scene_arg;

@@ -32,7 +32,8 @@ fn register_font() -> Result<()> {
 /// Draws `series` on log-log axes into `path` (PNG).
 pub fn error_against_time(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Series]) -> Result<()> {
     register_font()?;
-    let all: Vec<(f64, f64)> = series.iter().flat_map(|s| s.points.iter().copied()).filter(|p| p.0 > 0.0 && p.1 > 0.0).collect();
+    let all: Vec<(f64, f64)> =
+        series.iter().flat_map(|s| s.points.iter().copied()).filter(|p| p.0 > 0.0 && p.1 > 0.0).collect();
     if all.is_empty() {
         return Err(anyhow!("nothing to plot"));
     }

@@ -44,7 +44,16 @@ pub fn write_ply(out: &mut impl Write, sim: &Simulation) -> std::io::Result<()> 
         let rest = sim.materials[p.material[i] as usize].rest_density_kg_m3;
         let radius = (3.0 * p.mass[i] / (rest * 4.0 * std::f64::consts::PI as soak_core::Real)).cbrt();
         let floats = [
-            p.x[i].x, p.x[i].y, p.x[i].z, p.v[i].x, p.v[i].y, p.v[i].z, p.density[i], p.pressure[i], p.mass[i], radius,
+            p.x[i].x,
+            p.x[i].y,
+            p.x[i].z,
+            p.v[i].x,
+            p.v[i].y,
+            p.v[i].z,
+            p.density[i],
+            p.pressure[i],
+            p.mass[i],
+            radius,
         ];
         for f in floats {
             out.write_all(&(f as f32).to_le_bytes())?;

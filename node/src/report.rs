@@ -26,7 +26,7 @@ impl From<&CaseReport> for CaseJson {
             particles: r.particles,
             steps: r.steps,
             wall_s: r.wall_s,
-            metrics: r.metrics.iter().map(|(k, v)| (k.clone(), *v as f64)).collect(),
+            metrics: r.metrics.iter().map(|(k, v)| (k.clone(), soak_core::real_to_f64(*v))).collect(),
             reference: r.reference.clone(),
             passed: r.passed,
         }
@@ -39,7 +39,8 @@ pub struct CasesJson {
 }
 
 pub fn validate(cases: &[String], json: Option<&Path>) -> Result<ExitCode> {
-    let names: Vec<String> = if cases.is_empty() { CASES.iter().map(|s| s.to_string()).collect() } else { cases.to_vec() };
+    let names: Vec<String> =
+        if cases.is_empty() { CASES.iter().map(|s| s.to_string()).collect() } else { cases.to_vec() };
     let mut reports = Vec::new();
     for name in &names {
         eprintln!("soak validate: running {name} …");
@@ -59,11 +60,14 @@ pub fn write_json(path: &Path, reports: &[CaseReport]) -> Result<()> {
 }
 
 pub fn print_table(reports: &[CaseReport]) {
-    println!("{:<12} {:>9} {:>7} {:>8}  {:<44} {:<6} reference", "case", "particles", "steps", "wall s", "metrics", "result");
+    println!(
+        "{:<12} {:>9} {:>7} {:>8}  {:<44} {:<6} reference",
+        "case", "particles", "steps", "wall s", "metrics", "result"
+    );
     for r in reports {
         let mut first = true;
         for (k, v) in &r.metrics {
-            let metric = format!("{k} = {}", format_value(*v as f64));
+            let metric = format!("{k} = {}", format_value(soak_core::real_to_f64(*v)));
             if first {
                 println!(
                     "{:<12} {:>9} {:>7} {:>8.1}  {:<44} {:<6} {}",
@@ -90,4 +94,3 @@ fn format_value(v: f64) -> String {
         format!("{v:.3e}")
     }
 }
-

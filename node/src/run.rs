@@ -13,7 +13,7 @@ pub struct RunArgs {
     /// Built-in scene name or scene TOML file (default: dam_break).
     pub scene: Option<String>,
     /// Simulated seconds to run (default: the scene's solver.end_time_s).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub until: Option<f64>,
     /// Write one PLY file per output frame into this directory.
     #[arg(long)]
@@ -129,7 +129,11 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         .filter(|(_, t)| *t > 0.0005 * wall_s)
         .map(|(s, t)| format!("{} {:.0} %", s.name(), 100.0 * t / wall_s))
         .collect();
-    eprintln!("soak: time per stage: {}; neighbour lists rebuilt {} times", stages.join(", "), sim.neighbour_rebuilds());
+    eprintln!(
+        "soak: time per stage: {}; neighbour lists rebuilt {} times",
+        stages.join(", "),
+        sim.neighbour_rebuilds()
+    );
     if let Some(dir) = &args.export {
         eprintln!("soak: {} PLY frames in {}", summary.frames_written, dir.display());
     }

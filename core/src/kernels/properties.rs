@@ -31,9 +31,7 @@ pub fn kernel_errors<K: Kernel>(h: Real, resolution: usize) -> KernelErrors {
         symmetry: symmetry_error::<K>(h),
         derivative: derivative_error::<K>(h),
         laplacian: laplacian_error::<K>(h),
-        min_value: (0..1000)
-            .map(|i| k.w(h * (i as Real + 0.5) / 1000.0))
-            .fold(Real::INFINITY, Real::min),
+        min_value: (0..1000).map(|i| k.w(h * (i as Real + 0.5) / 1000.0)).fold(Real::INFINITY, Real::min),
     }
 }
 

@@ -30,13 +30,7 @@ impl GridSearch {
         self.cell_size = cell_size;
         let inv = 1.0 / cell_size;
         self.keyed.clear();
-        self.keyed.par_extend(
-            target
-                .x
-                .par_iter()
-                .enumerate()
-                .map(|(i, x)| (morton(clamp(cell_of(x, inv))), i as u32)),
-        );
+        self.keyed.par_extend(target.x.par_iter().enumerate().map(|(i, x)| (morton(clamp(cell_of(x, inv))), i as u32)));
         self.keyed.par_sort_unstable();
         self.sorted.clear();
         self.sorted.extend(self.keyed.iter().map(|&(_, i)| i));
@@ -159,14 +153,7 @@ impl Candidates {
 }
 
 impl NeighbourSearch for GridSearch {
-    fn search(
-        &mut self,
-        query: PointSet,
-        target: PointSet,
-        exclude_self: bool,
-        skin: Real,
-        out: &mut NeighbourLists,
-    ) {
+    fn search(&mut self, query: PointSet, target: PointSet, exclude_self: bool, skin: Real, out: &mut NeighbourLists) {
         let max_h = |s: PointSet| s.h.iter().copied().fold(0.0, Real::max);
         let cell_size = (max_h(query).max(max_h(target)) + skin).max(Real::MIN_POSITIVE);
         self.build(target, cell_size);

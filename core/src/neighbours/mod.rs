@@ -69,14 +69,7 @@ impl NeighbourLists {
 /// points within max(h_query, h_target) + `skin`. With `exclude_self` the query
 /// and target are the same set and a point is not its own neighbour.
 pub trait NeighbourSearch {
-    fn search(
-        &mut self,
-        query: PointSet,
-        target: PointSet,
-        exclude_self: bool,
-        skin: Real,
-        out: &mut NeighbourLists,
-    );
+    fn search(&mut self, query: PointSet, target: PointSet, exclude_self: bool, skin: Real, out: &mut NeighbourLists);
 }
 
 #[cfg(test)]
@@ -85,7 +78,13 @@ mod tests;
 /// Calls `f(j, xi − xj, |xi − xj|)` for every neighbour `j` of query `i`
 /// (every `j` with |xi − xj| < max(hi, hj)).
 #[inline(always)]
-pub fn for_each_neighbour(pairs: &PairLists, i: usize, xi: &Vec3, target: &[Vec3], mut f: impl FnMut(usize, &Vec3, Real)) {
+pub fn for_each_neighbour(
+    pairs: &PairLists,
+    i: usize,
+    xi: &Vec3,
+    target: &[Vec3],
+    mut f: impl FnMut(usize, &Vec3, Real),
+) {
     let (js, rs) = pairs.of(i);
     for (&j, &r) in js.iter().zip(rs) {
         let j = j as usize;

@@ -9,11 +9,7 @@ const MASK: i64 = (1 << 21) - 1;
 /// Integer cell coordinates of `x` for cells of size `cell`.
 #[inline]
 pub(crate) fn cell_of(x: &Vec3, inv_cell: Real) -> [i64; 3] {
-    [
-        (x.x * inv_cell).floor() as i64,
-        (x.y * inv_cell).floor() as i64,
-        (x.z * inv_cell).floor() as i64,
-    ]
+    [(x.x * inv_cell).floor() as i64, (x.y * inv_cell).floor() as i64, (x.z * inv_cell).floor() as i64]
 }
 
 /// Morton code of a cell; coordinates are wrapped into 21 bits each, so cells
@@ -41,11 +37,8 @@ fn spread(v: u64) -> u64 {
 /// equal cells keep their relative order and the result is deterministic).
 pub fn zorder_permutation(x: &[Vec3], cell_size: Real) -> Vec<u32> {
     let inv = 1.0 / cell_size;
-    let mut keyed: Vec<(u64, u32)> = x
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| (morton(cell_of(p, inv)), i as u32))
-        .collect();
+    let mut keyed: Vec<(u64, u32)> =
+        x.par_iter().enumerate().map(|(i, p)| (morton(cell_of(p, inv)), i as u32)).collect();
     keyed.par_sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
 }

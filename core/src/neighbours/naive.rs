@@ -7,14 +7,7 @@ use crate::Real;
 pub struct NaiveSearch;
 
 impl NeighbourSearch for NaiveSearch {
-    fn search(
-        &mut self,
-        query: PointSet,
-        target: PointSet,
-        exclude_self: bool,
-        skin: Real,
-        out: &mut NeighbourLists,
-    ) {
+    fn search(&mut self, query: PointSet, target: PointSet, exclude_self: bool, skin: Real, out: &mut NeighbourLists) {
         out.clear();
         let mut list = Vec::new();
         for i in 0..query.x.len() {

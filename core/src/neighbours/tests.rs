@@ -25,9 +25,7 @@ fn assert_grid_matches_oracle(x: &[Vec3], h: &[Real], skin: Real) {
 #[test]
 fn grid_matches_oracle_on_uniform_random_points() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let x: Vec<Vec3> = (0..1500)
-        .map(|_| Vec3::new(rng.gen(), rng.gen(), rng.gen()))
-        .collect();
+    let x: Vec<Vec3> = (0..1500).map(|_| Vec3::new(rng.gen(), rng.gen(), rng.gen())).collect();
     let h = vec![0.08; x.len()];
     assert_grid_matches_oracle(&x, &h, 0.0);
     assert_grid_matches_oracle(&x, &h, 0.02);

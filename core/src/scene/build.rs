@@ -30,7 +30,7 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     if scene.materials.is_empty() {
         return Err(SceneError::at(&scene.source.file, &scene.source.text, 0, "the scene has no [materials]".into()));
     }
-    let mut estimate: f64 = 0.0;
+    let mut estimate: Real = 0.0;
     for body in &scene.bodies {
         let span = body.span();
         let b = body.get_ref();
@@ -44,7 +44,11 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 if radius_m.get() < 0.5 * dx {
                     return Err(scene.error_at(
                         span,
-                        format!("sphere radius {} m is below half the particle spacing ({} m)", radius_m.get(), 0.5 * dx),
+                        format!(
+                            "sphere radius {} m is below half the particle spacing ({} m)",
+                            radius_m.get(),
+                            0.5 * dx
+                        ),
                     ));
                 }
                 estimate += 4.19 * radius_m.get().powi(3) / dx.powi(3);
@@ -65,19 +69,26 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
         }
     }
     for collider in &scene.colliders {
+        let finite = |v: &[Real]| v.iter().all(|c| c.is_finite());
         let bad = match collider.get_ref() {
-            Collider::Container { min, max, .. } => (0..3).any(|a| !(min[a] < max[a])).then_some("container min must be below max on every axis"),
-            Collider::Sphere { centre, radius_m } => (!(radius_m.is_finite() && *radius_m > 0.0) || !centre.iter().all(|c| c.is_finite()))
-                .then_some("sphere needs a finite centre and a radius in (0, inf)"),
-            Collider::Plane { point, normal } => (!point.iter().chain(normal).all(|c| c.is_finite())
-                || Vec3::from(*normal).norm() == 0.0)
-                .then_some("plane needs a finite point and a finite, non-zero normal"),
+            Collider::Container { min, max, .. } => {
+                let ordered = finite(min) && finite(max) && (0..3).all(|a| min[a] < max[a]);
+                (!ordered).then_some("container needs finite min and max with min below max on every axis")
+            }
+            Collider::Sphere { centre, radius_m } => {
+                let valid = radius_m.is_finite() && *radius_m > 0.0 && finite(centre);
+                (!valid).then_some("sphere needs a finite centre and a radius in (0, inf)")
+            }
+            Collider::Plane { point, normal } => {
+                let valid = finite(point) && finite(normal) && Vec3::from(*normal).norm() > 0.0;
+                (!valid).then_some("plane needs a finite point and a finite, non-zero normal")
+            }
         };
         if let Some(message) = bad {
             return Err(scene.error_at(collider.span(), message.into()));
         }
     }
-    if estimate > MAX_PARTICLES as f64 {
+    if estimate > MAX_PARTICLES as Real {
         return Err(SceneError::at(
             &scene.source.file,
             &scene.source.text,
@@ -98,7 +109,14 @@ fn check_material(scene: &Scene, name: &str, span: std::ops::Range<usize>) -> Re
     Err(scene.error_at(span, format!("unknown material \"{name}\", the scene defines: {}", known.join(", "))))
 }
 
-fn check_box(scene: &Scene, span: std::ops::Range<usize>, min: Vec3, max: Vec3, dx: Real, what: &str) -> Result<(), SceneError> {
+fn check_box(
+    scene: &Scene,
+    span: std::ops::Range<usize>,
+    min: Vec3,
+    max: Vec3,
+    dx: Real,
+    what: &str,
+) -> Result<(), SceneError> {
     for (a, axis) in ["x", "y", "z"].iter().enumerate() {
         if max[a] - min[a] < dx {
             return Err(scene.error_at(
@@ -188,10 +206,8 @@ impl Scene {
             })
             .collect();
 
-        let max_alpha = materials
-            .iter()
-            .filter_map(|m| m.viscosity.as_ref().map(|v| v.alpha.get()))
-            .fold(0.0, Real::max);
+        let max_alpha =
+            materials.iter().filter_map(|m| m.viscosity.as_ref().map(|v| v.alpha.get())).fold(0.0, Real::max);
         let settings = SolverSettings {
             gravity_m_s2: self.solver.gravity_m_s2.vec(),
             cfl_factor: self.solver.cfl_factor.get(),

@@ -15,8 +15,5 @@ pub fn builtin_names() -> impl Iterator<Item = &'static str> {
 
 /// The built-in scene `name`, if there is one.
 pub fn builtin(name: &str) -> Option<Result<Scene, SceneError>> {
-    BUILTIN_SCENES
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(n, text)| Scene::parse(text, &format!("builtin:{n}")))
+    BUILTIN_SCENES.iter().find(|(n, _)| *n == name).map(|(n, text)| Scene::parse(text, &format!("builtin:{n}")))
 }

@@ -16,8 +16,8 @@ use super::PressureSolver;
 use crate::behaviours::StepContext;
 use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
 use crate::materials::{Material, TAIT_GAMMA};
-use crate::timestep::FlowLimits;
 use crate::neighbours::{for_each_neighbour, PointSet};
+use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 
@@ -56,11 +56,8 @@ impl PressureSolver for WcsphBecker2007 {
         // Eq 3.4, walls included; the walls' Shepard share is kept for Eq 3.5.
         self.raw_density.resize(n, 0.0);
         self.wall_shepard.resize(n, 0.0);
-        self.raw_density
-            .par_iter_mut()
-            .zip(self.wall_shepard.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (raw, wall_share))| {
+        self.raw_density.par_iter_mut().zip(self.wall_shepard.par_iter_mut()).enumerate().for_each(
+            |(i, (raw, wall_share))| {
                 let (xi, hi) = (x[i], h[i]);
                 let kernel = Poly6::new(hi);
                 let mut sum = mass[i] * kernel.w(0.0);
@@ -73,7 +70,8 @@ impl PressureSolver for WcsphBecker2007 {
                 });
                 *raw = sum + materials[material[i] as usize].rest_density_kg_m3 * share;
                 *wall_share = share;
-            });
+            },
+        );
 
         self.raw_volume.resize(n, 0.0);
         self.raw_volume

@@ -73,17 +73,14 @@ impl DamBreakRun {
     }
 
     pub fn wall_s_per_simulated_s(&self) -> f64 {
-        self.wall_s / self.simulated_s
+        self.wall_s / crate::real_to_f64(self.simulated_s)
     }
 }
 
 /// The built-in dam break at spacing `spacing_m` (its default is 0.025 m).
 pub fn scene(spacing_m: Real, extra: &[String]) -> Result<Scene, SceneError> {
-    let text = crate::scene::BUILTIN_SCENES
-        .iter()
-        .find(|(n, _)| *n == "dam_break")
-        .map(|(_, t)| *t)
-        .unwrap_or_default();
+    let text =
+        crate::scene::BUILTIN_SCENES.iter().find(|(n, _)| *n == "dam_break").map(|(_, t)| *t).unwrap_or_default();
     let mut overrides = vec![format!("solver.particle_spacing_m={spacing_m}")];
     overrides.extend_from_slice(extra);
     Scene::parse_with_overrides(text, "builtin:dam_break", &overrides)

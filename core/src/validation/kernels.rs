@@ -21,7 +21,8 @@ pub fn run() -> CaseReport {
         0,
         0,
         start.elapsed().as_secs_f64(),
-        "∫W dV = 1 (midpoint rule, h/40), Σ∇W = 0 on a full neighbourhood, W even, ∇W odd, W' and ∇²W = differences".into(),
+        "∫W dV = 1 (midpoint rule, h/40), Σ∇W = 0 on a full neighbourhood, W even, ∇W odd, W' and ∇²W = differences"
+            .into(),
         checks,
     )
 }
