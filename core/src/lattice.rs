@@ -83,9 +83,44 @@ pub fn planar_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
     sum
 }
 
+/// How well the discrete gradient Σ_j V ∇W(x_i − x_j) reproduces the gradient of
+/// a linear field on an infinite cubic lattice of spacing dx with particle volume
+/// `volume` (1 means exact): −Σ_j V (x_j − x_i)_y ∂W/∂y_i. The Spiky kernel at
+/// h = 1.55 dx gives 0.774: its discrete pressure gradient is 23 % short.
+pub fn lattice_gradient_normalisation<K: Kernel>(dx: Real, h: Real, volume: Real) -> Real {
+    let kernel = K::new(h);
+    let n = (h / dx).ceil() as i32 + 1;
+    let mut sum = 0.0;
+    for i in -n..=n {
+        for j in -n..=n {
+            for k in -n..=n {
+                let xij = -Vec3::new(i as Real, j as Real, k as Real) * dx;
+                let r = xij.norm();
+                // (x_j − x_i)_y ∂W/∂y_i with x_j − x_i = −x_ij
+                sum += -xij.y * kernel.gradient(&xij, r).y;
+            }
+        }
+    }
+    volume * sum
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gradient_normalisation_matches_the_measured_deficit() {
+        use crate::kernels::{Poly6, Spiky};
+        let dx = 0.025;
+        let h = 1.55 * dx;
+        let volume = 1.0 / lattice_kernel_sum::<Poly6>(dx, h);
+        let spiky = lattice_gradient_normalisation::<Spiky>(dx, h, volume);
+        assert!((spiky - 0.774).abs() < 1e-3, "{spiky}");
+        // With many neighbours the discrete gradient converges to the continuous one.
+        let wide =
+            lattice_gradient_normalisation::<Spiky>(dx, 4.0 * dx, 1.0 / lattice_kernel_sum::<Poly6>(dx, 4.0 * dx));
+        assert!((wide - 1.0).abs() < 0.02, "{wide}");
+    }
 
     #[test]
     fn fill_box_counts_match_volume() {

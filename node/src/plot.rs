@@ -47,7 +47,14 @@ pub fn error_against_time(path: &Path, title: &str, x_label: &str, y_label: &str
         .x_label_area_size(45)
         .y_label_area_size(65)
         .build_cartesian_2d((x_min..x_max).log_scale(), (y_min..y_max).log_scale())?;
-    chart.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 14)).draw()?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&|v| format!("{v:.3}"))
+        .y_label_formatter(&|v| format!("{v:.3}"))
+        .label_style(("sans-serif", 14))
+        .draw()?;
     let palette = [RGBColor(31, 119, 180), RGBColor(214, 39, 40), RGBColor(44, 160, 44), RGBColor(148, 103, 189)];
     for s in series {
         let colour = palette[s.colour % palette.len()];

@@ -8,12 +8,12 @@
 //! - Walls are one layer of boundary particles dx/2 outside the wall surface
 //!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
 
-use super::{MaterialKind, Scene, SceneError, Shape, WallSpec};
+use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
 use crate::emitters::{fluid_template, Jet};
-use crate::kernels::Poly6;
-use crate::lattice::{box_shell, fill_box, lattice_kernel_sum};
+use crate::kernels::{Poly6, Spiky};
+use crate::lattice::{box_shell, fill_box, lattice_gradient_normalisation, lattice_kernel_sum};
 use crate::materials::Material;
 use crate::particles::{NewParticle, Particles, Phase};
 use crate::simulation::{Simulation, SolverSettings};
@@ -35,6 +35,15 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
         let span = body.span();
         let b = body.get_ref();
         check_material(scene, &b.material, span.clone())?;
+        if b.initial_state == InitialState::Hydrostatic {
+            let g = scene.solver.gravity_m_s2.0;
+            if !matches!(b.shape, Shape::Box { .. }) || g[0] != 0.0 || g[2] != 0.0 || g[1] >= 0.0 {
+                return Err(scene.error_at(
+                    span.clone(),
+                    "initial_state = \"hydrostatic\" needs a box body and gravity along -y".into(),
+                ));
+            }
+        }
         match &b.shape {
             Shape::Box { min, max } => {
                 check_box(scene, span.clone(), min.vec(), max.vec(), dx, "body box")?;
@@ -162,7 +171,12 @@ impl Scene {
         for body in &self.bodies {
             let b = body.get_ref();
             let material = index_of(&b.material);
+            let m = &materials[material as usize];
             let points = match &b.shape {
+                Shape::Box { min, max } if b.initial_state == InitialState::Hydrostatic => {
+                    let g = -self.solver.gravity_m_s2.0[1];
+                    hydrostatic_column(fill_box(min.vec(), max.vec(), dx), min.0[1], max.0[1], m, g)
+                }
                 Shape::Box { min, max } => fill_box(min.vec(), max.vec(), dx),
                 Shape::Sphere { centre, radius_m } => {
                     let (c, r) = (centre.vec(), radius_m.get());
@@ -222,8 +236,27 @@ impl Scene {
             materials,
             colliders,
             emitters,
-            Box::new(WcsphBecker2007::new(max_alpha)),
+            Box::new(WcsphBecker2007::new(
+                max_alpha,
+                1.0 / lattice_gradient_normalisation::<Spiky>(dx, h, 1.0 / lattice_sum),
+            )),
             settings,
         ))
     }
+}
+
+/// Compresses a column sampled at rest density so that every layer has the
+/// density Tait's equation (Eq 3.6) gives under its hydrostatic pressure
+/// ρ0 g (H − y): in a column only the vertical spacing can change, so the new
+/// height is y' = bottom + ∫ ρ0/ρ(H − s) ds over the nominal height.
+fn hydrostatic_column(points: Vec<Vec3>, bottom: Real, top: Real, m: &Material, g: Real) -> Vec<Vec3> {
+    let (rho0, b) = (m.rest_density_kg_m3, m.tait_stiffness_pa());
+    let density_ratio =
+        |depth: Real| (1.0 + rho0 * g * depth.max(0.0) / b).powf(1.0 / crate::materials::TAIT_GAMMA as Real);
+    let compressed = |y: Real| {
+        let steps = 200;
+        let ds = (y - bottom) / steps as Real;
+        (0..steps).map(|k| ds / density_ratio(top - (bottom + (k as Real + 0.5) * ds))).sum::<Real>() + bottom
+    };
+    points.into_iter().map(|x| Vec3::new(x.x, compressed(x.y), x.z)).collect()
 }

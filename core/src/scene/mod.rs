@@ -126,6 +126,19 @@ pub struct BodySpec {
     /// Initial velocity (m/s). Default 0.
     #[serde(default)]
     pub velocity_m_s: Finite3,
+    /// Initial state of a fluid box: `rest` (a lattice at rest density, the
+    /// default) or `hydrostatic` (layers compressed as Tait's equation gives for
+    /// p = ρ0 g (H − y), so a resting column starts in equilibrium; gravity along −y).
+    #[serde(default)]
+    pub initial_state: InitialState,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialState {
+    #[default]
+    Rest,
+    Hydrostatic,
 }
 
 #[derive(Clone, Debug, Deserialize, Serialize)]

@@ -6,9 +6,18 @@
 //! - Pressure: Tait, P = B((ρ/ρ0)^γ − 1), γ = 7, B = ρ0 c_s²/γ (Eq 3.6–3.7),
 //!   clamped to P ≥ 0 (thesis 3.2, "Surface Tension").
 //! - Force: the symmetric a_i = −Σ_j m_j (P_i/ρ_i² + P_j/ρ_j²) ∇W_ij (Eq 3.10),
-//!   Spiky gradient (Eq 3.16). Walls push with Akinci et al.'s (2012) single
-//!   term −Ψ_b (P_i/ρ_i²) ∇W_ib. (Full mirroring, P_b = P_i, doubles it; measured
-//!   here it pumps energy into a resting column, so soak keeps Akinci's form.)
+//!   Spiky gradient (Eq 3.16). At the thesis' h = 1.55 dx the Spiky gradient
+//!   summed over the sampling lattice is 23 % short of the true gradient (see
+//!   [`crate::lattice::lattice_gradient_normalisation`]); measured, a resting
+//!   column then sinks at 2.2 m/s² until it disorders. soak divides the pressure
+//!   gradient by that lattice constant (computed once per scene, like the mass),
+//!   which keeps every pair force antisymmetric.
+//! - Walls: boundary particles with mass Ψ_b = ρ0 V_b and Akinci et al.'s (2012)
+//!   single term −Ψ_b (P_i/ρ_i²) ∇W_ib. Measured alternatives, both dropped: full
+//!   mirroring (P_b = P_i) and Adami et al.'s (2012) pressure extrapolated along
+//!   gravity hold the bottom layer of a resting column better at the first step,
+//!   but pump energy into it (a 500-particle column reaches 110 J of kinetic
+//!   energy in 2 s against 0.15 J with Akinci's term).
 //! - Time step: 0.4 h / (c_s (1 + 0.6 α) + |v|max) (Eq 3.15; the |v| term is
 //!   soak's guard for flows that approach the speed of sound).
 
@@ -31,12 +40,14 @@ pub struct WcsphBecker2007 {
     /// P_i / ρ_i² of Eq 3.10.
     pressure_over_rho2: Vec<Real>,
     /// Largest viscosity α of any material (enters Eq 3.15).
-    pub max_alpha: Real,
+    max_alpha: Real,
+    /// 1 / (lattice gradient normalisation of the Spiky kernel).
+    gradient_scale: Real,
 }
 
 impl WcsphBecker2007 {
-    pub fn new(max_alpha: Real) -> Self {
-        Self { max_alpha, ..Default::default() }
+    pub fn new(max_alpha: Real, gradient_scale: Real) -> Self {
+        Self { max_alpha, gradient_scale, ..Default::default() }
     }
 }
 
@@ -105,11 +116,13 @@ impl PressureSolver for WcsphBecker2007 {
 
     fn pressure_accelerations(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
-        let (x, h, mass, material) = (&p.x, &p.h, &p.mass, &p.material);
+        let (x, h, mass) = (&p.x, &p.h, &p.mass);
         let p_rho2 = &self.pressure_over_rho2;
         let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
         let wall_volume = &ctx.boundary.volume_m3;
-        let (lists, wall_lists, materials) = (ctx.neighbours, ctx.boundary_neighbours, ctx.materials);
+        let (lists, wall_lists, materials, material) =
+            (ctx.neighbours, ctx.boundary_neighbours, ctx.materials, &p.material);
+        let scale = self.gradient_scale;
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let (xi, hi) = (x[i], h[i]);
             let kernel = Spiky::new(hi);
@@ -124,7 +137,7 @@ impl PressureSolver for WcsphBecker2007 {
                     acc -= averaged_gradient(&kernel, walls.h[b], xib, r) * (wall_volume[b] * psi_scale);
                 });
             }
-            *ai += acc;
+            *ai += acc * scale;
         });
     }
 
