@@ -33,6 +33,7 @@ pub fn run() -> Result<CaseReport, String> {
             Check::bounded("mean_density_error", errors.mean_density, 0.005),
             Check::reported("max_density_error", errors.max_density),
             Check::bounded("pressure_rel_l2", errors.pressure_rel_l2, 0.03),
+            Check::reported("pressure_profile_rel_l2", errors.layer_profile_rel_l2),
             Check::bounded("surface_drift_rel", (h_end - h_settled).abs() / depth, 0.01),
             Check::reported("surface_height_m", h_end),
         ],
@@ -65,7 +66,11 @@ pub fn surface_height(sim: &Simulation) -> Real {
 pub struct ProfileErrors {
     pub mean_density: Real,
     pub max_density: Real,
+    /// Per particle: √(Σ (p_i − p(y_i))² / Σ p(y_i)²).
     pub pressure_rel_l2: Real,
+    /// The same for the profile averaged over horizontal layers one spacing thick
+    /// (what a pressure probe would see: the particle scatter averages out).
+    pub layer_profile_rel_l2: Real,
 }
 
 /// Density and pressure errors of the fluid against the hydrostatic profile below `surface_m`.
@@ -73,6 +78,9 @@ pub fn profile_errors(sim: &Simulation, surface_m: Real) -> ProfileErrors {
     let g = sim.settings.gravity_m_s2.norm();
     let p = &sim.particles;
     let (mut sum_d, mut max_d, mut err2, mut ref2, mut n) = (0.0, 0.0 as Real, 0.0, 0.0, 0usize);
+    let dx = sim.settings.particle_spacing_m;
+    // layer index → (Σ p, Σ expected, count)
+    let mut layers: BTreeMap<i64, (Real, Real, usize)> = BTreeMap::new();
     for i in 0..p.len() {
         if p.phase[i] != Phase::Fluid {
             continue;
@@ -85,10 +93,19 @@ pub fn profile_errors(sim: &Simulation, surface_m: Real) -> ProfileErrors {
         err2 += (p.pressure[i] - expected).powi(2);
         ref2 += expected * expected;
         n += 1;
+        let layer = layers.entry((p.x[i].y / dx).floor() as i64).or_insert((0.0, 0.0, 0));
+        layer.0 += p.pressure[i];
+        layer.1 += expected;
+        layer.2 += 1;
     }
+    let (layer_err2, layer_ref2) = layers.values().fold((0.0, 0.0), |(e, r), &(sp, se, k)| {
+        let (mp, me) = (sp / k as Real, se / k as Real);
+        (e + (mp - me).powi(2) * k as Real, r + me * me * k as Real)
+    });
     ProfileErrors {
         mean_density: sum_d / n.max(1) as Real,
         max_density: max_d,
         pressure_rel_l2: (err2 / ref2.max(Real::MIN_POSITIVE)).sqrt(),
+        layer_profile_rel_l2: (layer_err2 / layer_ref2.max(Real::MIN_POSITIVE)).sqrt(),
     }
 }
