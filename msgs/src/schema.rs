@@ -1,0 +1,95 @@
+//! Full `ros2msg` schema texts for MCAP (rosbag2 layout): the message's own
+//! definition, then every dependency after a `====` line and `MSG: pkg/Type`.
+
+use crate::builtin_interfaces::TIME_MSG;
+use crate::diagnostic_msgs::{DIAGNOSTIC_ARRAY_MSG, DIAGNOSTIC_STATUS_MSG, KEY_VALUE_MSG};
+use crate::rcl_interfaces::{PARAMETER_EVENT_MSG, PARAMETER_MSG, PARAMETER_VALUE_MSG};
+use crate::rosgraph_msgs::CLOCK_MSG;
+use crate::sensor_msgs::{POINT_CLOUD2_MSG, POINT_FIELD_MSG};
+use crate::std_msgs::HEADER_MSG;
+
+const SEPARATOR: &str = "================================================================================\n";
+
+/// A message type: its ROS name, its own text and its dependencies (name, text).
+pub struct MessageSchema {
+    /// e.g. `sensor_msgs/msg/PointCloud2`
+    pub name: &'static str,
+    pub text: &'static str,
+    pub dependencies: &'static [(&'static str, &'static str)],
+}
+
+impl MessageSchema {
+    /// The complete schema text (own definition, then each dependency).
+    pub fn full_text(&self) -> String {
+        let mut out = self.text.to_string();
+        for (name, text) in self.dependencies {
+            out.push_str(SEPARATOR);
+            out.push_str("MSG: ");
+            out.push_str(name);
+            out.push('\n');
+            out.push_str(text);
+        }
+        out
+    }
+}
+
+pub const POINT_CLOUD2: MessageSchema = MessageSchema {
+    name: "sensor_msgs/msg/PointCloud2",
+    text: POINT_CLOUD2_MSG,
+    dependencies: &[
+        ("std_msgs/Header", HEADER_MSG),
+        ("builtin_interfaces/Time", TIME_MSG),
+        ("sensor_msgs/PointField", POINT_FIELD_MSG),
+    ],
+};
+
+pub const CLOCK: MessageSchema = MessageSchema {
+    name: "rosgraph_msgs/msg/Clock",
+    text: CLOCK_MSG,
+    dependencies: &[("builtin_interfaces/Time", TIME_MSG)],
+};
+
+pub const DIAGNOSTIC_ARRAY: MessageSchema = MessageSchema {
+    name: "diagnostic_msgs/msg/DiagnosticArray",
+    text: DIAGNOSTIC_ARRAY_MSG,
+    dependencies: &[
+        ("std_msgs/Header", HEADER_MSG),
+        ("builtin_interfaces/Time", TIME_MSG),
+        ("diagnostic_msgs/DiagnosticStatus", DIAGNOSTIC_STATUS_MSG),
+        ("diagnostic_msgs/KeyValue", KEY_VALUE_MSG),
+    ],
+};
+
+pub const PARAMETER_EVENT: MessageSchema = MessageSchema {
+    name: "rcl_interfaces/msg/ParameterEvent",
+    text: PARAMETER_EVENT_MSG,
+    dependencies: &[
+        ("builtin_interfaces/Time", TIME_MSG),
+        ("rcl_interfaces/Parameter", PARAMETER_MSG),
+        ("rcl_interfaces/ParameterValue", PARAMETER_VALUE_MSG),
+    ],
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_type_a_schema_mentions_is_defined_in_it() {
+        for schema in [&POINT_CLOUD2, &CLOCK, &DIAGNOSTIC_ARRAY, &PARAMETER_EVENT] {
+            let text = schema.full_text();
+            for line in text.lines() {
+                let Some(ty) = line.split_whitespace().next() else { continue };
+                let ty = ty.trim_end_matches("[]");
+                let primitive =
+                    ["bool", "byte", "uint8", "int32", "uint32", "int64", "float64", "string"].contains(&ty);
+                if primitive || ty.starts_with("MSG:") || ty.starts_with('=') || ty.contains('=') {
+                    continue;
+                }
+                let defined =
+                    schema.dependencies.iter().any(|(name, _)| name.ends_with(&format!("/{ty}")) || *name == ty);
+                assert!(defined, "{}: type {ty} is used but not defined", schema.name);
+            }
+        }
+    }
+}
