@@ -10,6 +10,7 @@ pub mod rcl_interfaces;
 pub mod rosgraph_msgs;
 pub mod schema;
 pub mod sensor_msgs;
+mod seq_bytes;
 pub mod std_msgs;
 
 pub use pointcloud::{CloudError, CloudReader, CloudWriter, FieldType};

@@ -12,7 +12,7 @@ pub struct ParameterValue {
     pub integer_value: i64,
     pub double_value: f64,
     pub string_value: String,
-    #[serde(with = "serde_bytes")]
+    #[serde(with = "crate::seq_bytes")]
     pub byte_array_value: Vec<u8>,
     pub bool_array_value: Vec<bool>,
     pub integer_array_value: Vec<i64>,

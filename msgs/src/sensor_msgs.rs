@@ -33,7 +33,7 @@ pub struct PointCloud2 {
     pub is_bigendian: bool,
     pub point_step: u32,
     pub row_step: u32,
-    #[serde(with = "serde_bytes")]
+    #[serde(with = "crate::seq_bytes")]
     pub data: Vec<u8>,
     pub is_dense: bool,
 }

@@ -2,9 +2,13 @@
 //! validation and benchmark reports. (The ROS 2 node, MCAP and Rerun join here.)
 
 pub mod bench;
+pub mod cdr;
 pub mod cli;
+pub mod cloud;
 pub mod plot;
 pub mod ply;
+pub mod record;
 pub mod report;
 pub mod run;
 pub mod scene_arg;
+pub mod stats;

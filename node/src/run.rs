@@ -1,11 +1,16 @@
 //! `soak run`: headless simulation with a progress bar and optional PLY export.
 
-use crate::{ply, scene_arg};
+use crate::record::{Recorder, CLOCK_TOPIC, PARTICLES_TOPIC, STATS_TOPIC};
+use crate::stats::NodeCounters;
+use crate::{cdr, cloud, ply, scene_arg, stats};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use soak_core::Simulation;
+use soak_msgs::rosgraph_msgs::Clock;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Once;
 use std::time::Instant;
 
 #[derive(Args, Debug, Clone)]
@@ -21,6 +26,12 @@ pub struct RunArgs {
     /// Override a scene value, e.g. --set solver.cfl_factor=0.5 (TOML syntax, repeatable).
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,
+    /// Record to this MCAP file (default: soak-SCENE-UNIXTIME.mcap here).
+    #[arg(long, value_name = "FILE.mcap", conflicts_with = "no_record")]
+    pub record: Option<PathBuf>,
+    /// Do not record.
+    #[arg(long)]
+    pub no_record: bool,
     /// Print a diagnostics line every this many simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     pub log_interval: Option<f64>,
@@ -34,6 +45,22 @@ pub struct RunSummary {
     pub simulated_s: f64,
     pub wall_s: f64,
     pub frames_written: usize,
+    /// The recording, if one was made.
+    pub recording: Option<PathBuf>,
+    /// Whether Ctrl-C or SIGTERM ended the run early.
+    pub interrupted: bool,
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+static HANDLER: Once = Once::new();
+
+/// Ctrl-C and SIGTERM end the run at the next step and close the recording.
+fn watch_for_interrupts() {
+    HANDLER.call_once(|| {
+        if let Err(e) = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst)) {
+            eprintln!("soak: cannot watch for Ctrl-C ({e}); an interrupted recording will lack its summary");
+        }
+    });
 }
 
 pub fn run(args: RunArgs) -> Result<RunSummary> {
@@ -46,6 +73,17 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     };
     let interval = scene.output.interval_s.get();
     let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
+    let mut recorder = if args.no_record {
+        None
+    } else {
+        let path = args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name));
+        let command_line = std::env::args().collect::<Vec<_>>().join(" ");
+        let r = Recorder::create(&path, &scene.name, scene.source_file(), scene.source_text(), &command_line)?;
+        eprintln!("soak: recording to {}", path.display());
+        Some(r)
+    };
+    let mut counters = NodeCounters::default();
+    watch_for_interrupts();
     if let Some(dir) = &args.export {
         std::fs::create_dir_all(dir).with_context(|| format!("creating export directory {}", dir.display()))?;
     }
@@ -67,19 +105,41 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let mut next_frame = 0.0;
     let mut next_log = 0.0;
     let mut stage_totals = [0.0f64; 8];
-    let export = |sim: &Simulation, frames: &mut usize| -> Result<()> {
+    let output = |sim: &Simulation,
+                  frames: &mut usize,
+                  recorder: &mut Option<Recorder>,
+                  counters: &mut NodeCounters|
+     -> Result<()> {
         if let Some(dir) = &args.export {
             ply::write_frame(dir, *frames, sim)?;
+        }
+        if let Some(r) = recorder {
+            record_frame(r, sim, counters)?;
         }
         *frames += 1;
         Ok(())
     };
+    let mut interrupted = false;
     while sim.time_s() < until {
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            interrupted = true;
+            eprintln!("soak: interrupted at t = {:.4} s", sim.time_s());
+            break;
+        }
         if sim.time_s() >= next_frame {
-            export(&sim, &mut frames)?;
+            output(&sim, &mut frames, &mut recorder, &mut counters)?;
             next_frame += interval;
         }
-        let d = sim.step().map_err(|e| anyhow!("simulation stopped: {e}"))?;
+        let d = match sim.step() {
+            Ok(d) => d,
+            Err(e) => {
+                if let Some(r) = recorder {
+                    let path = r.finish()?;
+                    eprintln!("soak: recording closed: {}", path.display());
+                }
+                return Err(anyhow!("simulation stopped: {e}"));
+            }
+        };
         for (total, s) in stage_totals.iter_mut().zip(d.stage_seconds) {
             *total += s;
         }
@@ -103,8 +163,17 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             bar.set_message(format!("step {} dt {:.2e} s, {} particles", d.step, d.dt_s, d.particles));
         }
     }
-    export(&sim, &mut frames)?;
+    output(&sim, &mut frames, &mut recorder, &mut counters)?;
     bar.finish_and_clear();
+    let recording = match recorder {
+        Some(r) => {
+            let messages = r.messages();
+            let path = r.finish()?;
+            eprintln!("soak: recorded {messages} messages to {}", path.display());
+            Some(path)
+        }
+        None => None,
+    };
     let wall_s = start.elapsed().as_secs_f64();
     let d = sim.diagnostics();
     let summary = RunSummary {
@@ -113,6 +182,8 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         simulated_s: sim.time_s(),
         wall_s,
         frames_written: if args.export.is_some() { frames } else { 0 },
+        recording,
+        interrupted,
     };
     eprintln!(
         "soak: {:.3} s simulated in {} steps, {:.1} s wall ({:.2} M particle-steps/s); max speed {:.2} m/s, mean compression {:.3} %",
@@ -138,4 +209,20 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         eprintln!("soak: {} PLY frames in {}", summary.frames_written, dir.display());
     }
     Ok(summary)
+}
+
+/// One output frame on every recorded topic, all with the same stamp.
+fn record_frame(r: &mut Recorder, sim: &Simulation, counters: &mut NodeCounters) -> Result<()> {
+    let header = cloud::header(sim);
+    let time_ns = header.stamp.as_nanos();
+    r.write(CLOCK_TOPIC, time_ns, &Clock { clock: header.stamp })?;
+    r.write_encoded(PARTICLES_TOPIC, time_ns, &cdr::encode_point_cloud(&cloud::particle_cloud(sim)))?;
+    counters.recorded_messages = r.messages() + 1;
+    r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
+    Ok(())
+}
+
+fn default_recording_name(scene: &str) -> PathBuf {
+    let seconds = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    PathBuf::from(format!("soak-{scene}-{seconds}.mcap"))
 }

@@ -18,6 +18,7 @@ fn run_exports_readable_ply_frames() {
         "output.interval_s=0.02",
         "--export",
         dir.to_str().unwrap(),
+        "--no-record",
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let mut frames: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();

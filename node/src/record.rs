@@ -1,0 +1,109 @@
+//! MCAP recording (DESIGN.md "Recordings"): rosbag2-compatible — profile `ros2`,
+//! schemas `ros2msg` with their full text, messages `cdr` — chunked and zstd
+//! compressed. The scene goes in as an attachment `scene.toml` and a metadata
+//! record `soak`, so a recording says how it was made. Every complete chunk is
+//! on disk, so a killed run stays readable up to its last chunk; `finish` (also
+//! run on Ctrl-C and SIGTERM) writes the summary.
+
+use crate::cdr;
+use anyhow::{Context, Result};
+use serde::Serialize;
+use soak_msgs::schema::{self, MessageSchema};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+pub const PARTICLES_TOPIC: &str = "/soak/particles";
+pub const STATS_TOPIC: &str = "/soak/stats";
+pub const CLOCK_TOPIC: &str = "/clock";
+
+/// Chunk size: small enough that a crash loses little, large enough to compress well.
+const CHUNK_BYTES: u64 = 4 << 20;
+
+pub struct Recorder {
+    path: PathBuf,
+    writer: mcap::Writer<BufWriter<File>>,
+    channels: BTreeMap<&'static str, (u16, u32)>,
+    messages: u64,
+}
+
+impl Recorder {
+    /// Creates `path` and writes the scene into it.
+    pub fn create(
+        path: &Path,
+        scene_name: &str,
+        scene_file: &str,
+        scene_text: &str,
+        command_line: &str,
+    ) -> Result<Self> {
+        let file = File::create(path).with_context(|| format!("creating recording {}", path.display()))?;
+        let mut writer = mcap::WriteOptions::new()
+            .profile("ros2")
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(CHUNK_BYTES))
+            .create(BufWriter::new(file))
+            .with_context(|| format!("starting recording {}", path.display()))?;
+        writer.attach(&mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: "scene.toml".into(),
+            media_type: "application/toml".into(),
+            data: std::borrow::Cow::Borrowed(scene_text.as_bytes()),
+        })?;
+        let metadata = BTreeMap::from([
+            ("scene_name".to_string(), scene_name.to_string()),
+            ("scene_file".to_string(), scene_file.to_string()),
+            ("scene_toml".to_string(), scene_text.to_string()),
+            ("command_line".to_string(), command_line.to_string()),
+            ("soak_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ]);
+        writer.write_metadata(&mcap::records::Metadata { name: "soak".into(), metadata })?;
+        let mut recorder = Self { path: path.to_path_buf(), writer, channels: BTreeMap::new(), messages: 0 };
+        recorder.add_channel(PARTICLES_TOPIC, &schema::POINT_CLOUD2)?;
+        recorder.add_channel(STATS_TOPIC, &schema::DIAGNOSTIC_ARRAY)?;
+        recorder.add_channel(CLOCK_TOPIC, &schema::CLOCK)?;
+        Ok(recorder)
+    }
+
+    fn add_channel(&mut self, topic: &'static str, schema: &MessageSchema) -> Result<()> {
+        let schema_id = self.writer.add_schema(schema.name, "ros2msg", schema.full_text().as_bytes())?;
+        let channel = self.writer.add_channel(schema_id, topic, "cdr", &BTreeMap::new())?;
+        self.channels.insert(topic, (channel, 0));
+        Ok(())
+    }
+
+    /// Records `message` on `topic` at `time_ns` (simulation time).
+    pub fn write<T: Serialize>(&mut self, topic: &'static str, time_ns: u64, message: &T) -> Result<()> {
+        self.write_encoded(topic, time_ns, &cdr::encode(message)?)
+    }
+
+    /// Records an already CDR-encoded message.
+    pub fn write_encoded(&mut self, topic: &'static str, time_ns: u64, payload: &[u8]) -> Result<()> {
+        let (channel_id, sequence) = self.channels.get_mut(topic).with_context(|| format!("no channel {topic}"))?;
+        *sequence += 1;
+        let header = mcap::records::MessageHeader {
+            channel_id: *channel_id,
+            sequence: *sequence,
+            log_time: time_ns,
+            publish_time: time_ns,
+        };
+        self.writer.write_to_known_channel(&header, payload)?;
+        self.messages += 1;
+        Ok(())
+    }
+
+    pub fn messages(&self) -> u64 {
+        self.messages
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Writes the last chunk and the summary.
+    pub fn finish(mut self) -> Result<PathBuf> {
+        self.writer.finish().with_context(|| format!("finishing recording {}", self.path.display()))?;
+        Ok(self.path)
+    }
+}

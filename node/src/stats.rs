@@ -1,0 +1,53 @@
+//! `/soak/stats`: the per-step diagnostics as a diagnostic_msgs/DiagnosticArray.
+
+use soak_core::behaviours::Stage;
+use soak_core::{real_to_f64, Simulation};
+use soak_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
+
+/// Counters the node keeps beside the simulation's own diagnostics.
+#[derive(Clone, Debug, Default)]
+pub struct NodeCounters {
+    pub rejected_inputs: u64,
+    pub recorded_messages: u64,
+}
+
+pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray {
+    let d = sim.diagnostics();
+    let mut values = vec![
+        kv("step", d.step),
+        kv("time_s", real_to_f64(d.time_s)),
+        kv("dt_s", real_to_f64(d.dt_s)),
+        kv("particles", d.particles),
+        kv("boundary_particles", d.boundary_particles),
+        kv("fluid_mass_kg", real_to_f64(d.fluid_mass_kg)),
+        kv("kinetic_energy_j", real_to_f64(d.kinetic_energy_j)),
+        kv("potential_energy_j", real_to_f64(d.potential_energy_j)),
+        kv("mean_density_error", real_to_f64(d.mean_density_error)),
+        kv("max_density_error", real_to_f64(d.max_density_error)),
+        kv("max_speed_m_s", real_to_f64(d.max_speed_m_s)),
+        kv("neighbour_pairs", d.neighbour_pairs),
+        kv("collider_corrections", d.collider_corrections),
+        kv("rejected_inputs", counters.rejected_inputs),
+        kv("recorded_messages", counters.recorded_messages),
+    ];
+    for (material, count) in sim.materials.iter().zip(&d.particles_per_material) {
+        values.push(kv(&format!("particles.{}", material.name), count));
+    }
+    for (stage, seconds) in Stage::ALL.iter().zip(d.stage_seconds) {
+        values.push(kv(&format!("stage_s.{}", stage.name()), seconds));
+    }
+    DiagnosticArray {
+        header: crate::cloud::header(sim),
+        status: vec![DiagnosticStatus {
+            level: DiagnosticStatus::OK,
+            name: "soak".into(),
+            message: format!("step {} at t = {:.4} s", d.step, real_to_f64(d.time_s)),
+            hardware_id: "soak".into(),
+            values,
+        }],
+    }
+}
+
+fn kv(key: &str, value: impl ToString) -> KeyValue {
+    KeyValue { key: key.into(), value: value.to_string() }
+}

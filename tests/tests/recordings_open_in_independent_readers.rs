@@ -1,0 +1,158 @@
+//! `soak run` records a rosbag2-compatible MCAP that independent readers decode:
+//! the `mcap` crate here, and Python's `mcap-ros2-support` (installed by the test
+//! itself when missing). Ctrl-C/SIGTERM closes the file with its summary; after
+//! kill -9 it stays readable up to the last complete chunk.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn record(path: &Path, until: &str) -> std::process::Output {
+    common::soak(&[
+        "run",
+        "dam_break",
+        "--until",
+        until,
+        "--set",
+        "solver.particle_spacing_m=0.05",
+        "--record",
+        path.to_str().unwrap(),
+    ])
+}
+
+#[test]
+fn recording_has_the_ros2_layout() {
+    let dir = common::temp_dir("record-layout");
+    let path = dir.join("run.mcap");
+    let out = record(&path, "0.1");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let bytes = std::fs::read(&path).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().expect("a finished file has a summary");
+    let mut topics: Vec<(String, String, String, String)> = summary
+        .channels
+        .values()
+        .map(|c| {
+            let s = c.schema.as_ref().unwrap();
+            (c.topic.clone(), c.message_encoding.clone(), s.name.clone(), s.encoding.clone())
+        })
+        .collect();
+    topics.sort();
+    assert_eq!(
+        topics,
+        vec![
+            ("/clock".into(), "cdr".into(), "rosgraph_msgs/msg/Clock".into(), "ros2msg".into()),
+            ("/soak/particles".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
+            ("/soak/stats".into(), "cdr".into(), "diagnostic_msgs/msg/DiagnosticArray".into(), "ros2msg".into()),
+        ]
+    );
+    let schema = summary.channels.values().find(|c| c.topic == "/soak/particles").unwrap().schema.clone().unwrap();
+    let text = String::from_utf8_lossy(&schema.data);
+    assert!(text.contains("MSG: std_msgs/Header") && text.contains("MSG: sensor_msgs/PointField"), "{text}");
+    let stats = summary.stats.expect("statistics");
+    // Frames at t = 0, 0.02, …, 0.08 and the end, three topics each.
+    assert_eq!(stats.message_count, 3 * 6);
+    assert!(summary.chunk_indexes.iter().all(|c| c.compression == "zstd"));
+    for message in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = message.unwrap();
+        assert_eq!(&m.data[..4], &[0, 1, 0, 0], "CDR little-endian encapsulation");
+    }
+}
+
+#[test]
+fn python_mcap_ros2_support_decodes_the_recording() {
+    let dir = common::temp_dir("record-python");
+    let path = dir.join("run.mcap");
+    assert!(record(&path, "0.06").status.success());
+    ensure_python_package("mcap_ros2", "mcap-ros2-support");
+    let script = r#"
+import sys, struct
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f, decoder_factories=[DecoderFactory()])
+    assert reader.get_header().profile == "ros2"
+    names = {a.name for a in reader.iter_attachments()}
+    assert "scene.toml" in names, names
+    n = 0
+    for schema, channel, message, msg in reader.iter_decoded_messages(topics=["/soak/particles"]):
+        fields = [f.name for f in msg.fields]
+        for name in ["x", "y", "z", "vx", "density", "pressure", "mass", "radius", "saturation", "wetness", "phase", "id", "colors", "radii", "rgb"]:
+            assert name in fields, (name, fields)
+        assert msg.width * msg.point_step == len(msg.data)
+        x, y, z = struct.unpack_from("<fff", msg.data, 0)
+        assert -0.1 < x < 2.1 and -0.1 < y < 1.6, (x, y)
+        assert msg.header.frame_id == "world"
+        n += 1
+    print("decoded", n, "clouds of", msg.width, "points")
+"#;
+    let out = Command::new("python3").arg("-c").arg(script).arg(&path).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("decoded 4 clouds of 2000 points"), "{stdout}");
+}
+
+#[test]
+fn sigterm_closes_the_recording_and_kill_9_leaves_its_chunks_readable() {
+    let dir = common::temp_dir("record-signals");
+    for (signal, finished) in [("-TERM", true), ("-KILL", false)] {
+        let path = dir.join(format!("run{signal}.mcap"));
+        let mut child = Command::new(common::soak_bin())
+            .args(["run", "dam_break", "--until", "100", "--set", "solver.particle_spacing_m=0.05"])
+            .args(["--set", "output.interval_s=0.002", "--record", path.to_str().unwrap()])
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        // Wait until a few chunks are on disk.
+        let start = Instant::now();
+        while std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) < 12 << 20
+            && start.elapsed() < Duration::from_secs(60)
+        {
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        let status = Command::new("kill").arg(signal).arg(child.id().to_string()).status().unwrap();
+        assert!(status.success());
+        let exit = child.wait().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let summary = mcap::Summary::read(&bytes);
+        if finished {
+            assert!(exit.success(), "SIGTERM should end the run cleanly: {exit:?}");
+            let summary = summary.unwrap().expect("summary written on SIGTERM");
+            assert!(summary.stats.unwrap().message_count > 0);
+        }
+        // Both: the messages of every complete chunk decode.
+        let readable = mcap::MessageStream::new(&bytes).unwrap().take_while(|m| m.is_ok()).count();
+        assert!(readable >= 30, "{signal}: only {readable} messages readable");
+    }
+}
+
+#[test]
+fn rerun_importer_turns_the_cloud_into_coloured_sized_points() {
+    let dir = common::temp_dir("record-rerun");
+    let (mcap_path, rrd_path) = (dir.join("run.mcap"), dir.join("run.rrd"));
+    assert!(record(&mcap_path, "0.04").status.success());
+    ensure_python_package("rerun", "rerun-sdk>=0.33");
+    let rerun = |args: &[&str]| {
+        let out =
+            Command::new("python3").args(["-m", "rerun"]).args(args).env("RERUN_ANALYTICS", "false").output().unwrap();
+        assert!(out.status.success(), "rerun {args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    rerun(&["mcap", "convert", mcap_path.to_str().unwrap(), "-o", rrd_path.to_str().unwrap()]);
+    // `convert` exits 0 even when it cannot parse a schema: check what it produced.
+    let printed = rerun(&["rrd", "print", "-v", rrd_path.to_str().unwrap()]);
+    for column in
+        ["/soak/particles@Points3D:positions", "/soak/particles@Points3D:colors", "/soak/particles@Points3D:radii"]
+    {
+        assert!(printed.contains(column), "{column} missing from the importer's output");
+    }
+}
+
+fn ensure_python_package(module: &str, package: &str) {
+    let present = Command::new("python3").args(["-c", &format!("import {module}")]).status().is_ok_and(|s| s.success());
+    if !present {
+        let status = Command::new("python3").args(["-m", "pip", "install", "--quiet", package]).status().unwrap();
+        assert!(status.success(), "pip install {package} failed");
+    }
+}
