@@ -1,6 +1,6 @@
 //! Command-line interface (DESIGN.md, "Node contract").
 
-use crate::{bench, report, run, scene_arg};
+use crate::{bench, replay, report, run, scene_arg};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -40,6 +40,11 @@ pub enum Command {
     },
     /// Benchmark speed against error (dam break at several resolutions, with a peer).
     Bench(bench::BenchArgs),
+    /// Re-simulate a recording from its scene and compare it with the recorded frames.
+    Replay {
+        /// The MCAP recording.
+        file: std::path::PathBuf,
+    },
 }
 
 pub fn execute(cli: Cli) -> Result<ExitCode> {
@@ -63,5 +68,21 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
         }
         Command::Validate { cases, json } => report::validate(&cases, json.as_deref()),
         Command::Bench(args) => bench::bench(args),
+        Command::Replay { file } => {
+            let r = replay::replay(&file)?;
+            println!(
+                "replay of {} (scene {}): {}/{} frames compared, {} particles, largest position difference {:e} m (tolerance 0: bitwise)",
+                file.display(),
+                r.scene,
+                r.frames_compared,
+                r.frames_recorded,
+                r.particles,
+                r.max_position_difference_m
+            );
+            if let Some(note) = &r.truncated {
+                println!("note: {note}");
+            }
+            Ok(if r.max_position_difference_m == 0.0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
+        }
     }
 }

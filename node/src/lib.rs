@@ -8,6 +8,7 @@ pub mod cloud;
 pub mod plot;
 pub mod ply;
 pub mod record;
+pub mod replay;
 pub mod report;
 pub mod run;
 pub mod scene_arg;

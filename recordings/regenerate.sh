@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Re-records the test fixtures. Replays compare bit for bit, so a change to the
+# physics (or to the recorded topics) makes the old fixtures fail: re-record
+# them with this script and say why in the commit.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+soak="${CARGO_TARGET_DIR:-target}/release/soak"
+cargo build --release -p soak-node --bin soak
+"$soak" run dam_break --until 0.4 --set solver.particle_spacing_m=0.1 --record recordings/dam_break_coarse.mcap
+"$soak" run jet_into_tank --until 0.5 --set solver.particle_spacing_m=0.04 --set output.interval_s=0.05 \
+    --record recordings/jet_into_tank_coarse.mcap
