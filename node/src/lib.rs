@@ -10,6 +10,7 @@ pub mod ply;
 pub mod record;
 pub mod replay;
 pub mod report;
+pub mod ros;
 pub mod run;
 pub mod scene_arg;
 pub mod stats;

@@ -1,6 +1,7 @@
 //! `soak run`: headless simulation with a progress bar and optional PLY export.
 
 use crate::record::{Recorder, CLOCK_TOPIC, PARTICLES_TOPIC, STATS_TOPIC};
+use crate::ros::{Frame, RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
 use crate::{cdr, cloud, ply, scene_arg, stats};
 use anyhow::{anyhow, Context, Result};
@@ -32,6 +33,9 @@ pub struct RunArgs {
     /// Do not record.
     #[arg(long)]
     pub no_record: bool,
+    /// Do not start the ROS 2 node.
+    #[arg(long)]
+    pub no_ros: bool,
     /// Print a diagnostics line every this many simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     pub log_interval: Option<f64>,
@@ -83,6 +87,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         Some(r)
     };
     let mut counters = NodeCounters::default();
+    let mut ros = if args.no_ros { None } else { start_ros() };
     watch_for_interrupts();
     if let Some(dir) = &args.export {
         std::fs::create_dir_all(dir).with_context(|| format!("creating export directory {}", dir.display()))?;
@@ -108,6 +113,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let output = |sim: &Simulation,
                   frames: &mut usize,
                   recorder: &mut Option<Recorder>,
+                  ros: &mut Option<RosOutputs>,
                   counters: &mut NodeCounters|
      -> Result<()> {
         if let Some(dir) = &args.export {
@@ -115,6 +121,13 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         }
         if let Some(r) = recorder {
             record_frame(r, sim, counters)?;
+        }
+        if let Some(node) = ros {
+            node.offer(Frame {
+                particles: cloud::particle_cloud(sim),
+                stats: stats::diagnostics(sim, counters),
+                clock: Clock { clock: cloud::header(sim).stamp },
+            });
         }
         *frames += 1;
         Ok(())
@@ -127,7 +140,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             break;
         }
         if sim.time_s() >= next_frame {
-            output(&sim, &mut frames, &mut recorder, &mut counters)?;
+            output(&sim, &mut frames, &mut recorder, &mut ros, &mut counters)?;
             next_frame += interval;
         }
         let d = match sim.step() {
@@ -163,8 +176,13 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             bar.set_message(format!("step {} dt {:.2e} s, {} particles", d.step, d.dt_s, d.particles));
         }
     }
-    output(&sim, &mut frames, &mut recorder, &mut counters)?;
+    output(&sim, &mut frames, &mut recorder, &mut ros, &mut counters)?;
     bar.finish_and_clear();
+    if let Some(node) = ros.take() {
+        if node.dropped > 0 {
+            eprintln!("soak: {} frames were not published because the publisher was busy", node.dropped);
+        }
+    }
     let recording = match recorder {
         Some(r) => {
             let messages = r.messages();
@@ -225,4 +243,24 @@ fn record_frame(r: &mut Recorder, sim: &Simulation, counters: &mut NodeCounters)
 fn default_recording_name(scene: &str) -> PathBuf {
     let seconds = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
     PathBuf::from(format!("soak-{scene}-{seconds}.mcap"))
+}
+
+/// Starts the ROS 2 node; without a usable network the run goes on without it.
+fn start_ros() -> Option<RosOutputs> {
+    let started = RosEnvironment::from_env().and_then(|env| {
+        let node = RosOutputs::start(&env)?;
+        eprintln!(
+            "soak: ROS 2 node /soak on domain {}{}",
+            env.domain_id,
+            if env.localhost_only { " (localhost only)" } else { "" }
+        );
+        Ok(node)
+    });
+    match started {
+        Ok(node) => Some(node),
+        Err(e) => {
+            eprintln!("soak: running without ROS 2: {e:#}");
+            None
+        }
+    }
 }

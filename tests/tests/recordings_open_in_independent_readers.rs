@@ -19,6 +19,7 @@ fn record(path: &Path, until: &str) -> std::process::Output {
         "solver.particle_spacing_m=0.05",
         "--record",
         path.to_str().unwrap(),
+        "--no-ros",
     ])
 }
 
@@ -65,7 +66,7 @@ fn python_mcap_ros2_support_decodes_the_recording() {
     let dir = common::temp_dir("record-python");
     let path = dir.join("run.mcap");
     assert!(record(&path, "0.06").status.success());
-    ensure_python_package("mcap_ros2", "mcap-ros2-support");
+    common::ensure_python_package("mcap_ros2", "mcap-ros2-support");
     let script = r#"
 import sys, struct
 from mcap.reader import make_reader
@@ -100,7 +101,7 @@ fn sigterm_closes_the_recording_and_kill_9_leaves_its_chunks_readable() {
         let path = dir.join(format!("run{signal}.mcap"));
         let mut child = Command::new(common::soak_bin())
             .args(["run", "dam_break", "--until", "100", "--set", "solver.particle_spacing_m=0.05"])
-            .args(["--set", "output.interval_s=0.002", "--record", path.to_str().unwrap()])
+            .args(["--set", "output.interval_s=0.002", "--no-ros", "--record", path.to_str().unwrap()])
             .stderr(Stdio::null())
             .spawn()
             .unwrap();
@@ -132,7 +133,7 @@ fn rerun_importer_turns_the_cloud_into_coloured_sized_points() {
     let dir = common::temp_dir("record-rerun");
     let (mcap_path, rrd_path) = (dir.join("run.mcap"), dir.join("run.rrd"));
     assert!(record(&mcap_path, "0.04").status.success());
-    ensure_python_package("rerun", "rerun-sdk>=0.33");
+    common::ensure_python_package("rerun", "rerun-sdk>=0.33");
     let rerun = |args: &[&str]| {
         let out =
             Command::new("python3").args(["-m", "rerun"]).args(args).env("RERUN_ANALYTICS", "false").output().unwrap();
@@ -146,13 +147,5 @@ fn rerun_importer_turns_the_cloud_into_coloured_sized_points() {
         ["/soak/particles@Points3D:positions", "/soak/particles@Points3D:colors", "/soak/particles@Points3D:radii"]
     {
         assert!(printed.contains(column), "{column} missing from the importer's output");
-    }
-}
-
-fn ensure_python_package(module: &str, package: &str) {
-    let present = Command::new("python3").args(["-c", &format!("import {module}")]).status().is_ok_and(|s| s.success());
-    if !present {
-        let status = Command::new("python3").args(["-m", "pip", "install", "--quiet", package]).status().unwrap();
-        assert!(status.success(), "pip install {package} failed");
     }
 }

@@ -19,6 +19,7 @@ fn run_exports_readable_ply_frames() {
         "--export",
         dir.to_str().unwrap(),
         "--no-record",
+        "--no-ros",
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let mut frames: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().path()).collect();

@@ -24,3 +24,12 @@ pub fn temp_dir(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("temp dir");
     dir
 }
+
+/// Installs a Python peer with pip when `module` does not import (the tests set up their own peers).
+pub fn ensure_python_package(module: &str, package: &str) {
+    let present = Command::new("python3").args(["-c", &format!("import {module}")]).status().is_ok_and(|s| s.success());
+    if !present {
+        let status = Command::new("python3").args(["-m", "pip", "install", "--quiet", package]).status().unwrap();
+        assert!(status.success(), "pip install {package} failed");
+    }
+}

@@ -1,0 +1,168 @@
+//! The ROS 2 side of `soak run` (ros2-client on RustDDS, no ROS install): node
+//! `/soak` publishing `/soak/particles`, `/soak/stats` and `/clock`.
+//!
+//! Publishing never stalls the simulation: the simulation hands each output
+//! frame to a publisher thread through a channel of one slot and drops the frame
+//! when the slot is still full (clouds are best effort, keep last 1, anyway).
+//! The node honours `ROS_DOMAIN_ID` and `ROS_LOCALHOST_ONLY=1` /
+//! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (loopback only).
+//! Still to come (issue 3): `/soak/wetness`, the control-particle and parameter
+//! inputs, and the parameter services.
+
+use anyhow::{anyhow, Context as _, Result};
+use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::{
+    qos::{History, Reliability},
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
+};
+use soak_msgs::diagnostic_msgs::DiagnosticArray;
+use soak_msgs::rosgraph_msgs::Clock;
+use soak_msgs::sensor_msgs::PointCloud2;
+use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
+use std::thread::JoinHandle;
+
+/// One output frame for the publisher thread.
+pub struct Frame {
+    pub particles: PointCloud2,
+    pub stats: DiagnosticArray,
+    pub clock: Clock,
+}
+
+/// Where the node connects, from the ROS environment variables.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RosEnvironment {
+    pub domain_id: u16,
+    pub localhost_only: bool,
+}
+
+impl RosEnvironment {
+    pub fn from_env() -> Result<Self> {
+        Self::parse(|k| std::env::var(k).ok())
+    }
+
+    pub fn parse(get: impl Fn(&str) -> Option<String>) -> Result<Self> {
+        let domain_id = match get("ROS_DOMAIN_ID").filter(|v| !v.trim().is_empty()) {
+            None => 0,
+            Some(v) => match v.trim().parse::<u16>() {
+                Ok(d) if d <= 232 => d,
+                _ => return Err(anyhow!("ROS_DOMAIN_ID={v}: expected an integer in 0..=232")),
+            },
+        };
+        let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1")
+            || get("ROS_AUTOMATIC_DISCOVERY_RANGE").is_some_and(|v| v.trim().eq_ignore_ascii_case("LOCALHOST"));
+        Ok(Self { domain_id, localhost_only })
+    }
+}
+
+/// The running node: frames go in through [`RosOutputs::offer`].
+pub struct RosOutputs {
+    sender: Option<SyncSender<Frame>>,
+    thread: Option<JoinHandle<()>>,
+    /// Frames dropped because the publisher was still busy with the previous one.
+    pub dropped: u64,
+}
+
+struct Publishers {
+    particles: Publisher<PointCloud2>,
+    stats: Publisher<DiagnosticArray>,
+    clock: Publisher<Clock>,
+}
+
+impl RosOutputs {
+    pub fn start(env: &RosEnvironment) -> Result<Self> {
+        let mut builder = DomainParticipantBuilder::new(env.domain_id);
+        if env.localhost_only {
+            builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+        }
+        let participant = builder.build().map_err(|e| anyhow!("starting DDS on domain {}: {e:?}", env.domain_id))?;
+        let context = Context::from_domain_participant(participant).map_err(|e| anyhow!("ROS 2 context: {e:?}"))?;
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "soak").map_err(|e| anyhow!("{e:?}"))?,
+                NodeOptions::new().enable_rosout(false),
+            )
+            .map_err(|e| anyhow!("creating node /soak: {e:?}"))?;
+        let best_effort = QosProfile::subscription_default()
+            .reliability(Reliability::BestEffort)
+            .history(History::KeepLast { depth: 1 });
+        let reliable = QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
+        let publishers = Publishers {
+            particles: publisher(&mut node, "/soak", "particles", ("sensor_msgs", "PointCloud2"), &best_effort)?,
+            stats: publisher(&mut node, "/soak", "stats", ("diagnostic_msgs", "DiagnosticArray"), &reliable)?,
+            clock: publisher(&mut node, "/", "clock", ("rosgraph_msgs", "Clock"), &best_effort)?,
+        };
+        let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
+        let (sender, receiver) = sync_channel::<Frame>(1);
+        let thread = std::thread::Builder::new()
+            .name("soak-ros".into())
+            .spawn(move || {
+                // The spinner runs the node's background work (discovery, graph).
+                std::thread::spawn(move || {
+                    let _ = futures::executor::block_on(spinner.spin());
+                });
+                let _keep = (context, node);
+                for frame in receiver {
+                    // Best effort by design: a failed publish is not the simulation's problem.
+                    let _ = publishers.clock.publish(frame.clock);
+                    let _ = publishers.particles.publish(frame.particles);
+                    let _ = publishers.stats.publish(frame.stats);
+                }
+            })
+            .context("starting the ROS publisher thread")?;
+        Ok(Self { sender: Some(sender), thread: Some(thread), dropped: 0 })
+    }
+
+    /// Hands a frame to the publisher without waiting; drops it if the publisher is busy.
+    pub fn offer(&mut self, frame: Frame) {
+        if let Some(sender) = &self.sender {
+            match sender.try_send(frame) {
+                Ok(()) => {}
+                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => self.dropped += 1,
+            }
+        }
+    }
+}
+
+impl Drop for RosOutputs {
+    fn drop(&mut self) {
+        self.sender = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+fn publisher<M: serde::Serialize>(
+    node: &mut Node,
+    namespace: &str,
+    name: &str,
+    (package, type_name): (&str, &str),
+    qos: &QosProfile,
+) -> Result<Publisher<M>> {
+    let topic = node
+        .create_topic(
+            &Name::new(namespace, name).map_err(|e| anyhow!("topic name {namespace}/{name}: {e:?}"))?,
+            MessageTypeName::new(package, type_name),
+            qos,
+        )
+        .map_err(|e| anyhow!("creating topic {name}: {e:?}"))?;
+    node.create_publisher::<M>(&topic, None).map_err(|e| anyhow!("creating publisher {name}: {e:?}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn environment_is_read_and_checked() {
+        let env = |pairs: &'static [(&'static str, &'static str)]| {
+            RosEnvironment::parse(|k| pairs.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string()))
+        };
+        assert_eq!(env(&[]).unwrap(), RosEnvironment { domain_id: 0, localhost_only: false });
+        assert_eq!(env(&[("ROS_DOMAIN_ID", "42"), ("ROS_LOCALHOST_ONLY", "1")]).unwrap().domain_id, 42);
+        assert!(env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "localhost")]).unwrap().localhost_only);
+        let e = env(&[("ROS_DOMAIN_ID", "banana")]).unwrap_err().to_string();
+        assert!(e.contains("0..=232"), "{e}");
+        assert!(env(&[("ROS_DOMAIN_ID", "300")]).is_err());
+    }
+}
