@@ -9,6 +9,7 @@
 pub mod behaviours;
 pub mod boundary;
 pub mod colliders;
+pub mod control;
 pub mod diagnostics;
 pub mod emitters;
 pub mod kernels;

@@ -1,5 +1,6 @@
 //! Materials resolved from a scene: the constants every behaviour reads.
 
+use crate::behaviours::control_thuerey2006::ControlParams;
 use crate::behaviours::surface_tension_becker2007::SurfaceTensionParams;
 use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
 use crate::particles::Phase;
@@ -19,6 +20,7 @@ pub struct Material {
     pub colour_rgb: [u8; 3],
     pub viscosity: Option<ViscosityParams>,
     pub surface_tension: Option<SurfaceTensionParams>,
+    pub control: Option<ControlParams>,
 }
 
 impl Material {

@@ -4,6 +4,7 @@
 use crate::behaviours::{self, Behaviour, Stage, StepContext};
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
+use crate::control::{ControlParticles, ControlPath};
 use crate::diagnostics::{StepDiagnostics, StepError};
 use crate::emitters::Jet;
 use crate::materials::Material;
@@ -56,6 +57,10 @@ pub struct Simulation {
     pub colliders: Vec<Collider>,
     pub settings: SolverSettings,
     emitters: Vec<Jet>,
+    /// Control particles of this step, from the scene's paths and from outside.
+    pub control: ControlParticles,
+    control_paths: Vec<ControlPath>,
+    external_control: ControlParticles,
     solver: Box<dyn PressureSolver>,
     behaviours: Vec<Box<dyn Behaviour>>,
     neighbours: Neighbours,
@@ -82,6 +87,9 @@ impl Simulation {
             colliders,
             settings,
             emitters,
+            control: ControlParticles::default(),
+            control_paths: Vec::new(),
+            external_control: ControlParticles::default(),
             solver,
             behaviours,
             neighbours: Neighbours::default(),
@@ -91,6 +99,17 @@ impl Simulation {
         };
         sim.update_diagnostics([0.0; 8], 0);
         sim
+    }
+
+    /// Adds the scene's keyframed control particles.
+    pub fn with_control_paths(mut self, paths: Vec<ControlPath>) -> Self {
+        self.control_paths = paths;
+        self
+    }
+
+    /// Replaces the control particles that come from outside (applied from the next step on).
+    pub fn set_external_control(&mut self, control: ControlParticles) {
+        self.external_control = control;
     }
 
     /// Advances the simulation by one adaptive time step.
@@ -116,8 +135,14 @@ impl Simulation {
         Ok(&self.diagnostics)
     }
 
-    /// Stage 1: emitters (keyframes and behaviour weights join here later).
+    /// Stage 1: emitters and control particles (behaviour weights join here later).
     fn evaluate_timeline(&mut self) {
+        self.control.clear();
+        for path in &self.control_paths {
+            let (x, v) = path.at(self.time_s);
+            self.control.push(x, v, path.strength_m_s2.map(|s| s.get()), path.radius_m.map(|r| r.get()));
+        }
+        self.control.extend_from(&self.external_control);
         let before = self.particles.len();
         for jet in &mut self.emitters {
             jet.emit(self.time_s, &mut self.particles);
@@ -175,8 +200,17 @@ impl Simulation {
 
     /// Stage 3: densities and pressures.
     fn density_pass(&mut self) -> Result<(), StepError> {
-        let mut ctx =
-            context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let mut ctx = context(
+            Parts {
+                particles: &mut self.particles,
+                neighbours: &self.neighbours,
+                boundary: &self.boundary,
+                materials: &self.materials,
+                control: &self.control,
+            },
+            self.time_s,
+            self.step,
+        );
         self.solver.density(&mut ctx);
         for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::Density)) {
             b.run(Stage::Density, &mut ctx);
@@ -203,8 +237,17 @@ impl Simulation {
     fn pair_force_pass(&mut self) -> Result<(), StepError> {
         let g = self.settings.gravity_m_s2;
         self.particles.a.par_iter_mut().for_each(|a| *a = g);
-        let mut ctx =
-            context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let mut ctx = context(
+            Parts {
+                particles: &mut self.particles,
+                neighbours: &self.neighbours,
+                boundary: &self.boundary,
+                materials: &self.materials,
+                control: &self.control,
+            },
+            self.time_s,
+            self.step,
+        );
         self.solver.pressure_accelerations(&mut ctx);
         for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::PairForces)) {
             b.run(Stage::PairForces, &mut ctx);
@@ -221,8 +264,17 @@ impl Simulation {
 
     /// Stages 5–7: behaviours only (none of the fluid models joins them).
     fn run_behaviours(&mut self, stage: Stage) {
-        let mut ctx =
-            context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let mut ctx = context(
+            Parts {
+                particles: &mut self.particles,
+                neighbours: &self.neighbours,
+                boundary: &self.boundary,
+                materials: &self.materials,
+                control: &self.control,
+            },
+            self.time_s,
+            self.step,
+        );
         for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
             b.run(stage, &mut ctx);
         }
@@ -271,8 +323,17 @@ impl Simulation {
     fn next_dt_s(&mut self) -> Real {
         let limits = FlowLimits::of(&self.particles);
         let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
-        let ctx =
-            context(&mut self.particles, &self.neighbours, &self.boundary, &self.materials, self.time_s, self.step);
+        let ctx = context(
+            Parts {
+                particles: &mut self.particles,
+                neighbours: &self.neighbours,
+                boundary: &self.boundary,
+                materials: &self.materials,
+                control: &self.control,
+            },
+            self.time_s,
+            self.step,
+        );
         for b in &self.behaviours {
             if let Some(limit) = b.max_dt_s(&ctx) {
                 dt = dt.min(limit);
@@ -373,20 +434,23 @@ impl Sums {
     }
 }
 
-fn context<'a>(
+/// The parts of a simulation a stage works on (a macro-free split borrow).
+struct Parts<'a> {
     particles: &'a mut Particles,
     neighbours: &'a Neighbours,
     boundary: &'a BoundaryParticles,
     materials: &'a [Material],
-    time_s: Real,
-    step: u64,
-) -> StepContext<'a> {
+    control: &'a ControlParticles,
+}
+
+fn context(parts: Parts<'_>, time_s: Real, step: u64) -> StepContext<'_> {
     StepContext {
-        particles,
-        neighbours: &neighbours.fluid_pairs,
-        boundary,
-        boundary_neighbours: &neighbours.wall_pairs,
-        materials,
+        particles: parts.particles,
+        neighbours: &parts.neighbours.fluid_pairs,
+        boundary: parts.boundary,
+        boundary_neighbours: &parts.neighbours.wall_pairs,
+        materials: parts.materials,
+        control: parts.control,
         time_s,
         step,
     }

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod cdr;
 pub mod cli;
 pub mod cloud;
+pub mod control_input;
 pub mod plot;
 pub mod ply;
 pub mod record;

@@ -17,6 +17,8 @@ use std::path::{Path, PathBuf};
 pub const PARTICLES_TOPIC: &str = "/soak/particles";
 pub const STATS_TOPIC: &str = "/soak/stats";
 pub const CLOCK_TOPIC: &str = "/clock";
+/// Inputs are recorded at the simulation time of the step boundary they were applied at.
+pub const CONTROL_TOPIC: &str = "/soak/control_particles";
 
 /// Chunk size: small enough that a crash loses little, large enough to compress well.
 const CHUNK_BYTES: u64 = 4 << 20;
@@ -63,6 +65,7 @@ impl Recorder {
         recorder.add_channel(PARTICLES_TOPIC, &schema::POINT_CLOUD2)?;
         recorder.add_channel(STATS_TOPIC, &schema::DIAGNOSTIC_ARRAY)?;
         recorder.add_channel(CLOCK_TOPIC, &schema::CLOCK)?;
+        recorder.add_channel(CONTROL_TOPIC, &schema::POINT_CLOUD2)?;
         Ok(recorder)
     }
 

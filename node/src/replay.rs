@@ -4,10 +4,10 @@
 //! Every pass of a step gathers per particle and every reduction is a min or a
 //! max, so a run is bit-for-bit reproducible, whatever the thread count (tested
 //! in `tests/`): the expected difference is exactly 0 m. Positions are compared
-//! as recorded, in float32. (Control-particle and parameter inputs are replayed
-//! at their recorded steps once the node records them.)
+//! as recorded, in float32. Recorded inputs (control particles from other
+//! nodes) are applied at the step boundary they were recorded at.
 
-use crate::cdr;
+use crate::{cdr, control_input};
 use anyhow::{anyhow, Context, Result};
 use soak_core::{real_to_f64, Scene};
 use soak_msgs::builtin_interfaces::Time;
@@ -53,7 +53,7 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
     let (scene_text, scene_file) = recorded_scene(&bytes).ok_or_else(|| {
         anyhow!("{} was not recorded by soak: it has no `soak` metadata with the scene", path.display())
     })?;
-    let (frames, truncated) = recorded_frames(&bytes)?;
+    let (frames, inputs, truncated) = recorded_messages(&bytes)?;
     if frames.is_empty() {
         return Err(anyhow!("{} holds no readable /soak/particles frame", path.display()));
     }
@@ -63,8 +63,19 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
     let mut max_diff: f64 = 0.0;
     let mut compared = 0;
     let now_ns = |t: soak_core::Real| Time::from_secs_f64(real_to_f64(t)).as_nanos();
+    let mut next_input = 0;
     for frame in &frames {
-        while now_ns(sim.time_s()) < frame.stamp_ns {
+        loop {
+            // Inputs first, as `soak run` applies them before the step at their boundary.
+            while next_input < inputs.len() && inputs[next_input].0 <= now_ns(sim.time_s()) {
+                let control = control_input::parse(&inputs[next_input].1, usize::MAX)
+                    .map_err(|e| anyhow!("a recorded control input is invalid: {e}"))?;
+                sim.set_external_control(control);
+                next_input += 1;
+            }
+            if now_ns(sim.time_s()) >= frame.stamp_ns {
+                break;
+            }
             sim.step().map_err(|e| anyhow!("replay stopped: {e}"))?;
         }
         if now_ns(sim.time_s()) != frame.stamp_ns {
@@ -117,9 +128,13 @@ fn recorded_scene(bytes: &[u8]) -> Option<(String, String)> {
     None
 }
 
-/// Every readable particle frame, and a note when the file ends early.
-fn recorded_frames(bytes: &[u8]) -> Result<(Vec<Frame>, Option<String>)> {
+/// A recorded input: the boundary time it was applied at, and the message.
+type Input = (u64, PointCloud2);
+
+/// Every readable particle frame and input, and a note when the file ends early.
+fn recorded_messages(bytes: &[u8]) -> Result<(Vec<Frame>, Vec<Input>, Option<String>)> {
     let mut frames = Vec::new();
+    let mut inputs = Vec::new();
     let mut truncated = None;
     for message in mcap::MessageStream::new(bytes)? {
         let message = match message {
@@ -130,6 +145,11 @@ fn recorded_frames(bytes: &[u8]) -> Result<(Vec<Frame>, Option<String>)> {
                 break;
             }
         };
+        if message.channel.topic == crate::record::CONTROL_TOPIC {
+            let cloud: PointCloud2 = cdr::decode(&message.data).context("decoding a recorded control input")?;
+            inputs.push((message.log_time, cloud));
+            continue;
+        }
         if message.channel.topic != crate::record::PARTICLES_TOPIC {
             continue;
         }
@@ -140,5 +160,5 @@ fn recorded_frames(bytes: &[u8]) -> Result<(Vec<Frame>, Option<String>)> {
         let positions = ids.into_iter().enumerate().map(|(k, id)| (id, [x[k], y[k], z[k]])).collect();
         frames.push(Frame { stamp_ns: cloud.header.stamp.as_nanos(), positions });
     }
-    Ok((frames, truncated))
+    Ok((frames, inputs, truncated))
 }

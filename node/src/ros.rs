@@ -6,14 +6,15 @@
 //! when the slot is still full (clouds are best effort, keep last 1, anyway).
 //! The node honours `ROS_DOMAIN_ID` and `ROS_LOCALHOST_ONLY=1` /
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (loopback only).
-//! Still to come (issue 3): `/soak/wetness`, the control-particle and parameter
-//! inputs, and the parameter services.
+//! It subscribes `/soak/control_particles` (reliable); the simulation thread
+//! takes what arrived at each step boundary. Still to come (issue 3):
+//! `/soak/wetness`, `/soak/parameter_updates` and the parameter services.
 
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{
     qos::{History, Reliability},
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile,
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
 };
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::rosgraph_msgs::Clock;
@@ -58,6 +59,7 @@ impl RosEnvironment {
 pub struct RosOutputs {
     sender: Option<SyncSender<Frame>>,
     thread: Option<JoinHandle<()>>,
+    control: Subscription<PointCloud2>,
     /// Frames dropped because the publisher was still busy with the previous one.
     pub dropped: u64,
 }
@@ -91,6 +93,16 @@ impl RosOutputs {
             stats: publisher(&mut node, "/soak", "stats", ("diagnostic_msgs", "DiagnosticArray"), &reliable)?,
             clock: publisher(&mut node, "/", "clock", ("rosgraph_msgs", "Clock"), &best_effort)?,
         };
+        let control_topic = node
+            .create_topic(
+                &Name::new("/soak", "control_particles").map_err(|e| anyhow!("{e:?}"))?,
+                MessageTypeName::new("sensor_msgs", "PointCloud2"),
+                &reliable,
+            )
+            .map_err(|e| anyhow!("creating topic control_particles: {e:?}"))?;
+        let control = node
+            .create_subscription::<PointCloud2>(&control_topic, None)
+            .map_err(|e| anyhow!("subscribing /soak/control_particles: {e:?}"))?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
         let (sender, receiver) = sync_channel::<Frame>(1);
         let thread = std::thread::Builder::new()
@@ -109,7 +121,7 @@ impl RosOutputs {
                 }
             })
             .context("starting the ROS publisher thread")?;
-        Ok(Self { sender: Some(sender), thread: Some(thread), dropped: 0 })
+        Ok(Self { sender: Some(sender), thread: Some(thread), control, dropped: 0 })
     }
 
     /// Hands a frame to the publisher without waiting; drops it if the publisher is busy.
@@ -118,6 +130,24 @@ impl RosOutputs {
             match sender.try_send(frame) {
                 Ok(()) => {}
                 Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => self.dropped += 1,
+            }
+        }
+    }
+}
+
+impl RosOutputs {
+    /// Every control cloud that arrived since the last call; a message that
+    /// does not even decode comes back as its error.
+    pub fn take_control(&self) -> Vec<Result<PointCloud2, String>> {
+        let mut out = Vec::new();
+        loop {
+            match self.control.take() {
+                Ok(Some((cloud, _info))) => out.push(Ok(cloud)),
+                Ok(None) => return out,
+                Err(e) => {
+                    out.push(Err(format!("undecodable message: {e:?}")));
+                    return out;
+                }
             }
         }
     }

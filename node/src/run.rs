@@ -1,9 +1,9 @@
 //! `soak run`: headless simulation with a progress bar and optional PLY export.
 
-use crate::record::{Recorder, CLOCK_TOPIC, PARTICLES_TOPIC, STATS_TOPIC};
+use crate::record::{Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
-use crate::{cdr, cloud, ply, scene_arg, stats};
+use crate::{cdr, cloud, control_input, ply, scene_arg, stats};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -139,6 +139,9 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             eprintln!("soak: interrupted at t = {:.4} s", sim.time_s());
             break;
         }
+        if let Some(node) = &ros {
+            apply_control_inputs(node, &mut sim, &mut recorder, &mut counters)?;
+        }
         if sim.time_s() >= next_frame {
             output(&sim, &mut frames, &mut recorder, &mut ros, &mut counters)?;
             next_frame += interval;
@@ -263,4 +266,32 @@ fn start_ros() -> Option<RosOutputs> {
             None
         }
     }
+}
+
+/// Applies the control clouds that arrived, at this step boundary, and records
+/// each accepted one at this boundary's time so that a replay applies it here too.
+fn apply_control_inputs(
+    node: &RosOutputs,
+    sim: &mut Simulation,
+    recorder: &mut Option<Recorder>,
+    counters: &mut NodeCounters,
+) -> Result<()> {
+    for input in node.take_control() {
+        match input.and_then(|cloud| {
+            control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES).map(|c| (cloud, c))
+        }) {
+            Ok((cloud, control)) => {
+                sim.set_external_control(control);
+                if let Some(r) = recorder {
+                    let time_ns = cloud::header(sim).stamp.as_nanos();
+                    r.write_encoded(CONTROL_TOPIC, time_ns, &cdr::encode_point_cloud(&cloud))?;
+                }
+            }
+            Err(reason) => {
+                counters.rejected_inputs += 1;
+                eprintln!("soak: refused a /soak/control_particles message: {reason}");
+            }
+        }
+    }
+    Ok(())
 }

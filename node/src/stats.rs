@@ -26,6 +26,7 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
         kv("max_density_error", real_to_f64(d.max_density_error)),
         kv("max_speed_m_s", real_to_f64(d.max_speed_m_s)),
         kv("neighbour_pairs", d.neighbour_pairs),
+        kv("control_particles", sim.control.len()),
         kv("collider_corrections", d.collider_corrections),
         kv("rejected_inputs", counters.rejected_inputs),
         kv("recorded_messages", counters.recorded_messages),

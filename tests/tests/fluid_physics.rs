@@ -104,3 +104,40 @@ fn jet_fills_the_tank_without_leaking() {
 fn builtin_text(name: &str) -> &'static str {
     soak_core::scene::BUILTIN_SCENES.iter().find(|(n, _)| *n == name).unwrap().1
 }
+
+#[test]
+fn a_control_particle_drags_water_along() {
+    let scene = Scene::parse_with_overrides(
+        builtin_text("control_drag"),
+        "control_drag",
+        &["solver.particle_spacing_m=0.04".into()],
+    )
+    .unwrap();
+    let mut sim = scene.instantiate().unwrap();
+    while sim.time_s() < 1.2 {
+        sim.step().unwrap();
+    }
+    // The control particle moves at +0.4 m/s in x; water within its radius follows it.
+    let c = sim.control.x[0];
+    let near: Vec<f64> = sim
+        .particles
+        .x
+        .iter()
+        .zip(&sim.particles.v)
+        .filter(|(x, _)| (**x - c).norm() < 0.08)
+        .map(|(_, v)| v.x)
+        .collect();
+    assert!(near.len() >= 5, "only {} particles near the control particle", near.len());
+    let mean = near.iter().sum::<f64>() / near.len() as f64;
+    assert!(mean > 0.15, "water near the control particle moves at {mean} m/s, the particle at 0.4");
+    // Far from it the water stays nearly still.
+    let far: f64 = sim
+        .particles
+        .x
+        .iter()
+        .zip(&sim.particles.v)
+        .filter(|(x, _)| (**x - c).norm() > 0.4)
+        .map(|(_, v)| v.norm())
+        .fold(0.0, f64::max);
+    assert!(far < 0.3, "water far away moves at {far} m/s");
+}

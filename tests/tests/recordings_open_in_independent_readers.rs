@@ -44,6 +44,7 @@ fn recording_has_the_ros2_layout() {
         topics,
         vec![
             ("/clock".into(), "cdr".into(), "rosgraph_msgs/msg/Clock".into(), "ros2msg".into()),
+            ("/soak/control_particles".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
             ("/soak/particles".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
             ("/soak/stats".into(), "cdr".into(), "diagnostic_msgs/msg/DiagnosticArray".into(), "ros2msg".into()),
         ]

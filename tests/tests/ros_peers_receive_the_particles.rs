@@ -38,3 +38,75 @@ fn cyclone_dds_receives_particles_on_loopback() {
     assert!((0.0..=2.0).contains(&x) && (0.0..=1.5).contains(&y) && (0.0..=0.5).contains(&z), "{stdout}");
     assert!(soak_out.status.success(), "soak should end cleanly on SIGTERM");
 }
+
+/// Another node (Cyclone DDS) drives a control particle: the water responds,
+/// malformed clouds are refused and counted, and the inputs are recorded at the
+/// steps they were applied so that the recording replays bit for bit.
+#[test]
+fn control_particles_from_another_node_move_the_water_and_replay() {
+    common::ensure_python_package("cyclonedds", "cyclonedds");
+    common::ensure_python_package("mcap_ros2", "mcap-ros2-support");
+    let dir = common::temp_dir("ros-control");
+    let recording = dir.join("control.mcap");
+    let domain = (40 + (std::process::id() + 71) % 150).to_string();
+    // The run goes on until the publisher is done, then SIGTERM closes it.
+    let soak = Command::new(common::soak_bin())
+        .args(["run", "control_drag", "--until", "1000", "--set", "solver.particle_spacing_m=0.08"])
+        .args(["--set", "control_particles=[]", "--record", recording.to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", &domain)
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let published = Command::new("python3")
+        .args([
+            concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_control_publisher.py"),
+            &domain,
+            "4",
+            "0.2",
+            "0.8",
+            "0.15",
+            "0.2",
+        ])
+        .output()
+        .unwrap();
+    let _ = Command::new("kill").args(["-TERM", &soak.id().to_string()]).status();
+    let soak = soak.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&soak.stderr);
+    assert!(soak.status.success(), "{stderr}");
+    assert!(published.status.success(), "publisher: {}", String::from_utf8_lossy(&published.stdout));
+    assert!(stderr.contains("refused a /soak/control_particles message: required field z is missing"), "{stderr}");
+
+    let script = r#"
+import sys
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+with open(sys.argv[1], "rb") as f:
+    reader = make_reader(f, decoder_factories=[DecoderFactory()])
+    inputs, peak, rejected, controls = 0, 0.0, 0, 0
+    for schema, channel, message, msg in reader.iter_decoded_messages(topics=["/soak/control_particles", "/soak/stats"]):
+        if channel.topic == "/soak/control_particles":
+            inputs += 1
+        else:
+            values = {kv.key: kv.value for kv in msg.status[0].values}
+            peak = max(peak, float(values["max_speed_m_s"]))
+            rejected = int(values["rejected_inputs"])
+            controls = max(controls, int(values["control_particles"]))
+    print(f"inputs={inputs} rejected={rejected} controls={controls} peak={peak:.3f}")
+"#;
+    let out = Command::new("python3").arg("-c").arg(script).arg(&recording).output().unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    let value = |key: &str| -> f64 {
+        stdout.split_whitespace().find_map(|w| w.strip_prefix(key)).and_then(|v| v.parse().ok()).unwrap()
+    };
+    assert!(value("inputs=") >= 3.0, "{stdout}");
+    assert!(value("rejected=") >= 1.0, "{stdout}");
+    assert_eq!(value("controls="), 1.0, "{stdout}");
+    // Still water starts at rest; the dragged water moves at a good fraction of 0.15 m/s.
+    assert!(value("peak=") > 0.05, "the water did not respond: {stdout}");
+
+    let replay = common::soak(&["replay", recording.to_str().unwrap()]);
+    let replayed = String::from_utf8_lossy(&replay.stdout);
+    assert!(replay.status.success() && replayed.contains("difference 0e0 m"), "{replayed}");
+}

@@ -7,10 +7,12 @@
 //! behaviours some material uses, so an unused model costs nothing: it is not in
 //! the pipeline at all.
 
+pub mod control_thuerey2006;
 pub mod surface_tension_becker2007;
 pub mod viscosity_monaghan1992;
 
 use crate::boundary::BoundaryParticles;
+use crate::control::ControlParticles;
 use crate::materials::Material;
 use crate::neighbours::PairLists;
 use crate::particles::Particles;
@@ -72,6 +74,8 @@ pub struct StepContext<'a> {
     /// Particle–boundary pairs, indices into `boundary`.
     pub boundary_neighbours: &'a PairLists,
     pub materials: &'a [Material],
+    /// This step's control particles (thesis 7.2.3).
+    pub control: &'a ControlParticles,
     pub time_s: Real,
     pub step: u64,
 }
@@ -97,6 +101,9 @@ pub fn build(materials: &[Material]) -> Vec<Box<dyn Behaviour>> {
         out.push(Box::new(b));
     }
     if let Some(b) = surface_tension_becker2007::SurfaceTensionBecker2007::for_materials(materials) {
+        out.push(Box::new(b));
+    }
+    if let Some(b) = control_thuerey2006::ControlThuerey2006::for_materials(materials) {
         out.push(Box::new(b));
     }
     out

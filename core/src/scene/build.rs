@@ -77,6 +77,16 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
             return Err(scene.error_at(emitter.span(), "jet direction is zero; give a non-zero vector".into()));
         }
     }
+    for control in &scene.control_particles {
+        let keys = &control.get_ref().keyframes;
+        let increasing = keys.windows(2).all(|w| w[0].time_s.get() < w[1].time_s.get());
+        if keys.is_empty() || !increasing {
+            return Err(scene.error_at(
+                control.span(),
+                "a control particle needs at least one keyframe, with strictly increasing time_s".into(),
+            ));
+        }
+    }
     for collider in &scene.colliders {
         let finite = |v: &[Real]| v.iter().all(|c| c.is_finite());
         let bad = match collider.get_ref() {
@@ -161,6 +171,7 @@ impl Scene {
                 colour_rgb: m.colour_rgb.unwrap_or(FLUID_COLOUR),
                 viscosity: m.viscosity_monaghan1992.clone(),
                 surface_tension: m.surface_tension_becker2007.clone(),
+                control: m.control_thuerey2006.clone(),
             })
             .collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;
@@ -230,6 +241,7 @@ impl Scene {
             particle_spacing_m: dx,
             neighbour_skin_ratio: self.solver.neighbour_skin_ratio.get(),
         };
+        let control_paths = self.control_particles.iter().map(|c| c.get_ref().clone()).collect();
         Ok(Simulation::new(
             particles,
             boundary,
@@ -241,7 +253,8 @@ impl Scene {
                 1.0 / lattice_gradient_normalisation::<Spiky>(dx, h, 1.0 / lattice_sum),
             )),
             settings,
-        ))
+        )
+        .with_control_paths(control_paths))
     }
 }
 

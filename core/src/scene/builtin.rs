@@ -7,6 +7,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("dam_break", include_str!("../../scenes/dam_break.toml")),
     ("hydrostatic", include_str!("../../scenes/hydrostatic.toml")),
     ("jet_into_tank", include_str!("../../scenes/jet_into_tank.toml")),
+    ("control_drag", include_str!("../../scenes/control_drag.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -14,6 +14,7 @@ pub mod ranges;
 pub use builtin::{builtin, builtin_names, BUILTIN_SCENES};
 pub use error::SceneError;
 
+use crate::behaviours::control_thuerey2006::ControlParams;
 use crate::behaviours::surface_tension_becker2007::SurfaceTensionParams;
 use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
 use crate::colliders::Collider;
@@ -41,6 +42,8 @@ pub struct Scene {
     pub emitters: Vec<Spanned<EmitterSpec>>,
     #[serde(default)]
     pub colliders: Vec<Spanned<Collider>>,
+    #[serde(default)]
+    pub control_particles: Vec<Spanned<crate::control::ControlPath>>,
     #[serde(default)]
     pub output: OutputSpec,
     #[serde(skip)]
@@ -109,6 +112,8 @@ pub struct MaterialSpec {
     pub viscosity_monaghan1992: Option<ViscosityParams>,
     #[serde(default)]
     pub surface_tension_becker2007: Option<SurfaceTensionParams>,
+    #[serde(default)]
+    pub control_thuerey2006: Option<ControlParams>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]

@@ -1,0 +1,50 @@
+"""Cyclone DDS set-up shared by the peer scripts: loopback-only unicast
+discovery, a 4 MB receive buffer, and the ROS 2 message types soak speaks
+(DDS type names `pkg::msg::dds_::Type_`, topics `rt/...`)."""
+import os
+from dataclasses import dataclass
+
+CONFIG = """<CycloneDDS><Domain id="any">
+  <General><Interfaces><NetworkInterface address="127.0.0.1"/></Interfaces>
+    <AllowMulticast>false</AllowMulticast></General>
+  <Discovery><Peers><Peer address="127.0.0.1"/></Peers>
+    <ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>60</MaxAutoParticipantIndex></Discovery>
+  <Internal><SocketReceiveBufferSize min="4MB"/></Internal>
+</Domain></CycloneDDS>"""
+os.environ["CYCLONEDDS_URI"] = CONFIG
+
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import int32, sequence, uint8, uint32  # noqa: E402
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32
+    nanosec: uint32
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time
+    frame_id: str
+
+
+@dataclass
+class PointField(IdlStruct, typename="sensor_msgs::msg::dds_::PointField_"):
+    name: str
+    offset: uint32
+    datatype: uint8
+    count: uint32
+
+
+@dataclass
+class PointCloud2(IdlStruct, typename="sensor_msgs::msg::dds_::PointCloud2_"):
+    header: Header
+    height: uint32
+    width: uint32
+    fields: sequence[PointField]
+    is_bigendian: bool
+    point_step: uint32
+    row_step: uint32
+    data: sequence[uint8]
+    is_dense: bool
