@@ -4,7 +4,11 @@
 //! JSON (the `cases` format of `soak validate`) and a PNG of error against wall time.
 
 use crate::plot::{self, Series};
+use crate::record::Recorder;
 use crate::report::{CaseJson, CasesJson};
+use crate::ros::{RosEnvironment, RosOutputs};
+use crate::run::output_frame;
+use crate::stats::NodeCounters;
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use serde::Deserialize;
@@ -45,6 +49,9 @@ pub struct BenchArgs {
     /// Steps timed per round of the unused-behaviour overhead measurement.
     #[arg(long, default_value_t = 300)]
     pub overhead_steps: u64,
+    /// Steps timed for the node-overhead measurement at ≈100k particles.
+    #[arg(long, default_value_t = 60)]
+    pub node_steps: u64,
 }
 
 /// What the peer script prints.
@@ -173,6 +180,36 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
             "dam break with an extra material whose behaviours no particle uses, against the plain dam break: ≤ 3 %"
                 .into(),
         passed: with_unused / base - 1.0 <= 0.03,
+    });
+
+    // 6. What recording and publishing 100k-particle clouds at 30 Hz cost the simulation.
+    eprintln!("soak bench: node overhead (≈100k particles, frames at 30 Hz of wall time) …");
+    let o = node_overhead(args.node_steps, &args.out)?;
+    let overhead = o.with_outputs_s / o.plain_s - 1.0;
+    eprintln!(
+        "  {} particles, {} steps: {:.2} s plain, {:.2} s with {} frames recorded and published: {:+.1} %",
+        o.particles,
+        args.node_steps,
+        o.plain_s,
+        o.with_outputs_s,
+        o.frames,
+        100.0 * overhead
+    );
+    let mut metrics = BTreeMap::new();
+    metrics.insert("plain_wall_s".into(), o.plain_s);
+    metrics.insert("recording_only_wall_s".into(), o.recording_only_s);
+    metrics.insert("with_outputs_wall_s".into(), o.with_outputs_s);
+    metrics.insert("frames".into(), o.frames as f64);
+    metrics.insert("overhead_rel".into(), overhead);
+    metrics.insert("ros_frames_dropped".into(), o.dropped as f64);
+    cases.push(CaseJson {
+        name: "node_overhead".into(),
+        particles: o.particles,
+        steps: args.node_steps,
+        wall_s: o.plain_s + o.with_outputs_s,
+        metrics,
+        reference: "recording + publishing /soak/particles, /soak/stats, /clock at 30 Hz: ≤ 10 % of step time".into(),
+        passed: overhead <= 0.10,
     });
 
     // Reports.
@@ -366,4 +403,55 @@ fn write_markdown(md: &mut String, runs: &[DamBreakRun], peers: &[PeerRun], case
         let metrics: Vec<String> = c.metrics.iter().map(|(k, v)| format!("{k} = {v:.4}")).collect();
         let _ = writeln!(md, "| {} | {} | {} |", c.name, if c.passed { "pass" } else { "FAIL" }, metrics.join(", "));
     }
+}
+
+struct NodeOverhead {
+    particles: usize,
+    plain_s: f64,
+    recording_only_s: f64,
+    with_outputs_s: f64,
+    frames: u64,
+    dropped: u64,
+}
+
+/// `steps` steps of a ≈100k-particle dam break: plain; with a frame recorded (to
+/// OUT/node_overhead.mcap) every 1/30 s of wall time; and recorded and published
+/// (private loopback domain).
+fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
+    let spacing = 0.0135; // 37 × 74 × 37 ≈ 101k particles
+    let path = out.join("node_overhead.mcap");
+    let run = |record: bool, publish: bool| -> Result<(f64, u64, u64, usize)> {
+        let mut sim = dam_break_sim(spacing, &[])?;
+        sim.step().map_err(|e| anyhow!("{e}"))?;
+        let mut recorder =
+            if record { Some(Recorder::create(&path, "dam_break", "bench", "", "soak bench")?) } else { None };
+        let mut ros = if publish {
+            RosOutputs::start(&RosEnvironment { domain_id: 231, localhost_only: true }).ok()
+        } else {
+            None
+        };
+        let mut counters = NodeCounters::default();
+        let period = std::time::Duration::from_secs_f64(1.0 / 30.0);
+        let start = Instant::now();
+        let (mut next, mut frames) = (start, 0);
+        for _ in 0..steps {
+            if (record || publish) && Instant::now() >= next {
+                output_frame(&sim, recorder.as_mut(), ros.as_mut(), &mut counters)?;
+                frames += 1;
+                next += period;
+            }
+            sim.step().map_err(|e| anyhow!("{e}"))?;
+        }
+        if let Some(r) = recorder {
+            r.finish()?;
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let dropped = ros.as_ref().map(|r| r.dropped).unwrap_or(0);
+        Ok((wall, frames, dropped, sim.particles.len()))
+    };
+    let (plain_s, _, _, particles) = run(false, false)?;
+    let (recording_only_s, _, _, _) = run(true, false)?;
+    let (with_outputs_s, frames, dropped, _) = run(true, true)?;
+    let _ = std::fs::remove_file(&path);
+    Ok(NodeOverhead { particles, plain_s, recording_only_s, with_outputs_s, frames, dropped })
 }

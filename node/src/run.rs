@@ -119,15 +119,8 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         if let Some(dir) = &args.export {
             ply::write_frame(dir, *frames, sim)?;
         }
-        if let Some(r) = recorder {
-            record_frame(r, sim, counters)?;
-        }
-        if let Some(node) = ros {
-            node.offer(Frame {
-                particles: cloud::particle_cloud(sim),
-                stats: stats::diagnostics(sim, counters),
-                clock: Clock { clock: cloud::header(sim).stamp },
-            });
+        if recorder.is_some() || ros.is_some() {
+            output_frame(sim, recorder.as_mut(), ros.as_mut(), counters)?;
         }
         *frames += 1;
         Ok(())
@@ -232,14 +225,26 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     Ok(summary)
 }
 
-/// One output frame on every recorded topic, all with the same stamp.
-fn record_frame(r: &mut Recorder, sim: &Simulation, counters: &mut NodeCounters) -> Result<()> {
-    let header = cloud::header(sim);
-    let time_ns = header.stamp.as_nanos();
-    r.write(CLOCK_TOPIC, time_ns, &Clock { clock: header.stamp })?;
-    r.write_encoded(PARTICLES_TOPIC, time_ns, &cdr::encode_point_cloud(&cloud::particle_cloud(sim)))?;
-    counters.recorded_messages = r.messages() + 1;
-    r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
+/// One output frame, all messages with the same stamp: recorded, then handed to
+/// the ROS publisher (the cloud is built once for both).
+pub fn output_frame(
+    sim: &Simulation,
+    recorder: Option<&mut Recorder>,
+    ros: Option<&mut RosOutputs>,
+    counters: &mut NodeCounters,
+) -> Result<()> {
+    let particles = cloud::particle_cloud(sim);
+    let clock = Clock { clock: particles.header.stamp };
+    if let Some(r) = recorder {
+        let time_ns = clock.clock.as_nanos();
+        r.write(CLOCK_TOPIC, time_ns, &clock)?;
+        r.write_encoded(PARTICLES_TOPIC, time_ns, &cdr::encode_point_cloud(&particles))?;
+        counters.recorded_messages = r.messages() + 1;
+        r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
+    }
+    if let Some(node) = ros {
+        node.offer(Frame { particles, stats: stats::diagnostics(sim, counters), clock });
+    }
     Ok(())
 }
 
