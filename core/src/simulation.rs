@@ -198,21 +198,26 @@ impl Simulation {
         self.diagnostics.neighbours_rebuilt = true;
     }
 
+    /// What a stage works on, and the models that work on it (borrowed apart).
+    fn split(&mut self) -> (StepContext<'_>, &mut dyn PressureSolver, &mut [Box<dyn Behaviour>]) {
+        let ctx = StepContext {
+            particles: &mut self.particles,
+            neighbours: &self.neighbours.fluid_pairs,
+            boundary: &self.boundary,
+            boundary_neighbours: &self.neighbours.wall_pairs,
+            materials: &self.materials,
+            control: &self.control,
+            time_s: self.time_s,
+            step: self.step,
+        };
+        (ctx, self.solver.as_mut(), &mut self.behaviours)
+    }
+
     /// Stage 3: densities and pressures.
     fn density_pass(&mut self) -> Result<(), StepError> {
-        let mut ctx = context(
-            Parts {
-                particles: &mut self.particles,
-                neighbours: &self.neighbours,
-                boundary: &self.boundary,
-                materials: &self.materials,
-                control: &self.control,
-            },
-            self.time_s,
-            self.step,
-        );
-        self.solver.density(&mut ctx);
-        for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::Density)) {
+        let (mut ctx, solver, behaviours) = self.split();
+        solver.density(&mut ctx);
+        for b in behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::Density)) {
             b.run(Stage::Density, &mut ctx);
         }
         check_finite_scalars(
@@ -237,19 +242,9 @@ impl Simulation {
     fn pair_force_pass(&mut self) -> Result<(), StepError> {
         let g = self.settings.gravity_m_s2;
         self.particles.a.par_iter_mut().for_each(|a| *a = g);
-        let mut ctx = context(
-            Parts {
-                particles: &mut self.particles,
-                neighbours: &self.neighbours,
-                boundary: &self.boundary,
-                materials: &self.materials,
-                control: &self.control,
-            },
-            self.time_s,
-            self.step,
-        );
-        self.solver.pressure_accelerations(&mut ctx);
-        for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::PairForces)) {
+        let (mut ctx, solver, behaviours) = self.split();
+        solver.pressure_accelerations(&mut ctx);
+        for b in behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::PairForces)) {
             b.run(Stage::PairForces, &mut ctx);
         }
         check_finite_vectors(
@@ -264,18 +259,8 @@ impl Simulation {
 
     /// Stages 5–7: behaviours only (none of the fluid models joins them).
     fn run_behaviours(&mut self, stage: Stage) {
-        let mut ctx = context(
-            Parts {
-                particles: &mut self.particles,
-                neighbours: &self.neighbours,
-                boundary: &self.boundary,
-                materials: &self.materials,
-                control: &self.control,
-            },
-            self.time_s,
-            self.step,
-        );
-        for b in self.behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
+        let (mut ctx, _, behaviours) = self.split();
+        for b in behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
             b.run(stage, &mut ctx);
         }
     }
@@ -323,18 +308,8 @@ impl Simulation {
     fn next_dt_s(&mut self) -> Real {
         let limits = FlowLimits::of(&self.particles);
         let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
-        let ctx = context(
-            Parts {
-                particles: &mut self.particles,
-                neighbours: &self.neighbours,
-                boundary: &self.boundary,
-                materials: &self.materials,
-                control: &self.control,
-            },
-            self.time_s,
-            self.step,
-        );
-        for b in &self.behaviours {
+        let (ctx, _, behaviours) = self.split();
+        for b in behaviours.iter() {
             if let Some(limit) = b.max_dt_s(&ctx) {
                 dt = dt.min(limit);
             }
@@ -431,28 +406,6 @@ impl Sums {
             max_compression: a.max_compression.max(b.max_compression),
             max_speed2: a.max_speed2.max(b.max_speed2),
         }
-    }
-}
-
-/// The parts of a simulation a stage works on (a macro-free split borrow).
-struct Parts<'a> {
-    particles: &'a mut Particles,
-    neighbours: &'a Neighbours,
-    boundary: &'a BoundaryParticles,
-    materials: &'a [Material],
-    control: &'a ControlParticles,
-}
-
-fn context(parts: Parts<'_>, time_s: Real, step: u64) -> StepContext<'_> {
-    StepContext {
-        particles: parts.particles,
-        neighbours: &parts.neighbours.fluid_pairs,
-        boundary: parts.boundary,
-        boundary_neighbours: &parts.neighbours.wall_pairs,
-        materials: parts.materials,
-        control: parts.control,
-        time_s,
-        step,
     }
 }
 
