@@ -3,11 +3,11 @@
 //! run, the parallel speed-up, and what unused behaviours cost. Writes Markdown,
 //! JSON (the `cases` format of `soak validate`) and a PNG of error against wall time.
 
+use crate::outputs::send_frame;
 use crate::plot::{self, Series};
 use crate::record::Recorder;
 use crate::report::{CaseJson, CasesJson};
 use crate::ros::{RosEnvironment, RosOutputs};
-use crate::run::output_frame;
 use crate::stats::NodeCounters;
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
@@ -436,7 +436,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
         let (mut next, mut frames) = (start, 0);
         for _ in 0..steps {
             if (record || publish) && Instant::now() >= next {
-                output_frame(&sim, recorder.as_mut(), ros.as_mut(), &mut counters)?;
+                send_frame(&sim, recorder.as_mut(), ros.as_mut(), &mut counters)?;
                 frames += 1;
                 next += period;
             }

@@ -6,6 +6,7 @@ pub mod cdr;
 pub mod cli;
 pub mod cloud;
 pub mod control_input;
+pub mod outputs;
 pub mod plot;
 pub mod ply;
 pub mod record;

@@ -1,14 +1,11 @@
-//! `soak run`: headless simulation with a progress bar and optional PLY export.
+//! `soak run`: the simulation loop, with a progress bar; its frames go out
+//! through [`crate::outputs`] (PLY, MCAP, ROS 2).
 
-use crate::record::{Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC};
-use crate::ros::{Frame, RosEnvironment, RosOutputs};
-use crate::stats::NodeCounters;
-use crate::{cdr, cloud, control_input, ply, scene_arg, stats};
-use anyhow::{anyhow, Context, Result};
+use crate::outputs::{OutputOptions, Outputs};
+use crate::scene_arg;
+use anyhow::{anyhow, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
-use soak_core::Simulation;
-use soak_msgs::rosgraph_msgs::Clock;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
@@ -77,21 +74,10 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     };
     let interval = scene.output.interval_s.get();
     let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
-    let mut recorder = if args.no_record {
-        None
-    } else {
-        let path = args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name));
-        let command_line = std::env::args().collect::<Vec<_>>().join(" ");
-        let r = Recorder::create(&path, &scene.name, scene.source_file(), scene.source_text(), &command_line)?;
-        eprintln!("soak: recording to {}", path.display());
-        Some(r)
-    };
-    let mut counters = NodeCounters::default();
-    let mut ros = if args.no_ros { None } else { start_ros() };
+    let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name)));
+    let options = OutputOptions { export_dir: args.export.as_deref(), record, ros: !args.no_ros };
+    let mut outputs = Outputs::open(options, &scene)?;
     watch_for_interrupts();
-    if let Some(dir) = &args.export {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating export directory {}", dir.display()))?;
-    }
     eprintln!(
         "soak: scene {} ({} particles, {} wall particles), pipeline: {}",
         scene.name,
@@ -106,25 +92,9 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let start = Instant::now();
-    let mut frames = 0usize;
     let mut next_frame = 0.0;
     let mut next_log = 0.0;
     let mut stage_totals = [0.0f64; 8];
-    let output = |sim: &Simulation,
-                  frames: &mut usize,
-                  recorder: &mut Option<Recorder>,
-                  ros: &mut Option<RosOutputs>,
-                  counters: &mut NodeCounters|
-     -> Result<()> {
-        if let Some(dir) = &args.export {
-            ply::write_frame(dir, *frames, sim)?;
-        }
-        if recorder.is_some() || ros.is_some() {
-            output_frame(sim, recorder.as_mut(), ros.as_mut(), counters)?;
-        }
-        *frames += 1;
-        Ok(())
-    };
     let mut interrupted = false;
     while sim.time_s() < until {
         if INTERRUPTED.load(Ordering::SeqCst) {
@@ -132,20 +102,15 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             eprintln!("soak: interrupted at t = {:.4} s", sim.time_s());
             break;
         }
-        if let Some(node) = &ros {
-            apply_control_inputs(node, &mut sim, &mut recorder, &mut counters)?;
-        }
+        outputs.apply_inputs(&mut sim)?;
         if sim.time_s() >= next_frame {
-            output(&sim, &mut frames, &mut recorder, &mut ros, &mut counters)?;
+            outputs.frame(&sim)?;
             next_frame += interval;
         }
         let d = match sim.step() {
             Ok(d) => d,
             Err(e) => {
-                if let Some(r) = recorder {
-                    let path = r.finish()?;
-                    eprintln!("soak: recording closed: {}", path.display());
-                }
+                outputs.close()?;
                 return Err(anyhow!("simulation stopped: {e}"));
             }
         };
@@ -172,22 +137,10 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             bar.set_message(format!("step {} dt {:.2e} s, {} particles", d.step, d.dt_s, d.particles));
         }
     }
-    output(&sim, &mut frames, &mut recorder, &mut ros, &mut counters)?;
+    outputs.frame(&sim)?;
     bar.finish_and_clear();
-    if let Some(node) = ros.take() {
-        if node.dropped > 0 {
-            eprintln!("soak: {} frames were not published because the publisher was busy", node.dropped);
-        }
-    }
-    let recording = match recorder {
-        Some(r) => {
-            let messages = r.messages();
-            let path = r.finish()?;
-            eprintln!("soak: recorded {messages} messages to {}", path.display());
-            Some(path)
-        }
-        None => None,
-    };
+    let frames_written = outputs.exported_frames();
+    let recording = outputs.close()?;
     let wall_s = start.elapsed().as_secs_f64();
     let d = sim.diagnostics();
     let summary = RunSummary {
@@ -195,7 +148,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         particles: sim.particles.len(),
         simulated_s: sim.time_s(),
         wall_s,
-        frames_written: if args.export.is_some() { frames } else { 0 },
+        frames_written,
         recording,
         interrupted,
     };
@@ -225,78 +178,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     Ok(summary)
 }
 
-/// One output frame, all messages with the same stamp: recorded, then handed to
-/// the ROS publisher (the cloud is built once for both).
-pub fn output_frame(
-    sim: &Simulation,
-    recorder: Option<&mut Recorder>,
-    ros: Option<&mut RosOutputs>,
-    counters: &mut NodeCounters,
-) -> Result<()> {
-    let particles = cloud::particle_cloud(sim);
-    let clock = Clock { clock: particles.header.stamp };
-    if let Some(r) = recorder {
-        let time_ns = clock.clock.as_nanos();
-        r.write(CLOCK_TOPIC, time_ns, &clock)?;
-        r.write_encoded(PARTICLES_TOPIC, time_ns, &cdr::encode_point_cloud(&particles))?;
-        counters.recorded_messages = r.messages() + 1;
-        r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
-    }
-    if let Some(node) = ros {
-        node.offer(Frame { particles, stats: stats::diagnostics(sim, counters), clock });
-    }
-    Ok(())
-}
-
 fn default_recording_name(scene: &str) -> PathBuf {
     let seconds = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
     PathBuf::from(format!("soak-{scene}-{seconds}.mcap"))
-}
-
-/// Starts the ROS 2 node; without a usable network the run goes on without it.
-fn start_ros() -> Option<RosOutputs> {
-    let started = RosEnvironment::from_env().and_then(|env| {
-        let node = RosOutputs::start(&env)?;
-        eprintln!(
-            "soak: ROS 2 node /soak on domain {}{}",
-            env.domain_id,
-            if env.localhost_only { " (localhost only)" } else { "" }
-        );
-        Ok(node)
-    });
-    match started {
-        Ok(node) => Some(node),
-        Err(e) => {
-            eprintln!("soak: running without ROS 2: {e:#}");
-            None
-        }
-    }
-}
-
-/// Applies the control clouds that arrived, at this step boundary, and records
-/// each accepted one at this boundary's time so that a replay applies it here too.
-fn apply_control_inputs(
-    node: &RosOutputs,
-    sim: &mut Simulation,
-    recorder: &mut Option<Recorder>,
-    counters: &mut NodeCounters,
-) -> Result<()> {
-    for input in node.take_control() {
-        match input.and_then(|cloud| {
-            control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES).map(|c| (cloud, c))
-        }) {
-            Ok((cloud, control)) => {
-                sim.set_external_control(control);
-                if let Some(r) = recorder {
-                    let time_ns = cloud::header(sim).stamp.as_nanos();
-                    r.write_encoded(CONTROL_TOPIC, time_ns, &cdr::encode_point_cloud(&cloud))?;
-                }
-            }
-            Err(reason) => {
-                counters.rejected_inputs += 1;
-                eprintln!("soak: refused a /soak/control_particles message: {reason}");
-            }
-        }
-    }
-    Ok(())
 }

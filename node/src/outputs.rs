@@ -1,0 +1,159 @@
+//! Everything a run sends out at its frames — PLY files, the MCAP recording, the
+//! ROS 2 topics — and the inputs it takes from ROS at its step boundaries.
+
+use crate::record::{Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC};
+use crate::ros::{Frame, RosEnvironment, RosOutputs};
+use crate::stats::NodeCounters;
+use crate::{cdr, cloud, control_input, ply, stats};
+use anyhow::{Context, Result};
+use soak_core::{Scene, Simulation};
+use soak_msgs::rosgraph_msgs::Clock;
+use std::path::{Path, PathBuf};
+
+/// Where a run's frames go.
+pub struct OutputOptions<'a> {
+    pub export_dir: Option<&'a Path>,
+    /// `None`: no recording.
+    pub record: Option<PathBuf>,
+    pub ros: bool,
+}
+
+pub struct Outputs {
+    export_dir: Option<PathBuf>,
+    recorder: Option<Recorder>,
+    ros: Option<RosOutputs>,
+    counters: NodeCounters,
+    frames: usize,
+}
+
+impl Outputs {
+    pub fn open(options: OutputOptions, scene: &Scene) -> Result<Self> {
+        if let Some(dir) = options.export_dir {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating export directory {}", dir.display()))?;
+        }
+        let recorder = match options.record {
+            None => None,
+            Some(path) => {
+                let command_line = std::env::args().collect::<Vec<_>>().join(" ");
+                let r = Recorder::create(&path, &scene.name, scene.source_file(), scene.source_text(), &command_line)?;
+                eprintln!("soak: recording to {}", path.display());
+                Some(r)
+            }
+        };
+        let ros = if options.ros { start_ros() } else { None };
+        Ok(Self {
+            export_dir: options.export_dir.map(Path::to_path_buf),
+            recorder,
+            ros,
+            counters: NodeCounters::default(),
+            frames: 0,
+        })
+    }
+
+    /// Applies the control clouds that arrived, at this step boundary, and records
+    /// each accepted one at this boundary's time so that a replay applies it here too.
+    pub fn apply_inputs(&mut self, sim: &mut Simulation) -> Result<()> {
+        let Some(node) = &self.ros else { return Ok(()) };
+        for input in node.take_control() {
+            let parsed = input.and_then(|cloud| {
+                control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES).map(|c| (cloud, c))
+            });
+            match parsed {
+                Ok((cloud, control)) => {
+                    sim.set_external_control(control);
+                    if let Some(r) = &mut self.recorder {
+                        let time_ns = cloud::header(sim).stamp.as_nanos();
+                        r.write_encoded(CONTROL_TOPIC, time_ns, &cdr::encode_point_cloud(&cloud))?;
+                    }
+                }
+                Err(reason) => {
+                    self.counters.rejected_inputs += 1;
+                    eprintln!("soak: refused a /soak/control_particles message: {reason}");
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// One output frame everywhere.
+    pub fn frame(&mut self, sim: &Simulation) -> Result<()> {
+        if let Some(dir) = &self.export_dir {
+            ply::write_frame(dir, self.frames, sim)?;
+        }
+        if self.recorder.is_some() || self.ros.is_some() {
+            send_frame(sim, self.recorder.as_mut(), self.ros.as_mut(), &mut self.counters)?;
+        }
+        self.frames += 1;
+        Ok(())
+    }
+
+    /// PLY frames written so far.
+    pub fn exported_frames(&self) -> usize {
+        if self.export_dir.is_some() {
+            self.frames
+        } else {
+            0
+        }
+    }
+
+    /// Finishes the recording (also after a failed step) and stops the node.
+    pub fn close(mut self) -> Result<Option<PathBuf>> {
+        if let Some(node) = self.ros.take() {
+            if node.dropped > 0 {
+                eprintln!("soak: {} frames were not published because the publisher was busy", node.dropped);
+            }
+        }
+        match self.recorder.take() {
+            Some(r) => {
+                let messages = r.messages();
+                let path = r.finish()?;
+                eprintln!("soak: recorded {messages} messages to {}", path.display());
+                Ok(Some(path))
+            }
+            None => Ok(None),
+        }
+    }
+}
+
+/// One output frame, all messages with the same stamp: recorded, then handed to
+/// the ROS publisher (the cloud is built once for both).
+pub fn send_frame(
+    sim: &Simulation,
+    recorder: Option<&mut Recorder>,
+    ros: Option<&mut RosOutputs>,
+    counters: &mut NodeCounters,
+) -> Result<()> {
+    let particles = cloud::particle_cloud(sim);
+    let clock = Clock { clock: particles.header.stamp };
+    if let Some(r) = recorder {
+        let time_ns = clock.clock.as_nanos();
+        r.write(CLOCK_TOPIC, time_ns, &clock)?;
+        r.write_encoded(PARTICLES_TOPIC, time_ns, &cdr::encode_point_cloud(&particles))?;
+        counters.recorded_messages = r.messages() + 1;
+        r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
+    }
+    if let Some(node) = ros {
+        node.offer(Frame { particles, stats: stats::diagnostics(sim, counters), clock });
+    }
+    Ok(())
+}
+
+/// Starts the ROS 2 node; without a usable network the run goes on without it.
+fn start_ros() -> Option<RosOutputs> {
+    let started = RosEnvironment::from_env().and_then(|env| {
+        let node = RosOutputs::start(&env)?;
+        eprintln!(
+            "soak: ROS 2 node /soak on domain {}{}",
+            env.domain_id,
+            if env.localhost_only { " (localhost only)" } else { "" }
+        );
+        Ok(node)
+    });
+    match started {
+        Ok(node) => Some(node),
+        Err(e) => {
+            eprintln!("soak: running without ROS 2: {e:#}");
+            None
+        }
+    }
+}
