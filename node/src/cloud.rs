@@ -29,6 +29,18 @@ pub const PARTICLE_FIELDS: &[(&str, FieldType)] = &[
     ("rgb", FieldType::F32),
 ];
 
+/// Fields of `/soak/wetness`, in order.
+pub const WETNESS_FIELDS: &[(&str, FieldType)] = &[
+    ("x", FieldType::F32),
+    ("y", FieldType::F32),
+    ("z", FieldType::F32),
+    ("saturation", FieldType::F32),
+    ("wetness", FieldType::F32),
+    ("absorbed_mass", FieldType::F32),
+    ("colors", FieldType::U32),
+    ("radii", FieldType::F32),
+];
+
 pub const FRAME_ID: &str = "world";
 
 /// Header of every message of one step: frame `world`, stamped in simulation time.
@@ -81,6 +93,12 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
     w.column_f32("radii", radii.iter().copied());
     w.column_f32("rgb", (0..p.len()).map(|i| packed_rgb(rgb(i))));
     w.finish(header(sim))
+}
+
+/// The wetness cloud of `/soak/wetness`: the porous particles. There are none
+/// until porous materials exist, so the cloud is empty (with its fields) for now.
+pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
+    CloudWriter::new(WETNESS_FIELDS, 0).finish(header(sim))
 }
 
 #[cfg(test)]

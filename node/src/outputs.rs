@@ -133,7 +133,12 @@ pub fn send_frame(
         r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
     }
     if let Some(node) = ros {
-        node.offer(Frame { particles, stats: stats::diagnostics(sim, counters), clock });
+        node.offer(Frame {
+            wetness: cloud::wetness_cloud(sim),
+            particles,
+            stats: stats::diagnostics(sim, counters),
+            clock,
+        });
     }
     Ok(())
 }

@@ -8,7 +8,7 @@
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (loopback only).
 //! It subscribes `/soak/control_particles` (reliable); the simulation thread
 //! takes what arrived at each step boundary. Still to come (issue 3):
-//! `/soak/wetness`, `/soak/parameter_updates` and the parameter services.
+//! `/soak/parameter_updates` and the parameter services.
 
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
@@ -25,6 +25,8 @@ use std::thread::JoinHandle;
 /// One output frame for the publisher thread.
 pub struct Frame {
     pub particles: PointCloud2,
+    /// Same stamp as `particles`.
+    pub wetness: PointCloud2,
     pub stats: DiagnosticArray,
     pub clock: Clock,
 }
@@ -66,6 +68,7 @@ pub struct RosOutputs {
 
 struct Publishers {
     particles: Publisher<PointCloud2>,
+    wetness: Publisher<PointCloud2>,
     stats: Publisher<DiagnosticArray>,
     clock: Publisher<Clock>,
 }
@@ -90,6 +93,7 @@ impl RosOutputs {
         let reliable = QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
         let publishers = Publishers {
             particles: publisher(&mut node, "/soak", "particles", ("sensor_msgs", "PointCloud2"), &best_effort)?,
+            wetness: publisher(&mut node, "/soak", "wetness", ("sensor_msgs", "PointCloud2"), &best_effort)?,
             stats: publisher(&mut node, "/soak", "stats", ("diagnostic_msgs", "DiagnosticArray"), &reliable)?,
             clock: publisher(&mut node, "/", "clock", ("rosgraph_msgs", "Clock"), &best_effort)?,
         };
@@ -117,6 +121,7 @@ impl RosOutputs {
                     // Best effort by design: a failed publish is not the simulation's problem.
                     let _ = publishers.clock.publish(frame.clock);
                     let _ = publishers.particles.publish(frame.particles);
+                    let _ = publishers.wetness.publish(frame.wetness);
                     let _ = publishers.stats.publish(frame.stats);
                 }
             })
