@@ -1,15 +1,5 @@
 //! `soak`: the command-line entry point.
 
-use clap::Parser;
-use std::process::ExitCode;
-
-fn main() -> ExitCode {
-    let cli = soak_node::cli::Cli::parse();
-    match soak_node::cli::execute(cli) {
-        Ok(code) => code,
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::from(2)
-        }
-    }
+fn main() -> std::process::ExitCode {
+    soak_node::cli::main()
 }

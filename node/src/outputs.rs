@@ -1,7 +1,7 @@
 //! Everything a run sends out at its frames — PLY files, the MCAP recording, the
 //! ROS 2 topics — and the inputs it takes from ROS at its step boundaries.
 
-use crate::record::{Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC};
+use crate::record::{Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
 use crate::{cdr, cloud, control_input, ply, stats};
@@ -124,21 +124,18 @@ pub fn send_frame(
     counters: &mut NodeCounters,
 ) -> Result<()> {
     let particles = cloud::particle_cloud(sim);
+    let wetness = cloud::wetness_cloud(sim);
     let clock = Clock { clock: particles.header.stamp };
     if let Some(r) = recorder {
         let time_ns = clock.clock.as_nanos();
         r.write(CLOCK_TOPIC, time_ns, &clock)?;
         r.write_encoded(PARTICLES_TOPIC, time_ns, &cdr::encode_point_cloud(&particles))?;
+        r.write_encoded(WETNESS_TOPIC, time_ns, &cdr::encode_point_cloud(&wetness))?;
         counters.recorded_messages = r.messages() + 1;
         r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
     }
     if let Some(node) = ros {
-        node.offer(Frame {
-            wetness: cloud::wetness_cloud(sim),
-            particles,
-            stats: stats::diagnostics(sim, counters),
-            clock,
-        });
+        node.offer(Frame { wetness, particles, stats: stats::diagnostics(sim, counters), clock });
     }
     Ok(())
 }

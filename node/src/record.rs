@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 
 pub const PARTICLES_TOPIC: &str = "/soak/particles";
 pub const STATS_TOPIC: &str = "/soak/stats";
+pub const WETNESS_TOPIC: &str = "/soak/wetness";
 pub const CLOCK_TOPIC: &str = "/clock";
 /// Inputs are recorded at the simulation time of the step boundary they were applied at.
 pub const CONTROL_TOPIC: &str = "/soak/control_particles";
@@ -65,6 +66,7 @@ impl Recorder {
         writer.write_metadata(&mcap::records::Metadata { name: "soak".into(), metadata })?;
         let mut recorder = Self { path: path.to_path_buf(), writer, channels: BTreeMap::new(), messages: 0 };
         recorder.add_channel(PARTICLES_TOPIC, &schema::POINT_CLOUD2)?;
+        recorder.add_channel(WETNESS_TOPIC, &schema::POINT_CLOUD2)?;
         recorder.add_channel(STATS_TOPIC, &schema::DIAGNOSTIC_ARRAY)?;
         recorder.add_channel(CLOCK_TOPIC, &schema::CLOCK)?;
         recorder.add_channel(CONTROL_TOPIC, &schema::POINT_CLOUD2)?;

@@ -47,14 +47,15 @@ fn recording_has_the_ros2_layout() {
             ("/soak/control_particles".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
             ("/soak/particles".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
             ("/soak/stats".into(), "cdr".into(), "diagnostic_msgs/msg/DiagnosticArray".into(), "ros2msg".into()),
+            ("/soak/wetness".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
         ]
     );
     let schema = summary.channels.values().find(|c| c.topic == "/soak/particles").unwrap().schema.clone().unwrap();
     let text = String::from_utf8_lossy(&schema.data);
     assert!(text.contains("MSG: std_msgs/Header") && text.contains("MSG: sensor_msgs/PointField"), "{text}");
     let stats = summary.stats.expect("statistics");
-    // Frames at t = 0, 0.02, …, 0.08 and the end, three topics each.
-    assert_eq!(stats.message_count, 3 * 6);
+    // Frames at t = 0, 0.02, …, 0.08 and the end, four topics each.
+    assert_eq!(stats.message_count, 4 * 6);
     assert!(summary.chunk_indexes.iter().all(|c| c.compression == "zstd"));
     for message in mcap::MessageStream::new(&bytes).unwrap() {
         let m = message.unwrap();

@@ -4,13 +4,9 @@
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
-/// The `soak` binary built alongside these tests (target/<profile>/soak).
+/// The `soak` program, built by `cargo test` for these tests.
 pub fn soak_bin() -> PathBuf {
-    let exe = std::env::current_exe().expect("test executable path");
-    let dir = exe.parent().and_then(|d| d.parent()).expect("target directory");
-    let bin = dir.join(format!("soak{}", std::env::consts::EXE_SUFFIX));
-    assert!(bin.exists(), "{} not built: run the tests with `cargo test --workspace`", bin.display());
-    bin
+    PathBuf::from(env!("CARGO_BIN_EXE_soak-under-test"))
 }
 
 pub fn soak(args: &[&str]) -> Output {

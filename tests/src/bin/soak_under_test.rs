@@ -1,0 +1,5 @@
+//! `soak` as the end-to-end tests run it (see Cargo.toml).
+
+fn main() -> std::process::ExitCode {
+    soak_node::cli::main()
+}
