@@ -120,6 +120,26 @@ impl CloudWriter {
         }
     }
 
+    /// Bytes per point.
+    pub fn point_step(&self) -> usize {
+        self.point_step
+    }
+
+    /// Byte offset of field `name` within a point (panics on an unknown name: a programming error).
+    pub fn offset_of(&self, name: &str) -> usize {
+        self.fields
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| f.offset as usize)
+            .unwrap_or_else(|| panic!("CloudWriter has no field {name}"))
+    }
+
+    /// The raw point data, `point_step` bytes per point, for writing whole rows at
+    /// once (one pass over memory instead of one per column).
+    pub fn data_mut(&mut self) -> &mut [u8] {
+        &mut self.data
+    }
+
     pub fn column_f32(&mut self, name: &str, values: impl IntoIterator<Item = f32>) {
         let at = self.column(name, FieldType::F32);
         self.fill(at, values.into_iter().map(f32::to_le_bytes));

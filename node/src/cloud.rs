@@ -2,6 +2,7 @@
 //! little-endian and dense, with `colors` and `radii` for Rerun's MCAP importer
 //! and a packed `rgb` for RViz.
 
+use rayon::prelude::*;
 use soak_core::{real_to_f64, Simulation};
 use soak_msgs::builtin_interfaces::Time;
 use soak_msgs::sensor_msgs::PointCloud2;
@@ -68,30 +69,36 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
     let p = &sim.particles;
     let f = |v: soak_core::Real| real_to_f64(v) as f32;
     let mut w = CloudWriter::new(PARTICLE_FIELDS, p.len());
-    w.column_f32("x", p.x.iter().map(|x| f(x.x)));
-    w.column_f32("y", p.x.iter().map(|x| f(x.y)));
-    w.column_f32("z", p.x.iter().map(|x| f(x.z)));
-    w.column_f32("vx", p.v.iter().map(|v| f(v.x)));
-    w.column_f32("vy", p.v.iter().map(|v| f(v.y)));
-    w.column_f32("vz", p.v.iter().map(|v| f(v.z)));
-    w.column_f32("density", p.density.iter().map(|&d| f(d)));
-    w.column_f32("pressure", p.pressure.iter().map(|&d| f(d)));
-    w.column_f32("mass", p.mass.iter().map(|&d| f(d)));
-    let radii: Vec<f32> = (0..p.len())
-        .map(|i| {
-            let rest = sim.materials[p.material[i] as usize].rest_density_kg_m3;
-            particle_radius(real_to_f64(p.mass[i]), real_to_f64(rest)) as f32
-        })
-        .collect();
-    w.column_f32("radius", radii.iter().copied());
-    w.column_f32("saturation", std::iter::repeat_n(0.0, p.len()));
-    w.column_f32("wetness", std::iter::repeat_n(0.0, p.len()));
-    w.column_u8("phase", p.phase.iter().map(|&ph| ph as u8));
-    w.column_u32("id", p.id.iter().copied());
-    let rgb = |i: usize| sim.materials[p.material[i] as usize].colour_rgb;
-    w.column_u32("colors", (0..p.len()).map(|i| colour_rgba(rgb(i))));
-    w.column_f32("radii", radii.iter().copied());
-    w.column_f32("rgb", (0..p.len()).map(|i| packed_rgb(rgb(i))));
+    // Offsets of the packed layout, in PARTICLE_FIELDS order.
+    let at: Vec<usize> = PARTICLE_FIELDS.iter().map(|(name, _)| w.offset_of(name)).collect();
+    let step = w.point_step();
+    // Row by row, in parallel: one pass over the cloud's memory.
+    w.data_mut().par_chunks_mut(step).enumerate().for_each(|(i, row)| {
+        let material = &sim.materials[p.material[i] as usize];
+        let radius = particle_radius(real_to_f64(p.mass[i]), real_to_f64(material.rest_density_kg_m3)) as f32;
+        let floats = [
+            f(p.x[i].x),
+            f(p.x[i].y),
+            f(p.x[i].z),
+            f(p.v[i].x),
+            f(p.v[i].y),
+            f(p.v[i].z),
+            f(p.density[i]),
+            f(p.pressure[i]),
+            f(p.mass[i]),
+            radius,
+            0.0, // saturation: porous materials come later
+            0.0, // wetness
+        ];
+        for (k, v) in floats.iter().enumerate() {
+            row[at[k]..at[k] + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        row[at[12]] = p.phase[i] as u8;
+        row[at[13]..at[13] + 4].copy_from_slice(&p.id[i].to_le_bytes());
+        row[at[14]..at[14] + 4].copy_from_slice(&colour_rgba(material.colour_rgb).to_le_bytes());
+        row[at[15]..at[15] + 4].copy_from_slice(&radius.to_le_bytes());
+        row[at[16]..at[16] + 4].copy_from_slice(&packed_rgb(material.colour_rgb).to_le_bytes());
+    });
     w.finish(header(sim))
 }
 
