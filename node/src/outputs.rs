@@ -63,7 +63,7 @@ impl Outputs {
                     sim.set_external_control(control);
                     if let Some(r) = &mut self.recorder {
                         let time_ns = cloud::header(sim).stamp.as_nanos();
-                        r.write_encoded(CONTROL_TOPIC, time_ns, &cdr::encode_point_cloud(&cloud))?;
+                        r.write_encoded(CONTROL_TOPIC, time_ns, cdr::encode_point_cloud(&cloud))?;
                     }
                 }
                 Err(reason) => {
@@ -129,8 +129,8 @@ pub fn send_frame(
     if let Some(r) = recorder {
         let time_ns = clock.clock.as_nanos();
         r.write(CLOCK_TOPIC, time_ns, &clock)?;
-        r.write_encoded(PARTICLES_TOPIC, time_ns, &cdr::encode_point_cloud(&particles))?;
-        r.write_encoded(WETNESS_TOPIC, time_ns, &cdr::encode_point_cloud(&wetness))?;
+        r.write_encoded(PARTICLES_TOPIC, time_ns, cdr::encode_point_cloud(&particles))?;
+        r.write_encoded(WETNESS_TOPIC, time_ns, cdr::encode_point_cloud(&wetness))?;
         counters.recorded_messages = r.messages() + 1;
         r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
     }
