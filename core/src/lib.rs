@@ -16,6 +16,7 @@ pub mod kernels;
 pub mod lattice;
 pub mod materials;
 pub mod neighbours;
+pub mod parameters;
 pub mod particles;
 pub mod scene;
 pub mod simulation;

@@ -107,6 +107,11 @@ impl Simulation {
         self
     }
 
+    /// Replaces the behaviours (after a material parameter changed).
+    pub(crate) fn replace_behaviours(&mut self, behaviours: Vec<Box<dyn Behaviour>>) {
+        self.behaviours = behaviours;
+    }
+
     /// Replaces the control particles that come from outside (applied from the next step on).
     pub fn set_external_control(&mut self, control: ControlParticles) {
         self.external_control = control;

@@ -231,8 +231,6 @@ impl Scene {
             })
             .collect();
 
-        let max_alpha =
-            materials.iter().filter_map(|m| m.viscosity.as_ref().map(|v| v.alpha.get())).fold(0.0, Real::max);
         let settings = SolverSettings {
             gravity_m_s2: self.solver.gravity_m_s2.vec(),
             cfl_factor: self.solver.cfl_factor.get(),
@@ -248,10 +246,7 @@ impl Scene {
             materials,
             colliders,
             emitters,
-            Box::new(WcsphBecker2007::new(
-                max_alpha,
-                1.0 / lattice_gradient_normalisation::<Spiky>(dx, h, 1.0 / lattice_sum),
-            )),
+            Box::new(WcsphBecker2007::new(1.0 / lattice_gradient_normalisation::<Spiky>(dx, h, 1.0 / lattice_sum))),
             settings,
         )
         .with_control_paths(control_paths))

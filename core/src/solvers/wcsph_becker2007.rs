@@ -39,15 +39,13 @@ pub struct WcsphBecker2007 {
     raw_volume: Vec<Real>,
     /// P_i / ρ_i² of Eq 3.10.
     pressure_over_rho2: Vec<Real>,
-    /// Largest viscosity α of any material (enters Eq 3.15).
-    max_alpha: Real,
     /// 1 / (lattice gradient normalisation of the Spiky kernel).
     gradient_scale: Real,
 }
 
 impl WcsphBecker2007 {
-    pub fn new(max_alpha: Real, gradient_scale: Real) -> Self {
-        Self { max_alpha, gradient_scale, ..Default::default() }
+    pub fn new(gradient_scale: Real) -> Self {
+        Self { gradient_scale, ..Default::default() }
     }
 }
 
@@ -143,6 +141,9 @@ impl PressureSolver for WcsphBecker2007 {
 
     fn max_dt_s(&self, materials: &[Material], limits: &FlowLimits) -> Real {
         let cs = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
-        0.4 * limits.min_h_m / (cs * (1.0 + 0.6 * self.max_alpha) + limits.max_speed_m_s)
+        // The largest viscosity α of any material (Eq 3.15), read each step so that a
+        // changed parameter takes effect at once.
+        let alpha = materials.iter().filter_map(|m| m.viscosity.as_ref().map(|v| v.alpha.get())).fold(0.0, Real::max);
+        0.4 * limits.min_h_m / (cs * (1.0 + 0.6 * alpha) + limits.max_speed_m_s)
     }
 }
