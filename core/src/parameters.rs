@@ -16,40 +16,92 @@ pub enum ParameterValue {
     Bool(bool),
 }
 
+/// The allowed range of a parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ParameterBound {
+    UnitInterval,
+    AnyFinite,
+    Positive,
+    NonNegative,
+}
+
+impl ParameterBound {
+    /// The range as people write it, e.g. "(0, 1]".
+    pub fn text(self) -> &'static str {
+        match self {
+            ParameterBound::UnitInterval => UnitInterval::TEXT,
+            ParameterBound::AnyFinite => AnyFinite::TEXT,
+            ParameterBound::Positive => Positive::TEXT,
+            ParameterBound::NonNegative => NonNegative::TEXT,
+        }
+    }
+
+    pub fn contains(self, v: Real) -> bool {
+        match self {
+            ParameterBound::UnitInterval => UnitInterval::contains(v),
+            ParameterBound::AnyFinite => AnyFinite::contains(v),
+            ParameterBound::Positive => Positive::contains(v),
+            ParameterBound::NonNegative => NonNegative::contains(v),
+        }
+    }
+}
+
 /// A parameter, its current value and its allowed range.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ParameterSpec {
     pub name: String,
     pub value: ParameterValue,
-    /// The allowed range as people write it, e.g. "(0, 1]".
-    pub range: &'static str,
+    pub bound: ParameterBound,
+}
+
+/// Checks `value` for the parameter `name` of `specs` without touching a
+/// simulation (what the node answers a SetParameters request with).
+pub fn check_parameter(specs: &[ParameterSpec], name: &str, value: ParameterValue) -> Result<(), String> {
+    let spec = specs.iter().find(|s| s.name == name).ok_or_else(|| {
+        let known: Vec<&str> = specs.iter().map(|s| s.name.as_str()).collect();
+        format!("unknown parameter {name}; this simulation has: {}", known.join(", "))
+    })?;
+    let ParameterValue::Double(v) = value else { return Err(format!("{name} takes a double, got {value:?}")) };
+    if spec.bound.contains(v) {
+        Ok(())
+    } else {
+        Err(format!("{name}: {v} is out of range, allowed {}", spec.bound.text()))
+    }
 }
 
 impl Simulation {
     /// Every parameter of this simulation with its current value.
     pub fn parameters(&self) -> Vec<ParameterSpec> {
         let mut out = vec![
-            spec("solver.cfl_factor", self.settings.cfl_factor, UnitInterval::TEXT),
-            spec("gravity.y_m_s2", self.settings.gravity_m_s2.y, AnyFinite::TEXT),
+            spec("solver.cfl_factor", self.settings.cfl_factor, ParameterBound::UnitInterval),
+            spec("gravity.y_m_s2", self.settings.gravity_m_s2.y, ParameterBound::AnyFinite),
         ];
         for m in &self.materials {
             let name = |p: &str| format!("materials.{}.{p}", m.name);
-            out.push(spec(&name("speed_of_sound_m_s"), m.speed_of_sound_m_s, Positive::TEXT));
+            out.push(spec(&name("speed_of_sound_m_s"), m.speed_of_sound_m_s, ParameterBound::Positive));
             if let Some(v) = &m.viscosity {
-                out.push(spec(&name("viscosity_monaghan1992.alpha"), v.alpha.get(), NonNegative::TEXT));
-                out.push(spec(&name("viscosity_monaghan1992.wall_alpha"), v.wall_alpha.get(), NonNegative::TEXT));
+                out.push(spec(&name("viscosity_monaghan1992.alpha"), v.alpha.get(), ParameterBound::NonNegative));
+                out.push(spec(
+                    &name("viscosity_monaghan1992.wall_alpha"),
+                    v.wall_alpha.get(),
+                    ParameterBound::NonNegative,
+                ));
             }
             if let Some(s) = &m.surface_tension {
-                out.push(spec(&name("surface_tension_becker2007.kappa"), s.kappa.get(), NonNegative::TEXT));
+                out.push(spec(&name("surface_tension_becker2007.kappa"), s.kappa.get(), ParameterBound::NonNegative));
             }
             if let Some(c) = &m.control {
-                out.push(spec(&name("control_thuerey2006.strength_m_s2"), c.strength_m_s2.get(), NonNegative::TEXT));
+                out.push(spec(
+                    &name("control_thuerey2006.strength_m_s2"),
+                    c.strength_m_s2.get(),
+                    ParameterBound::NonNegative,
+                ));
                 out.push(spec(
                     &name("control_thuerey2006.velocity_rate_1_s"),
                     c.velocity_rate_1_s.get(),
-                    NonNegative::TEXT,
+                    ParameterBound::NonNegative,
                 ));
-                out.push(spec(&name("control_thuerey2006.radius_m"), c.radius_m.get(), Positive::TEXT));
+                out.push(spec(&name("control_thuerey2006.radius_m"), c.radius_m.get(), ParameterBound::Positive));
             }
         }
         out
@@ -117,8 +169,8 @@ fn set_material_parameter(m: &mut Material, parameter: &str, v: Real) -> Result<
     Ok(())
 }
 
-fn spec(name: &str, v: Real, range: &'static str) -> ParameterSpec {
-    ParameterSpec { name: name.to_string(), value: ParameterValue::Double(v), range }
+fn spec(name: &str, v: Real, bound: ParameterBound) -> ParameterSpec {
+    ParameterSpec { name: name.to_string(), value: ParameterValue::Double(v), bound }
 }
 
 fn checked<B: Bound>(name: &str, v: Real) -> Result<Real, String> {
@@ -183,5 +235,11 @@ mod tests {
         let e = s.set_parameter("solver.cfl_factor", ParameterValue::Bool(true)).unwrap_err();
         assert!(e.contains("double"), "{e}");
         assert_eq!(s.parameters(), before);
+        // The check without a simulation agrees.
+        assert!(check_parameter(&before, "solver.cfl_factor", ParameterValue::Double(0.5)).is_ok());
+        assert!(check_parameter(&before, "solver.cfl_factor", ParameterValue::Double(2.0))
+            .unwrap_err()
+            .contains("(0, 1]"));
+        assert!(check_parameter(&before, "nope", ParameterValue::Double(2.0)).unwrap_err().contains("unknown"));
     }
 }

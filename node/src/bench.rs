@@ -426,7 +426,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
         let mut recorder =
             if record { Some(Recorder::create(&path, "dam_break", "bench", "", "soak bench")?) } else { None };
         let mut ros = if publish {
-            RosOutputs::start(&RosEnvironment { domain_id: 231, localhost_only: true }).ok()
+            RosOutputs::start(&RosEnvironment { domain_id: 231, localhost_only: true }, &sim.parameters()).ok()
         } else {
             None
         };

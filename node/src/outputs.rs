@@ -1,12 +1,16 @@
 //! Everything a run sends out at its frames — PLY files, the MCAP recording, the
 //! ROS 2 topics — and the inputs it takes from ROS at its step boundaries.
 
-use crate::record::{Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC};
+use crate::record::{
+    Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARAMETERS_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC,
+};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
 use crate::{cdr, cloud, control_input, ply, stats};
 use anyhow::{Context, Result};
+use soak_core::parameters::{ParameterSpec, ParameterValue};
 use soak_core::{Scene, Simulation};
+use soak_msgs::rcl_interfaces::{Parameter, ParameterEvent, ParameterValue as MsgValue};
 use soak_msgs::rosgraph_msgs::Clock;
 use std::path::{Path, PathBuf};
 
@@ -24,10 +28,11 @@ pub struct Outputs {
     ros: Option<RosOutputs>,
     counters: NodeCounters,
     frames: usize,
+    paused: bool,
 }
 
 impl Outputs {
-    pub fn open(options: OutputOptions, scene: &Scene) -> Result<Self> {
+    pub fn open(options: OutputOptions, scene: &Scene, sim: &Simulation) -> Result<Self> {
         if let Some(dir) = options.export_dir {
             std::fs::create_dir_all(dir).with_context(|| format!("creating export directory {}", dir.display()))?;
         }
@@ -40,20 +45,59 @@ impl Outputs {
                 Some(r)
             }
         };
-        let ros = if options.ros { start_ros() } else { None };
+        let ros = if options.ros { start_ros(&sim.parameters()) } else { None };
         Ok(Self {
             export_dir: options.export_dir.map(Path::to_path_buf),
             recorder,
             ros,
             counters: NodeCounters::default(),
             frames: 0,
+            paused: false,
         })
     }
 
-    /// Applies the control clouds that arrived, at this step boundary, and records
-    /// each accepted one at this boundary's time so that a replay applies it here too.
+    /// Whether `solver.paused` is set (the run then stops stepping but keeps serving).
+    pub fn paused(&self) -> bool {
+        self.paused
+    }
+
+    /// Applies the inputs that arrived — control clouds and parameter changes —
+    /// at this step boundary, and records each accepted one at this boundary's
+    /// time so that a replay applies it here too.
     pub fn apply_inputs(&mut self, sim: &mut Simulation) -> Result<()> {
         let Some(node) = &self.ros else { return Ok(()) };
+        for change in node.take_parameter_changes() {
+            let applied = change.and_then(|(name, value)| {
+                if name == RosOutputs::PAUSED {
+                    self.paused = matches!(value, ParameterValue::Bool(true));
+                    Ok(None)
+                } else {
+                    sim.set_parameter(&name, value).map(|()| Some((name, value)))
+                }
+            });
+            match applied {
+                Ok(Some((name, ParameterValue::Double(v)))) => {
+                    eprintln!("soak: {name} = {v} from the next step on");
+                    if let Some(r) = &mut self.recorder {
+                        let event = ParameterEvent {
+                            stamp: cloud::header(sim).stamp,
+                            node: "/soak".into(),
+                            changed_parameters: vec![Parameter {
+                                name,
+                                value: MsgValue::double(soak_core::real_to_f64(v)),
+                            }],
+                            ..Default::default()
+                        };
+                        r.write(PARAMETERS_TOPIC, event.stamp.as_nanos(), &event)?;
+                    }
+                }
+                Ok(_) => {}
+                Err(reason) => {
+                    self.counters.rejected_inputs += 1;
+                    eprintln!("soak: refused a parameter change: {reason}");
+                }
+            }
+        }
         for input in node.take_control() {
             let parsed = input.and_then(|cloud| {
                 control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES).map(|c| (cloud, c))
@@ -141,9 +185,9 @@ pub fn send_frame(
 }
 
 /// Starts the ROS 2 node; without a usable network the run goes on without it.
-fn start_ros() -> Option<RosOutputs> {
+fn start_ros(parameters: &[ParameterSpec]) -> Option<RosOutputs> {
     let started = RosEnvironment::from_env().and_then(|env| {
-        let node = RosOutputs::start(&env)?;
+        let node = RosOutputs::start(&env, parameters)?;
         eprintln!(
             "soak: ROS 2 node /soak on domain {}{}",
             env.domain_id,

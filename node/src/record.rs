@@ -24,6 +24,8 @@ pub const WETNESS_TOPIC: &str = "/soak/wetness";
 pub const CLOCK_TOPIC: &str = "/clock";
 /// Inputs are recorded at the simulation time of the step boundary they were applied at.
 pub const CONTROL_TOPIC: &str = "/soak/control_particles";
+/// Accepted parameter changes (rcl_interfaces/ParameterEvent), at the boundary they were applied at.
+pub const PARAMETERS_TOPIC: &str = "/soak/parameter_updates";
 
 /// Chunk size: small enough that a crash loses little, large enough to compress well.
 /// zstd level 1: measured at 100k particles, level 3 costs 40 ms per frame, level 1 24 ms.
@@ -152,6 +154,7 @@ impl McapFile {
         recorder.add_channel(STATS_TOPIC, &schema::DIAGNOSTIC_ARRAY)?;
         recorder.add_channel(CLOCK_TOPIC, &schema::CLOCK)?;
         recorder.add_channel(CONTROL_TOPIC, &schema::POINT_CLOUD2)?;
+        recorder.add_channel(PARAMETERS_TOPIC, &schema::PARAMETER_EVENT)?;
         Ok(recorder)
     }
 

@@ -5,12 +5,13 @@
 //! max, so a run is bit-for-bit reproducible, whatever the thread count (tested
 //! in `tests/`): the expected difference is exactly 0 m. Positions are compared
 //! as recorded, in float32. Recorded inputs (control particles from other
-//! nodes) are applied at the step boundary they were recorded at.
+//! nodes, parameter changes) are applied at the step boundary they were recorded at.
 
 use crate::{cdr, control_input};
 use anyhow::{anyhow, Context, Result};
 use soak_core::{real_to_f64, Scene};
 use soak_msgs::builtin_interfaces::Time;
+use soak_msgs::rcl_interfaces::ParameterEvent;
 use soak_msgs::sensor_msgs::PointCloud2;
 use soak_msgs::CloudReader;
 use std::collections::HashMap;
@@ -53,7 +54,7 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
     let (scene_text, scene_file) = recorded_scene(&bytes).ok_or_else(|| {
         anyhow!("{} was not recorded by soak: it has no `soak` metadata with the scene", path.display())
     })?;
-    let (frames, inputs, truncated) = recorded_messages(&bytes)?;
+    let Recorded { frames, inputs, truncated } = recorded_messages(&bytes)?;
     if frames.is_empty() {
         return Err(anyhow!("{} holds no readable /soak/particles frame", path.display()));
     }
@@ -68,9 +69,16 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
         loop {
             // Inputs first, as `soak run` applies them before the step at their boundary.
             while next_input < inputs.len() && inputs[next_input].0 <= now_ns(sim.time_s()) {
-                let control = control_input::parse(&inputs[next_input].1, usize::MAX)
-                    .map_err(|e| anyhow!("a recorded control input is invalid: {e}"))?;
-                sim.set_external_control(control);
+                match &inputs[next_input].1 {
+                    Input::Control(cloud) => {
+                        let control = control_input::parse(cloud, usize::MAX)
+                            .map_err(|e| anyhow!("a recorded control input is invalid: {e}"))?;
+                        sim.set_external_control(control);
+                    }
+                    Input::Parameter(name, value) => sim
+                        .set_parameter(name, *value)
+                        .map_err(|e| anyhow!("a recorded parameter change is refused: {e}"))?,
+                }
                 next_input += 1;
             }
             if now_ns(sim.time_s()) >= frame.stamp_ns {
@@ -128,13 +136,24 @@ fn recorded_scene(bytes: &[u8]) -> Option<(String, String)> {
     None
 }
 
-/// A recorded input: the boundary time it was applied at, and the message.
-type Input = (u64, PointCloud2);
+/// What a recording holds: frames, inputs with their boundary times, and a
+/// note when the file ends early.
+struct Recorded {
+    frames: Vec<Frame>,
+    inputs: Vec<(u64, Input)>,
+    truncated: Option<String>,
+}
+
+/// A recorded input, with the boundary time it was applied at.
+enum Input {
+    Control(PointCloud2),
+    Parameter(String, soak_core::parameters::ParameterValue),
+}
 
 /// Every readable particle frame and input, and a note when the file ends early.
-fn recorded_messages(bytes: &[u8]) -> Result<(Vec<Frame>, Vec<Input>, Option<String>)> {
+fn recorded_messages(bytes: &[u8]) -> Result<Recorded> {
     let mut frames = Vec::new();
-    let mut inputs = Vec::new();
+    let mut inputs: Vec<(u64, Input)> = Vec::new();
     let mut truncated = None;
     for message in mcap::MessageStream::new(bytes)? {
         let message = match message {
@@ -147,7 +166,16 @@ fn recorded_messages(bytes: &[u8]) -> Result<(Vec<Frame>, Vec<Input>, Option<Str
         };
         if message.channel.topic == crate::record::CONTROL_TOPIC {
             let cloud: PointCloud2 = cdr::decode(&message.data).context("decoding a recorded control input")?;
-            inputs.push((message.log_time, cloud));
+            inputs.push((message.log_time, Input::Control(cloud)));
+            continue;
+        }
+        if message.channel.topic == crate::record::PARAMETERS_TOPIC {
+            let event: ParameterEvent = cdr::decode(&message.data).context("decoding a recorded parameter change")?;
+            for p in event.changed_parameters {
+                let value =
+                    crate::ros::from_message(&p.value).map_err(|e| anyhow!("recorded parameter {}: {e}", p.name))?;
+                inputs.push((message.log_time, Input::Parameter(p.name, value)));
+            }
             continue;
         }
         if message.channel.topic != crate::record::PARTICLES_TOPIC {
@@ -160,5 +188,5 @@ fn recorded_messages(bytes: &[u8]) -> Result<(Vec<Frame>, Vec<Input>, Option<Str
         let positions = ids.into_iter().enumerate().map(|(k, id)| (id, [x[k], y[k], z[k]])).collect();
         frames.push(Frame { stamp_ns: cloud.header.stamp.as_nanos(), positions });
     }
-    Ok((frames, inputs, truncated))
+    Ok(Recorded { frames, inputs, truncated })
 }

@@ -6,20 +6,26 @@
 //! when the slot is still full (clouds are best effort, keep last 1, anyway).
 //! The node honours `ROS_DOMAIN_ID` and `ROS_LOCALHOST_ONLY=1` /
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (loopback only).
-//! It subscribes `/soak/control_particles` (reliable); the simulation thread
-//! takes what arrived at each step boundary. Still to come (issue 3):
-//! `/soak/parameter_updates` and the parameter services.
+//! It subscribes `/soak/control_particles` and `/soak/parameter_updates`
+//! (reliable) and serves the six standard parameter services (ros2-client, which
+//! also publishes `/parameter_events`): every simulation parameter is declared
+//! with its range; a bad value is refused with the reason; an accepted one goes
+//! to the simulation thread, which applies it at the next step boundary.
 
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{
     qos::{History, Reliability},
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue as RosValue, Publisher, QosProfile,
+    Subscription,
 };
+use soak_core::parameters::{check_parameter, ParameterSpec, ParameterValue};
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
+use soak_msgs::rcl_interfaces::ParameterEvent;
 use soak_msgs::rosgraph_msgs::Clock;
 use soak_msgs::sensor_msgs::PointCloud2;
-use std::sync::mpsc::{sync_channel, SyncSender, TrySendError};
+use std::sync::mpsc::{channel, sync_channel, Receiver, SyncSender, TrySendError};
+use std::sync::Mutex;
 use std::thread::JoinHandle;
 
 /// One output frame for the publisher thread.
@@ -62,6 +68,9 @@ pub struct RosOutputs {
     sender: Option<SyncSender<Frame>>,
     thread: Option<JoinHandle<()>>,
     control: Subscription<PointCloud2>,
+    parameter_updates: Subscription<ParameterEvent>,
+    /// Parameter changes accepted by the parameter services.
+    parameter_changes: Receiver<(String, ParameterValue)>,
     /// Frames dropped because the publisher was still busy with the previous one.
     pub dropped: u64,
 }
@@ -74,18 +83,41 @@ struct Publishers {
 }
 
 impl RosOutputs {
-    pub fn start(env: &RosEnvironment) -> Result<Self> {
+    /// Parameter of the node itself (not of the simulation): stop stepping while true.
+    pub const PAUSED: &'static str = "solver.paused";
+
+    pub fn start(env: &RosEnvironment, parameters: &[ParameterSpec]) -> Result<Self> {
         let mut builder = DomainParticipantBuilder::new(env.domain_id);
         if env.localhost_only {
             builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
         }
         let participant = builder.build().map_err(|e| anyhow!("starting DDS on domain {}: {e:?}", env.domain_id))?;
         let context = Context::from_domain_participant(participant).map_err(|e| anyhow!("ROS 2 context: {e:?}"))?;
+        let (changes, parameter_changes) = channel();
+        let mut options = NodeOptions::new().enable_rosout(false).start_parameter_services(true);
+        options = options.declare_parameter(Self::PAUSED, RosValue::Boolean(false));
+        for p in parameters {
+            if let ParameterValue::Double(v) = p.value {
+                options = options.declare_parameter(&p.name, RosValue::Double(v));
+            }
+        }
+        let specs = parameters.to_vec();
+        options = options.parameter_validator(Box::new(move |name, value| {
+            if name == Self::PAUSED {
+                return match value {
+                    RosValue::Boolean(_) => Ok(()),
+                    other => Err(format!("{name} takes a bool, got {other:?}")),
+                };
+            }
+            check_parameter(&specs, name, to_core(value)?)
+        }));
+        let changes = Mutex::new(changes);
+        options = options.parameter_set_action(Box::new(move |name, value| {
+            let sender = changes.lock().map_err(|_| "parameter channel poisoned".to_string())?;
+            sender.send((name.to_string(), to_core(value)?)).map_err(|_| "the simulation has stopped".to_string())
+        }));
         let mut node = context
-            .new_node(
-                NodeName::new("/", "soak").map_err(|e| anyhow!("{e:?}"))?,
-                NodeOptions::new().enable_rosout(false),
-            )
+            .new_node(NodeName::new("/", "soak").map_err(|e| anyhow!("{e:?}"))?, options)
             .map_err(|e| anyhow!("creating node /soak: {e:?}"))?;
         let best_effort = QosProfile::subscription_default()
             .reliability(Reliability::BestEffort)
@@ -107,6 +139,16 @@ impl RosOutputs {
         let control = node
             .create_subscription::<PointCloud2>(&control_topic, None)
             .map_err(|e| anyhow!("subscribing /soak/control_particles: {e:?}"))?;
+        let updates_topic = node
+            .create_topic(
+                &Name::new("/soak", "parameter_updates").map_err(|e| anyhow!("{e:?}"))?,
+                MessageTypeName::new("rcl_interfaces", "ParameterEvent"),
+                &reliable,
+            )
+            .map_err(|e| anyhow!("creating topic parameter_updates: {e:?}"))?;
+        let parameter_updates = node
+            .create_subscription::<ParameterEvent>(&updates_topic, None)
+            .map_err(|e| anyhow!("subscribing /soak/parameter_updates: {e:?}"))?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
         let (sender, receiver) = sync_channel::<Frame>(1);
         let thread = std::thread::Builder::new()
@@ -126,7 +168,14 @@ impl RosOutputs {
                 }
             })
             .context("starting the ROS publisher thread")?;
-        Ok(Self { sender: Some(sender), thread: Some(thread), control, dropped: 0 })
+        Ok(Self {
+            sender: Some(sender),
+            thread: Some(thread),
+            control,
+            parameter_updates,
+            parameter_changes,
+            dropped: 0,
+        })
     }
 
     /// Hands a frame to the publisher without waiting; drops it if the publisher is busy.
@@ -155,6 +204,52 @@ impl RosOutputs {
                 }
             }
         }
+    }
+}
+
+impl RosOutputs {
+    /// Parameter changes since the last call: accepted by the services, or
+    /// asked for on `/soak/parameter_updates` (to be checked by the simulation).
+    pub fn take_parameter_changes(&self) -> Vec<Result<(String, ParameterValue), String>> {
+        let mut out: Vec<Result<(String, ParameterValue), String>> =
+            self.parameter_changes.try_iter().map(Ok).collect();
+        loop {
+            match self.parameter_updates.take() {
+                Ok(Some((event, _))) => {
+                    for p in event.new_parameters.iter().chain(&event.changed_parameters) {
+                        out.push(
+                            from_message(&p.value).map(|v| (p.name.clone(), v)).map_err(|e| format!("{}: {e}", p.name)),
+                        );
+                    }
+                }
+                Ok(None) => return out,
+                Err(e) => {
+                    out.push(Err(format!("undecodable /soak/parameter_updates message: {e:?}")));
+                    return out;
+                }
+            }
+        }
+    }
+}
+
+/// A ROS parameter value as the simulation takes it (integers count as doubles).
+fn to_core(value: &RosValue) -> Result<ParameterValue, String> {
+    match value {
+        RosValue::Double(v) => Ok(ParameterValue::Double(*v as soak_core::Real)),
+        RosValue::Integer(v) => Ok(ParameterValue::Double(*v as soak_core::Real)),
+        RosValue::Boolean(b) => Ok(ParameterValue::Bool(*b)),
+        other => Err(format!("expected a double, got {other:?}")),
+    }
+}
+
+/// A parameter value of an rcl_interfaces message.
+pub fn from_message(value: &soak_msgs::rcl_interfaces::ParameterValue) -> Result<ParameterValue, String> {
+    use soak_msgs::rcl_interfaces::parameter_type as t;
+    match value.kind {
+        t::DOUBLE => Ok(ParameterValue::Double(value.double_value as soak_core::Real)),
+        t::INTEGER => Ok(ParameterValue::Double(value.integer_value as soak_core::Real)),
+        t::BOOL => Ok(ParameterValue::Bool(value.bool_value)),
+        other => Err(format!("parameter type {other} is not a double or bool")),
     }
 }
 

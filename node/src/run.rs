@@ -76,7 +76,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
     let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name)));
     let options = OutputOptions { export_dir: args.export.as_deref(), record, ros: !args.no_ros };
-    let mut outputs = Outputs::open(options, &scene)?;
+    let mut outputs = Outputs::open(options, &scene, &sim)?;
     watch_for_interrupts();
     eprintln!(
         "soak: scene {} ({} particles, {} wall particles), pipeline: {}",
@@ -103,6 +103,10 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             break;
         }
         outputs.apply_inputs(&mut sim)?;
+        if outputs.paused() {
+            std::thread::sleep(std::time::Duration::from_millis(10));
+            continue;
+        }
         if sim.time_s() >= next_frame {
             outputs.frame(&sim)?;
             next_frame += interval;

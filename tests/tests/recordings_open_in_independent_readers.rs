@@ -45,6 +45,12 @@ fn recording_has_the_ros2_layout() {
         vec![
             ("/clock".into(), "cdr".into(), "rosgraph_msgs/msg/Clock".into(), "ros2msg".into()),
             ("/soak/control_particles".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
+            (
+                "/soak/parameter_updates".into(),
+                "cdr".into(),
+                "rcl_interfaces/msg/ParameterEvent".into(),
+                "ros2msg".into()
+            ),
             ("/soak/particles".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
             ("/soak/stats".into(), "cdr".into(), "diagnostic_msgs/msg/DiagnosticArray".into(), "ros2msg".into()),
             ("/soak/wetness".into(), "cdr".into(), "sensor_msgs/msg/PointCloud2".into(), "ros2msg".into()),
