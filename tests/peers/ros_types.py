@@ -14,7 +14,7 @@ CONFIG = """<CycloneDDS><Domain id="any">
 os.environ["CYCLONEDDS_URI"] = CONFIG
 
 from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import int32, sequence, uint8, uint32  # noqa: E402
+from cyclonedds.idl.types import float64, int32, int64, sequence, uint8, uint32  # noqa: E402
 
 
 @dataclass
@@ -48,3 +48,39 @@ class PointCloud2(IdlStruct, typename="sensor_msgs::msg::dds_::PointCloud2_"):
     row_step: uint32
     data: sequence[uint8]
     is_dense: bool
+
+
+@dataclass
+class ParameterValue(IdlStruct, typename="rcl_interfaces::msg::dds_::ParameterValue_"):
+    type: uint8
+    bool_value: bool
+    integer_value: int64
+    double_value: float64
+    string_value: str
+    byte_array_value: sequence[uint8]
+    bool_array_value: sequence[bool]
+    integer_array_value: sequence[int64]
+    double_array_value: sequence[float64]
+    string_array_value: sequence[str]
+
+
+@dataclass
+class Parameter(IdlStruct, typename="rcl_interfaces::msg::dds_::Parameter_"):
+    name: str
+    value: ParameterValue
+
+
+@dataclass
+class ParameterEvent(IdlStruct, typename="rcl_interfaces::msg::dds_::ParameterEvent_"):
+    stamp: Time
+    node: str
+    new_parameters: sequence[Parameter]
+    changed_parameters: sequence[Parameter]
+    deleted_parameters: sequence[Parameter]
+
+
+def double_parameter(name, value):
+    return Parameter(name=name, value=ParameterValue(type=3, bool_value=False, integer_value=0, double_value=value,
+                                                     string_value="", byte_array_value=[], bool_array_value=[],
+                                                     integer_array_value=[], double_array_value=[],
+                                                     string_array_value=[]))

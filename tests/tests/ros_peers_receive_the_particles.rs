@@ -110,3 +110,40 @@ with open(sys.argv[1], "rb") as f:
     let replayed = String::from_utf8_lossy(&replay.stdout);
     assert!(replay.status.success() && replayed.contains("difference 0e0 m"), "{replayed}");
 }
+
+/// Another node changes a parameter on `/soak/parameter_updates`: the good value
+/// is applied and recorded (the recording replays bit for bit), the out-of-range
+/// one is refused with its allowed range and counted.
+#[test]
+fn parameter_updates_from_another_node_are_checked_applied_and_replayed() {
+    common::ensure_python_package("cyclonedds", "cyclonedds");
+    let dir = common::temp_dir("ros-parameters");
+    let recording = dir.join("parameters.mcap");
+    let domain = (40 + (std::process::id() + 37) % 150).to_string();
+    let soak = Command::new(common::soak_bin())
+        .args(["run", "dam_break", "--until", "1000", "--set", "solver.particle_spacing_m=0.1"])
+        .args(["--record", recording.to_str().unwrap()])
+        .env("ROS_DOMAIN_ID", &domain)
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let published = Command::new("python3")
+        .args([concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_parameter_publisher.py"), &domain, "3"])
+        .args(["solver.cfl_factor", "0.5", "materials.water.viscosity_monaghan1992.alpha", "-1"])
+        .output()
+        .unwrap();
+    let _ = Command::new("kill").args(["-TERM", &soak.id().to_string()]).status();
+    let soak = soak.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&soak.stderr);
+    assert!(published.status.success(), "publisher: {}", String::from_utf8_lossy(&published.stderr));
+    assert!(soak.status.success(), "{stderr}");
+    assert!(stderr.contains("solver.cfl_factor = 0.5 from the next step on"), "{stderr}");
+    assert!(
+        stderr.contains("refused a parameter change: materials.water.viscosity_monaghan1992.alpha: -1 is out of range, allowed [0, inf)"),
+        "{stderr}"
+    );
+    let replay = common::soak(&["replay", recording.to_str().unwrap()]);
+    let replayed = String::from_utf8_lossy(&replay.stdout);
+    assert!(replay.status.success() && replayed.contains("difference 0e0 m"), "{replayed}");
+}
