@@ -68,8 +68,12 @@ impl Outputs {
         let Some(node) = &self.ros else { return Ok(()) };
         for change in node.take_parameter_changes() {
             let applied = change.and_then(|(name, value)| {
+                let unchanged = sim.parameters().iter().any(|p| p.name == name && p.value == value);
                 if name == RosOutputs::PAUSED {
                     self.paused = matches!(value, ParameterValue::Bool(true));
+                    Ok(None)
+                } else if unchanged {
+                    // ros2-client re-sets declared values at start-up: nothing to apply or record.
                     Ok(None)
                 } else {
                     sim.set_parameter(&name, value).map(|()| Some((name, value)))
