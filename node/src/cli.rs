@@ -1,6 +1,6 @@
 //! Command-line interface (DESIGN.md, "Node contract").
 
-use crate::{bench, replay, report, run, scene_arg};
+use crate::{bench, play, replay, report, run, scene_arg};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -45,6 +45,17 @@ pub enum Command {
         /// The MCAP recording.
         file: std::path::PathBuf,
     },
+    /// Republish a recording's frames to ROS 2 at real time (or scaled).
+    Play {
+        /// The MCAP recording.
+        file: std::path::PathBuf,
+        /// Time scale: 2 plays twice as fast.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// Start again from the beginning at the end.
+        #[arg(long = "loop")]
+        repeat: bool,
+    },
 }
 
 /// The whole program: parse the command line, run, report an error once.
@@ -79,6 +90,11 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
         }
         Command::Validate { cases, json } => report::validate(&cases, json.as_deref()),
         Command::Bench(args) => bench::bench(args),
+        Command::Play { file, speed, repeat } => {
+            let frames = play::play(&file, speed, repeat)?;
+            eprintln!("soak: played {frames} frames");
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Replay { file } => {
             let r = replay::replay(&file)?;
             println!(

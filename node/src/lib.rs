@@ -7,6 +7,7 @@ pub mod cli;
 pub mod cloud;
 pub mod control_input;
 pub mod outputs;
+pub mod play;
 pub mod plot;
 pub mod ply;
 pub mod record;

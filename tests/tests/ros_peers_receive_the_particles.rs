@@ -147,3 +147,25 @@ fn parameter_updates_from_another_node_are_checked_applied_and_replayed() {
     let replayed = String::from_utf8_lossy(&replay.stdout);
     assert!(replay.status.success() && replayed.contains("difference 0e0 m"), "{replayed}");
 }
+
+/// `soak play` republishes a checked-in recording; Cyclone DDS receives its clouds.
+#[test]
+fn play_republishes_a_recording_to_ros() {
+    common::ensure_python_package("cyclonedds", "cyclonedds");
+    let domain = (40 + (std::process::id() + 97) % 150).to_string();
+    let recording = concat!(env!("CARGO_MANIFEST_DIR"), "/../recordings/dam_break_coarse.mcap");
+    let player = Command::new(common::soak_bin())
+        .args(["play", recording, "--loop"])
+        .env("ROS_DOMAIN_ID", &domain)
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_listener.py");
+    let listener = Command::new("python3").args([script, &domain, "40"]).output().unwrap();
+    let _ = Command::new("kill").args(["-TERM", &player.id().to_string()]).status();
+    let _ = player.wait_with_output();
+    let stdout = String::from_utf8_lossy(&listener.stdout);
+    assert!(listener.status.success(), "{stdout}{}", String::from_utf8_lossy(&listener.stderr));
+    assert!(stdout.starts_with("received 250 points") && stdout.contains("frame=world"), "{stdout}");
+}
