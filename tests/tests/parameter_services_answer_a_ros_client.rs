@@ -11,26 +11,21 @@ use ros2_client::{
     qos::History, Context, Name, NodeName, NodeOptions, Parameter, ParameterValue, QosProfile, ServiceMapping,
     ServiceTypeName,
 };
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 #[test]
 fn set_parameters_accepts_in_range_values_and_refuses_others_with_a_reason() {
-    let domain = 40 + (std::process::id() + 113) % 150;
-    let soak = Command::new(common::soak_bin())
-        .args(["run", "dam_break", "--until", "1000", "--set", "solver.particle_spacing_m=0.1", "--no-record"])
-        .env("ROS_DOMAIN_ID", domain.to_string())
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let domain_text = common::private_domain(113);
+    let domain: u16 = domain_text.parse().unwrap();
+    let soak = common::spawn_node(
+        &["run", "dam_break", "--until", "1000", "--set", "solver.particle_spacing_m=0.1", "--no-record"],
+        &domain_text,
+    );
 
     let (done, results) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
-        let participant = DomainParticipantBuilder::new(domain as u16)
-            .with_only_networks([std::net::Ipv4Addr::LOCALHOST])
-            .build()
-            .unwrap();
+        let participant =
+            DomainParticipantBuilder::new(domain).with_only_networks([std::net::Ipv4Addr::LOCALHOST]).build().unwrap();
         let context = Context::from_domain_participant(participant).unwrap();
         let mut node = context.new_node(NodeName::new("/", "soak_test_client").unwrap(), NodeOptions::new()).unwrap();
         let spinner = node.spinner().unwrap();
@@ -62,8 +57,7 @@ fn set_parameters_accepts_in_range_values_and_refuses_others_with_a_reason() {
     let outcome = results.recv_timeout(Duration::from_secs(60));
     // The change applies at the next step boundary.
     std::thread::sleep(Duration::from_millis(500));
-    let _ = Command::new("kill").args(["-TERM", &soak.id().to_string()]).status();
-    let soak = soak.wait_with_output().unwrap();
+    let soak = common::stop(soak);
     let stderr = String::from_utf8_lossy(&soak.stderr);
     let results = outcome.expect("no answer from /soak/set_parameters within 60 s").expect("service call failed");
     assert_eq!(results.len(), 2, "{results:?}");

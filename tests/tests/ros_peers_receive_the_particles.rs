@@ -3,24 +3,20 @@
 
 mod common;
 
-use std::process::{Command, Stdio};
+use std::process::Command;
 
 #[test]
 fn cyclone_dds_receives_particles_on_loopback() {
     common::ensure_python_package("cyclonedds", "cyclonedds");
     // A domain of our own, so parallel runs do not see each other.
-    let domain = (40 + std::process::id() % 150).to_string();
-    let soak = Command::new(common::soak_bin())
-        .args(["run", "dam_break", "--until", "60", "--set", "solver.particle_spacing_m=0.05", "--no-record"])
-        .env("ROS_DOMAIN_ID", &domain)
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let domain = common::private_domain(0);
+    let soak = common::spawn_node(
+        &["run", "dam_break", "--until", "60", "--set", "solver.particle_spacing_m=0.05", "--no-record"],
+        &domain,
+    );
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_listener.py");
     let listener = Command::new("python3").args([script, &domain, "40"]).output().unwrap();
-    let _ = Command::new("kill").args(["-TERM", &soak.id().to_string()]).status();
-    let soak_out = soak.wait_with_output().unwrap();
+    let soak_out = common::stop(soak);
     let stdout = String::from_utf8_lossy(&listener.stdout);
     assert!(
         listener.status.success(),
@@ -48,16 +44,15 @@ fn control_particles_from_another_node_move_the_water_and_replay() {
     common::ensure_python_package("mcap_ros2", "mcap-ros2-support");
     let dir = common::temp_dir("ros-control");
     let recording = dir.join("control.mcap");
-    let domain = (40 + (std::process::id() + 71) % 150).to_string();
+    let domain = common::private_domain(71);
     // The run goes on until the publisher is done, then SIGTERM closes it.
-    let soak = Command::new(common::soak_bin())
-        .args(["run", "control_drag", "--until", "1000", "--set", "solver.particle_spacing_m=0.08"])
-        .args(["--set", "control_particles=[]", "--record", recording.to_str().unwrap()])
-        .env("ROS_DOMAIN_ID", &domain)
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let soak = common::spawn_node(
+        &["run", "control_drag", "--until", "1000", "--set", "solver.particle_spacing_m=0.08"]
+            .into_iter()
+            .chain(["--set", "control_particles=[]", "--record", recording.to_str().unwrap()])
+            .collect::<Vec<_>>(),
+        &domain,
+    );
     let published = Command::new("python3")
         .args([
             concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_control_publisher.py"),
@@ -70,8 +65,7 @@ fn control_particles_from_another_node_move_the_water_and_replay() {
         ])
         .output()
         .unwrap();
-    let _ = Command::new("kill").args(["-TERM", &soak.id().to_string()]).status();
-    let soak = soak.wait_with_output().unwrap();
+    let soak = common::stop(soak);
     let stderr = String::from_utf8_lossy(&soak.stderr);
     assert!(soak.status.success(), "{stderr}");
     assert!(published.status.success(), "publisher: {}", String::from_utf8_lossy(&published.stdout));
@@ -119,22 +113,26 @@ fn parameter_updates_from_another_node_are_checked_applied_and_replayed() {
     common::ensure_python_package("cyclonedds", "cyclonedds");
     let dir = common::temp_dir("ros-parameters");
     let recording = dir.join("parameters.mcap");
-    let domain = (40 + (std::process::id() + 37) % 150).to_string();
-    let soak = Command::new(common::soak_bin())
-        .args(["run", "dam_break", "--until", "1000", "--set", "solver.particle_spacing_m=0.1"])
-        .args(["--record", recording.to_str().unwrap()])
-        .env("ROS_DOMAIN_ID", &domain)
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let domain = common::private_domain(37);
+    let soak = common::spawn_node(
+        &[
+            "run",
+            "dam_break",
+            "--until",
+            "1000",
+            "--set",
+            "solver.particle_spacing_m=0.1",
+            "--record",
+            recording.to_str().unwrap(),
+        ],
+        &domain,
+    );
     let published = Command::new("python3")
         .args([concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_parameter_publisher.py"), &domain, "3"])
         .args(["solver.cfl_factor", "0.5", "materials.water.viscosity_monaghan1992.alpha", "-1"])
         .output()
         .unwrap();
-    let _ = Command::new("kill").args(["-TERM", &soak.id().to_string()]).status();
-    let soak = soak.wait_with_output().unwrap();
+    let soak = common::stop(soak);
     let stderr = String::from_utf8_lossy(&soak.stderr);
     assert!(published.status.success(), "publisher: {}", String::from_utf8_lossy(&published.stderr));
     assert!(soak.status.success(), "{stderr}");
@@ -152,19 +150,12 @@ fn parameter_updates_from_another_node_are_checked_applied_and_replayed() {
 #[test]
 fn play_republishes_a_recording_to_ros() {
     common::ensure_python_package("cyclonedds", "cyclonedds");
-    let domain = (40 + (std::process::id() + 97) % 150).to_string();
+    let domain = common::private_domain(97);
     let recording = concat!(env!("CARGO_MANIFEST_DIR"), "/../recordings/dam_break_coarse.mcap");
-    let player = Command::new(common::soak_bin())
-        .args(["play", recording, "--loop"])
-        .env("ROS_DOMAIN_ID", &domain)
-        .env("ROS_LOCALHOST_ONLY", "1")
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let player = common::spawn_node(&["play", recording, "--loop"], &domain);
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_listener.py");
     let listener = Command::new("python3").args([script, &domain, "40"]).output().unwrap();
-    let _ = Command::new("kill").args(["-TERM", &player.id().to_string()]).status();
-    let _ = player.wait_with_output();
+    common::stop(player);
     let stdout = String::from_utf8_lossy(&listener.stdout);
     assert!(listener.status.success(), "{stdout}{}", String::from_utf8_lossy(&listener.stderr));
     assert!(stdout.starts_with("received 250 points") && stdout.contains("frame=world"), "{stdout}");

@@ -29,3 +29,26 @@ pub fn ensure_python_package(module: &str, package: &str) {
         assert!(status.success(), "pip install {package} failed");
     }
 }
+
+/// A ROS domain of this test's own (from the process id and a per-test salt),
+/// so that tests running at the same time do not see each other.
+pub fn private_domain(salt: u32) -> String {
+    (40 + (std::process::id() + salt) % 150).to_string()
+}
+
+/// Starts `soak ARGS` as a loopback-only ROS 2 node on `domain`.
+pub fn spawn_node(args: &[&str], domain: &str) -> std::process::Child {
+    Command::new(soak_bin())
+        .args(args)
+        .env("ROS_DOMAIN_ID", domain)
+        .env("ROS_LOCALHOST_ONLY", "1")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("starting soak")
+}
+
+/// Ends a node with SIGTERM (as Ctrl-C would) and collects its output.
+pub fn stop(child: std::process::Child) -> Output {
+    let _ = Command::new("kill").args(["-TERM", &child.id().to_string()]).status();
+    child.wait_with_output().expect("waiting for soak")
+}
