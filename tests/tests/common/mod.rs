@@ -22,7 +22,11 @@ pub fn temp_dir(name: &str) -> PathBuf {
 }
 
 /// Installs a Python peer with pip when `module` does not import (the tests set up their own peers).
+/// One install at a time: the tests of a binary run in parallel, and two pip runs
+/// writing the same site-packages can break each other.
 pub fn ensure_python_package(module: &str, package: &str) {
+    static PIP: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one_at_a_time = PIP.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
     let present = Command::new("python3").args(["-c", &format!("import {module}")]).status().is_ok_and(|s| s.success());
     if !present {
         let status = Command::new("python3").args(["-m", "pip", "install", "--quiet", package]).status().unwrap();
