@@ -129,26 +129,9 @@ impl RosOutputs {
             stats: publisher(&mut node, "/soak", "stats", ("diagnostic_msgs", "DiagnosticArray"), &reliable)?,
             clock: publisher(&mut node, "/", "clock", ("rosgraph_msgs", "Clock"), &best_effort)?,
         };
-        let control_topic = node
-            .create_topic(
-                &Name::new("/soak", "control_particles").map_err(|e| anyhow!("{e:?}"))?,
-                MessageTypeName::new("sensor_msgs", "PointCloud2"),
-                &reliable,
-            )
-            .map_err(|e| anyhow!("creating topic control_particles: {e:?}"))?;
-        let control = node
-            .create_subscription::<PointCloud2>(&control_topic, None)
-            .map_err(|e| anyhow!("subscribing /soak/control_particles: {e:?}"))?;
-        let updates_topic = node
-            .create_topic(
-                &Name::new("/soak", "parameter_updates").map_err(|e| anyhow!("{e:?}"))?,
-                MessageTypeName::new("rcl_interfaces", "ParameterEvent"),
-                &reliable,
-            )
-            .map_err(|e| anyhow!("creating topic parameter_updates: {e:?}"))?;
-        let parameter_updates = node
-            .create_subscription::<ParameterEvent>(&updates_topic, None)
-            .map_err(|e| anyhow!("subscribing /soak/parameter_updates: {e:?}"))?;
+        let control = subscription(&mut node, "control_particles", ("sensor_msgs", "PointCloud2"), &reliable)?;
+        let parameter_updates =
+            subscription(&mut node, "parameter_updates", ("rcl_interfaces", "ParameterEvent"), &reliable)?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
         let (sender, receiver) = sync_channel::<Frame>(1);
         let thread = std::thread::Builder::new()
@@ -260,6 +243,22 @@ impl Drop for RosOutputs {
             let _ = t.join();
         }
     }
+}
+
+fn subscription<M: serde::de::DeserializeOwned + 'static>(
+    node: &mut Node,
+    name: &str,
+    (package, type_name): (&str, &str),
+    qos: &QosProfile,
+) -> Result<Subscription<M>> {
+    let topic = node
+        .create_topic(
+            &Name::new("/soak", name).map_err(|e| anyhow!("topic name /soak/{name}: {e:?}"))?,
+            MessageTypeName::new(package, type_name),
+            qos,
+        )
+        .map_err(|e| anyhow!("creating topic {name}: {e:?}"))?;
+    node.create_subscription::<M>(&topic, None).map_err(|e| anyhow!("subscribing /soak/{name}: {e:?}"))
 }
 
 fn publisher<M: serde::Serialize>(

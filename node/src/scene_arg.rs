@@ -27,9 +27,5 @@ pub fn load(arg: &str, overrides: &[String]) -> Result<Scene> {
 }
 
 pub fn builtin_text(name: &str) -> Result<&'static str> {
-    soak_core::scene::BUILTIN_SCENES
-        .iter()
-        .find(|(n, _)| *n == name)
-        .map(|(_, t)| *t)
-        .ok_or_else(|| anyhow!("no built-in scene {name}"))
+    soak_core::scene::builtin_text(name).ok_or_else(|| anyhow!("no built-in scene {name}"))
 }

@@ -102,7 +102,7 @@ fn jet_fills_the_tank_without_leaking() {
 }
 
 fn builtin_text(name: &str) -> &'static str {
-    soak_core::scene::BUILTIN_SCENES.iter().find(|(n, _)| *n == name).unwrap().1
+    soak_core::scene::builtin_text(name).unwrap()
 }
 
 #[test]

@@ -14,7 +14,12 @@ pub fn builtin_names() -> impl Iterator<Item = &'static str> {
     BUILTIN_SCENES.iter().map(|(n, _)| *n)
 }
 
+/// The TOML text of the built-in scene `name`, if there is one.
+pub fn builtin_text(name: &str) -> Option<&'static str> {
+    BUILTIN_SCENES.iter().find(|(n, _)| *n == name).map(|(_, text)| *text)
+}
+
 /// The built-in scene `name`, if there is one.
 pub fn builtin(name: &str) -> Option<Result<Scene, SceneError>> {
-    BUILTIN_SCENES.iter().find(|(n, _)| *n == name).map(|(n, text)| Scene::parse(text, &format!("builtin:{n}")))
+    builtin_text(name).map(|text| Scene::parse(text, &format!("builtin:{name}")))
 }

@@ -11,7 +11,7 @@ mod builtin;
 mod error;
 pub mod ranges;
 
-pub use builtin::{builtin, builtin_names, BUILTIN_SCENES};
+pub use builtin::{builtin, builtin_names, builtin_text, BUILTIN_SCENES};
 pub use error::SceneError;
 
 use crate::behaviours::control_thuerey2006::ControlParams;

@@ -79,8 +79,7 @@ impl DamBreakRun {
 
 /// The built-in dam break at spacing `spacing_m` (its default is 0.025 m).
 pub fn scene(spacing_m: Real, extra: &[String]) -> Result<Scene, SceneError> {
-    let text =
-        crate::scene::BUILTIN_SCENES.iter().find(|(n, _)| *n == "dam_break").map(|(_, t)| *t).unwrap_or_default();
+    let text = crate::scene::builtin_text("dam_break").unwrap_or_default();
     let mut overrides = vec![format!("solver.particle_spacing_m={spacing_m}")];
     overrides.extend_from_slice(extra);
     Scene::parse_with_overrides(text, "builtin:dam_break", &overrides)
