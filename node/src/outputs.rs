@@ -174,16 +174,20 @@ pub fn send_frame(
     let particles = cloud::particle_cloud(sim);
     let wetness = cloud::wetness_cloud(sim);
     let clock = Clock { clock: particles.header.stamp };
+    if let Some(r) = &recorder {
+        // The stats report the messages recorded, themselves included.
+        counters.recorded_messages = r.messages() + 4;
+    }
+    let diagnostics = stats::diagnostics(sim, counters);
     if let Some(r) = recorder {
         let time_ns = clock.clock.as_nanos();
         r.write(CLOCK_TOPIC, time_ns, &clock)?;
         r.write_encoded(PARTICLES_TOPIC, time_ns, cdr::encode_point_cloud(&particles))?;
         r.write_encoded(WETNESS_TOPIC, time_ns, cdr::encode_point_cloud(&wetness))?;
-        counters.recorded_messages = r.messages() + 1;
-        r.write(STATS_TOPIC, time_ns, &stats::diagnostics(sim, counters))?;
+        r.write(STATS_TOPIC, time_ns, &diagnostics)?;
     }
     if let Some(node) = ros {
-        node.offer(Frame { wetness, particles, stats: stats::diagnostics(sim, counters), clock });
+        node.offer(Frame { wetness, particles, stats: diagnostics, clock });
     }
     Ok(())
 }
