@@ -271,6 +271,10 @@ impl<'a> CloudReader<'a> {
         Ok(self.field(name, FieldType::U32)?.map(|at| self.bytes::<4>(at).map(u32::from_le_bytes).collect()))
     }
 
+    pub fn u16_column(&self, name: &str) -> Result<Option<Vec<u16>>, CloudError> {
+        Ok(self.field(name, FieldType::U16)?.map(|at| self.bytes::<2>(at).map(u16::from_le_bytes).collect()))
+    }
+
     pub fn u8_column(&self, name: &str) -> Result<Option<Vec<u8>>, CloudError> {
         Ok(self.field(name, FieldType::U8)?.map(|at| self.bytes::<1>(at).map(|b| b[0]).collect()))
     }

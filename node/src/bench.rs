@@ -3,7 +3,7 @@
 //! run, the parallel speed-up, and what unused behaviours cost. Writes Markdown,
 //! JSON (the `cases` format of `soak validate`) and a PNG of error against wall time.
 
-use crate::outputs::send_frame;
+use crate::outputs::{send_frame, FrameSinks};
 use crate::plot::{self, Series};
 use crate::record::Recorder;
 use crate::report::{CaseJson, CasesJson};
@@ -436,7 +436,9 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
         let (mut next, mut frames) = (start, 0);
         for _ in 0..steps {
             if (record || publish) && Instant::now() >= next {
-                send_frame(&sim, recorder.as_mut(), ros.as_mut(), &mut counters)?;
+                let sinks =
+                    FrameSinks { recorder: recorder.as_mut(), ros: ros.as_mut(), rerun: None, counters: &mut counters };
+                send_frame(&sim, sinks)?;
                 frames += 1;
                 next += period;
             }

@@ -45,16 +45,25 @@ pub enum Command {
         /// The MCAP recording.
         file: std::path::PathBuf,
     },
-    /// Republish a recording's frames to ROS 2 at real time (or scaled).
+    /// Republish a recording's frames to ROS 2 and/or Rerun at real time (or scaled).
     Play {
         /// The MCAP recording.
         file: std::path::PathBuf,
         /// Time scale: 2 plays twice as fast.
         #[arg(long, default_value_t = 1.0)]
         speed: f64,
-        /// Start again from the beginning at the end.
+        /// Start again from the beginning at the end (ROS only).
         #[arg(long = "loop")]
         repeat: bool,
+        /// Do not publish to ROS 2.
+        #[arg(long)]
+        no_ros: bool,
+        /// Stream to a Rerun viewer (default URL rerun+http://127.0.0.1:9876/proxy).
+        #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = crate::rerun_view::DEFAULT_URL)]
+        rerun: Option<String>,
+        /// Save the Rerun stream to this file.
+        #[arg(long, value_name = "FILE.rrd")]
+        rrd: Option<std::path::PathBuf>,
     },
 }
 
@@ -90,8 +99,9 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
         }
         Command::Validate { cases, json } => report::validate(&cases, json.as_deref()),
         Command::Bench(args) => bench::bench(args),
-        Command::Play { file, speed, repeat } => {
-            let frames = play::play(&file, speed, repeat)?;
+        Command::Play { file, speed, repeat, no_ros, rerun, rrd } => {
+            let targets = play::PlayTargets { ros: !no_ros, rerun: crate::rerun_view::RerunTargets { url: rerun, rrd } };
+            let frames = play::play(&file, speed, repeat, targets)?;
             eprintln!("soak: played {frames} frames");
             Ok(ExitCode::SUCCESS)
         }

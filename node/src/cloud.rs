@@ -24,6 +24,8 @@ pub const PARTICLE_FIELDS: &[(&str, FieldType)] = &[
     ("saturation", FieldType::F32),
     ("wetness", FieldType::F32),
     ("phase", FieldType::U8),
+    // Index into the scene's materials (in name order), so readers can split by material.
+    ("material", FieldType::U16),
     ("id", FieldType::U32),
     ("colors", FieldType::U32),
     ("radii", FieldType::F32),
@@ -94,10 +96,11 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
             row[at[k]..at[k] + 4].copy_from_slice(&v.to_le_bytes());
         }
         row[at[12]] = p.phase[i] as u8;
-        row[at[13]..at[13] + 4].copy_from_slice(&p.id[i].to_le_bytes());
-        row[at[14]..at[14] + 4].copy_from_slice(&colour_rgba(material.colour_rgb).to_le_bytes());
-        row[at[15]..at[15] + 4].copy_from_slice(&radius.to_le_bytes());
-        row[at[16]..at[16] + 4].copy_from_slice(&packed_rgb(material.colour_rgb).to_le_bytes());
+        row[at[13]..at[13] + 2].copy_from_slice(&p.material[i].to_le_bytes());
+        row[at[14]..at[14] + 4].copy_from_slice(&p.id[i].to_le_bytes());
+        row[at[15]..at[15] + 4].copy_from_slice(&colour_rgba(material.colour_rgb).to_le_bytes());
+        row[at[16]..at[16] + 4].copy_from_slice(&radius.to_le_bytes());
+        row[at[17]..at[17] + 4].copy_from_slice(&packed_rgb(material.colour_rgb).to_le_bytes());
     });
     w.finish(header(sim))
 }

@@ -12,6 +12,7 @@ pub mod plot;
 pub mod ply;
 pub mod record;
 pub mod replay;
+pub mod rerun_view;
 pub mod report;
 pub mod ros;
 pub mod run;

@@ -1,9 +1,11 @@
 //! Everything a run sends out at its frames — PLY files, the MCAP recording, the
-//! ROS 2 topics — and the inputs it takes from ROS at its step boundaries.
+//! ROS 2 topics, the Rerun stream — and the inputs it takes from ROS at its step
+//! boundaries.
 
 use crate::record::{
     Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARAMETERS_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC,
 };
+use crate::rerun_view::{self, RerunTargets, RerunView};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
 use crate::{cdr, cloud, control_input, ply, stats};
@@ -20,12 +22,14 @@ pub struct OutputOptions<'a> {
     /// `None`: no recording.
     pub record: Option<PathBuf>,
     pub ros: bool,
+    pub rerun: RerunTargets,
 }
 
 pub struct Outputs {
     export_dir: Option<PathBuf>,
     recorder: Option<Recorder>,
     ros: Option<RosOutputs>,
+    rerun: Option<RerunView>,
     counters: NodeCounters,
     frames: usize,
     paused: bool,
@@ -45,11 +49,20 @@ impl Outputs {
                 Some(r)
             }
         };
+        let rerun = if options.rerun.any() {
+            let materials: Vec<String> = sim.materials.iter().map(|m| m.name.clone()).collect();
+            let view = RerunView::open(&options.rerun, &scene.name, &materials)?;
+            view.log_scene(sim)?;
+            Some(view)
+        } else {
+            None
+        };
         let ros = if options.ros { start_ros(&sim.parameters()) } else { None };
         Ok(Self {
             export_dir: options.export_dir.map(Path::to_path_buf),
             recorder,
             ros,
+            rerun,
             counters: NodeCounters::default(),
             frames: 0,
             paused: false,
@@ -128,8 +141,14 @@ impl Outputs {
         if let Some(dir) = &self.export_dir {
             ply::write_frame(dir, self.frames, sim)?;
         }
-        if self.recorder.is_some() || self.ros.is_some() {
-            send_frame(sim, self.recorder.as_mut(), self.ros.as_mut(), &mut self.counters)?;
+        if self.recorder.is_some() || self.ros.is_some() || self.rerun.is_some() {
+            let sinks = FrameSinks {
+                recorder: self.recorder.as_mut(),
+                ros: self.ros.as_mut(),
+                rerun: self.rerun.as_ref(),
+                counters: &mut self.counters,
+            };
+            send_frame(sim, sinks)?;
         }
         self.frames += 1;
         Ok(())
@@ -146,6 +165,9 @@ impl Outputs {
 
     /// Finishes the recording (also after a failed step) and stops the node.
     pub fn close(mut self) -> Result<Option<PathBuf>> {
+        if let Some(view) = self.rerun.take() {
+            view.finish();
+        }
         if let Some(node) = self.ros.take() {
             if node.dropped > 0 {
                 eprintln!("soak: {} frames were not published because the publisher was busy", node.dropped);
@@ -163,14 +185,18 @@ impl Outputs {
     }
 }
 
-/// One output frame, all messages with the same stamp: recorded, then handed to
-/// the ROS publisher (the cloud is built once for both).
-pub fn send_frame(
-    sim: &Simulation,
-    recorder: Option<&mut Recorder>,
-    ros: Option<&mut RosOutputs>,
-    counters: &mut NodeCounters,
-) -> Result<()> {
+/// Where one frame goes; each part is optional.
+pub struct FrameSinks<'a> {
+    pub recorder: Option<&'a mut Recorder>,
+    pub ros: Option<&'a mut RosOutputs>,
+    pub rerun: Option<&'a RerunView>,
+    pub counters: &'a mut NodeCounters,
+}
+
+/// One output frame, all messages with the same stamp: recorded, logged to
+/// Rerun, then handed to the ROS publisher (the cloud is built once for all).
+pub fn send_frame(sim: &Simulation, sinks: FrameSinks) -> Result<()> {
+    let FrameSinks { recorder, ros, rerun, counters } = sinks;
     let particles = cloud::particle_cloud(sim);
     let wetness = cloud::wetness_cloud(sim);
     let clock = Clock { clock: particles.header.stamp };
@@ -185,6 +211,11 @@ pub fn send_frame(
         r.write_encoded(PARTICLES_TOPIC, time_ns, cdr::encode_point_cloud(&particles))?;
         r.write_encoded(WETNESS_TOPIC, time_ns, cdr::encode_point_cloud(&wetness))?;
         r.write(STATS_TOPIC, time_ns, &diagnostics)?;
+    }
+    if let Some(view) = rerun {
+        view.log_frame(&particles, &diagnostics)?;
+        let spacing = soak_core::real_to_f64(sim.settings.particle_spacing_m) as f32;
+        view.log_control(&rerun_view::control_positions(sim), spacing)?;
     }
     if let Some(node) = ros {
         node.offer(Frame { wetness, particles, stats: diagnostics, clock });

@@ -1,16 +1,25 @@
-//! `soak play FILE.mcap`: republish a recording's frames to ROS 2 at real time
-//! (or scaled), as the node would have published them live.
+//! `soak play FILE.mcap`: republish a recording's frames at real time (or
+//! scaled) to ROS 2 as the node would have published them live, and/or to
+//! Rerun (`--rerun [URL]`, `--rrd FILE`) with the same entities as `soak run`.
 
-use crate::cdr;
-use crate::record::{CLOCK_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC};
+use crate::record::{CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC};
+use crate::rerun_view::{RerunTargets, RerunView};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
+use crate::{cdr, control_input, replay};
 use anyhow::{anyhow, Context, Result};
+use soak_core::Scene;
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::rosgraph_msgs::Clock;
 use soak_msgs::sensor_msgs::PointCloud2;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::{Duration, Instant};
+
+/// Where `soak play` sends the frames.
+pub struct PlayTargets {
+    pub ros: bool,
+    pub rerun: RerunTargets,
+}
 
 /// The messages of one recorded frame (same log time).
 #[derive(Default)]
@@ -19,56 +28,111 @@ struct Recorded {
     wetness: Option<PointCloud2>,
     stats: Option<DiagnosticArray>,
     clock: Option<Clock>,
+    /// Control particles applied at this time (positions), if any arrived.
+    control: Option<Vec<[f32; 3]>>,
 }
 
 /// Publishes every frame of `path`; `speed` scales time (2 = twice as fast).
-/// Returns the number of frames published.
-pub fn play(path: &Path, speed: f64, repeat: bool) -> Result<usize> {
+/// Returns the number of frames played.
+pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Result<usize> {
     if !(speed.is_finite() && speed > 0.0) {
         return Err(anyhow!("--speed {speed}: must be a positive number"));
     }
+    if !targets.ros && !targets.rerun.any() {
+        return Err(anyhow!("nothing to play to: --no-ros without --rerun or --rrd"));
+    }
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let frames = read_frames(&bytes).with_context(|| format!("reading {}", path.display()))?;
+    let first = *frames.keys().next().ok_or_else(|| anyhow!("{} holds no /soak/particles frame to play", path.display()))?;
+    let mut node = if targets.ros {
+        let env = RosEnvironment::from_env()?;
+        eprintln!("soak: playing {} frames of {} on ROS 2 domain {}", frames.len(), path.display(), env.domain_id);
+        Some(RosOutputs::start(&env, &[])?)
+    } else {
+        None
+    };
+    let view = if targets.rerun.any() { Some(open_view(&bytes, &targets.rerun)?) } else { None };
+    let mut played = 0;
+    loop {
+        let start = Instant::now();
+        for (time_ns, f) in &frames {
+            let due = Duration::from_secs_f64((time_ns - first) as f64 * 1e-9 / speed);
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+            let Some(particles) = &f.particles else { continue };
+            let stats = f.stats.clone().unwrap_or_default();
+            if let Some(view) = &view {
+                view.log_frame(particles, &stats)?;
+                if let Some(control) = &f.control {
+                    view.log_control(control, 0.02)?;
+                }
+            }
+            if let Some(node) = &mut node {
+                let wetness = f
+                    .wetness
+                    .clone()
+                    .unwrap_or_else(|| PointCloud2 { header: particles.header.clone(), ..Default::default() });
+                let clock = f.clock.unwrap_or(Clock { clock: particles.header.stamp });
+                node.offer(Frame { particles: particles.clone(), wetness, stats, clock });
+            }
+            played += 1;
+        }
+        if !repeat || view.is_some() && node.is_none() {
+            // A Rerun file or viewer has the whole recording after one pass.
+            if let Some(view) = view {
+                view.finish();
+            }
+            return Ok(played);
+        }
+    }
+}
+
+/// The recorded frames by log time; a truncated file plays as far as it goes.
+fn read_frames(bytes: &[u8]) -> Result<BTreeMap<u64, Recorded>> {
     let mut frames: BTreeMap<u64, Recorded> = BTreeMap::new();
-    for message in
-        mcap::MessageStream::new(&bytes).with_context(|| format!("{} is not an MCAP file", path.display()))?
-    {
-        let Ok(m) = message else { break }; // a truncated file plays as far as it goes
+    for message in mcap::MessageStream::new(bytes).context("not an MCAP file")? {
+        let Ok(m) = message else { break };
         let frame = frames.entry(m.log_time).or_default();
         match m.channel.topic.as_str() {
             PARTICLES_TOPIC => frame.particles = Some(cdr::decode(&m.data)?),
             WETNESS_TOPIC => frame.wetness = Some(cdr::decode(&m.data)?),
             STATS_TOPIC => frame.stats = Some(cdr::decode(&m.data)?),
             CLOCK_TOPIC => frame.clock = Some(cdr::decode(&m.data)?),
+            CONTROL_TOPIC => {
+                let cloud: PointCloud2 = cdr::decode(&m.data)?;
+                if let Ok(c) = control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES) {
+                    frame.control = Some(c.x.iter().map(|x| [x.x as f32, x.y as f32, x.z as f32]).collect());
+                }
+            }
             _ => {}
         }
     }
+    // Inputs recorded between frames show with the next frame.
+    let mut pending = None;
+    for f in frames.values_mut() {
+        if f.control.is_some() {
+            pending = f.control.take();
+        }
+        if f.particles.is_some() {
+            f.control = pending.take();
+        }
+    }
     frames.retain(|_, f| f.particles.is_some());
-    if frames.is_empty() {
-        return Err(anyhow!("{} holds no /soak/particles frame to play", path.display()));
+    Ok(frames)
+}
+
+/// The Rerun view, with the recorded scene's materials and colliders when the
+/// recording carries its scene (any recording by `soak run` does).
+fn open_view(bytes: &[u8], targets: &RerunTargets) -> Result<RerunView> {
+    let scene = replay::recorded_scene(bytes).and_then(|(text, file)| Scene::parse(&text, &file).ok());
+    let (name, materials) = match &scene {
+        Some(s) => (s.name.clone(), s.materials.keys().cloned().collect()),
+        None => ("recording".to_string(), vec!["particles".to_string()]),
+    };
+    let view = RerunView::open(targets, &name, &materials)?;
+    if let Some(sim) = scene.and_then(|s| s.instantiate().ok()) {
+        view.log_scene(&sim)?;
     }
-    let env = RosEnvironment::from_env()?;
-    let mut node = RosOutputs::start(&env, &[])?;
-    eprintln!("soak: playing {} frames of {} on domain {}", frames.len(), path.display(), env.domain_id);
-    let mut published = 0;
-    loop {
-        let start = Instant::now();
-        let first = *frames.keys().next().unwrap_or(&0);
-        for (time_ns, f) in &frames {
-            let due = Duration::from_secs_f64((time_ns - first) as f64 * 1e-9 / speed);
-            if let Some(wait) = due.checked_sub(start.elapsed()) {
-                std::thread::sleep(wait);
-            }
-            let particles = f.particles.clone().unwrap_or_default();
-            let wetness = f
-                .wetness
-                .clone()
-                .unwrap_or_else(|| PointCloud2 { header: particles.header.clone(), ..Default::default() });
-            let clock = f.clock.unwrap_or(Clock { clock: particles.header.stamp });
-            node.offer(Frame { particles, wetness, stats: f.stats.clone().unwrap_or_default(), clock });
-            published += 1;
-        }
-        if !repeat {
-            return Ok(published);
-        }
-    }
+    Ok(view)
 }

@@ -123,7 +123,7 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
 }
 
 /// The scene text and file name of the `soak` metadata record.
-fn recorded_scene(bytes: &[u8]) -> Option<(String, String)> {
+pub(crate) fn recorded_scene(bytes: &[u8]) -> Option<(String, String)> {
     let reader = mcap::read::LinearReader::new(bytes).ok()?;
     for record in reader {
         let Ok(mcap::records::Record::Metadata(m)) = record else { continue };

@@ -1,7 +1,8 @@
 //! `soak run`: the simulation loop, with a progress bar; its frames go out
-//! through [`crate::outputs`] (PLY, MCAP, ROS 2).
+//! through [`crate::outputs`] (PLY, MCAP, ROS 2, Rerun).
 
 use crate::outputs::{OutputOptions, Outputs};
+use crate::rerun_view::{self, RerunTargets};
 use crate::scene_arg;
 use anyhow::{anyhow, Result};
 use clap::Args;
@@ -33,6 +34,12 @@ pub struct RunArgs {
     /// Do not start the ROS 2 node.
     #[arg(long)]
     pub no_ros: bool,
+    /// Stream live to a Rerun viewer (`rerun` starts one; default URL rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = rerun_view::DEFAULT_URL)]
+    pub rerun: Option<String>,
+    /// Save the Rerun stream to this file (together with --rerun, both get it).
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rrd: Option<PathBuf>,
     /// Print a diagnostics line every this many simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     pub log_interval: Option<f64>,
@@ -75,7 +82,12 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let interval = scene.output.interval_s.get();
     let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
     let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name)));
-    let options = OutputOptions { export_dir: args.export.as_deref(), record, ros: !args.no_ros };
+    let options = OutputOptions {
+        export_dir: args.export.as_deref(),
+        record,
+        ros: !args.no_ros,
+        rerun: RerunTargets { url: args.rerun.clone(), rrd: args.rrd.clone() },
+    };
     let mut outputs = Outputs::open(options, &scene, &sim)?;
     watch_for_interrupts();
     eprintln!(

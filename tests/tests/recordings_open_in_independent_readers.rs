@@ -141,16 +141,9 @@ fn rerun_importer_turns_the_cloud_into_coloured_sized_points() {
     let dir = common::temp_dir("record-rerun");
     let (mcap_path, rrd_path) = (dir.join("run.mcap"), dir.join("run.rrd"));
     assert!(record(&mcap_path, "0.04").status.success());
-    common::ensure_python_package("rerun", "rerun-sdk>=0.33");
-    let rerun = |args: &[&str]| {
-        let out =
-            Command::new("python3").args(["-m", "rerun"]).args(args).env("RERUN_ANALYTICS", "false").output().unwrap();
-        assert!(out.status.success(), "rerun {args:?}: {}", String::from_utf8_lossy(&out.stderr));
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    };
-    rerun(&["mcap", "convert", mcap_path.to_str().unwrap(), "-o", rrd_path.to_str().unwrap()]);
+    common::rerun_cli(&["mcap", "convert", mcap_path.to_str().unwrap(), "-o", rrd_path.to_str().unwrap()]);
     // `convert` exits 0 even when it cannot parse a schema: check what it produced.
-    let printed = rerun(&["rrd", "print", "-v", rrd_path.to_str().unwrap()]);
+    let printed = common::rerun_cli(&["rrd", "print", "-v", rrd_path.to_str().unwrap()]);
     for column in
         ["/soak/particles@Points3D:positions", "/soak/particles@Points3D:colors", "/soak/particles@Points3D:radii"]
     {

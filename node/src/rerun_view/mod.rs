@@ -1,0 +1,65 @@
+//! Rerun streaming (DESIGN.md "Rerun"): `--rerun [URL]` live over gRPC,
+//! `--rrd FILE` to a file, both at once through two sinks. The stream sits
+//! behind the default-on `rerun` cargo feature; a build without it refuses
+//! `--rerun` and `--rrd` with a clear error.
+
+use std::path::PathBuf;
+
+#[cfg(feature = "rerun")]
+mod stream;
+#[cfg(feature = "rerun")]
+pub use stream::{control_positions, RerunView};
+
+/// Where `--rerun` connects when given without a URL.
+pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Where a run's Rerun stream goes.
+#[derive(Clone, Debug, Default)]
+pub struct RerunTargets {
+    /// A viewer's gRPC proxy URL.
+    pub url: Option<String>,
+    /// An `.rrd` file.
+    pub rrd: Option<PathBuf>,
+}
+
+impl RerunTargets {
+    pub fn any(&self) -> bool {
+        self.url.is_some() || self.rrd.is_some()
+    }
+}
+
+#[cfg(not(feature = "rerun"))]
+mod stub {
+    use super::RerunTargets;
+    use anyhow::{anyhow, Result};
+    use soak_core::Simulation;
+    use soak_msgs::diagnostic_msgs::DiagnosticArray;
+    use soak_msgs::sensor_msgs::PointCloud2;
+
+    /// Stands in for the stream in a build without the `rerun` feature: it cannot be opened.
+    pub enum RerunView {}
+
+    impl RerunView {
+        pub fn open(_: &RerunTargets, _: &str, _: &[String]) -> Result<Self> {
+            Err(anyhow!("this soak was built without the `rerun` feature: --rerun and --rrd are not available"))
+        }
+        pub fn log_scene(&self, _: &Simulation) -> Result<()> {
+            match *self {}
+        }
+        pub fn log_frame(&self, _: &PointCloud2, _: &DiagnosticArray) -> Result<()> {
+            match *self {}
+        }
+        pub fn log_control(&self, _: &[[f32; 3]], _: f32) -> Result<()> {
+            match *self {}
+        }
+        pub fn finish(self) {
+            match self {}
+        }
+    }
+
+    pub fn control_positions(_: &Simulation) -> Vec<[f32; 3]> {
+        Vec::new()
+    }
+}
+#[cfg(not(feature = "rerun"))]
+pub use stub::{control_positions, RerunView};

@@ -1,0 +1,230 @@
+//! The Rerun stream itself (the `rerun` feature). Entities: `world/particles/<material>` Points3D (positions, the cloud's
+//! `colors` — wetness darkening of Eq 6.13 is already in them — and `radii`),
+//! `world/control_particles`, `world/colliders` (the analytic colliders, static,
+//! and the wall particles under `world/colliders/boundary_particles`), and every
+//! numeric value of `/soak/stats` as a `stats/<name>` scalar. Timelines
+//! `sim_time` (seconds) and `step`.
+//!
+//! A frame is logged from the same PointCloud2 and DiagnosticArray that go to
+//! ROS and the recording, so `soak run` and `soak play` show the same thing.
+
+use anyhow::{anyhow, Context, Result};
+use rerun::sink::{FileSink, GrpcSink};
+use rerun::{RecordingStream, RecordingStreamBuilder};
+use soak_core::colliders::Collider;
+use soak_core::{real_to_f64, Simulation};
+use soak_msgs::diagnostic_msgs::DiagnosticArray;
+use soak_msgs::sensor_msgs::PointCloud2;
+use soak_msgs::CloudReader;
+use super::{RerunTargets, DEFAULT_URL};
+use std::path::Path;
+
+/// Largest cloud the view reads (a corrupt recording must not allocate without bound).
+const MAX_POINTS: usize = 50_000_000;
+
+pub struct RerunView {
+    stream: RecordingStream,
+    /// Entity path of each material, by material index.
+    material_paths: Vec<String>,
+}
+
+impl RerunView {
+    /// Opens the stream; `material_names` in the scene's material order (the
+    /// cloud's `material` field indexes it).
+    pub fn open(targets: &RerunTargets, recording_name: &str, material_names: &[String]) -> Result<Self> {
+        let builder = RecordingStreamBuilder::new("soak").recording_name(recording_name);
+        let stream = match (&targets.url, &targets.rrd) {
+            (Some(url), Some(rrd)) => builder.set_sinks((grpc_sink(url)?, file_sink(rrd)?)),
+            (Some(url), None) => builder.set_sinks((grpc_sink(url)?,)),
+            (None, Some(rrd)) => builder.save(rrd),
+            (None, None) => return Err(anyhow!("no Rerun target: give --rerun [URL] or --rrd FILE")),
+        }
+        .context("opening the Rerun stream")?;
+        if let Some(url) = &targets.url {
+            eprintln!("soak: streaming to Rerun at {url}");
+        }
+        if let Some(rrd) = &targets.rrd {
+            eprintln!("soak: saving Rerun data to {}", rrd.display());
+        }
+        let material_paths = material_names.iter().map(|m| format!("world/particles/{}", entity_part(m))).collect();
+        Ok(Self { stream, material_paths })
+    }
+
+    /// The colliders and the wall particles, logged once as static data.
+    pub fn log_scene(&self, sim: &Simulation) -> Result<()> {
+        let grey = rerun::Color::from_rgb(150, 150, 150);
+        for (k, collider) in sim.colliders.iter().enumerate() {
+            let path = format!("world/colliders/{k}");
+            match *collider {
+                Collider::Container { min, max, .. } => {
+                    let min = min.map(|v| real_to_f64(v) as f32);
+                    let size = [0, 1, 2].map(|a| real_to_f64(max[a]) as f32 - min[a]);
+                    self.stream.log_static(path, &rerun::Boxes3D::from_mins_and_sizes([min], [size]).with_colors([grey]))?
+                }
+                Collider::Sphere { centre, radius_m } => self.stream.log_static(
+                    path,
+                    &rerun::Ellipsoids3D::from_centers_and_radii(
+                        [centre.map(|v| real_to_f64(v) as f32)],
+                        [real_to_f64(radius_m) as f32],
+                    )
+                    .with_colors([grey]),
+                )?,
+                Collider::Plane { point, normal } => {
+                    self.stream.log_static(path, &rerun::LineStrips3D::new([plane_square(point, normal)]).with_colors([grey]))?
+                }
+            }
+        }
+        let walls = &sim.boundary;
+        if !walls.is_empty() {
+            let radius = 0.25 * real_to_f64(sim.settings.particle_spacing_m) as f32;
+            let positions: Vec<[f32; 3]> =
+                walls.x.iter().map(|x| [x.x, x.y, x.z].map(|v| real_to_f64(v) as f32)).collect();
+            self.stream.log_static(
+                "world/colliders/boundary_particles",
+                &rerun::Points3D::new(positions)
+                    .with_radii([radius])
+                    .with_colors([rerun::Color::from_unmultiplied_rgba(120, 120, 120, 60)]),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// One frame: the particles by material, the stats as scalars.
+    pub fn log_frame(&self, particles: &PointCloud2, stats: &DiagnosticArray) -> Result<()> {
+        let stamp = particles.header.stamp;
+        self.stream.set_duration_secs("sim_time", stamp.sec as f64 + 1e-9 * stamp.nanosec as f64);
+        if let Some(step) = stat(stats, "step") {
+            self.stream.set_time_sequence("step", step as i64);
+        }
+        let cloud = CloudReader::new(particles, MAX_POINTS).context("reading the particle cloud")?;
+        let (x, y, z) = (cloud.required_f32("x")?, cloud.required_f32("y")?, cloud.required_f32("z")?);
+        let colours = cloud.u32_column("colors")?.unwrap_or_else(|| vec![0x4080ffff; x.len()]);
+        let radii = cloud.f32_column("radii")?.unwrap_or_else(|| vec![0.01; x.len()]);
+        let material = cloud.u16_column("material")?.unwrap_or_else(|| vec![0; x.len()]);
+        let mut by_material: Vec<Points> = vec![Points::default(); self.material_paths.len().max(1)];
+        for i in 0..x.len() {
+            let m = (material[i] as usize).min(by_material.len() - 1);
+            by_material[m].push([x[i], y[i], z[i]], colours[i], radii[i]);
+        }
+        for (path, points) in self.material_paths.iter().zip(by_material) {
+            self.stream.log(path.as_str(), &points.into_archetype())?;
+        }
+        for status in &stats.status {
+            for kv in &status.values {
+                if let Ok(v) = kv.value.parse::<f64>() {
+                    self.stream.log(stats_path(&kv.key), &rerun::Scalars::single(v))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The control particles now acting (an empty set clears them), drawn `radius` large.
+    pub fn log_control(&self, positions: &[[f32; 3]], radius: f32) -> Result<()> {
+        let points = rerun::Points3D::new(positions.iter().copied())
+            .with_radii([radius])
+            .with_colors([rerun::Color::from_rgb(255, 60, 200)]);
+        self.stream.log("world/control_particles", &points)?;
+        Ok(())
+    }
+
+    /// Sends everything still buffered (the file sink finishes its file on drop).
+    pub fn finish(self) {
+        if let Err(e) = self.stream.flush_blocking() {
+            eprintln!("soak: the Rerun stream did not flush: {e}");
+        }
+    }
+}
+
+/// The positions of a simulation's control particles, as `log_control` takes them.
+pub fn control_positions(sim: &Simulation) -> Vec<[f32; 3]> {
+    sim.control.x.iter().map(|x| [x.x, x.y, x.z].map(|v| real_to_f64(v) as f32)).collect()
+}
+
+#[derive(Clone, Default)]
+struct Points {
+    positions: Vec<[f32; 3]>,
+    colours: Vec<rerun::Color>,
+    radii: Vec<f32>,
+}
+
+impl Points {
+    fn push(&mut self, position: [f32; 3], rgba: u32, radius: f32) {
+        self.positions.push(position);
+        self.colours.push(rerun::Color::from_u32(rgba));
+        self.radii.push(radius);
+    }
+
+    fn into_archetype(self) -> rerun::Points3D {
+        rerun::Points3D::new(self.positions).with_colors(self.colours).with_radii(self.radii)
+    }
+}
+
+fn grpc_sink(url: &str) -> Result<GrpcSink> {
+    match url.parse::<rerun::external::re_uri::RedapUri>() {
+        Ok(rerun::external::re_uri::RedapUri::Proxy(uri)) => Ok(GrpcSink::new(uri)),
+        Ok(_) => Err(anyhow!("--rerun {url}: not a proxy URL (like {DEFAULT_URL})")),
+        Err(e) => Err(anyhow!("--rerun {url}: {e} (expected a URL like {DEFAULT_URL})")),
+    }
+}
+
+fn file_sink(path: &Path) -> Result<FileSink> {
+    FileSink::new(path).with_context(|| format!("creating {}", path.display()))
+}
+
+/// A name as one entity-path part: Rerun separates parts with `/`.
+fn entity_part(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
+}
+
+/// `stats/<name>`, a dotted name as a hierarchy (`stage_s.density` → `stats/stage_s/density`).
+fn stats_path(key: &str) -> String {
+    std::iter::once("stats".to_string()).chain(key.split('.').map(entity_part)).collect::<Vec<_>>().join("/")
+}
+
+fn stat(stats: &DiagnosticArray, key: &str) -> Option<f64> {
+    stats.status.iter().flat_map(|s| &s.values).find(|kv| kv.key == key)?.value.parse().ok()
+}
+
+/// A 2 m square in the plane, to draw it.
+fn plane_square(point: [soak_core::Real; 3], normal: [soak_core::Real; 3]) -> Vec<[f32; 3]> {
+    let p = nalgebra::Vector3::from(point.map(real_to_f64));
+    let n = nalgebra::Vector3::from(normal.map(real_to_f64)).normalize();
+    let helper = if n.x.abs() < 0.9 { nalgebra::Vector3::x() } else { nalgebra::Vector3::y() };
+    let u = n.cross(&helper).normalize();
+    let v = n.cross(&u);
+    [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0), (1.0, 1.0)]
+        .iter()
+        .map(|(a, b)| {
+            let q = p + u * *a + v * *b;
+            [q.x as f32, q.y as f32, q.z as f32]
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_become_single_entity_parts() {
+        assert_eq!(entity_part("water"), "water");
+        assert_eq!(entity_part("stage_s.density"), "stage_s_density");
+        assert_eq!(stats_path("stage_s.density"), "stats/stage_s/density");
+        assert_eq!(entity_part("a/b c"), "a_b_c");
+    }
+
+    #[test]
+    fn bad_urls_are_refused_with_the_expected_form() {
+        let e = grpc_sink("http://nowhere").err().unwrap().to_string();
+        assert!(e.contains(DEFAULT_URL), "{e}");
+        assert!(grpc_sink(DEFAULT_URL).is_ok());
+    }
+
+    #[test]
+    fn a_plane_is_drawn_in_the_plane() {
+        let square = plane_square([0.0, 1.0, 0.0], [0.0, 1.0, 0.0]);
+        assert!(square.iter().all(|p| (p[1] - 1.0).abs() < 1e-6));
+        assert_eq!(square.len(), 5);
+    }
+}
