@@ -46,7 +46,7 @@ impl FieldType {
         })
     }
 
-    pub fn size(self) -> usize {
+    pub const fn size(self) -> usize {
         match self {
             FieldType::I8 | FieldType::U8 => 1,
             FieldType::I16 | FieldType::U16 => 2,

@@ -3,11 +3,11 @@
 //! run, the parallel speed-up, and what unused behaviours cost. Writes Markdown,
 //! JSON (the `cases` format of `soak validate`) and a PNG of error against wall time.
 
-use crate::outputs::{send_frame, FrameSinks};
+use crate::outputs::{send_frame, FrameSinks, OutputOptions, Outputs};
 use crate::plot::{self, Series};
 use crate::record::Recorder;
 use crate::report::{CaseJson, CasesJson};
-use crate::ros::{RosEnvironment, RosOutputs};
+use crate::ros::{CloudListener, RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
@@ -50,8 +50,26 @@ pub struct BenchArgs {
     #[arg(long, default_value_t = 300)]
     pub overhead_steps: u64,
     /// Steps timed for the node-overhead measurement at ≈100k particles.
-    #[arg(long, default_value_t = 60)]
+    #[arg(long, default_value_t = 200)]
     pub node_steps: u64,
+    /// Run only these parts (default: all).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub only: Vec<BenchPart>,
+}
+
+/// The parts of `soak bench`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchPart {
+    /// soak's dam break at every resolution.
+    DamBreak,
+    /// SPlisHSPlasH on the same dam break.
+    Peer,
+    /// 1- against 2-thread step rate.
+    Speedup,
+    /// Cost of behaviours no particle uses.
+    UnusedBehaviours,
+    /// Cost of recording and publishing at ≈100k particles.
+    NodeOverhead,
 }
 
 /// What the peer script prints.
@@ -79,10 +97,11 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
     let mut cases: Vec<CaseJson> = Vec::new();
     let mut md = String::from("# soak bench\n\n");
+    let wants = |part: BenchPart| args.only.is_empty() || args.only.contains(&part);
 
     // 1. soak's dam break at every resolution.
     let mut runs: Vec<DamBreakRun> = Vec::new();
-    for &dx in &args.spacings {
+    for &dx in args.spacings.iter().filter(|_| wants(BenchPart::DamBreak)) {
         eprintln!("soak bench: dam break at spacing {dx} m …");
         let sim = dam_break_sim(dx, &[])?;
         let run = dam_break::run(sim, args.until).map_err(|e| anyhow!("dam break at {dx} m: {e}"))?;
@@ -96,7 +115,7 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
 
     // 2. The peer, same geometry and spacing, same run.
     let mut peers: Vec<PeerRun> = Vec::new();
-    if !args.no_peer {
+    if !args.no_peer && wants(BenchPart::Peer) {
         for method in ["wcsph", "dfsph"] {
             eprintln!("soak bench: SPlisHSPlasH {method} at spacing {} m …", args.peer_spacing);
             match run_peer(&args, method) {
@@ -143,7 +162,7 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     }
 
     // 4. Parallel speed-up at the finest resolution.
-    if let Some(&finest) = args.spacings.iter().min_by(|a, b| a.total_cmp(b)) {
+    if let Some(&finest) = args.spacings.iter().filter(|_| wants(BenchPart::Speedup)).min_by(|a, b| a.total_cmp(b)) {
         eprintln!("soak bench: parallel speed-up at spacing {finest} m …");
         let (one, two, particles) = speedup(finest, args.speedup_steps)?;
         let mut metrics = BTreeMap::new();
@@ -163,54 +182,67 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     }
 
     // 5. What a fluid-only scene pays for behaviours it does not use.
-    eprintln!("soak bench: unused-behaviour overhead …");
-    let (base, with_unused) = overhead(args.overhead_steps)?;
-    let mut metrics = BTreeMap::new();
-    metrics.insert("fluid_only_wall_s".into(), base);
-    metrics.insert("with_unused_behaviours_wall_s".into(), with_unused);
-    metrics.insert("overhead_rel".into(), with_unused / base - 1.0);
-    eprintln!("  {base:.3} s against {with_unused:.3} s: {:+.2} %", 100.0 * (with_unused / base - 1.0));
-    cases.push(CaseJson {
-        name: "unused_behaviour_overhead".into(),
-        particles: 16000,
-        steps: args.overhead_steps,
-        wall_s: base + with_unused,
-        metrics,
-        reference:
-            "dam break with an extra material whose behaviours no particle uses, against the plain dam break: ≤ 3 %"
-                .into(),
-        passed: with_unused / base - 1.0 <= 0.03,
-    });
+    if wants(BenchPart::UnusedBehaviours) {
+        eprintln!("soak bench: unused-behaviour overhead …");
+        let (base, with_unused) = overhead(args.overhead_steps)?;
+        let mut metrics = BTreeMap::new();
+        metrics.insert("fluid_only_wall_s".into(), base);
+        metrics.insert("with_unused_behaviours_wall_s".into(), with_unused);
+        metrics.insert("overhead_rel".into(), with_unused / base - 1.0);
+        eprintln!("  {base:.3} s against {with_unused:.3} s: {:+.2} %", 100.0 * (with_unused / base - 1.0));
+        cases.push(CaseJson {
+            name: "unused_behaviour_overhead".into(),
+            particles: 16000,
+            steps: args.overhead_steps,
+            wall_s: base + with_unused,
+            metrics,
+            reference:
+                "dam break with an extra material whose behaviours no particle uses, against the plain dam break: ≤ 3 %"
+                    .into(),
+            passed: with_unused / base - 1.0 <= 0.03,
+        });
+    }
 
     // 6. What recording and publishing 100k-particle clouds at 30 Hz cost the simulation.
-    eprintln!("soak bench: node overhead (≈100k particles, frames at 30 Hz of wall time) …");
-    let o = node_overhead(args.node_steps, &args.out)?;
-    let overhead = o.with_outputs_s / o.plain_s - 1.0;
-    eprintln!(
-        "  {} particles, {} steps: {:.2} s plain, {:.2} s with {} frames recorded and published: {:+.1} %",
-        o.particles,
-        args.node_steps,
-        o.plain_s,
-        o.with_outputs_s,
-        o.frames,
-        100.0 * overhead
-    );
-    let mut metrics = BTreeMap::new();
-    metrics.insert("plain_wall_s".into(), o.plain_s);
-    metrics.insert("recording_only_wall_s".into(), o.recording_only_s);
-    metrics.insert("with_outputs_wall_s".into(), o.with_outputs_s);
-    metrics.insert("frames".into(), o.frames as f64);
-    metrics.insert("overhead_rel".into(), overhead);
-    metrics.insert("ros_frames_dropped".into(), o.dropped as f64);
-    cases.push(CaseJson {
-        name: "node_overhead".into(),
-        particles: o.particles,
-        steps: args.node_steps,
-        wall_s: o.plain_s + o.with_outputs_s,
-        metrics,
-        reference: "recording + publishing /soak/particles, /soak/stats, /clock at 30 Hz: ≤ 10 % of step time".into(),
-        passed: overhead <= 0.10,
-    });
+    if wants(BenchPart::NodeOverhead) {
+        eprintln!("soak bench: node overhead (≈100k particles, live clouds at 30 Hz of wall time, recording) …");
+        let o = node_overhead(args.node_steps, &args.out)?;
+        let overhead = o.as_run_s / o.plain_s - 1.0;
+        let every_frame = o.recording_every_live_frame_s / o.plain_s - 1.0;
+        eprintln!(
+            "  {} particles, {} steps: {:.2} s plain, {:.2} s as soak run ({} recorded frames, {} live clouds): {:+.1} %; \
+             recording every 30 Hz cloud too: {:.2} s, {:+.1} %",
+            o.particles,
+            args.node_steps,
+            o.plain_s,
+            o.as_run_s,
+            o.frames,
+            o.live_frames,
+            100.0 * overhead,
+            o.recording_every_live_frame_s,
+            100.0 * every_frame
+        );
+        let mut metrics = BTreeMap::new();
+        metrics.insert("plain_wall_s".into(), o.plain_s);
+        metrics.insert("as_run_wall_s".into(), o.as_run_s);
+        metrics.insert("recorded_frames".into(), o.frames as f64);
+        metrics.insert("live_frames".into(), o.live_frames as f64);
+        metrics.insert("live_hz".into(), o.live_frames as f64 / o.as_run_s);
+        metrics.insert("clouds_received_by_subscriber".into(), o.received as f64);
+        metrics.insert("overhead_rel".into(), overhead);
+        metrics.insert("recording_every_live_frame_wall_s".into(), o.recording_every_live_frame_s);
+        metrics.insert("recording_every_live_frame_overhead_rel".into(), every_frame);
+        cases.push(CaseJson {
+            name: "node_overhead".into(),
+            particles: o.particles,
+            steps: args.node_steps,
+            wall_s: o.plain_s + o.as_run_s + o.recording_every_live_frame_s,
+            metrics,
+            reference: "publishing /soak/particles, /soak/stats, /clock at 30 Hz plus recording the output frames: ≤ 10 % of step time"
+                .into(),
+            passed: overhead <= 0.10,
+        });
+    }
 
     // Reports.
     write_markdown(&mut md, &runs, &peers, &cases);
@@ -408,52 +440,95 @@ fn write_markdown(md: &mut String, runs: &[DamBreakRun], peers: &[PeerRun], case
 struct NodeOverhead {
     particles: usize,
     plain_s: f64,
-    recording_only_s: f64,
-    with_outputs_s: f64,
-    frames: u64,
-    dropped: u64,
+    /// As `soak run` does it: frames (recorded, published) at the scene's output
+    /// interval of simulated time, live clouds published at 30 Hz of wall time between them.
+    as_run_s: f64,
+    frames: usize,
+    live_frames: u64,
+    /// Clouds a subscriber of its own (another ROS 2 node) received.
+    received: u64,
+    /// The harder case: every 30 Hz frame also recorded.
+    recording_every_live_frame_s: f64,
 }
 
-/// `steps` steps of a ≈100k-particle dam break: plain; with a frame recorded (to
-/// OUT/node_overhead.mcap) every 1/30 s of wall time; and recorded and published
-/// (private loopback domain).
+/// `steps` steps of a ≈100k-particle dam break: plain; as `soak run` does it
+/// (recording to OUT/node_overhead.mcap, a ROS 2 node on a private loopback
+/// domain, live clouds at 30 Hz); and with every 30 Hz frame also recorded.
 fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
     let spacing = 0.0135; // 37 × 74 × 37 ≈ 101k particles
     let path = out.join("node_overhead.mcap");
-    let run = |record: bool, publish: bool| -> Result<(f64, u64, u64, usize)> {
-        let mut sim = dam_break_sim(spacing, &[])?;
+    let scene = dam_break::scene(spacing, &[]).map_err(|e| anyhow!("{e}"))?;
+    let ros = RosEnvironment { domain_id: 231, localhost_only: true };
+    let fresh = || -> Result<Simulation> {
+        let mut sim = scene.instantiate().map_err(|e| anyhow!("{e}"))?;
         sim.step().map_err(|e| anyhow!("{e}"))?;
-        let mut recorder =
-            if record { Some(Recorder::create(&path, "dam_break", "bench", "", "soak bench")?) } else { None };
-        let mut ros = if publish {
-            RosOutputs::start(&RosEnvironment { domain_id: 231, localhost_only: true }, &sim.parameters()).ok()
-        } else {
-            None
+        Ok(sim)
+    };
+    let plain = || -> Result<(f64, usize)> {
+        let mut sim = fresh()?;
+        let start = Instant::now();
+        for _ in 0..steps {
+            sim.step().map_err(|e| anyhow!("{e}"))?;
+        }
+        Ok((start.elapsed().as_secs_f64(), sim.particles.len()))
+    };
+    let as_run = || -> Result<(f64, usize, u64, u64)> {
+        let mut sim = fresh()?;
+        // Someone watching: live clouds are only built for a subscriber.
+        let listener = CloudListener::start(&ros)?;
+        let options = OutputOptions {
+            export_dir: None,
+            record: Some(path.clone()),
+            ros: Some(ros.clone()),
+            rerun: Default::default(),
+            frame_interval_s: scene.output.interval_s.get(),
+            live_hz: 30.0,
         };
+        let mut outputs = Outputs::open(options, &scene, &sim)?;
+        // Discovery: the node must see the listener before the timing starts.
+        let deadline = Instant::now() + std::time::Duration::from_secs(10);
+        while !outputs.has_listeners() && Instant::now() < deadline {
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        let start = Instant::now();
+        for _ in 0..steps {
+            outputs.tick(&sim)?;
+            sim.step().map_err(|e| anyhow!("{e}"))?;
+        }
+        let live = outputs.live_frames();
+        let frames = outputs.frames_sent();
+        let wall = start.elapsed().as_secs_f64();
+        outputs.close()?;
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        Ok((wall, frames, live, listener.received()))
+    };
+    let every_frame_recorded = || -> Result<f64> {
+        let mut sim = fresh()?;
+        let mut recorder = Recorder::create(&path, "dam_break", "bench", "", "soak bench")?;
+        let mut node = RosOutputs::start(&ros, &sim.parameters()).ok();
         let mut counters = NodeCounters::default();
         let period = std::time::Duration::from_secs_f64(1.0 / 30.0);
         let start = Instant::now();
-        let (mut next, mut frames) = (start, 0);
+        let mut next = start;
         for _ in 0..steps {
-            if (record || publish) && Instant::now() >= next {
-                let sinks =
-                    FrameSinks { recorder: recorder.as_mut(), ros: ros.as_mut(), rerun: None, counters: &mut counters };
+            if Instant::now() >= next {
+                let sinks = FrameSinks {
+                    recorder: Some(&mut recorder),
+                    ros: node.as_mut(),
+                    rerun: None,
+                    counters: &mut counters,
+                };
                 send_frame(&sim, sinks)?;
-                frames += 1;
                 next += period;
             }
             sim.step().map_err(|e| anyhow!("{e}"))?;
         }
-        if let Some(r) = recorder {
-            r.finish()?;
-        }
-        let wall = start.elapsed().as_secs_f64();
-        let dropped = ros.as_ref().map(|r| r.dropped).unwrap_or(0);
-        Ok((wall, frames, dropped, sim.particles.len()))
+        recorder.finish()?;
+        Ok(start.elapsed().as_secs_f64())
     };
-    let (plain_s, _, _, particles) = run(false, false)?;
-    let (recording_only_s, _, _, _) = run(true, false)?;
-    let (with_outputs_s, frames, dropped, _) = run(true, true)?;
+    let (plain_s, particles) = plain()?;
+    let (as_run_s, frames, live_frames, received) = as_run()?;
+    let recording_every_live_frame_s = every_frame_recorded()?;
     let _ = std::fs::remove_file(&path);
-    Ok(NodeOverhead { particles, plain_s, recording_only_s, with_outputs_s, frames, dropped })
+    Ok(NodeOverhead { particles, plain_s, as_run_s, frames, live_frames, received, recording_every_live_frame_s })
 }

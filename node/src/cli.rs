@@ -100,7 +100,8 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
         Command::Validate { cases, json } => report::validate(&cases, json.as_deref()),
         Command::Bench(args) => bench::bench(args),
         Command::Play { file, speed, repeat, no_ros, rerun, rrd } => {
-            let targets = play::PlayTargets { ros: !no_ros, rerun: crate::rerun_view::RerunTargets { url: rerun, rrd } };
+            let targets =
+                play::PlayTargets { ros: !no_ros, rerun: crate::rerun_view::RerunTargets { url: rerun, rrd } };
             let frames = play::play(&file, speed, repeat, targets)?;
             eprintln!("soak: played {frames} frames");
             Ok(ExitCode::SUCCESS)

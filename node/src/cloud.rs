@@ -67,40 +67,70 @@ pub fn packed_rgb(rgb: [u8; 3]) -> f32 {
     f32::from_bits((rgb[0] as u32) << 16 | (rgb[1] as u32) << 8 | rgb[2] as u32)
 }
 
+/// Byte offsets of the packed, dense layout of [`PARTICLE_FIELDS`] (as CloudWriter lays it out).
+const PARTICLE_OFFSETS: [usize; PARTICLE_FIELDS.len() + 1] = {
+    let mut at = [0; PARTICLE_FIELDS.len() + 1];
+    let mut k = 0;
+    while k < PARTICLE_FIELDS.len() {
+        at[k + 1] = at[k] + PARTICLE_FIELDS[k].1.size();
+        k += 1;
+    }
+    at
+};
+const PARTICLE_STEP: usize = PARTICLE_OFFSETS[PARTICLE_FIELDS.len()];
+
 pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
     let p = &sim.particles;
     let f = |v: soak_core::Real| real_to_f64(v) as f32;
     let mut w = CloudWriter::new(PARTICLE_FIELDS, p.len());
-    // Offsets of the packed layout, in PARTICLE_FIELDS order.
-    let at: Vec<usize> = PARTICLE_FIELDS.iter().map(|(name, _)| w.offset_of(name)).collect();
-    let step = w.point_step();
-    // Row by row, in parallel: one pass over the cloud's memory.
-    w.data_mut().par_chunks_mut(step).enumerate().for_each(|(i, row)| {
-        let material = &sim.materials[p.material[i] as usize];
-        let radius = particle_radius(real_to_f64(p.mass[i]), real_to_f64(material.rest_density_kg_m3)) as f32;
-        let floats = [
-            f(p.x[i].x),
-            f(p.x[i].y),
-            f(p.x[i].z),
-            f(p.v[i].x),
-            f(p.v[i].y),
-            f(p.v[i].z),
-            f(p.density[i]),
-            f(p.pressure[i]),
-            f(p.mass[i]),
-            radius,
-            0.0, // saturation: porous materials come later
-            0.0, // wetness
-        ];
-        for (k, v) in floats.iter().enumerate() {
-            row[at[k]..at[k] + 4].copy_from_slice(&v.to_le_bytes());
+    debug_assert_eq!(w.point_step(), PARTICLE_STEP);
+    debug_assert_eq!(w.offset_of("rgb"), PARTICLE_OFFSETS[17]);
+    // Blocks of rows in parallel: one pass over the cloud's memory, each row
+    // assembled at fixed offsets and copied whole. Neighbouring particles mostly
+    // share mass and material, so each block remembers its last radius rather
+    // than taking a cube root per particle.
+    const ROWS: usize = 512;
+    w.data_mut().par_chunks_mut(PARTICLE_STEP * ROWS).enumerate().for_each(|(block, rows)| {
+        let mut last: Option<((soak_core::Real, u16), f32)> = None;
+        for (k, out) in rows.chunks_exact_mut(PARTICLE_STEP).enumerate() {
+            let i = block * ROWS + k;
+            let material = &sim.materials[p.material[i] as usize];
+            let key = (p.mass[i], p.material[i]);
+            let radius = match last {
+                Some((seen, r)) if seen == key => r,
+                _ => {
+                    let r = particle_radius(real_to_f64(p.mass[i]), real_to_f64(material.rest_density_kg_m3)) as f32;
+                    last = Some((key, r));
+                    r
+                }
+            };
+            let floats = [
+                f(p.x[i].x),
+                f(p.x[i].y),
+                f(p.x[i].z),
+                f(p.v[i].x),
+                f(p.v[i].y),
+                f(p.v[i].z),
+                f(p.density[i]),
+                f(p.pressure[i]),
+                f(p.mass[i]),
+                radius,
+                0.0, // saturation: porous materials come later
+                0.0, // wetness
+            ];
+            let mut row = [0u8; PARTICLE_STEP];
+            for (k, v) in floats.iter().enumerate() {
+                row[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
+            }
+            let at = PARTICLE_OFFSETS;
+            row[at[12]] = p.phase[i] as u8;
+            row[at[13]..at[14]].copy_from_slice(&p.material[i].to_le_bytes());
+            row[at[14]..at[15]].copy_from_slice(&p.id[i].to_le_bytes());
+            row[at[15]..at[16]].copy_from_slice(&colour_rgba(material.colour_rgb).to_le_bytes());
+            row[at[16]..at[17]].copy_from_slice(&radius.to_le_bytes());
+            row[at[17]..at[18]].copy_from_slice(&packed_rgb(material.colour_rgb).to_le_bytes());
+            out.copy_from_slice(&row);
         }
-        row[at[12]] = p.phase[i] as u8;
-        row[at[13]..at[13] + 2].copy_from_slice(&p.material[i].to_le_bytes());
-        row[at[14]..at[14] + 4].copy_from_slice(&p.id[i].to_le_bytes());
-        row[at[15]..at[15] + 4].copy_from_slice(&colour_rgba(material.colour_rgb).to_le_bytes());
-        row[at[16]..at[16] + 4].copy_from_slice(&radius.to_le_bytes());
-        row[at[17]..at[17] + 4].copy_from_slice(&packed_rgb(material.colour_rgb).to_le_bytes());
     });
     w.finish(header(sim))
 }

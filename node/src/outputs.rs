@@ -15,14 +15,21 @@ use soak_core::{Scene, Simulation};
 use soak_msgs::rcl_interfaces::{Parameter, ParameterEvent, ParameterValue as MsgValue};
 use soak_msgs::rosgraph_msgs::Clock;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
 
-/// Where a run's frames go.
+/// Where a run's frames go, and how often.
 pub struct OutputOptions<'a> {
     pub export_dir: Option<&'a Path>,
     /// `None`: no recording.
     pub record: Option<PathBuf>,
-    pub ros: bool,
+    /// `None`: no ROS 2 node.
+    pub ros: Option<RosEnvironment>,
     pub rerun: RerunTargets,
+    /// Simulated time between frames (PLY, recording, Rerun, ROS), the scene's `output.interval_s`.
+    pub frame_interval_s: f64,
+    /// Between frames, `/soak/particles` and its companions are also published
+    /// live at up to this rate of wall time (0: frames only).
+    pub live_hz: f64,
 }
 
 pub struct Outputs {
@@ -33,6 +40,11 @@ pub struct Outputs {
     counters: NodeCounters,
     frames: usize,
     paused: bool,
+    frame_interval_s: f64,
+    next_frame_s: f64,
+    live_period: Option<Duration>,
+    next_live: Instant,
+    live_frames: u64,
 }
 
 impl Outputs {
@@ -57,7 +69,8 @@ impl Outputs {
         } else {
             None
         };
-        let ros = if options.ros { start_ros(&sim.parameters()) } else { None };
+        let ros = options.ros.and_then(|env| start_ros(&env, &sim.parameters()));
+        let live_period = (options.live_hz > 0.0).then(|| Duration::from_secs_f64(1.0 / options.live_hz));
         Ok(Self {
             export_dir: options.export_dir.map(Path::to_path_buf),
             recorder,
@@ -66,6 +79,11 @@ impl Outputs {
             counters: NodeCounters::default(),
             frames: 0,
             paused: false,
+            frame_interval_s: options.frame_interval_s,
+            next_frame_s: soak_core::real_to_f64(sim.time_s()),
+            live_period,
+            next_live: Instant::now(),
+            live_frames: 0,
         })
     }
 
@@ -110,7 +128,7 @@ impl Outputs {
                 }
                 Ok(_) => {}
                 Err(reason) => {
-                    self.counters.rejected_inputs += 1;
+                    self.counters.rejected_parameters += 1;
                     eprintln!("soak: refused a parameter change: {reason}");
                 }
             }
@@ -128,7 +146,7 @@ impl Outputs {
                     }
                 }
                 Err(reason) => {
-                    self.counters.rejected_inputs += 1;
+                    self.counters.rejected_control += 1;
                     eprintln!("soak: refused a /soak/control_particles message: {reason}");
                 }
             }
@@ -136,8 +154,44 @@ impl Outputs {
         Ok(())
     }
 
+    /// At a step boundary: a frame when the output interval of simulated time
+    /// has passed; otherwise a live ROS frame when the live period of wall time
+    /// has passed, the publisher is free and some node subscribes (no cloud is
+    /// built to be dropped or to go unread).
+    pub fn tick(&mut self, sim: &Simulation) -> Result<()> {
+        if soak_core::real_to_f64(sim.time_s()) >= self.next_frame_s {
+            self.next_frame_s += self.frame_interval_s;
+            return self.frame(sim);
+        }
+        let (Some(period), Some(node)) = (self.live_period, self.ros.as_mut()) else { return Ok(()) };
+        if Instant::now() >= self.next_live && node.idle() && node.has_listeners() {
+            self.next_live = Instant::now() + period;
+            node.offer(build_frame(sim, &self.counters));
+            self.live_frames += 1;
+        }
+        Ok(())
+    }
+
+    /// Whether a ROS node subscribes to the clouds.
+    pub fn has_listeners(&self) -> bool {
+        self.ros.as_ref().is_some_and(RosOutputs::has_listeners)
+    }
+
+    /// Frames sent so far (to every output).
+    pub fn frames_sent(&self) -> usize {
+        self.frames
+    }
+
+    /// Live frames published between frames so far.
+    pub fn live_frames(&self) -> u64 {
+        self.live_frames
+    }
+
     /// One output frame everywhere.
     pub fn frame(&mut self, sim: &Simulation) -> Result<()> {
+        if let Some(period) = self.live_period {
+            self.next_live = Instant::now() + period;
+        }
         if let Some(dir) = &self.export_dir {
             ply::write_frame(dir, self.frames, sim)?;
         }
@@ -197,45 +251,48 @@ pub struct FrameSinks<'a> {
 /// Rerun, then handed to the ROS publisher (the cloud is built once for all).
 pub fn send_frame(sim: &Simulation, sinks: FrameSinks) -> Result<()> {
     let FrameSinks { recorder, ros, rerun, counters } = sinks;
-    let particles = cloud::particle_cloud(sim);
-    let wetness = cloud::wetness_cloud(sim);
-    let clock = Clock { clock: particles.header.stamp };
     if let Some(r) = &recorder {
         // The stats report the messages recorded, themselves included.
         counters.recorded_messages = r.messages() + 4;
     }
-    let diagnostics = stats::diagnostics(sim, counters);
+    let frame = build_frame(sim, counters);
     if let Some(r) = recorder {
-        let time_ns = clock.clock.as_nanos();
-        r.write(CLOCK_TOPIC, time_ns, &clock)?;
-        r.write_encoded(PARTICLES_TOPIC, time_ns, cdr::encode_point_cloud(&particles))?;
-        r.write_encoded(WETNESS_TOPIC, time_ns, cdr::encode_point_cloud(&wetness))?;
-        r.write(STATS_TOPIC, time_ns, &diagnostics)?;
+        let time_ns = frame.clock.clock.as_nanos();
+        r.write(CLOCK_TOPIC, time_ns, &frame.clock)?;
+        r.write_encoded(PARTICLES_TOPIC, time_ns, cdr::encode_point_cloud(&frame.particles))?;
+        r.write_encoded(WETNESS_TOPIC, time_ns, cdr::encode_point_cloud(&frame.wetness))?;
+        r.write(STATS_TOPIC, time_ns, &frame.stats)?;
     }
     if let Some(view) = rerun {
-        view.log_frame(&particles, &diagnostics)?;
+        view.log_frame(&frame.particles, &frame.stats)?;
         let spacing = soak_core::real_to_f64(sim.settings.particle_spacing_m) as f32;
         view.log_control(&rerun_view::control_positions(sim), spacing)?;
     }
     if let Some(node) = ros {
-        node.offer(Frame { wetness, particles, stats: diagnostics, clock });
+        node.offer(frame);
     }
     Ok(())
 }
 
+/// The messages of one step, all with its stamp.
+fn build_frame(sim: &Simulation, counters: &NodeCounters) -> Frame {
+    let particles = cloud::particle_cloud(sim);
+    let wetness = cloud::wetness_cloud(sim);
+    let clock = Clock { clock: particles.header.stamp };
+    Frame { stats: stats::diagnostics(sim, counters), particles, wetness, clock }
+}
+
 /// Starts the ROS 2 node; without a usable network the run goes on without it.
-fn start_ros(parameters: &[ParameterSpec]) -> Option<RosOutputs> {
-    let started = RosEnvironment::from_env().and_then(|env| {
-        let node = RosOutputs::start(&env, parameters)?;
-        eprintln!(
-            "soak: ROS 2 node /soak on domain {}{}",
-            env.domain_id,
-            if env.localhost_only { " (localhost only)" } else { "" }
-        );
-        Ok(node)
-    });
-    match started {
-        Ok(node) => Some(node),
+fn start_ros(env: &RosEnvironment, parameters: &[ParameterSpec]) -> Option<RosOutputs> {
+    match RosOutputs::start(env, parameters) {
+        Ok(node) => {
+            eprintln!(
+                "soak: ROS 2 node /soak on domain {}{}",
+                env.domain_id,
+                if env.localhost_only { " (localhost only)" } else { "" }
+            );
+            Some(node)
+        }
         Err(e) => {
             eprintln!("soak: running without ROS 2: {e:#}");
             None

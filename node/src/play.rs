@@ -43,7 +43,8 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
     }
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     let frames = read_frames(&bytes).with_context(|| format!("reading {}", path.display()))?;
-    let first = *frames.keys().next().ok_or_else(|| anyhow!("{} holds no /soak/particles frame to play", path.display()))?;
+    let first =
+        *frames.keys().next().ok_or_else(|| anyhow!("{} holds no /soak/particles frame to play", path.display()))?;
     let mut node = if targets.ros {
         let env = RosEnvironment::from_env()?;
         eprintln!("soak: playing {} frames of {} on ROS 2 domain {}", frames.len(), path.display(), env.domain_id);

@@ -24,9 +24,11 @@ use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::rcl_interfaces::ParameterEvent;
 use soak_msgs::rosgraph_msgs::Clock;
 use soak_msgs::sensor_msgs::PointCloud2;
-use std::sync::mpsc::{channel, sync_channel, Receiver, SyncSender, TrySendError};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{channel, sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
+use std::time::Duration;
 
 /// One output frame for the publisher thread.
 pub struct Frame {
@@ -71,6 +73,10 @@ pub struct RosOutputs {
     parameter_updates: Subscription<ParameterEvent>,
     /// Parameter changes accepted by the parameter services.
     parameter_changes: Receiver<(String, ParameterValue)>,
+    /// Set while the publisher thread holds a frame it has not sent yet.
+    busy: Arc<AtomicBool>,
+    /// Whether any reader is matched on /soak/particles or /soak/wetness.
+    listeners: Arc<AtomicBool>,
     /// Frames dropped because the publisher was still busy with the previous one.
     pub dropped: u64,
 }
@@ -87,12 +93,7 @@ impl RosOutputs {
     pub const PAUSED: &'static str = "solver.paused";
 
     pub fn start(env: &RosEnvironment, parameters: &[ParameterSpec]) -> Result<Self> {
-        let mut builder = DomainParticipantBuilder::new(env.domain_id);
-        if env.localhost_only {
-            builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
-        }
-        let participant = builder.build().map_err(|e| anyhow!("starting DDS on domain {}: {e:?}", env.domain_id))?;
-        let context = Context::from_domain_participant(participant).map_err(|e| anyhow!("ROS 2 context: {e:?}"))?;
+        let context = ros_context(env)?;
         let (changes, parameter_changes) = channel();
         let mut options = NodeOptions::new().enable_rosout(false).start_parameter_services(true);
         options = options.declare_parameter(Self::PAUSED, RosValue::Boolean(false));
@@ -134,6 +135,10 @@ impl RosOutputs {
             subscription(&mut node, "parameter_updates", ("rcl_interfaces", "ParameterEvent"), &reliable)?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
         let (sender, receiver) = sync_channel::<Frame>(1);
+        let busy = Arc::new(AtomicBool::new(false));
+        let publishing = busy.clone();
+        let listeners = Arc::new(AtomicBool::new(false));
+        let listened = listeners.clone();
         let thread = std::thread::Builder::new()
             .name("soak-ros".into())
             .spawn(move || {
@@ -141,13 +146,23 @@ impl RosOutputs {
                 std::thread::spawn(move || {
                     let _ = futures::executor::block_on(spinner.spin());
                 });
-                let _keep = (context, node);
-                for frame in receiver {
-                    // Best effort by design: a failed publish is not the simulation's problem.
-                    let _ = publishers.clock.publish(frame.clock);
-                    let _ = publishers.particles.publish(frame.particles);
-                    let _ = publishers.wetness.publish(frame.wetness);
-                    let _ = publishers.stats.publish(frame.stats);
+                let _keep = context;
+                loop {
+                    match receiver.recv_timeout(Duration::from_millis(200)) {
+                        Ok(frame) => {
+                            // Best effort by design: a failed publish is not the simulation's problem.
+                            let _ = publishers.clock.publish(frame.clock);
+                            let _ = publishers.particles.publish(frame.particles);
+                            let _ = publishers.wetness.publish(frame.wetness);
+                            let _ = publishers.stats.publish(frame.stats);
+                            publishing.store(false, Ordering::Release);
+                        }
+                        Err(RecvTimeoutError::Timeout) => {}
+                        Err(RecvTimeoutError::Disconnected) => break,
+                    }
+                    let clouds = [&publishers.particles, &publishers.wetness];
+                    let watched = clouds.iter().any(|p| p.get_subscription_count(&node) > 0);
+                    listened.store(watched, Ordering::Release);
                 }
             })
             .context("starting the ROS publisher thread")?;
@@ -157,6 +172,8 @@ impl RosOutputs {
             control,
             parameter_updates,
             parameter_changes,
+            busy,
+            listeners,
             dropped: 0,
         })
     }
@@ -164,11 +181,24 @@ impl RosOutputs {
     /// Hands a frame to the publisher without waiting; drops it if the publisher is busy.
     pub fn offer(&mut self, frame: Frame) {
         if let Some(sender) = &self.sender {
+            self.busy.store(true, Ordering::Release);
             match sender.try_send(frame) {
                 Ok(()) => {}
                 Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => self.dropped += 1,
             }
         }
+    }
+
+    /// Whether the publisher has sent everything it was given (a live frame
+    /// built now would go out at once rather than be dropped).
+    pub fn idle(&self) -> bool {
+        !self.busy.load(Ordering::Acquire)
+    }
+
+    /// Whether another node subscribes to the particle or wetness cloud (a live
+    /// cloud nobody reads is not built).
+    pub fn has_listeners(&self) -> bool {
+        self.listeners.load(Ordering::Acquire)
     }
 }
 
@@ -239,6 +269,75 @@ pub fn from_message(value: &soak_msgs::rcl_interfaces::ParameterValue) -> Result
 impl Drop for RosOutputs {
     fn drop(&mut self) {
         self.sender = None;
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+/// A DDS participant on the environment's domain and networks.
+fn ros_context(env: &RosEnvironment) -> Result<Context> {
+    let mut builder = DomainParticipantBuilder::new(env.domain_id);
+    if env.localhost_only {
+        builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+    }
+    let participant = builder.build().map_err(|e| anyhow!("starting DDS on domain {}: {e:?}", env.domain_id))?;
+    Context::from_domain_participant(participant).map_err(|e| anyhow!("ROS 2 context: {e:?}"))
+}
+
+/// A node of its own (`/soak_listener`) that subscribes to `/soak/particles` and
+/// counts the clouds that arrive: the benchmark's stand-in for a viewer.
+pub struct CloudListener {
+    received: Arc<AtomicU64>,
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+}
+
+impl CloudListener {
+    pub fn start(env: &RosEnvironment) -> Result<Self> {
+        let context = ros_context(env)?;
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "soak_listener").map_err(|e| anyhow!("{e:?}"))?,
+                NodeOptions::new().enable_rosout(false),
+            )
+            .map_err(|e| anyhow!("creating node /soak_listener: {e:?}"))?;
+        let qos = QosProfile::subscription_default()
+            .reliability(Reliability::BestEffort)
+            .history(History::KeepLast { depth: 1 });
+        let clouds = subscription::<PointCloud2>(&mut node, "particles", ("sensor_msgs", "PointCloud2"), &qos)?;
+        let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
+        std::thread::spawn(move || {
+            let _ = futures::executor::block_on(spinner.spin());
+        });
+        let (received, stop) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicBool::new(false)));
+        let (count, stopped) = (received.clone(), stop.clone());
+        let thread = std::thread::Builder::new()
+            .name("soak-listener".into())
+            .spawn(move || {
+                let _keep = (context, node);
+                while !stopped.load(Ordering::Acquire) {
+                    match clouds.take() {
+                        Ok(Some(_)) => {
+                            count.fetch_add(1, Ordering::AcqRel);
+                        }
+                        _ => std::thread::sleep(Duration::from_millis(2)),
+                    }
+                }
+            })
+            .context("starting the listener thread")?;
+        Ok(Self { received, stop, thread: Some(thread) })
+    }
+
+    /// Clouds received so far.
+    pub fn received(&self) -> u64 {
+        self.received.load(Ordering::Acquire)
+    }
+}
+
+impl Drop for CloudListener {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Release);
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }

@@ -3,6 +3,7 @@
 
 use crate::outputs::{OutputOptions, Outputs};
 use crate::rerun_view::{self, RerunTargets};
+use crate::ros::RosEnvironment;
 use crate::scene_arg;
 use anyhow::{anyhow, Result};
 use clap::Args;
@@ -34,6 +35,10 @@ pub struct RunArgs {
     /// Do not start the ROS 2 node.
     #[arg(long)]
     pub no_ros: bool,
+    /// Between output frames, publish /soak/particles live at up to this many
+    /// frames per second of wall time (0: output frames only).
+    #[arg(long, value_name = "HZ", default_value_t = 30.0)]
+    pub publish_hz: f64,
     /// Stream live to a Rerun viewer (`rerun` starts one; default URL rerun+http://127.0.0.1:9876/proxy).
     #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = rerun_view::DEFAULT_URL)]
     pub rerun: Option<String>,
@@ -79,14 +84,23 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         Some(t) => return Err(anyhow!("--until {t}: must be a positive number of seconds")),
         None => scene.solver.end_time_s.get(),
     };
-    let interval = scene.output.interval_s.get();
     let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
     let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name)));
+    if !(args.publish_hz.is_finite() && args.publish_hz >= 0.0) {
+        return Err(anyhow!("--publish-hz {}: must be a number ≥ 0", args.publish_hz));
+    }
+    let ros = if args.no_ros {
+        None
+    } else {
+        RosEnvironment::from_env().map_err(|e| eprintln!("soak: running without ROS 2: {e:#}")).ok()
+    };
     let options = OutputOptions {
         export_dir: args.export.as_deref(),
         record,
-        ros: !args.no_ros,
+        ros,
         rerun: RerunTargets { url: args.rerun.clone(), rrd: args.rrd.clone() },
+        frame_interval_s: scene.output.interval_s.get(),
+        live_hz: args.publish_hz,
     };
     let mut outputs = Outputs::open(options, &scene, &sim)?;
     watch_for_interrupts();
@@ -104,7 +118,6 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let start = Instant::now();
-    let mut next_frame = 0.0;
     let mut next_log = 0.0;
     let mut stage_totals = [0.0f64; 8];
     let mut interrupted = false;
@@ -119,10 +132,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             std::thread::sleep(std::time::Duration::from_millis(10));
             continue;
         }
-        if sim.time_s() >= next_frame {
-            outputs.frame(&sim)?;
-            next_frame += interval;
-        }
+        outputs.tick(&sim)?;
         let d = match sim.step() {
             Ok(d) => d,
             Err(e) => {

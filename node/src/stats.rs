@@ -7,7 +7,10 @@ use soak_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 /// Counters the node keeps beside the simulation's own diagnostics.
 #[derive(Clone, Debug, Default)]
 pub struct NodeCounters {
-    pub rejected_inputs: u64,
+    /// Control clouds refused (malformed, non-finite, too many points).
+    pub rejected_control: u64,
+    /// Parameter changes refused (unknown name, wrong type, out of range).
+    pub rejected_parameters: u64,
     pub recorded_messages: u64,
 }
 
@@ -28,7 +31,9 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
         kv("neighbour_pairs", d.neighbour_pairs),
         kv("control_particles", sim.control.len()),
         kv("collider_corrections", d.collider_corrections),
-        kv("rejected_inputs", counters.rejected_inputs),
+        kv("rejected_inputs", counters.rejected_control + counters.rejected_parameters),
+        kv("rejected_inputs.control_particles", counters.rejected_control),
+        kv("rejected_inputs.parameters", counters.rejected_parameters),
         kv("recorded_messages", counters.recorded_messages),
     ];
     for (material, count) in sim.materials.iter().zip(&d.particles_per_material) {

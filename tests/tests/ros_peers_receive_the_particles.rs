@@ -84,7 +84,8 @@ with open(sys.argv[1], "rb") as f:
         else:
             values = {kv.key: kv.value for kv in msg.status[0].values}
             peak = max(peak, float(values["max_speed_m_s"]))
-            rejected = int(values["rejected_inputs"])
+            rejected = int(values["rejected_inputs.control_particles"])
+            assert int(values["rejected_inputs"]) >= rejected
             controls = max(controls, int(values["control_particles"]))
     print(f"inputs={inputs} rejected={rejected} controls={controls} peak={peak:.3f}")
 "#;

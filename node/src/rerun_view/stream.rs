@@ -8,6 +8,7 @@
 //! A frame is logged from the same PointCloud2 and DiagnosticArray that go to
 //! ROS and the recording, so `soak run` and `soak play` show the same thing.
 
+use super::{RerunTargets, DEFAULT_URL};
 use anyhow::{anyhow, Context, Result};
 use rerun::sink::{FileSink, GrpcSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
@@ -16,7 +17,6 @@ use soak_core::{real_to_f64, Simulation};
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::sensor_msgs::PointCloud2;
 use soak_msgs::CloudReader;
-use super::{RerunTargets, DEFAULT_URL};
 use std::path::Path;
 
 /// Largest cloud the view reads (a corrupt recording must not allocate without bound).
@@ -59,7 +59,8 @@ impl RerunView {
                 Collider::Container { min, max, .. } => {
                     let min = min.map(|v| real_to_f64(v) as f32);
                     let size = [0, 1, 2].map(|a| real_to_f64(max[a]) as f32 - min[a]);
-                    self.stream.log_static(path, &rerun::Boxes3D::from_mins_and_sizes([min], [size]).with_colors([grey]))?
+                    self.stream
+                        .log_static(path, &rerun::Boxes3D::from_mins_and_sizes([min], [size]).with_colors([grey]))?
                 }
                 Collider::Sphere { centre, radius_m } => self.stream.log_static(
                     path,
@@ -69,9 +70,9 @@ impl RerunView {
                     )
                     .with_colors([grey]),
                 )?,
-                Collider::Plane { point, normal } => {
-                    self.stream.log_static(path, &rerun::LineStrips3D::new([plane_square(point, normal)]).with_colors([grey]))?
-                }
+                Collider::Plane { point, normal } => self
+                    .stream
+                    .log_static(path, &rerun::LineStrips3D::new([plane_square(point, normal)]).with_colors([grey]))?,
             }
         }
         let walls = &sim.boundary;

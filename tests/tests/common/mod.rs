@@ -61,7 +61,8 @@ pub fn stop(child: std::process::Child) -> Output {
 /// returns what it printed; a failure fails the test with its stderr.
 pub fn rerun_cli(args: &[&str]) -> String {
     ensure_python_package("rerun", "rerun-sdk>=0.33");
-    let out = Command::new("python3").args(["-m", "rerun"]).args(args).env("RERUN_ANALYTICS", "false").output().unwrap();
+    let out =
+        Command::new("python3").args(["-m", "rerun"]).args(args).env("RERUN_ANALYTICS", "false").output().unwrap();
     assert!(out.status.success(), "rerun {args:?}: {}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
