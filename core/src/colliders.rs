@@ -77,6 +77,43 @@ impl Collider {
     }
 }
 
+impl Collider {
+    /// Calls `contact(depth, normal)` for every surface a sphere of `radius` at `x`
+    /// penetrates (depth > 0, normal pointing to the allowed side). Solid bodies
+    /// turn these into contact forces on the whole body instead of moving particles.
+    pub fn for_each_contact(&self, x: &Vec3, radius: Real, mut contact: impl FnMut(Real, Vec3)) {
+        match self {
+            Collider::Container { min, max, open_top } => {
+                for a in 0..3 {
+                    let below = min[a] + radius - x[a];
+                    if below > 0.0 {
+                        contact(below, Vec3::ith(a, 1.0));
+                    }
+                    let above = x[a] - (max[a] - radius);
+                    if above > 0.0 && !(a == 1 && *open_top) {
+                        contact(above, Vec3::ith(a, -1.0));
+                    }
+                }
+            }
+            Collider::Sphere { centre, radius_m } => {
+                let d = *x - Vec3::from(*centre);
+                let r = d.norm();
+                let depth = radius_m + radius - r;
+                if depth > 0.0 {
+                    contact(depth, if r > 0.0 { d / r } else { Vec3::y() });
+                }
+            }
+            Collider::Plane { point, normal } => {
+                let n = Vec3::from(*normal).normalize();
+                let depth = radius - (*x - Vec3::from(*point)).dot(&n);
+                if depth > 0.0 {
+                    contact(depth, n);
+                }
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -88,6 +125,19 @@ mod tests {
         assert!(c.enforce(&mut x, &mut v));
         assert_eq!(x, Vec3::new(0.0, 2.0, 0.5));
         assert_eq!(v, Vec3::new(0.0, 1.0, 0.3));
+    }
+
+    #[test]
+    fn contacts_report_depth_and_outward_normal() {
+        let c = Collider::Container { min: [0.0; 3], max: [1.0; 3], open_top: true };
+        let mut seen = Vec::new();
+        c.for_each_contact(&Vec3::new(0.01, 0.02, 0.5), 0.05, |d, n| seen.push((d, n)));
+        assert_eq!(seen.len(), 2);
+        assert!((seen[0].0 - 0.04).abs() < 1e-12 && seen[0].1 == Vec3::x());
+        assert!((seen[1].0 - 0.03).abs() < 1e-12 && seen[1].1 == Vec3::y());
+        let mut none = 0;
+        c.for_each_contact(&Vec3::new(0.5, 5.0, 0.5), 0.05, |_, _| none += 1);
+        assert_eq!(none, 0, "open top");
     }
 
     #[test]

@@ -27,7 +27,23 @@ pub enum Phase {
 pub struct OptionalFields {
     /// Per-particle colour override (0xRRGGBBAA), used by scenes that tint bodies.
     pub tint: Option<Vec<u32>>,
+    /// Solid bodies (ch. 4); absent in fluid-only scenes.
+    pub solid: Option<SolidFields>,
 }
+
+/// What solid particles carry beside the common fields.
+#[derive(Clone, Debug, Default)]
+pub struct SolidFields {
+    /// Index of the particle's body, [`NO_BODY`] for fluid particles.
+    pub body: Vec<u32>,
+    /// Position in the body's frame (rigid bodies: x = x_cm + R · rest_offset).
+    pub rest_offset: Vec<Vec3>,
+    /// Volume the particle stands for as a boundary to fluid (Akinci et al. 2012's V_b).
+    pub volume_m3: Vec<Real>,
+}
+
+/// `SolidFields::body` of a particle that belongs to no body.
+pub const NO_BODY: u32 = u32::MAX;
 
 /// All dynamic particles of a simulation (boundary particles live in
 /// [`crate::boundary::BoundaryParticles`]).
@@ -89,6 +105,11 @@ impl Particles {
         if let Some(tint) = &mut self.optional.tint {
             tint.push(0);
         }
+        if let Some(solid) = &mut self.optional.solid {
+            solid.body.push(NO_BODY);
+            solid.rest_offset.push(Vec3::zeros());
+            solid.volume_m3.push(0.0);
+        }
         id
     }
 
@@ -109,6 +130,26 @@ impl Particles {
         if let Some(tint) = &mut self.optional.tint {
             permute_field(tint, order, &mut scratch.u32s);
         }
+        if let Some(solid) = &mut self.optional.solid {
+            permute_field(&mut solid.body, order, &mut scratch.u32s);
+            permute_field(&mut solid.rest_offset, order, &mut scratch.vecs);
+            permute_field(&mut solid.volume_m3, order, &mut scratch.reals);
+        }
+    }
+
+    /// Adds the solid fields (fluid particles get [`NO_BODY`]) if absent.
+    pub fn solid_mut(&mut self) -> &mut SolidFields {
+        let n = self.len();
+        self.optional.solid.get_or_insert_with(|| SolidFields {
+            body: vec![NO_BODY; n],
+            rest_offset: vec![Vec3::zeros(); n],
+            volume_m3: vec![0.0; n],
+        })
+    }
+
+    /// Whether any particle is not fluid (the solvers then take their mixed path).
+    pub fn has_solids(&self) -> bool {
+        self.optional.solid.is_some()
     }
 
     /// Index of the particle with the given id (linear scan; for tests and tools).

@@ -1,6 +1,7 @@
 //! The simulation and its step. [`Simulation::step`] reads like the stage list
 //! of DESIGN.md; each stage is a short method below it.
 
+use crate::behaviours::rigid_bodies_baraff1997::RigidBodiesBaraff1997;
 use crate::behaviours::{self, Behaviour, Stage, StepContext};
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
@@ -63,6 +64,8 @@ pub struct Simulation {
     external_control: ControlParticles,
     solver: Box<dyn PressureSolver>,
     behaviours: Vec<Box<dyn Behaviour>>,
+    /// Rigid bodies, when the scene has any (their state outlives behaviour rebuilds).
+    pub rigid: Option<RigidBodiesBaraff1997>,
     neighbours: Neighbours,
     time_s: Real,
     step: u64,
@@ -92,6 +95,7 @@ impl Simulation {
             external_control: ControlParticles::default(),
             solver,
             behaviours,
+            rigid: None,
             neighbours: Neighbours::default(),
             time_s: 0.0,
             step: 0,
@@ -104,6 +108,12 @@ impl Simulation {
     /// Adds the scene's keyframed control particles.
     pub fn with_control_paths(mut self, paths: Vec<ControlPath>) -> Self {
         self.control_paths = paths;
+        self
+    }
+
+    /// Adds the scene's rigid bodies.
+    pub fn with_rigid_bodies(mut self, rigid: Option<RigidBodiesBaraff1997>) -> Self {
+        self.rigid = rigid;
         self
     }
 
@@ -264,10 +274,17 @@ impl Simulation {
 
     /// Stages 5–7: behaviours only (none of the fluid models joins them).
     fn run_behaviours(&mut self, stage: Stage) {
-        let (mut ctx, _, behaviours) = self.split();
-        for b in behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
-            b.run(stage, &mut ctx);
+        let mut rigid = self.rigid.take();
+        {
+            let (mut ctx, _, behaviours) = self.split();
+            for b in behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
+                b.run(stage, &mut ctx);
+            }
+            if let Some(r) = rigid.as_mut().filter(|r| r.stages().contains(&stage)) {
+                r.run(stage, &mut ctx);
+            }
         }
+        self.rigid = rigid;
     }
 
     /// Stage 8: choose Δt (Eq 3.15), symplectic Euler, analytic colliders.
@@ -284,15 +301,24 @@ impl Simulation {
             p.x.par_iter_mut()
                 .zip(p.v.par_iter_mut())
                 .zip(p.a.par_iter())
+                .zip(p.phase.par_iter())
                 .enumerate()
-                .map(|(i, ((x, v), a))| {
+                .map(|(i, (((x, v), a), phase))| {
                     *v += a * dt;
                     *x += *v * dt;
-                    let hits = colliders.iter().filter(|c| c.enforce(x, v)).count();
+                    // Rigid particles are placed by their body, which handles its contacts.
+                    let collides = *phase != Phase::Rigid;
+                    let hits = if collides { colliders.iter().filter(|c| c.enforce(x, v)).count() } else { 0 };
                     let finite = x.iter().chain(v.iter()).all(|c| c.is_finite());
                     (hits, if finite { usize::MAX } else { i })
                 })
                 .reduce(|| (0, usize::MAX), |p, q| (p.0 + q.0, p.1.min(q.1)));
+        for b in self.behaviours.iter_mut() {
+            b.after_integrate(dt, &mut self.particles);
+        }
+        if let Some(r) = &mut self.rigid {
+            r.after_integrate(dt, &mut self.particles);
+        }
         self.time_s += dt;
         self.step += 1;
         self.diagnostics.dt_s = dt;
@@ -385,7 +411,8 @@ impl Simulation {
 
     /// Names of the behaviours in the pipeline (the pressure solver first).
     pub fn pipeline(&self) -> Vec<&'static str> {
-        std::iter::once(self.solver.name()).chain(self.behaviours.iter().map(|b| b.name())).collect()
+        let rigid = self.rigid.as_ref().map(|r| r.name());
+        std::iter::once(self.solver.name()).chain(self.behaviours.iter().map(|b| b.name())).chain(rigid).collect()
     }
 }
 

@@ -70,7 +70,12 @@ pub enum BenchPart {
     UnusedBehaviours,
     /// Cost of recording and publishing at ≈100k particles.
     NodeOverhead,
+    /// The solid validation cases (error and wall time).
+    Solids,
 }
+
+/// Validation cases of the solids (issue 4) that `soak bench` also times.
+const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating"];
 
 /// What the peer script prints.
 #[derive(Deserialize, Debug, Clone)]
@@ -242,6 +247,16 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
                 .into(),
             passed: overhead <= 0.10,
         });
+    }
+
+    // 7. Solids: their validation cases, with error and wall time.
+    if wants(BenchPart::Solids) {
+        for name in SOLID_CASES {
+            eprintln!("soak bench: {name} …");
+            let report = soak_core::validation::run_case(name).map_err(|e| anyhow!("{name}: {e}"))?;
+            eprintln!("  {:.1} s wall, {}", report.wall_s, if report.passed { "pass" } else { "FAIL" });
+            cases.push(CaseJson::from(&report));
+        }
     }
 
     // Reports.

@@ -8,6 +8,7 @@
 //! the pipeline at all.
 
 pub mod control_thuerey2006;
+pub mod rigid_bodies_baraff1997;
 pub mod surface_tension_becker2007;
 pub mod viscosity_monaghan1992;
 
@@ -92,6 +93,8 @@ pub trait Behaviour: Send + Sync {
     fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
         None
     }
+    /// Runs after the particles were integrated by `dt` (bodies that place their particles themselves).
+    fn after_integrate(&mut self, _dt: Real, _particles: &mut Particles) {}
 }
 
 /// Creates every behaviour some material uses, in a fixed order.

@@ -9,6 +9,7 @@
 //!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
 
 use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
+use crate::behaviours::rigid_bodies_baraff1997::{BodyStart, Motion, RigidBodiesBaraff1997};
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
 use crate::emitters::{fluid_template, Jet};
@@ -24,6 +25,7 @@ use crate::{Real, Vec3};
 pub const MAX_PARTICLES: usize = 20_000_000;
 
 const FLUID_COLOUR: [u8; 3] = [40, 110, 230];
+const RIGID_COLOUR: [u8; 3] = [190, 130, 60];
 
 pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     let dx = scene.spacing_m();
@@ -35,6 +37,17 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
         let span = body.span();
         let b = body.get_ref();
         check_material(scene, &b.material, span.clone())?;
+        let kind = scene.materials[&b.material].kind;
+        let moves_as_body = b.motion != Motion::Dynamic || b.angular_velocity_rad_s.vec() != Vec3::zeros();
+        if kind != MaterialKind::Rigid && moves_as_body {
+            return Err(scene.error_at(
+                span.clone(),
+                format!("motion and angular_velocity_rad_s apply to rigid materials; \"{}\" is {kind:?}", b.material),
+            ));
+        }
+        if b.initial_state == InitialState::Hydrostatic && kind != MaterialKind::Fluid {
+            return Err(scene.error_at(span.clone(), "initial_state = \"hydrostatic\" applies to fluid bodies".into()));
+        }
         if b.initial_state == InitialState::Hydrostatic {
             let g = scene.solver.gravity_m_s2.0;
             if !matches!(b.shape, Shape::Box { .. }) || g[0] != 0.0 || g[2] != 0.0 || g[1] >= 0.0 {
@@ -73,6 +86,11 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     for emitter in &scene.emitters {
         let e = emitter.get_ref();
         check_material(scene, &e.material, emitter.span())?;
+        if scene.materials[&e.material].kind != MaterialKind::Fluid {
+            return Err(
+                scene.error_at(emitter.span(), format!("emitters emit fluid; \"{}\" is not a fluid", e.material))
+            );
+        }
         if e.jet.direction.vec().norm() == 0.0 {
             return Err(scene.error_at(emitter.span(), "jet direction is zero; give a non-zero vector".into()));
         }
@@ -165,10 +183,14 @@ impl Scene {
                 name: name.clone(),
                 phase: match m.kind {
                     MaterialKind::Fluid => Phase::Fluid,
+                    MaterialKind::Rigid => Phase::Rigid,
                 },
                 rest_density_kg_m3: m.rest_density_kg_m3.get(),
                 speed_of_sound_m_s: m.speed_of_sound_m_s.get(),
-                colour_rgb: m.colour_rgb.unwrap_or(FLUID_COLOUR),
+                colour_rgb: m.colour_rgb.unwrap_or(match m.kind {
+                    MaterialKind::Fluid => FLUID_COLOUR,
+                    MaterialKind::Rigid => RIGID_COLOUR,
+                }),
                 viscosity: m.viscosity_monaghan1992.clone(),
                 surface_tension: m.surface_tension_becker2007.clone(),
                 control: m.control_thuerey2006.clone(),
@@ -179,6 +201,8 @@ impl Scene {
         let mass_of = |m: u16| materials[m as usize].rest_density_kg_m3 / lattice_sum;
 
         let mut particles = Particles::default();
+        let mut body_starts: Vec<BodyStart> = Vec::new();
+        let mut sampled: Vec<(NewParticle, Option<u32>)> = Vec::new();
         for body in &self.bodies {
             let b = body.get_ref();
             let material = index_of(&b.material);
@@ -197,8 +221,17 @@ impl Scene {
                         .collect()
                 }
             };
+            let rigid = m.phase == Phase::Rigid;
+            let body_index = body_starts.len() as u32;
+            if rigid {
+                body_starts.push(BodyStart {
+                    motion: b.motion,
+                    velocity: b.velocity_m_s.vec(),
+                    angular_velocity: b.angular_velocity_rad_s.vec(),
+                });
+            }
             for x in points {
-                particles.push(NewParticle {
+                let new = NewParticle {
                     x,
                     v: b.velocity_m_s.vec(),
                     mass: mass_of(material),
@@ -206,7 +239,17 @@ impl Scene {
                     rest_density: materials[material as usize].rest_density_kg_m3,
                     material,
                     phase: materials[material as usize].phase,
-                });
+                };
+                sampled.push((new, rigid.then_some(body_index)));
+            }
+        }
+        for (new, body) in displace_fluid(sampled, dx) {
+            particles.push(new);
+            if let Some(body_index) = body {
+                // A filled body stands for its lattice volume: fluid beside it sees what it would see beside fluid.
+                let solid = particles.solid_mut();
+                *solid.body.last_mut().expect("just pushed") = body_index;
+                *solid.volume_m3.last_mut().expect("just pushed") = 1.0 / lattice_sum;
             }
         }
 
@@ -240,6 +283,14 @@ impl Scene {
             neighbour_skin_ratio: self.solver.neighbour_skin_ratio.get(),
         };
         let control_paths = self.control_particles.iter().map(|c| c.get_ref().clone()).collect();
+        let fastest_sound = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
+        let rigid = RigidBodiesBaraff1997::from_particles(
+            &mut particles,
+            &body_starts,
+            colliders.clone(),
+            dx,
+            fastest_sound / h,
+        );
         Ok(Simulation::new(
             particles,
             boundary,
@@ -249,8 +300,39 @@ impl Scene {
             Box::new(WcsphBecker2007::new(1.0 / lattice_gradient_normalisation::<Spiky>(dx, h, 1.0 / lattice_sum))),
             settings,
         )
-        .with_control_paths(control_paths))
+        .with_control_paths(control_paths)
+        .with_rigid_bodies(rigid))
     }
+}
+
+/// Solid bodies displace fluid: fluid particles closer than 0.9 dx to a solid
+/// particle are not created (a box placed in a tank pushes the water aside
+/// instead of overlapping it).
+fn displace_fluid(sampled: Vec<(NewParticle, Option<u32>)>, dx: Real) -> Vec<(NewParticle, Option<u32>)> {
+    let cell = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / dx).floor() as i64);
+    let mut solid_cells: std::collections::HashMap<[i64; 3], Vec<Vec3>> = std::collections::HashMap::new();
+    for (p, body) in &sampled {
+        if body.is_some() {
+            solid_cells.entry(cell(&p.x)).or_default().push(p.x);
+        }
+    }
+    if solid_cells.is_empty() {
+        return sampled;
+    }
+    let limit2 = (0.9 * dx) * (0.9 * dx);
+    let near_solid = |x: &Vec3| {
+        let c = cell(x);
+        (-1..=1).any(|i| {
+            (-1..=1).any(|j| {
+                (-1..=1).any(|k| {
+                    solid_cells
+                        .get(&[c[0] + i, c[1] + j, c[2] + k])
+                        .is_some_and(|xs| xs.iter().any(|s| (s - x).norm_squared() < limit2))
+                })
+            })
+        })
+    };
+    sampled.into_iter().filter(|(p, body)| body.is_some() || !near_solid(&p.x)).collect()
 }
 
 /// Compresses a column sampled at rest density so that every layer has the

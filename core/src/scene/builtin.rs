@@ -8,6 +8,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("hydrostatic", include_str!("../../scenes/hydrostatic.toml")),
     ("jet_into_tank", include_str!("../../scenes/jet_into_tank.toml")),
     ("control_drag", include_str!("../../scenes/control_drag.toml")),
+    ("boxes_in_tank", include_str!("../../scenes/boxes_in_tank.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -120,6 +120,8 @@ pub struct MaterialSpec {
 #[serde(rename_all = "snake_case")]
 pub enum MaterialKind {
     Fluid,
+    /// Rigid bodies (thesis 4.3); ρ0 is the body's density.
+    Rigid,
 }
 
 /// `[[bodies]]`: a shape filled with particles of one material.
@@ -136,6 +138,12 @@ pub struct BodySpec {
     /// p = ρ0 g (H − y), so a resting column starts in equilibrium; gravity along −y).
     #[serde(default)]
     pub initial_state: InitialState,
+    /// Rigid bodies: `dynamic` (default), `static` or `kinematic` (keeps its velocities).
+    #[serde(default)]
+    pub motion: crate::behaviours::rigid_bodies_baraff1997::Motion,
+    /// Rigid bodies: initial angular velocity about the centre of mass (rad/s). Default 0.
+    #[serde(default)]
+    pub angular_velocity_rad_s: Finite3,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]

@@ -18,6 +18,13 @@
 //!   gravity hold the bottom layer of a resting column better at the first step,
 //!   but pump energy into it (a 500-particle column reaches 110 J of kinetic
 //!   energy in 2 s against 0.15 J with Akinci's term).
+//! - Solids (ch. 4): a solid particle is a boundary particle to the fluid with
+//!   its own volume V_b, so fluid next to a filled body sees the neighbourhood
+//!   it would see next to fluid; the solid particle takes the reaction
+//!   +Ψ_b (P_i/ρ_i²) ∇W_ib m_i of every such pair, computed from its own side
+//!   with the same kernel value, so momentum is exchanged exactly and buoyancy
+//!   follows from the pressure. Scenes without solids take a path compiled
+//!   without these checks (`MIXED = false`).
 //! - Time step: 0.4 h / (c_s (1 + 0.6 α) + |v|max) (Eq 3.15; the |v| term is
 //!   soak's guard for flows that approach the speed of sound).
 
@@ -26,6 +33,7 @@ use crate::behaviours::StepContext;
 use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
 use crate::materials::{Material, TAIT_GAMMA};
 use crate::neighbours::{for_each_neighbour, PointSet};
+use crate::particles::Phase;
 use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -49,35 +57,45 @@ impl WcsphBecker2007 {
     }
 }
 
-impl PressureSolver for WcsphBecker2007 {
-    fn name(&self) -> &'static str {
-        "wcsph_becker2007"
-    }
-
-    fn density(&mut self, ctx: &mut StepContext) {
+impl WcsphBecker2007 {
+    /// Eq 3.4–3.6; with `MIXED`, solid neighbours count as boundary particles
+    /// and solid particles keep their rest density and no pressure.
+    fn density_of<const MIXED: bool>(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
         let n = p.len();
-        let (x, h, mass, material) = (&p.x, &p.h, &p.mass, &p.material);
+        let (x, h, mass, material, phase) = (&p.x, &p.h, &p.mass, &p.material, &p.phase);
+        let solid_volume: &[Real] = p.optional.solid.as_ref().map(|s| &s.volume_m3[..]).unwrap_or(&[]);
+        let is_solid = |j: usize| MIXED && phase[j] != Phase::Fluid;
         let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
         let wall_volume = &ctx.boundary.volume_m3;
         let (lists, wall_lists, materials) = (ctx.neighbours, ctx.boundary_neighbours, ctx.materials);
 
-        // Eq 3.4, walls included; the walls' Shepard share is kept for Eq 3.5.
+        // Eq 3.4, walls and solids included; their Shepard share is kept for Eq 3.5.
         self.raw_density.resize(n, 0.0);
         self.wall_shepard.resize(n, 0.0);
         self.raw_density.par_iter_mut().zip(self.wall_shepard.par_iter_mut()).enumerate().for_each(
             |(i, (raw, wall_share))| {
+                let rest = materials[material[i] as usize].rest_density_kg_m3;
+                if is_solid(i) {
+                    (*raw, *wall_share) = (rest, 0.0);
+                    return;
+                }
                 let (xi, hi) = (x[i], h[i]);
                 let kernel = Poly6::new(hi);
                 let mut sum = mass[i] * kernel.w(0.0);
-                for_each_neighbour(lists, i, &xi, x, |j, _, r| {
-                    sum += mass[j] * averaged_w(&kernel, h[j], r);
-                });
                 let mut share = 0.0;
+                for_each_neighbour(lists, i, &xi, x, |j, _, r| {
+                    let w = averaged_w(&kernel, h[j], r);
+                    if is_solid(j) {
+                        share += solid_volume[j] * w;
+                    } else {
+                        sum += mass[j] * w;
+                    }
+                });
                 for_each_neighbour(wall_lists, i, &xi, walls.x, |b, _, r| {
                     share += wall_volume[b] * averaged_w(&kernel, walls.h[b], r);
                 });
-                *raw = sum + materials[material[i] as usize].rest_density_kg_m3 * share;
+                *raw = sum + rest * share;
                 *wall_share = share;
             },
         );
@@ -98,11 +116,17 @@ impl PressureSolver for WcsphBecker2007 {
             .zip(self.pressure_over_rho2.par_iter_mut())
             .enumerate()
             .for_each(|(i, ((rho, pressure), p_rho2))| {
+                if is_solid(i) {
+                    (*rho, *pressure, *p_rho2) = (raw[i], 0.0, 0.0);
+                    return;
+                }
                 let (xi, hi) = (x[i], h[i]);
                 let kernel = Poly6::new(hi);
                 let mut shepard = raw_volume[i] * kernel.w(0.0) + wall_share[i];
                 for_each_neighbour(lists, i, &xi, x, |j, _, r| {
-                    shepard += raw_volume[j] * averaged_w(&kernel, h[j], r);
+                    if !is_solid(j) {
+                        shepard += raw_volume[j] * averaged_w(&kernel, h[j], r);
+                    }
                 });
                 *rho = raw[i] / shepard;
                 let m = &materials[material[i] as usize];
@@ -112,31 +136,73 @@ impl PressureSolver for WcsphBecker2007 {
             });
     }
 
-    fn pressure_accelerations(&mut self, ctx: &mut StepContext) {
+    /// Eq 3.10 and the walls; with `MIXED`, the solid–fluid pairs both ways.
+    fn pressure_accelerations_of<const MIXED: bool>(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
-        let (x, h, mass) = (&p.x, &p.h, &p.mass);
+        let (x, h, mass, phase) = (&p.x, &p.h, &p.mass, &p.phase);
+        let solid_volume: &[Real] = p.optional.solid.as_ref().map(|s| &s.volume_m3[..]).unwrap_or(&[]);
+        let is_solid = |j: usize| MIXED && phase[j] != Phase::Fluid;
         let p_rho2 = &self.pressure_over_rho2;
         let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
         let wall_volume = &ctx.boundary.volume_m3;
         let (lists, wall_lists, materials, material) =
             (ctx.neighbours, ctx.boundary_neighbours, ctx.materials, &p.material);
+        let rest = |j: usize| materials[material[j] as usize].rest_density_kg_m3;
         let scale = self.gradient_scale;
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let (xi, hi) = (x[i], h[i]);
             let kernel = Spiky::new(hi);
-            let pi_rho2 = p_rho2[i];
             let mut acc = Vec3::zeros();
+            if is_solid(i) {
+                // The reaction of every fluid neighbour's boundary force on this particle.
+                let vi = solid_volume[i];
+                for_each_neighbour(lists, i, &xi, x, |j, xij, r| {
+                    if !is_solid(j) && p_rho2[j] > 0.0 {
+                        acc -= averaged_gradient(&kernel, h[j], xij, r) * (mass[j] * rest(j) * vi * p_rho2[j]);
+                    }
+                });
+                *ai += acc * (scale / mass[i]);
+                return;
+            }
+            let pi_rho2 = p_rho2[i];
+            let psi_scale = rest(i) * pi_rho2;
             for_each_neighbour(lists, i, &xi, x, |j, xij, r| {
-                acc -= averaged_gradient(&kernel, h[j], xij, r) * (mass[j] * (pi_rho2 + p_rho2[j]));
+                let grad = averaged_gradient(&kernel, h[j], xij, r);
+                if is_solid(j) {
+                    acc -= grad * (solid_volume[j] * psi_scale);
+                } else {
+                    acc -= grad * (mass[j] * (pi_rho2 + p_rho2[j]));
+                }
             });
             if pi_rho2 > 0.0 {
-                let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pi_rho2;
                 for_each_neighbour(wall_lists, i, &xi, walls.x, |b, xib, r| {
                     acc -= averaged_gradient(&kernel, walls.h[b], xib, r) * (wall_volume[b] * psi_scale);
                 });
             }
             *ai += acc * scale;
         });
+    }
+}
+
+impl PressureSolver for WcsphBecker2007 {
+    fn name(&self) -> &'static str {
+        "wcsph_becker2007"
+    }
+
+    fn density(&mut self, ctx: &mut StepContext) {
+        if ctx.particles.has_solids() {
+            self.density_of::<true>(ctx)
+        } else {
+            self.density_of::<false>(ctx)
+        }
+    }
+
+    fn pressure_accelerations(&mut self, ctx: &mut StepContext) {
+        if ctx.particles.has_solids() {
+            self.pressure_accelerations_of::<true>(ctx)
+        } else {
+            self.pressure_accelerations_of::<false>(ctx)
+        }
     }
 
     fn max_dt_s(&self, materials: &[Material], limits: &FlowLimits) -> Real {

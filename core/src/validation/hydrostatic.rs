@@ -50,10 +50,15 @@ fn advance(sim: &mut Simulation, until_s: Real) -> Result<(), String> {
 /// Free-surface height: the top particle of each lattice column, averaged,
 /// plus half a spacing (the particle's own extent).
 pub fn surface_height(sim: &Simulation) -> Real {
+    surface_height_where(sim, |_| true)
+}
+
+/// [`surface_height`] over the columns whose fluid particles pass `keep`.
+pub fn surface_height_where(sim: &Simulation, keep: impl Fn(&crate::Vec3) -> bool) -> Real {
     let dx = sim.settings.particle_spacing_m;
     let mut top: BTreeMap<(i64, i64), Real> = BTreeMap::new();
     for (x, phase) in sim.particles.x.iter().zip(&sim.particles.phase) {
-        if *phase != Phase::Fluid {
+        if *phase != Phase::Fluid || !keep(x) {
             continue;
         }
         let key = ((x.x / dx).floor() as i64, (x.z / dx).floor() as i64);

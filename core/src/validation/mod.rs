@@ -3,9 +3,11 @@
 //! them; `soak bench` reuses the runners at several resolutions.
 
 pub mod dam_break;
+pub mod floating;
 pub mod hydrostatic;
 pub mod kernels;
 pub mod momentum;
+pub mod rigid_free_flight;
 
 use crate::Real;
 
@@ -58,7 +60,7 @@ impl CaseReport {
 }
 
 /// Names of all validation cases, in the order `soak validate` runs them.
-pub const CASES: &[&str] = &["kernels", "momentum", "hydrostatic", "dam_break"];
+pub const CASES: &[&str] = &["kernels", "momentum", "hydrostatic", "dam_break", "rigid_free_flight", "floating"];
 
 /// Runs the case `name`.
 pub fn run_case(name: &str) -> Result<CaseReport, String> {
@@ -67,6 +69,8 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "momentum" => momentum::run(),
         "hydrostatic" => hydrostatic::run(),
         "dam_break" => dam_break::run_case(),
+        "rigid_free_flight" => rigid_free_flight::run(),
+        "floating" => floating::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }
 }
