@@ -21,6 +21,7 @@ pub struct Material {
     pub viscosity: Option<ViscosityParams>,
     pub surface_tension: Option<SurfaceTensionParams>,
     pub control: Option<ControlParams>,
+    pub elastic: Option<crate::behaviours::elastic_becker2009::ElasticParams>,
 }
 
 impl Material {

@@ -1,6 +1,7 @@
 //! The simulation and its step. [`Simulation::step`] reads like the stage list
 //! of DESIGN.md; each stage is a short method below it.
 
+use crate::behaviours::elastic_becker2009::ElasticBecker2009;
 use crate::behaviours::rigid_bodies_baraff1997::RigidBodiesBaraff1997;
 use crate::behaviours::{self, Behaviour, Stage, StepContext};
 use crate::boundary::BoundaryParticles;
@@ -66,6 +67,8 @@ pub struct Simulation {
     behaviours: Vec<Box<dyn Behaviour>>,
     /// Rigid bodies, when the scene has any (their state outlives behaviour rebuilds).
     pub rigid: Option<RigidBodiesBaraff1997>,
+    /// Elastic bodies with their reference neighbourhoods, when the scene has any.
+    pub elastic: Option<ElasticBecker2009>,
     neighbours: Neighbours,
     time_s: Real,
     step: u64,
@@ -96,6 +99,7 @@ impl Simulation {
             solver,
             behaviours,
             rigid: None,
+            elastic: None,
             neighbours: Neighbours::default(),
             time_s: 0.0,
             step: 0,
@@ -111,10 +115,22 @@ impl Simulation {
         self
     }
 
-    /// Adds the scene's rigid bodies.
-    pub fn with_rigid_bodies(mut self, rigid: Option<RigidBodiesBaraff1997>) -> Self {
+    /// Adds the scene's rigid and elastic bodies.
+    pub fn with_bodies(mut self, rigid: Option<RigidBodiesBaraff1997>, elastic: Option<ElasticBecker2009>) -> Self {
         self.rigid = rigid;
+        self.elastic = elastic;
         self
+    }
+
+    /// The body models (they keep state across behaviour rebuilds), taken out
+    /// of the simulation so that they can borrow it; [`Self::put_body_models`] returns them.
+    fn take_body_models(&mut self) -> BodyModels {
+        BodyModels { rigid: self.rigid.take(), elastic: self.elastic.take() }
+    }
+
+    fn put_body_models(&mut self, models: BodyModels) {
+        self.rigid = models.rigid;
+        self.elastic = models.elastic;
     }
 
     /// Replaces the behaviours (after a material parameter changed).
@@ -274,17 +290,17 @@ impl Simulation {
 
     /// Stages 5–7: behaviours only (none of the fluid models joins them).
     fn run_behaviours(&mut self, stage: Stage) {
-        let mut rigid = self.rigid.take();
+        let mut models = self.take_body_models();
         {
             let (mut ctx, _, behaviours) = self.split();
             for b in behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
                 b.run(stage, &mut ctx);
             }
-            if let Some(r) = rigid.as_mut().filter(|r| r.stages().contains(&stage)) {
-                r.run(stage, &mut ctx);
+            for b in models.iter_mut().filter(|b| b.stages().contains(&stage)) {
+                b.run(stage, &mut ctx);
             }
         }
-        self.rigid = rigid;
+        self.put_body_models(models);
     }
 
     /// Stage 8: choose Δt (Eq 3.15), symplectic Euler, analytic colliders.
@@ -313,12 +329,11 @@ impl Simulation {
                     (hits, if finite { usize::MAX } else { i })
                 })
                 .reduce(|| (0, usize::MAX), |p, q| (p.0 + q.0, p.1.min(q.1)));
-        for b in self.behaviours.iter_mut() {
+        let mut models = self.take_body_models();
+        for b in self.behaviours.iter_mut().map(|b| b.as_mut() as &mut dyn Behaviour).chain(models.iter_mut()) {
             b.after_integrate(dt, &mut self.particles);
         }
-        if let Some(r) = &mut self.rigid {
-            r.after_integrate(dt, &mut self.particles);
-        }
+        self.put_body_models(models);
         self.time_s += dt;
         self.step += 1;
         self.diagnostics.dt_s = dt;
@@ -339,12 +354,16 @@ impl Simulation {
     fn next_dt_s(&mut self) -> Real {
         let limits = FlowLimits::of(&self.particles);
         let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
-        let (ctx, _, behaviours) = self.split();
-        for b in behaviours.iter() {
-            if let Some(limit) = b.max_dt_s(&ctx) {
-                dt = dt.min(limit);
+        let mut models = self.take_body_models();
+        {
+            let (ctx, _, behaviours) = self.split();
+            for b in behaviours.iter_mut().map(|b| b.as_mut() as &mut dyn Behaviour).chain(models.iter_mut()) {
+                if let Some(limit) = b.max_dt_s(&ctx) {
+                    dt = dt.min(limit);
+                }
             }
         }
+        self.put_body_models(models);
         (self.settings.cfl_factor * dt).min(self.settings.max_dt_s)
     }
 
@@ -411,8 +430,26 @@ impl Simulation {
 
     /// Names of the behaviours in the pipeline (the pressure solver first).
     pub fn pipeline(&self) -> Vec<&'static str> {
-        let rigid = self.rigid.as_ref().map(|r| r.name());
-        std::iter::once(self.solver.name()).chain(self.behaviours.iter().map(|b| b.name())).chain(rigid).collect()
+        let bodies = [self.elastic.as_ref().map(|e| e.name()), self.rigid.as_ref().map(|r| r.name())];
+        std::iter::once(self.solver.name())
+            .chain(self.behaviours.iter().map(|b| b.name()))
+            .chain(bodies.into_iter().flatten())
+            .collect()
+    }
+}
+
+/// The stateful body models, while a stage has them out of the simulation.
+struct BodyModels {
+    rigid: Option<RigidBodiesBaraff1997>,
+    elastic: Option<ElasticBecker2009>,
+}
+
+impl BodyModels {
+    /// Elastic stresses before rigid bodies sum their forces (DESIGN.md's stage order).
+    fn iter_mut(&mut self) -> impl Iterator<Item = &mut dyn Behaviour> {
+        let elastic = self.elastic.as_mut().map(|e| e as &mut dyn Behaviour);
+        let rigid = self.rigid.as_mut().map(|r| r as &mut dyn Behaviour);
+        elastic.into_iter().chain(rigid)
     }
 }
 

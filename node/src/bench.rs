@@ -75,7 +75,7 @@ pub enum BenchPart {
 }
 
 /// Validation cases of the solids (issue 4) that `soak bench` also times.
-const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating"];
+const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating", "plate", "stiff_elastic"];
 
 /// What the peer script prints.
 #[derive(Deserialize, Debug, Clone)]
@@ -392,6 +392,7 @@ fn overhead(steps: u64) -> Result<(f64, f64)> {
         "materials.unused.kind=\"fluid\"".to_string(),
         "materials.unused.surface_tension_becker2007.kappa=0.1".to_string(),
         "materials.unused.viscosity_monaghan1992.alpha=0.1".to_string(),
+        "materials.unused_solid.kind=\"rigid\"".to_string(),
     ];
     let time = |extra: &[String]| -> Result<f64> {
         let mut sim = dam_break_sim(0.025, extra)?;

@@ -8,6 +8,7 @@
 //! the pipeline at all.
 
 pub mod control_thuerey2006;
+pub mod elastic_becker2009;
 pub mod rigid_bodies_baraff1997;
 pub mod surface_tension_becker2007;
 pub mod viscosity_monaghan1992;

@@ -9,6 +9,7 @@
 //!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
 
 use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
+use crate::behaviours::elastic_becker2009::ElasticBecker2009;
 use crate::behaviours::rigid_bodies_baraff1997::{BodyStart, Motion, RigidBodiesBaraff1997};
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
@@ -26,6 +27,10 @@ pub const MAX_PARTICLES: usize = 20_000_000;
 
 const FLUID_COLOUR: [u8; 3] = [40, 110, 230];
 const RIGID_COLOUR: [u8; 3] = [190, 130, 60];
+const ELASTIC_COLOUR: [u8; 3] = [220, 80, 140];
+/// Elastic bodies are numbered after this in `SolidFields::body`, apart from the
+/// rigid bodies' indices (contacts tell bodies apart by it).
+const ELASTIC_BODY_BASE: u32 = 1 << 30;
 
 pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     let dx = scene.spacing_m();
@@ -38,6 +43,18 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
         let b = body.get_ref();
         check_material(scene, &b.material, span.clone())?;
         let kind = scene.materials[&b.material].kind;
+        if kind == MaterialKind::Elastic && scene.materials[&b.material].elastic_becker2009.is_none() {
+            return Err(scene.error_at(
+                span.clone(),
+                format!(
+                    "\"{}\" is elastic but has no [materials.{}.elastic_becker2009] (youngs_modulus_pa, poisson_ratio)",
+                    b.material, b.material
+                ),
+            ));
+        }
+        if b.pinned.is_some() && kind != MaterialKind::Elastic {
+            return Err(scene.error_at(span.clone(), "pinned applies to elastic bodies".into()));
+        }
         let moves_as_body = b.motion != Motion::Dynamic || b.angular_velocity_rad_s.vec() != Vec3::zeros();
         if kind != MaterialKind::Rigid && moves_as_body {
             return Err(scene.error_at(
@@ -184,16 +201,19 @@ impl Scene {
                 phase: match m.kind {
                     MaterialKind::Fluid => Phase::Fluid,
                     MaterialKind::Rigid => Phase::Rigid,
+                    MaterialKind::Elastic => Phase::Elastic,
                 },
                 rest_density_kg_m3: m.rest_density_kg_m3.get(),
                 speed_of_sound_m_s: m.speed_of_sound_m_s.get(),
                 colour_rgb: m.colour_rgb.unwrap_or(match m.kind {
                     MaterialKind::Fluid => FLUID_COLOUR,
                     MaterialKind::Rigid => RIGID_COLOUR,
+                    MaterialKind::Elastic => ELASTIC_COLOUR,
                 }),
                 viscosity: m.viscosity_monaghan1992.clone(),
                 surface_tension: m.surface_tension_becker2007.clone(),
                 control: m.control_thuerey2006.clone(),
+                elastic: m.elastic_becker2009.clone(),
             })
             .collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;
@@ -202,7 +222,9 @@ impl Scene {
 
         let mut particles = Particles::default();
         let mut body_starts: Vec<BodyStart> = Vec::new();
-        let mut sampled: Vec<(NewParticle, Option<u32>)> = Vec::new();
+        let mut sampled: Vec<(NewParticle, Option<u32>, bool)> = Vec::new();
+        let mut elastic_bodies = 0u32;
+        let mut pinned_ids: Vec<u32> = Vec::new();
         for body in &self.bodies {
             let b = body.get_ref();
             let material = index_of(&b.material);
@@ -222,7 +244,9 @@ impl Scene {
                 }
             };
             let rigid = m.phase == Phase::Rigid;
-            let body_index = body_starts.len() as u32;
+            let elastic = m.phase == Phase::Elastic;
+            let body_index = if elastic { ELASTIC_BODY_BASE + elastic_bodies } else { body_starts.len() as u32 };
+            elastic_bodies += elastic as u32;
             if rigid {
                 body_starts.push(BodyStart {
                     motion: b.motion,
@@ -240,11 +264,15 @@ impl Scene {
                     material,
                     phase: materials[material as usize].phase,
                 };
-                sampled.push((new, rigid.then_some(body_index)));
+                let pinned = b.pinned.as_ref().is_some_and(|shape| shape.contains(&x));
+                sampled.push((new, (rigid || elastic).then_some(body_index), pinned));
             }
         }
-        for (new, body) in displace_fluid(sampled, dx) {
-            particles.push(new);
+        for (new, body, pinned) in displace_fluid(sampled, dx) {
+            let id = particles.push(new);
+            if pinned {
+                pinned_ids.push(id);
+            }
             if let Some(body_index) = body {
                 // A filled body stands for its lattice volume: fluid beside it sees what it would see beside fluid.
                 let solid = particles.solid_mut();
@@ -284,6 +312,11 @@ impl Scene {
         };
         let control_paths = self.control_particles.iter().map(|c| c.get_ref().clone()).collect();
         let fastest_sound = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
+        let elastic = particles.optional.solid.as_ref().and_then(|solid| {
+            let params: Vec<_> = materials.iter().map(|m| m.elastic.clone()).collect();
+            let rest: Vec<Real> = materials.iter().map(|m| m.rest_density_kg_m3).collect();
+            ElasticBecker2009::from_rest_state(&particles, &params, &rest, &solid.body, &pinned_ids)
+        });
         let rigid = RigidBodiesBaraff1997::from_particles(
             &mut particles,
             &body_starts,
@@ -301,17 +334,17 @@ impl Scene {
             settings,
         )
         .with_control_paths(control_paths)
-        .with_rigid_bodies(rigid))
+        .with_bodies(rigid, elastic))
     }
 }
 
 /// Solid bodies displace fluid: fluid particles closer than 0.9 dx to a solid
 /// particle are not created (a box placed in a tank pushes the water aside
 /// instead of overlapping it).
-fn displace_fluid(sampled: Vec<(NewParticle, Option<u32>)>, dx: Real) -> Vec<(NewParticle, Option<u32>)> {
+fn displace_fluid(sampled: Vec<(NewParticle, Option<u32>, bool)>, dx: Real) -> Vec<(NewParticle, Option<u32>, bool)> {
     let cell = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / dx).floor() as i64);
     let mut solid_cells: std::collections::HashMap<[i64; 3], Vec<Vec3>> = std::collections::HashMap::new();
-    for (p, body) in &sampled {
+    for (p, body, _) in &sampled {
         if body.is_some() {
             solid_cells.entry(cell(&p.x)).or_default().push(p.x);
         }
@@ -332,7 +365,7 @@ fn displace_fluid(sampled: Vec<(NewParticle, Option<u32>)>, dx: Real) -> Vec<(Ne
             })
         })
     };
-    sampled.into_iter().filter(|(p, body)| body.is_some() || !near_solid(&p.x)).collect()
+    sampled.into_iter().filter(|(p, body, _)| body.is_some() || !near_solid(&p.x)).collect()
 }
 
 /// Compresses a column sampled at rest density so that every layer has the

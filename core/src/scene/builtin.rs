@@ -9,6 +9,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("jet_into_tank", include_str!("../../scenes/jet_into_tank.toml")),
     ("control_drag", include_str!("../../scenes/control_drag.toml")),
     ("boxes_in_tank", include_str!("../../scenes/boxes_in_tank.toml")),
+    ("jelly_in_tank", include_str!("../../scenes/jelly_in_tank.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

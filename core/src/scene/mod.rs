@@ -114,6 +114,9 @@ pub struct MaterialSpec {
     pub surface_tension_becker2007: Option<SurfaceTensionParams>,
     #[serde(default)]
     pub control_thuerey2006: Option<ControlParams>,
+    /// Required for `kind = "elastic"`.
+    #[serde(default)]
+    pub elastic_becker2009: Option<crate::behaviours::elastic_becker2009::ElasticParams>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
@@ -122,6 +125,8 @@ pub enum MaterialKind {
     Fluid,
     /// Rigid bodies (thesis 4.3); ρ0 is the body's density.
     Rigid,
+    /// Elastic bodies (thesis 4.2) with `[materials.NAME.elastic_becker2009]`.
+    Elastic,
 }
 
 /// `[[bodies]]`: a shape filled with particles of one material.
@@ -144,6 +149,9 @@ pub struct BodySpec {
     /// Rigid bodies: initial angular velocity about the centre of mass (rad/s). Default 0.
     #[serde(default)]
     pub angular_velocity_rad_s: Finite3,
+    /// Elastic bodies: particles inside this shape are held in place (a clamp).
+    #[serde(default)]
+    pub pinned: Option<Shape>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
@@ -161,6 +169,15 @@ pub enum Shape {
     Box { min: Finite3, max: Finite3 },
     /// Ball (m).
     Sphere { centre: Finite3, radius_m: Ranged<Positive> },
+}
+
+impl Shape {
+    pub fn contains(&self, x: &crate::Vec3) -> bool {
+        match self {
+            Shape::Box { min, max } => (0..3).all(|a| x[a] >= min.0[a] && x[a] <= max.0[a]),
+            Shape::Sphere { centre, radius_m } => (x - centre.vec()).norm() <= radius_m.get(),
+        }
+    }
 }
 
 /// `[[walls]]`: static geometry sampled into boundary particles.

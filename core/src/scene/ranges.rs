@@ -46,6 +46,8 @@ bound!(/// [0, 1]
     Fraction, 0.0, 1.0, false, false, "[0, 1]");
 bound!(/// ε of Eq 3.19: [1, 4]
     SmoothingRatio, 1.0, 4.0, false, false, "[1, 4]");
+bound!(/// Poisson's ratio: [0, 0.5)
+    PoissonRatio, 0.0, 0.5, false, true, "[0, 0.5)");
 bound!(/// Any finite number.
     AnyFinite, Real::NEG_INFINITY, Real::INFINITY, true, true, "any finite number");
 

@@ -7,7 +7,9 @@ pub mod floating;
 pub mod hydrostatic;
 pub mod kernels;
 pub mod momentum;
+pub mod plate;
 pub mod rigid_free_flight;
+pub mod stiff_elastic;
 
 use crate::Real;
 
@@ -60,7 +62,8 @@ impl CaseReport {
 }
 
 /// Names of all validation cases, in the order `soak validate` runs them.
-pub const CASES: &[&str] = &["kernels", "momentum", "hydrostatic", "dam_break", "rigid_free_flight", "floating"];
+pub const CASES: &[&str] =
+    &["kernels", "momentum", "hydrostatic", "dam_break", "rigid_free_flight", "floating", "plate", "stiff_elastic"];
 
 /// Runs the case `name`.
 pub fn run_case(name: &str) -> Result<CaseReport, String> {
@@ -71,6 +74,8 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "dam_break" => dam_break::run_case(),
         "rigid_free_flight" => rigid_free_flight::run(),
         "floating" => floating::run(),
+        "plate" => plate::run(),
+        "stiff_elastic" => stiff_elastic::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }
 }

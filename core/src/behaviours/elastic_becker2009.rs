@@ -1,0 +1,359 @@
+//! Elastic bodies (thesis 4.2, Solenthaler et al. 2007) with per-particle
+//! corotation (Becker, Ihmsen & Teschner 2009), so parts of a body can turn on
+//! their own without the reference shape of the whole body being rotated.
+//!
+//! Each elastic particle keeps its reference neighbourhood: the rest offsets
+//! x⁰_ij and volumes V̄_j of the particles of its body within h at rest. Per step:
+//! - deformation gradient F_i = Σ_j V̄_j x_ij ⊗ g_ij with the corrected kernel
+//!   gradient g_ij = M_i⁻ᵀ ∇W(x⁰_ij), M_i = Σ_j V̄_j x⁰_ij ⊗ ∇W(x⁰_ij), so F = I
+//!   at rest for any sampling (Eq 4.2 with a kernel correction);
+//! - rotation R_i from the polar decomposition of F_i, displacement gradient in
+//!   the particle's own frame ∇u_i = R_iᵀ F_i − I;
+//! - strain: with the rotation taken out, the linear part of Green–Saint-Venant's
+//!   ε = ½(∇u + ∇uᵀ + ∇uᵀ∇u) (Eq 4.1) is kept, as Becker et al. do;
+//! - stress: Hooke's law σ = E/(1+ν) (ε + ν/(1−2ν) tr(ε) I). The thesis' Eq 4.3
+//!   prints the deviator ε′ in the first term; that changes the bulk modulus, so
+//!   soak uses the standard isotropic law (with Eq 4.4's ε′ only in the yield test);
+//! - forces from the strain energy V̄_i ½ ε:σ (Eq 4.5–4.6): particle j gets
+//!   −V̄_i R_i σ_i V̄_j g_ij and particle i the opposite sum, so momentum is
+//!   conserved exactly;
+//! - plasticity (O'Brien et al. 2002): where the deviatoric strain ‖ε′‖ passes
+//!   the yield limit, the excess moves into a plastic strain that is subtracted
+//!   from later strains; fracture: a bond whose stretch passes the limit is removed
+//!   from the reference neighbourhood for good.
+//!
+//! Pinned particles (scene `pinned`) keep their position and velocity.
+//! The time step is bounded by 0.4 h / c with c = √((λ + 2μ)/ρ), the speed of
+//! pressure waves in the solid.
+
+use super::{Behaviour, Stage, StepContext};
+use crate::kernels::{Kernel, Spiky};
+use crate::particles::{Particles, Phase};
+use crate::scene::ranges::{NonNegative, PoissonRatio, Positive, Ranged};
+use crate::{Real, Vec3};
+use nalgebra::Matrix3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Scene parameters (`[materials.NAME.elastic_becker2009]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElasticParams {
+    /// Young's modulus E (Pa), > 0.
+    pub youngs_modulus_pa: Ranged<Positive>,
+    /// Poisson's ratio ν, in [0, 0.5). Default 0.3.
+    #[serde(default = "default_poisson")]
+    pub poisson_ratio: Ranged<PoissonRatio>,
+    /// Deviatoric strain beyond which the body deforms plastically, ≥ 0. Default: none.
+    #[serde(default)]
+    pub yield_strain: Option<Ranged<NonNegative>>,
+    /// Relative stretch of a bond beyond which it breaks, > 0. Default: none.
+    #[serde(default)]
+    pub fracture_stretch: Option<Ranged<Positive>>,
+}
+
+fn default_poisson() -> Ranged<PoissonRatio> {
+    Ranged::new(0.3)
+}
+
+/// One reference neighbour of a particle.
+#[derive(Clone, Copy, Debug)]
+struct Bond {
+    /// Index of the neighbour, kept up to date through particle permutations by id.
+    neighbour_id: u32,
+    rest_offset: Vec3,
+    /// V̄_j g_ij: the neighbour's volume times the corrected kernel gradient.
+    weighted_gradient: Vec3,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Lame {
+    lambda: Real,
+    mu: Real,
+    yield_strain: Option<Real>,
+    fracture_stretch: Option<Real>,
+}
+
+pub struct ElasticBecker2009 {
+    /// Per material; `None` for non-elastic ones.
+    table: Vec<Option<Lame>>,
+    /// Reference neighbourhoods by particle id.
+    bonds: Vec<Vec<Bond>>,
+    volume: Vec<Real>,
+    plastic_strain: Vec<Matrix3<Real>>,
+    pinned: Vec<bool>,
+    /// Index of each id this step (ids are stable, indices move with Z-ordering).
+    index_of_id: Vec<u32>,
+    /// V̄_i R_i σ_i of every particle (by index), this step.
+    stress_term: Vec<Matrix3<Real>>,
+    max_wave_speed: Real,
+    min_h: Real,
+    broken_bonds: u64,
+}
+
+impl ElasticBecker2009 {
+    /// Builds the reference neighbourhoods of every particle whose material is
+    /// elastic, from the particles as they are now (the rest state). `body`
+    /// gives each particle's body (bonds never join two bodies); `pinned_ids`
+    /// lists particles held in place.
+    pub fn from_rest_state(
+        particles: &Particles,
+        params: &[Option<ElasticParams>],
+        rest_densities: &[Real],
+        body: &[u32],
+        pinned_ids: &[u32],
+    ) -> Option<Self> {
+        let table: Vec<Option<Lame>> = params
+            .iter()
+            .map(|p| {
+                p.as_ref().map(|p| {
+                    let (e, nu) = (p.youngs_modulus_pa.get(), p.poisson_ratio.get());
+                    Lame {
+                        lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+                        mu: e / (2.0 * (1.0 + nu)),
+                        yield_strain: p.yield_strain.map(|y| y.get()),
+                        fracture_stretch: p.fracture_stretch.map(|f| f.get()),
+                    }
+                })
+            })
+            .collect();
+        let p = particles;
+        let elastic = |i: usize| p.phase[i] == Phase::Elastic && table[p.material[i] as usize].is_some();
+        if !(0..p.len()).any(elastic) {
+            return None;
+        }
+        let ids = p.id.iter().copied().max().unwrap_or(0) as usize + 1;
+        let mut volume = vec![0.0; ids];
+        for i in 0..p.len() {
+            volume[p.id[i] as usize] = p.mass[i] / rest_densities[p.material[i] as usize];
+        }
+        // Rest neighbourhoods by brute force over each body's particles, on a grid.
+        let h_max = p.max_h();
+        let cell = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / h_max).floor() as i64);
+        let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = std::collections::HashMap::new();
+        for i in (0..p.len()).filter(|&i| elastic(i)) {
+            grid.entry(cell(&p.x[i])).or_default().push(i);
+        }
+        let mut bonds = vec![Vec::new(); ids];
+        for i in (0..p.len()).filter(|&i| elastic(i)) {
+            let c = cell(&p.x[i]);
+            let kernel = Spiky::new(p.h[i]);
+            let mut raw: Vec<(usize, Vec3, Vec3)> = Vec::new();
+            for d in 0..27i64 {
+                let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
+                for &j in grid.get(&key).map(Vec::as_slice).unwrap_or(&[]) {
+                    let r = p.x[j] - p.x[i];
+                    let dist = r.norm();
+                    if j != i && body[j] == body[i] && dist < p.h[i] {
+                        raw.push((j, r, kernel.gradient(&r, dist)));
+                    }
+                }
+            }
+            // M_i = Σ V̄_j x⁰_ij ∇Wᵀ; g_ij = M_i⁻ᵀ ∇W_ij (identity when M is singular: too few neighbours).
+            let m: Matrix3<Real> = raw.iter().map(|(j, r, g)| r * g.transpose() * volume[p.id[*j] as usize]).sum();
+            let correction = m.try_inverse().map(|inv| inv.transpose()).unwrap_or_else(Matrix3::identity);
+            bonds[p.id[i] as usize] = raw
+                .iter()
+                .map(|&(j, r, g)| Bond {
+                    neighbour_id: p.id[j],
+                    rest_offset: r,
+                    weighted_gradient: correction * g * volume[p.id[j] as usize],
+                })
+                .collect();
+        }
+        let mut pinned = vec![false; ids];
+        for &id in pinned_ids {
+            if let Some(flag) = pinned.get_mut(id as usize) {
+                *flag = true;
+            }
+        }
+        let max_wave_speed = (0..p.len())
+            .filter(|&i| elastic(i))
+            .map(|i| {
+                let l = table[p.material[i] as usize].expect("elastic");
+                ((l.lambda + 2.0 * l.mu) / rest_densities[p.material[i] as usize]).sqrt()
+            })
+            .fold(0.0, Real::max);
+        let min_h = (0..p.len()).filter(|&i| elastic(i)).map(|i| p.h[i]).fold(Real::INFINITY, Real::min);
+        Some(Self {
+            table,
+            bonds,
+            volume,
+            plastic_strain: vec![Matrix3::zeros(); ids],
+            pinned,
+            index_of_id: Vec::new(),
+            stress_term: Vec::new(),
+            max_wave_speed,
+            min_h,
+            broken_bonds: 0,
+        })
+    }
+
+    /// Bonds broken so far (fracture).
+    pub fn broken_bonds(&self) -> u64 {
+        self.broken_bonds
+    }
+
+    fn stress(&mut self, ctx: &mut StepContext) {
+        let p = &mut *ctx.particles;
+        self.index_of_id.resize(self.bonds.len(), u32::MAX);
+        for (i, &id) in p.id.iter().enumerate() {
+            if let Some(slot) = self.index_of_id.get_mut(id as usize) {
+                *slot = i as u32;
+            }
+        }
+        // Fracture first: bonds past their stretch limit go for good.
+        let (x, id, material) = (&p.x, &p.id, &p.material);
+        let (table, index_of_id) = (&self.table, &self.index_of_id);
+        let broken: u64 = self
+            .bonds
+            .par_iter_mut()
+            .enumerate()
+            .map(|(own_id, bonds)| {
+                let Some(&i) = index_of_id.get(own_id) else { return 0 };
+                let Some(limit) =
+                    bonds.first().and(table[material[i as usize] as usize]).and_then(|l| l.fracture_stretch)
+                else {
+                    return 0;
+                };
+                let before = bonds.len();
+                bonds.retain(|b| {
+                    let j = index_of_id[b.neighbour_id as usize] as usize;
+                    let stretch = (x[j] - x[i as usize]).norm() / b.rest_offset.norm() - 1.0;
+                    stretch <= limit
+                });
+                (before - bonds.len()) as u64
+            })
+            .sum();
+        self.broken_bonds += broken;
+
+        // F, R, ε, σ, and the stress term V̄ R σ of every elastic particle.
+        self.stress_term.resize(p.len(), Matrix3::zeros());
+        let (bonds, volume) = (&self.bonds, &self.volume);
+        let plastic = &mut self.plastic_strain;
+        let terms: Vec<(Matrix3<Real>, Option<Matrix3<Real>>)> = (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                let Some(lame) = table[material[i] as usize] else { return (Matrix3::zeros(), None) };
+                let own = &bonds[id[i] as usize];
+                if own.is_empty() {
+                    return (Matrix3::zeros(), None);
+                }
+                let mut f = Matrix3::zeros();
+                for b in own {
+                    let j = index_of_id[b.neighbour_id as usize] as usize;
+                    f += (x[j] - x[i]) * b.weighted_gradient.transpose();
+                }
+                let rotation = polar_rotation(&f);
+                let grad_u = rotation.transpose() * f - Matrix3::identity();
+                let mut strain = 0.5 * (grad_u + grad_u.transpose());
+                let mut new_plastic = None;
+                if let Some(limit) = lame.yield_strain {
+                    let mut elastic_strain = strain - plastic[id[i] as usize];
+                    let deviator = elastic_strain - Matrix3::identity() * (elastic_strain.trace() / 3.0);
+                    let norm = deviator.norm();
+                    if norm > limit {
+                        let excess = deviator * ((norm - limit) / norm);
+                        new_plastic = Some(plastic[id[i] as usize] + excess);
+                        elastic_strain -= excess;
+                    }
+                    strain = elastic_strain;
+                }
+                let stress = strain * (2.0 * lame.mu) + Matrix3::identity() * (lame.lambda * strain.trace());
+                (rotation * stress * volume[id[i] as usize], new_plastic)
+            })
+            .collect();
+        for (i, (term, new_plastic)) in terms.into_iter().enumerate() {
+            self.stress_term[i] = term;
+            if let Some(eps_p) = new_plastic {
+                plastic[id[i] as usize] = eps_p;
+            }
+        }
+
+        // Forces (Eq 4.5–4.6): j gets −P_i g_ij V̄_j from each bond i→j, i the opposite.
+        let stress_term = &self.stress_term;
+        let pinned = &self.pinned;
+        let (mass, phase) = (&p.mass, &p.phase);
+        // Bonds are symmetric at rest (same body, within h of both when h is uniform),
+        // so each particle gathers its own term and its neighbours' terms.
+        p.a.par_iter_mut().enumerate().for_each(|(k, ak)| {
+            if phase[k] != Phase::Elastic {
+                return;
+            }
+            if pinned[id[k] as usize] {
+                *ak = Vec3::zeros();
+                return;
+            }
+            let mut force = Vec3::zeros();
+            for b in &bonds[id[k] as usize] {
+                // k's own energy term on itself: + P_k g_kj V̄_j.
+                force += stress_term[k] * b.weighted_gradient;
+                // Neighbour j's energy term on k: − P_j g_jk V̄_k, through j's bond to k.
+                let j = index_of_id[b.neighbour_id as usize] as usize;
+                if let Some(back) = bonds[b.neighbour_id as usize].iter().find(|c| c.neighbour_id == id[k]) {
+                    force -= stress_term[j] * back.weighted_gradient;
+                }
+            }
+            *ak += force / mass[k];
+        });
+    }
+
+    /// Pinned particles keep position and velocity.
+    fn hold_pinned(&self, p: &mut Particles) {
+        for i in 0..p.len() {
+            if self.pinned.get(p.id[i] as usize).copied().unwrap_or(false) {
+                p.v[i] = Vec3::zeros();
+            }
+        }
+    }
+}
+
+/// The rotation of the polar decomposition F = R S (SVD, with a reflection removed).
+fn polar_rotation(f: &Matrix3<Real>) -> Matrix3<Real> {
+    let svd = f.svd(true, true);
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else { return Matrix3::identity() };
+    let mut r = u * v_t;
+    if r.determinant() < 0.0 {
+        let mut u = u;
+        u.column_mut(2).neg_mut();
+        r = u * v_t;
+    }
+    r
+}
+
+impl Behaviour for ElasticBecker2009 {
+    fn name(&self) -> &'static str {
+        "elastic_becker2009"
+    }
+
+    fn stages(&self) -> &'static [Stage] {
+        &[Stage::Stress, Stage::Integrate]
+    }
+
+    fn run(&mut self, stage: Stage, ctx: &mut StepContext) {
+        if stage == Stage::Stress {
+            self.stress(ctx);
+        }
+    }
+
+    fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
+        (self.max_wave_speed > 0.0).then(|| 0.4 * self.min_h / self.max_wave_speed)
+    }
+
+    fn after_integrate(&mut self, _dt: Real, particles: &mut Particles) {
+        self.hold_pinned(particles);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn polar_rotation_recovers_a_rotation_from_a_stretched_rotation() {
+        let r = nalgebra::Rotation3::from_euler_angles(0.3, -0.8, 1.1).into_inner();
+        let s = Matrix3::from_diagonal(&Vec3::new(1.2, 0.9, 1.05));
+        let found = polar_rotation(&(r * s));
+        assert!((found - r).norm() < 1e-10);
+    }
+}
