@@ -22,6 +22,7 @@ pub struct Material {
     pub surface_tension: Option<SurfaceTensionParams>,
     pub control: Option<ControlParams>,
     pub elastic: Option<crate::behaviours::elastic_becker2009::ElasticParams>,
+    pub cloth: Option<crate::behaviours::cloth_lenaerts2009::ClothParams>,
 }
 
 impl Material {

@@ -1,6 +1,7 @@
 //! The simulation and its step. [`Simulation::step`] reads like the stage list
 //! of DESIGN.md; each stage is a short method below it.
 
+use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
 use crate::behaviours::elastic_becker2009::ElasticBecker2009;
 use crate::behaviours::rigid_bodies_baraff1997::RigidBodiesBaraff1997;
 use crate::behaviours::{self, Behaviour, Stage, StepContext};
@@ -69,6 +70,8 @@ pub struct Simulation {
     pub rigid: Option<RigidBodiesBaraff1997>,
     /// Elastic bodies with their reference neighbourhoods, when the scene has any.
     pub elastic: Option<ElasticBecker2009>,
+    /// Cloth with its rest distances, when the scene has any.
+    pub cloth: Option<ClothLenaerts2009>,
     neighbours: Neighbours,
     time_s: Real,
     step: u64,
@@ -100,6 +103,7 @@ impl Simulation {
             behaviours,
             rigid: None,
             elastic: None,
+            cloth: None,
             neighbours: Neighbours::default(),
             time_s: 0.0,
             step: 0,
@@ -115,22 +119,29 @@ impl Simulation {
         self
     }
 
-    /// Adds the scene's rigid and elastic bodies.
-    pub fn with_bodies(mut self, rigid: Option<RigidBodiesBaraff1997>, elastic: Option<ElasticBecker2009>) -> Self {
+    /// Adds the scene's rigid bodies, elastic bodies and cloth.
+    pub fn with_bodies(
+        mut self,
+        rigid: Option<RigidBodiesBaraff1997>,
+        elastic: Option<ElasticBecker2009>,
+        cloth: Option<ClothLenaerts2009>,
+    ) -> Self {
         self.rigid = rigid;
         self.elastic = elastic;
+        self.cloth = cloth;
         self
     }
 
     /// The body models (they keep state across behaviour rebuilds), taken out
     /// of the simulation so that they can borrow it; [`Self::put_body_models`] returns them.
     fn take_body_models(&mut self) -> BodyModels {
-        BodyModels { rigid: self.rigid.take(), elastic: self.elastic.take() }
+        BodyModels { rigid: self.rigid.take(), elastic: self.elastic.take(), cloth: self.cloth.take() }
     }
 
     fn put_body_models(&mut self, models: BodyModels) {
         self.rigid = models.rigid;
         self.elastic = models.elastic;
+        self.cloth = models.cloth;
     }
 
     /// Replaces the behaviours (after a material parameter changed).
@@ -330,8 +341,11 @@ impl Simulation {
                 })
                 .reduce(|| (0, usize::MAX), |p, q| (p.0 + q.0, p.1.min(q.1)));
         let mut models = self.take_body_models();
-        for b in self.behaviours.iter_mut().map(|b| b.as_mut() as &mut dyn Behaviour).chain(models.iter_mut()) {
-            b.after_integrate(dt, &mut self.particles);
+        {
+            let (mut ctx, _, behaviours) = self.split();
+            for b in behaviours.iter_mut().map(|b| b.as_mut() as &mut dyn Behaviour).chain(models.iter_mut()) {
+                b.after_integrate(dt, &mut ctx);
+            }
         }
         self.put_body_models(models);
         self.time_s += dt;
@@ -430,7 +444,11 @@ impl Simulation {
 
     /// Names of the behaviours in the pipeline (the pressure solver first).
     pub fn pipeline(&self) -> Vec<&'static str> {
-        let bodies = [self.elastic.as_ref().map(|e| e.name()), self.rigid.as_ref().map(|r| r.name())];
+        let bodies = [
+            self.elastic.as_ref().map(|e| e.name()),
+            self.cloth.as_ref().map(|c| c.name()),
+            self.rigid.as_ref().map(|r| r.name()),
+        ];
         std::iter::once(self.solver.name())
             .chain(self.behaviours.iter().map(|b| b.name()))
             .chain(bodies.into_iter().flatten())
@@ -442,14 +460,16 @@ impl Simulation {
 struct BodyModels {
     rigid: Option<RigidBodiesBaraff1997>,
     elastic: Option<ElasticBecker2009>,
+    cloth: Option<ClothLenaerts2009>,
 }
 
 impl BodyModels {
     /// Elastic stresses before rigid bodies sum their forces (DESIGN.md's stage order).
     fn iter_mut(&mut self) -> impl Iterator<Item = &mut dyn Behaviour> {
         let elastic = self.elastic.as_mut().map(|e| e as &mut dyn Behaviour);
+        let cloth = self.cloth.as_mut().map(|c| c as &mut dyn Behaviour);
         let rigid = self.rigid.as_mut().map(|r| r as &mut dyn Behaviour);
-        elastic.into_iter().chain(rigid)
+        elastic.into_iter().chain(cloth).chain(rigid)
     }
 }
 

@@ -75,7 +75,7 @@ pub enum BenchPart {
 }
 
 /// Validation cases of the solids (issue 4) that `soak bench` also times.
-const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating", "plate", "stiff_elastic"];
+const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating", "plate", "stiff_elastic", "cloth_stretch", "leaks"];
 
 /// What the peer script prints.
 #[derive(Deserialize, Debug, Clone)]

@@ -340,7 +340,8 @@ impl Behaviour for ElasticBecker2009 {
         (self.max_wave_speed > 0.0).then(|| 0.4 * self.min_h / self.max_wave_speed)
     }
 
-    fn after_integrate(&mut self, _dt: Real, particles: &mut Particles) {
+    fn after_integrate(&mut self, _dt: Real, ctx: &mut StepContext) {
+        let particles = &mut *ctx.particles;
         self.hold_pinned(particles);
     }
 }

@@ -7,6 +7,7 @@
 //! behaviours some material uses, so an unused model costs nothing: it is not in
 //! the pipeline at all.
 
+pub mod cloth_lenaerts2009;
 pub mod control_thuerey2006;
 pub mod elastic_becker2009;
 pub mod rigid_bodies_baraff1997;
@@ -94,8 +95,10 @@ pub trait Behaviour: Send + Sync {
     fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
         None
     }
-    /// Runs after the particles were integrated by `dt` (bodies that place their particles themselves).
-    fn after_integrate(&mut self, _dt: Real, _particles: &mut Particles) {}
+    /// Runs after the particles were integrated by `dt` (bodies that place
+    /// their particles themselves, collision handling). The neighbour lists are
+    /// this step's, from before the move.
+    fn after_integrate(&mut self, _dt: Real, _ctx: &mut StepContext) {}
 }
 
 /// Creates every behaviour some material uses, in a fixed order.

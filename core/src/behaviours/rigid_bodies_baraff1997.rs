@@ -248,7 +248,8 @@ impl Behaviour for RigidBodiesBaraff1997 {
         }
     }
 
-    fn after_integrate(&mut self, dt: Real, particles: &mut Particles) {
+    fn after_integrate(&mut self, dt: Real, ctx: &mut StepContext) {
+        let particles = &mut *ctx.particles;
         self.advance(dt, particles);
     }
 }

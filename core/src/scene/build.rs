@@ -9,6 +9,7 @@
 //!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
 
 use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
+use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
 use crate::behaviours::elastic_becker2009::ElasticBecker2009;
 use crate::behaviours::rigid_bodies_baraff1997::{BodyStart, Motion, RigidBodiesBaraff1997};
 use crate::boundary::BoundaryParticles;
@@ -28,6 +29,7 @@ pub const MAX_PARTICLES: usize = 20_000_000;
 const FLUID_COLOUR: [u8; 3] = [40, 110, 230];
 const RIGID_COLOUR: [u8; 3] = [190, 130, 60];
 const ELASTIC_COLOUR: [u8; 3] = [220, 80, 140];
+const CLOTH_COLOUR: [u8; 3] = [240, 240, 230];
 /// Elastic bodies are numbered after this in `SolidFields::body`, apart from the
 /// rigid bodies' indices (contacts tell bodies apart by it).
 const ELASTIC_BODY_BASE: u32 = 1 << 30;
@@ -52,8 +54,8 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 ),
             ));
         }
-        if b.pinned.is_some() && kind != MaterialKind::Elastic {
-            return Err(scene.error_at(span.clone(), "pinned applies to elastic bodies".into()));
+        if !b.pinned.is_empty() && !matches!(kind, MaterialKind::Elastic | MaterialKind::Cloth) {
+            return Err(scene.error_at(span.clone(), "pinned applies to elastic and cloth bodies".into()));
         }
         let moves_as_body = b.motion != Motion::Dynamic || b.angular_velocity_rad_s.vec() != Vec3::zeros();
         if kind != MaterialKind::Rigid && moves_as_body {
@@ -92,6 +94,23 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 }
                 estimate += 4.19 * radius_m.get().powi(3) / dx.powi(3);
             }
+            Shape::Sheet { edge_u, edge_v, .. } => {
+                let (u, v) = (edge_u.vec(), edge_v.vec());
+                if u.norm() < dx || v.norm() < dx || u.cross(&v).norm() < 0.5 * u.norm() * v.norm() {
+                    return Err(scene.error_at(
+                        span,
+                        format!("a sheet needs two edges at least one spacing ({dx} m) long and not near parallel"),
+                    ));
+                }
+                estimate += u.norm() * v.norm() / (dx * dx);
+            }
+        }
+        let sheet = matches!(b.shape, Shape::Sheet { .. });
+        if sheet != (kind == MaterialKind::Cloth) {
+            return Err(scene.error_at(
+                span.clone(),
+                format!("cloth bodies are sheets and sheets are cloth; \"{}\" is {kind:?}", b.material),
+            ));
         }
     }
     for wall in &scene.walls {
@@ -202,6 +221,7 @@ impl Scene {
                     MaterialKind::Fluid => Phase::Fluid,
                     MaterialKind::Rigid => Phase::Rigid,
                     MaterialKind::Elastic => Phase::Elastic,
+                    MaterialKind::Cloth => Phase::Shell,
                 },
                 rest_density_kg_m3: m.rest_density_kg_m3.get(),
                 speed_of_sound_m_s: m.speed_of_sound_m_s.get(),
@@ -209,11 +229,13 @@ impl Scene {
                     MaterialKind::Fluid => FLUID_COLOUR,
                     MaterialKind::Rigid => RIGID_COLOUR,
                     MaterialKind::Elastic => ELASTIC_COLOUR,
+                    MaterialKind::Cloth => CLOTH_COLOUR,
                 }),
                 viscosity: m.viscosity_monaghan1992.clone(),
                 surface_tension: m.surface_tension_becker2007.clone(),
                 control: m.control_thuerey2006.clone(),
                 elastic: m.elastic_becker2009.clone(),
+                cloth: (m.kind == MaterialKind::Cloth).then(|| m.cloth_lenaerts2009.clone().unwrap_or_default()),
             })
             .collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;
@@ -235,6 +257,7 @@ impl Scene {
                     hydrostatic_column(fill_box(min.vec(), max.vec(), dx), min.0[1], max.0[1], m, g)
                 }
                 Shape::Box { min, max } => fill_box(min.vec(), max.vec(), dx),
+                Shape::Sheet { corner, edge_u, edge_v } => sample_sheet(corner.vec(), edge_u.vec(), edge_v.vec(), dx),
                 Shape::Sphere { centre, radius_m } => {
                     let (c, r) = (centre.vec(), radius_m.get());
                     fill_box(c - Vec3::repeat(r), c + Vec3::repeat(r), dx)
@@ -244,7 +267,7 @@ impl Scene {
                 }
             };
             let rigid = m.phase == Phase::Rigid;
-            let elastic = m.phase == Phase::Elastic;
+            let elastic = matches!(m.phase, Phase::Elastic | Phase::Shell);
             let body_index = if elastic { ELASTIC_BODY_BASE + elastic_bodies } else { body_starts.len() as u32 };
             elastic_bodies += elastic as u32;
             if rigid {
@@ -264,7 +287,7 @@ impl Scene {
                     material,
                     phase: materials[material as usize].phase,
                 };
-                let pinned = b.pinned.as_ref().is_some_and(|shape| shape.contains(&x));
+                let pinned = b.pinned.iter().any(|shape| shape.contains(&x));
                 sampled.push((new, (rigid || elastic).then_some(body_index), pinned));
             }
         }
@@ -317,6 +340,11 @@ impl Scene {
             let rest: Vec<Real> = materials.iter().map(|m| m.rest_density_kg_m3).collect();
             ElasticBecker2009::from_rest_state(&particles, &params, &rest, &solid.body, &pinned_ids)
         });
+        let cloth = particles.optional.solid.as_ref().and_then(|solid| {
+            let params: Vec<_> = materials.iter().map(|m| m.cloth.clone()).collect();
+            ClothLenaerts2009::from_rest_state(&particles, &params, &solid.body, &pinned_ids, dx)
+        });
+        calibrate_sheet_volumes(&mut particles, dx);
         let rigid = RigidBodiesBaraff1997::from_particles(
             &mut particles,
             &body_starts,
@@ -334,7 +362,33 @@ impl Scene {
             settings,
         )
         .with_control_paths(control_paths)
-        .with_bodies(rigid, elastic))
+        .with_bodies(rigid, elastic, cloth))
+    }
+}
+
+/// A parallelogram sheet sampled at spacing `dx` (one layer).
+fn sample_sheet(corner: Vec3, u: Vec3, v: Vec3, dx: Real) -> Vec<Vec3> {
+    let (nu, nv) = ((u.norm() / dx).round().max(1.0) as usize, (v.norm() / dx).round().max(1.0) as usize);
+    (0..=nu)
+        .flat_map(|a| (0..=nv).map(move |b| corner + u * (a as Real / nu as Real) + v * (b as Real / nv as Real)))
+        .collect()
+}
+
+/// A one-layer sheet is a boundary to the fluid like a wall: its particles get
+/// the wall volumes (planar calibration, [`BoundaryParticles::compute_volumes`]).
+fn calibrate_sheet_volumes(particles: &mut Particles, dx: Real) {
+    let sheet: Vec<usize> = (0..particles.len()).filter(|&i| particles.phase[i] == Phase::Shell).collect();
+    if sheet.is_empty() {
+        return;
+    }
+    let mut layer = BoundaryParticles::default();
+    for &i in &sheet {
+        layer.extend_static(&[particles.x[i]], particles.h[i]);
+    }
+    layer.compute_volumes(dx);
+    let solid = particles.solid_mut();
+    for (k, &i) in sheet.iter().enumerate() {
+        solid.volume_m3[i] = layer.volume_m3[k];
     }
 }
 

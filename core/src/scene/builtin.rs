@@ -10,6 +10,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("control_drag", include_str!("../../scenes/control_drag.toml")),
     ("boxes_in_tank", include_str!("../../scenes/boxes_in_tank.toml")),
     ("jelly_in_tank", include_str!("../../scenes/jelly_in_tank.toml")),
+    ("sheets_on_spheres", include_str!("../../scenes/sheets_on_spheres.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -117,6 +117,9 @@ pub struct MaterialSpec {
     /// Required for `kind = "elastic"`.
     #[serde(default)]
     pub elastic_becker2009: Option<crate::behaviours::elastic_becker2009::ElasticParams>,
+    /// Parameters of `kind = "cloth"` (defaults apply when absent).
+    #[serde(default)]
+    pub cloth_lenaerts2009: Option<crate::behaviours::cloth_lenaerts2009::ClothParams>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
@@ -127,6 +130,8 @@ pub enum MaterialKind {
     Rigid,
     /// Elastic bodies (thesis 4.2) with `[materials.NAME.elastic_becker2009]`.
     Elastic,
+    /// Cloth (thesis 4.4.2), sampled as one layer (`sheet` shapes).
+    Cloth,
 }
 
 /// `[[bodies]]`: a shape filled with particles of one material.
@@ -149,9 +154,9 @@ pub struct BodySpec {
     /// Rigid bodies: initial angular velocity about the centre of mass (rad/s). Default 0.
     #[serde(default)]
     pub angular_velocity_rad_s: Finite3,
-    /// Elastic bodies: particles inside this shape are held in place (a clamp).
+    /// Elastic and cloth bodies: particles inside any of these shapes are held in place.
     #[serde(default)]
-    pub pinned: Option<Shape>,
+    pub pinned: Vec<Shape>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
@@ -169,6 +174,8 @@ pub enum Shape {
     Box { min: Finite3, max: Finite3 },
     /// Ball (m).
     Sphere { centre: Finite3, radius_m: Ranged<Positive> },
+    /// A flat sheet of one particle layer: the parallelogram corner + s·edge_u + t·edge_v (m).
+    Sheet { corner: Finite3, edge_u: Finite3, edge_v: Finite3 },
 }
 
 impl Shape {
@@ -176,6 +183,7 @@ impl Shape {
         match self {
             Shape::Box { min, max } => (0..3).all(|a| x[a] >= min.0[a] && x[a] <= max.0[a]),
             Shape::Sphere { centre, radius_m } => (x - centre.vec()).norm() <= radius_m.get(),
+            Shape::Sheet { .. } => false,
         }
     }
 }

@@ -2,10 +2,12 @@
 //! against the reference (VALIDATION.md). `soak validate` prints and exports
 //! them; `soak bench` reuses the runners at several resolutions.
 
+pub mod cloth_stretch;
 pub mod dam_break;
 pub mod floating;
 pub mod hydrostatic;
 pub mod kernels;
+pub mod leaks;
 pub mod momentum;
 pub mod plate;
 pub mod rigid_free_flight;
@@ -62,8 +64,18 @@ impl CaseReport {
 }
 
 /// Names of all validation cases, in the order `soak validate` runs them.
-pub const CASES: &[&str] =
-    &["kernels", "momentum", "hydrostatic", "dam_break", "rigid_free_flight", "floating", "plate", "stiff_elastic"];
+pub const CASES: &[&str] = &[
+    "kernels",
+    "momentum",
+    "hydrostatic",
+    "dam_break",
+    "rigid_free_flight",
+    "floating",
+    "plate",
+    "stiff_elastic",
+    "cloth_stretch",
+    "leaks",
+];
 
 /// Runs the case `name`.
 pub fn run_case(name: &str) -> Result<CaseReport, String> {
@@ -76,6 +88,8 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "floating" => floating::run(),
         "plate" => plate::run(),
         "stiff_elastic" => stiff_elastic::run(),
+        "cloth_stretch" => cloth_stretch::run(),
+        "leaks" => leaks::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }
 }

@@ -41,7 +41,7 @@ poisson_ratio = {POISSON}
 [[bodies]]
 material = "plate"
 shape = {{ box = {{ min = [-0.04, 0.0, 0.0], max = [{LENGTH_M}, {THICKNESS_M}, {width}] }} }}
-pinned = {{ box = {{ min = [-1.0, -1.0, -1.0], max = [0.0, 1.0, 1.0] }} }}
+pinned = [{{ box = {{ min = [-1.0, -1.0, -1.0], max = [0.0, 1.0, 1.0] }} }}]
 "#,
         width = 4.0 * spacing
     )

@@ -1,0 +1,282 @@
+//! Cloth (thesis 4.4.2): the elastic model's reference neighbourhood with the
+//! orientations discarded — each particle keeps only the rest *distances* to
+//! its neighbours within h — so the sheet resists stretching but bends and
+//! folds freely.
+//!
+//! Per bond (i, j) with rest length r⁰: a spring along the bond,
+//! f = k (|x_ij| − r⁰)/r⁰ · x̂_ij, with k = S·dx the sheet's stretch stiffness
+//! S (N/m) over a particle's width, and the artificial-viscosity damping the
+//! thesis uses to stabilise cloth (Eq 3.11's idea, here along the bond:
+//! −c (v_ij·x̂) x̂ with c = 2 ζ √(k m/2), ζ = `damping_ratio`). Both are
+//! antisymmetric, so momentum is conserved.
+//!
+//! Self-collision: particles of the sheet that are not bonded and come closer
+//! than dx push apart with a penalty proportional to the overlap (the thesis'
+//! "simple penalty force"), with the bond stiffness.
+//!
+//! Fluid and cloth (thesis 4.4.1): the cloth is a boundary to the fluid in the
+//! pressure solver (one layer, with the walls' planar volume calibration), and
+//! after every move the explicit collision handling of Eq 4.13–4.14 keeps fluid
+//! out of it: a fluid particle closer than R_i + R_j = dx to a cloth particle is
+//! put back at distance dx along the line between them and loses its
+//! approaching relative velocity. With particles dx apart, every gap in the
+//! sheet (dx/√2 from its nearest particles at most) is closed while the cloth
+//! stretches less than 41 %. soak applies the correction to the fluid particle
+//! (the thesis writes it for the other particle of the pair); the boundary
+//! force Γ of Eq 4.11–4.12 is not used: the pressure coupling slows the fluid
+//! down before it touches.
+//!
+//! Pinned particles (scene `pinned`) keep their position. The time step is
+//! bounded by 0.4 / ω, ω = √(Σ k / m) over a particle's bonds.
+
+use super::{Behaviour, Stage, StepContext};
+use crate::neighbours::for_each_neighbour;
+use crate::particles::{Particles, Phase};
+use crate::scene::ranges::{Fraction, Positive, Ranged};
+use crate::{Real, Vec3};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Scene parameters (`[materials.NAME.cloth_lenaerts2009]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClothParams {
+    /// In-plane stretch stiffness S (N/m), > 0. Default 2000.
+    #[serde(default = "default_stiffness")]
+    pub stretch_stiffness_n_m: Ranged<Positive>,
+    /// Damping ratio ζ of the bond springs, in [0, 1]. Default 0.5.
+    #[serde(default = "default_damping")]
+    pub damping_ratio: Ranged<Fraction>,
+}
+
+impl Default for ClothParams {
+    fn default() -> Self {
+        Self { stretch_stiffness_n_m: default_stiffness(), damping_ratio: default_damping() }
+    }
+}
+
+fn default_stiffness() -> Ranged<Positive> {
+    Ranged::new(2000.0)
+}
+fn default_damping() -> Ranged<Fraction> {
+    Ranged::new(0.5)
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Bond {
+    neighbour_id: u32,
+    rest_length: Real,
+}
+
+pub struct ClothLenaerts2009 {
+    /// Stretch stiffness k and damping ratio per material; `None` if not cloth.
+    table: Vec<Option<(Real, Real)>>,
+    /// Bonds by particle id.
+    bonds: Vec<Vec<Bond>>,
+    pinned: Vec<bool>,
+    pinned_at: Vec<Vec3>,
+    index_of_id: Vec<u32>,
+    spacing: Real,
+    min_dt: Real,
+}
+
+impl ClothLenaerts2009 {
+    /// Bonds every cloth particle to the particles of its own body within h at
+    /// rest (as the particles are now).
+    pub fn from_rest_state(
+        particles: &Particles,
+        params: &[Option<ClothParams>],
+        body: &[u32],
+        pinned_ids: &[u32],
+        spacing: Real,
+    ) -> Option<Self> {
+        let p = particles;
+        let table: Vec<Option<(Real, Real)>> = params
+            .iter()
+            .map(|c| c.as_ref().map(|c| (c.stretch_stiffness_n_m.get() * spacing, c.damping_ratio.get())))
+            .collect();
+        let cloth = |i: usize| p.phase[i] == Phase::Shell && table[p.material[i] as usize].is_some();
+        if !(0..p.len()).any(cloth) {
+            return None;
+        }
+        let ids = p.id.iter().copied().max().unwrap_or(0) as usize + 1;
+        let h_max = p.max_h();
+        let cell = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / h_max).floor() as i64);
+        let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = std::collections::HashMap::new();
+        for i in (0..p.len()).filter(|&i| cloth(i)) {
+            grid.entry(cell(&p.x[i])).or_default().push(i);
+        }
+        let mut bonds = vec![Vec::new(); ids];
+        let mut min_dt = Real::INFINITY;
+        for i in (0..p.len()).filter(|&i| cloth(i)) {
+            let c = cell(&p.x[i]);
+            let mut own = Vec::new();
+            for d in 0..27i64 {
+                let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
+                for &j in grid.get(&key).map(Vec::as_slice).unwrap_or(&[]) {
+                    let r = (p.x[j] - p.x[i]).norm();
+                    if j != i && body[j] == body[i] && r < p.h[i] {
+                        own.push(Bond { neighbour_id: p.id[j], rest_length: r });
+                    }
+                }
+            }
+            let (k, _) = table[p.material[i] as usize].expect("cloth");
+            let stiffness: Real = own.iter().map(|b| k / b.rest_length).sum();
+            if stiffness > 0.0 {
+                min_dt = min_dt.min(0.4 * (p.mass[i] / stiffness).sqrt());
+            }
+            bonds[p.id[i] as usize] = own;
+        }
+        let mut pinned = vec![false; ids];
+        let mut pinned_at = vec![Vec3::zeros(); ids];
+        for i in 0..p.len() {
+            if pinned_ids.contains(&p.id[i]) {
+                pinned[p.id[i] as usize] = true;
+                pinned_at[p.id[i] as usize] = p.x[i];
+            }
+        }
+        Some(Self { table, bonds, pinned, pinned_at, index_of_id: Vec::new(), spacing, min_dt })
+    }
+
+    /// Largest relative stretch |x_ij|/r⁰ − 1 over all bonds now.
+    pub fn max_stretch(&self, p: &Particles) -> Real {
+        let index = index_by_id(p, self.bonds.len());
+        let mut worst: Real = 0.0;
+        for i in 0..p.len() {
+            for b in self.bonds.get(p.id[i] as usize).map(Vec::as_slice).unwrap_or(&[]) {
+                let j = index[b.neighbour_id as usize] as usize;
+                worst = worst.max((p.x[j] - p.x[i]).norm() / b.rest_length - 1.0);
+            }
+        }
+        worst
+    }
+
+    fn forces(&mut self, ctx: &mut StepContext) {
+        let p = &mut *ctx.particles;
+        self.index_of_id = index_by_id(p, self.bonds.len());
+        let (x, v, mass, id, material, phase) = (&p.x, &p.v, &p.mass, &p.id, &p.material, &p.phase);
+        let (bonds, table, index, pinned) = (&self.bonds, &self.table, &self.index_of_id, &self.pinned);
+        let lists = ctx.neighbours;
+        let overlap_distance = self.spacing;
+        p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
+            if phase[i] != Phase::Shell {
+                return;
+            }
+            let Some((k, zeta)) = table[material[i] as usize] else { return };
+            if pinned[id[i] as usize] {
+                *ai = Vec3::zeros();
+                return;
+            }
+            let own = &bonds[id[i] as usize];
+            let mut force = Vec3::zeros();
+            for b in own {
+                let j = index[b.neighbour_id as usize] as usize;
+                let d = x[j] - x[i];
+                let r = d.norm();
+                if r == 0.0 {
+                    continue;
+                }
+                let n = d / r;
+                let spring = k / b.rest_length;
+                let damping = 2.0 * zeta * (spring * 0.5 * (mass[i] + mass[j]) * 0.5).sqrt();
+                force += n * (spring * (r - b.rest_length) + damping * (v[j] - v[i]).dot(&n));
+            }
+            // Self-collision: unbonded sheet particles closer than dx.
+            for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
+                if phase[j] == Phase::Shell
+                    && r < overlap_distance
+                    && r > 0.0
+                    && !own.iter().any(|b| b.neighbour_id == id[j])
+                {
+                    force += xij / r * (k / overlap_distance * (overlap_distance - r));
+                }
+            });
+            *ai += force / mass[i];
+        });
+    }
+
+    /// Eq 4.13–4.14 for every fluid particle against the cloth particles it touches.
+    fn collide_fluid(&self, ctx: &mut StepContext) {
+        let p = &mut *ctx.particles;
+        let (x, v, phase) = (&p.x, &p.v, &p.phase);
+        let lists = ctx.neighbours;
+        let contact = self.spacing;
+        let corrected: Vec<Option<(Vec3, Vec3)>> = (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                if phase[i] != Phase::Fluid {
+                    return None;
+                }
+                let (mut xi, mut vi, mut hit) = (x[i], v[i], false);
+                for_each_neighbour(lists, i, &x[i], x, |j, _, _| {
+                    if phase[j] != Phase::Shell {
+                        return;
+                    }
+                    let d = xi - x[j];
+                    let r = d.norm();
+                    if r >= contact || r == 0.0 {
+                        return;
+                    }
+                    let n = d / r;
+                    xi = x[j] + n * contact;
+                    let approach = (vi - v[j]).dot(&n);
+                    if approach < 0.0 {
+                        vi -= n * approach;
+                    }
+                    hit = true;
+                });
+                hit.then_some((xi, vi))
+            })
+            .collect();
+        for (i, c) in corrected.into_iter().enumerate() {
+            if let Some((xi, vi)) = c {
+                p.x[i] = xi;
+                p.v[i] = vi;
+            }
+        }
+    }
+
+    fn hold_pinned(&self, p: &mut Particles) {
+        for i in 0..p.len() {
+            let k = p.id[i] as usize;
+            if self.pinned.get(k).copied().unwrap_or(false) {
+                p.x[i] = self.pinned_at[k];
+                p.v[i] = Vec3::zeros();
+            }
+        }
+    }
+}
+
+/// Index of every id now (ids are stable, indices move with Z-ordering).
+pub(crate) fn index_by_id(p: &Particles, ids: usize) -> Vec<u32> {
+    let mut index = vec![u32::MAX; ids.max(p.id.iter().copied().max().map_or(0, |m| m as usize + 1))];
+    for (i, &id) in p.id.iter().enumerate() {
+        index[id as usize] = i as u32;
+    }
+    index
+}
+
+impl Behaviour for ClothLenaerts2009 {
+    fn name(&self) -> &'static str {
+        "cloth_lenaerts2009"
+    }
+
+    fn stages(&self) -> &'static [Stage] {
+        &[Stage::Stress, Stage::Integrate]
+    }
+
+    fn run(&mut self, stage: Stage, ctx: &mut StepContext) {
+        if stage == Stage::Stress {
+            self.forces(ctx);
+        }
+    }
+
+    fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
+        self.min_dt.is_finite().then_some(self.min_dt)
+    }
+
+    fn after_integrate(&mut self, _dt: Real, ctx: &mut StepContext) {
+        self.hold_pinned(ctx.particles);
+        self.collide_fluid(ctx);
+    }
+}
