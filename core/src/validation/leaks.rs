@@ -1,22 +1,27 @@
-//! `leaks` case (issue 4, VALIDATION.md "No leaks"): a 0.3 m block of water
-//! dropped from 0.2 m onto a cloth
-//! pinned along its four edges (a trampoline) sags it and must stay on top:
-//! a fluid particle seen above the cloth inside its frame and, 10 steps later,
-//! more than a spacing below it (the cloth height under a particle is that of
-//! the nearest cloth particle in the horizontal plane) has gone through it;
-//! water spilling over the frame and running back under it on the floor does not
-//! count. Without the explicit
-//! collision handling of Eq 4.13–4.14 this case leaks (110 particles measured).
+//! `leaks` case (issue 4, VALIDATION.md "No leaks"): fluid against two cloths
+//! (thesis 4.4.1), counting the fluid particles that go through:
+//! - a trampoline: a 0.3 m block of water dropped from 0.2 m onto a cloth pinned
+//!   along its four edges, which sags under it;
+//! - the jet-struck cloth of Fig 4.7 (built-in scene `jet_on_cloth`): a jet at
+//!   2 m/s against a cloth hanging from its top edge.
+//!
+//! A fluid particle seen on the fluid's side of the cloth inside its frame and
+//! later more than a spacing on the other side (the cloth's position under a
+//! particle is that of the nearest cloth particle along the sheet) has gone
+//! through it; water that spills around the frame and comes back from the other
+//! side does not count, because it left the frame in between. Without the
+//! explicit collision handling of Eq 4.13–4.14 the trampoline leaks (48
+//! particles measured).
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
-use crate::scene::Scene;
+use crate::scene::{builtin_text, Scene};
 use crate::{Real, Simulation};
 use std::collections::{BTreeSet, HashMap};
 use std::time::Instant;
 
-const SCENE: &str = r#"
-name = "leaks"
+const TRAMPOLINE: &str = r#"
+name = "leaks_trampoline"
 [solver]
 particle_spacing_m = 0.02
 [materials.water]
@@ -46,50 +51,88 @@ shape = { box = { min = [0.06, 0.5, 0.06], max = [0.34, 0.8, 0.34] } }
 plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
 "#;
 
-pub const DURATION_S: Real = 1.0;
-
-/// Which side of the cloth every fluid particle inside the frame is on now:
-/// `Some(true)` above the nearest cloth particle in the horizontal plane,
-/// `Some(false)` more than a spacing below it, `None` in between.
-fn sides(sim: &Simulation, dx: Real) -> HashMap<u32, Option<bool>> {
-    let p = &sim.particles;
-    let key = |x: &crate::Vec3| ((x.x / dx).round() as i64, (x.z / dx).round() as i64);
-    let mut cloth: HashMap<(i64, i64), Real> = HashMap::new();
-    for i in (0..p.len()).filter(|&i| p.phase[i] == Phase::Shell) {
-        let y = cloth.entry(key(&p.x[i])).or_insert(Real::MAX);
-        *y = y.min(p.x[i].y);
-    }
-    (0..p.len())
-        .filter(|&i| p.phase[i] == Phase::Fluid)
-        .filter(|&i| (0.02..0.38).contains(&p.x[i].x) && (0.02..0.38).contains(&p.x[i].z))
-        .filter_map(|i| {
-            let y = *cloth.get(&key(&p.x[i]))?;
-            let side = if p.x[i].y > y {
-                Some(true)
-            } else if p.x[i].y < y - dx {
-                Some(false)
-            } else {
-                None
-            };
-            Some((p.id[i], side))
-        })
-        .collect()
+/// One cloth to leak through: its normal axis, which way the fluid comes
+/// from along it, and the inside of its frame in the two other axes.
+struct Sheet {
+    name: &'static str,
+    normal_axis: usize,
+    /// +1: the fluid starts at larger coordinates along the normal; −1: smaller.
+    fluid_side: Real,
+    frame: [(Real, Real); 2],
+    duration_s: Real,
 }
 
-pub fn run() -> Result<CaseReport, String> {
-    let scene = Scene::parse(SCENE, "validation:leaks").map_err(|e| e.to_string())?;
-    let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
-    let dx = sim.settings.particle_spacing_m;
-    let start = Instant::now();
-    let mut leaked = BTreeSet::new();
-    let mut last_side: HashMap<u32, bool> = HashMap::new();
-    let mut deepest_sag: Real = 0.0;
-    while sim.time_s() < DURATION_S {
-        sim.step().map_err(|e| e.to_string())?;
-        if sim.step_count() % 10 == 0 {
+const SHEETS: [Sheet; 2] = [
+    Sheet { name: "trampoline", normal_axis: 1, fluid_side: 1.0, frame: [(0.02, 0.38), (0.02, 0.38)], duration_s: 1.0 },
+    Sheet {
+        name: "jet_on_cloth",
+        normal_axis: 0,
+        fluid_side: -1.0,
+        frame: [(0.12, 0.48), (0.12, 0.48)],
+        duration_s: 1.2,
+    },
+];
+
+impl Sheet {
+    fn tangent_axes(&self) -> [usize; 2] {
+        match self.normal_axis {
+            0 => [1, 2],
+            1 => [0, 2],
+            _ => [0, 1],
+        }
+    }
+
+    /// Every fluid particle inside the frame: `Some(true)` on the fluid's side
+    /// of the cloth, `Some(false)` more than a spacing beyond it, `None` between.
+    fn sides(&self, sim: &Simulation, dx: Real) -> HashMap<u32, Option<bool>> {
+        let p = &sim.particles;
+        let [a, b] = self.tangent_axes();
+        let key = |x: &crate::Vec3| ((x[a] / dx).round() as i64, (x[b] / dx).round() as i64);
+        let mut cloth: HashMap<(i64, i64), Real> = HashMap::new();
+        for i in (0..p.len()).filter(|&i| p.phase[i] == Phase::Shell) {
+            // The cloth's extent towards the far side, per cell.
+            let depth = cloth.entry(key(&p.x[i])).or_insert(Real::MAX);
+            *depth = depth.min(p.x[i][self.normal_axis] * self.fluid_side);
+        }
+        let inside = |x: &crate::Vec3| {
+            (self.frame[0].0..self.frame[0].1).contains(&x[a]) && (self.frame[1].0..self.frame[1].1).contains(&x[b])
+        };
+        (0..p.len())
+            .filter(|&i| p.phase[i] == Phase::Fluid && inside(&p.x[i]))
+            .filter_map(|i| {
+                let cloth_depth = *cloth.get(&key(&p.x[i]))?;
+                let depth = p.x[i][self.normal_axis] * self.fluid_side;
+                let side = if depth > cloth_depth {
+                    Some(true)
+                } else if depth < cloth_depth - dx {
+                    Some(false)
+                } else {
+                    None
+                };
+                Some((p.id[i], side))
+            })
+            .collect()
+    }
+
+    /// Runs the sheet's scene and returns (particles crossing, particles, steps).
+    fn leaked(&self) -> Result<(usize, usize, u64), String> {
+        let scene = match self.name {
+            "trampoline" => Scene::parse(TRAMPOLINE, "validation:leaks"),
+            name => Scene::parse(builtin_text(name).ok_or("missing built-in scene")?, name),
+        }
+        .map_err(|e| e.to_string())?;
+        let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
+        let dx = sim.settings.particle_spacing_m;
+        let mut leaked = BTreeSet::new();
+        let mut last_side: HashMap<u32, bool> = HashMap::new();
+        while sim.time_s() < self.duration_s {
+            sim.step().map_err(|e| e.to_string())?;
+            if sim.step_count() % 10 != 0 {
+                continue;
+            }
             // The last side each particle was seen on while it stayed inside the
-            // frame; above then and below now: it went through.
-            let now = sides(&sim, dx);
+            // frame; on the fluid's side then and beyond the cloth now: through it.
+            let now = self.sides(&sim, dx);
             last_side.retain(|id, _| now.contains_key(id));
             for (id, side) in now {
                 match (side, last_side.get(&id)) {
@@ -102,21 +145,29 @@ pub fn run() -> Result<CaseReport, String> {
                     (None, _) => {}
                 }
             }
-            let p = &sim.particles;
-            let lowest =
-                (0..p.len()).filter(|&i| p.phase[i] == Phase::Shell).map(|i| p.x[i].y).fold(Real::MAX, Real::min);
-            deepest_sag = deepest_sag.max(0.3 - lowest);
         }
+        Ok((leaked.len(), sim.particles.len(), sim.step_count()))
     }
+}
+
+pub fn run() -> Result<CaseReport, String> {
+    let start = Instant::now();
+    let mut checks = Vec::new();
+    let (mut total, mut particles, mut steps) = (0, 0, 0);
+    for sheet in &SHEETS {
+        let (leaked, n, s) = sheet.leaked()?;
+        total += leaked;
+        particles = particles.max(n);
+        steps += s;
+        checks.push(Check::reported(format!("leaked_{}", sheet.name), leaked as Real));
+    }
+    checks.insert(0, Check::bounded("leaked_particles", total as Real, 0.0));
     Ok(CaseReport::from_checks(
         "leaks",
-        sim.particles.len(),
-        sim.step_count(),
+        particles,
+        steps,
         start.elapsed().as_secs_f64(),
-        format!("fluid particles that cross a cloth pinned on its edges under dropped water, {DURATION_S} s: 0"),
-        vec![
-            Check::bounded("leaked_particles", leaked.len() as Real, 0.0),
-            Check::reported("deepest_sag_m", deepest_sag),
-        ],
+        "fluid particles that go through a cloth (trampoline under dropped water; jet on a hanging cloth): 0".into(),
+        checks,
     ))
 }
