@@ -12,7 +12,9 @@
 //!
 //! Self-collision: particles of the sheet that are not bonded and come closer
 //! than dx push apart with a penalty proportional to the overlap (the thesis'
-//! "simple penalty force"), with the bond stiffness.
+//! "simple penalty force"), with the bond stiffness; the same penalty keeps
+//! the cloth off the particles of other solids (rigid and elastic bodies, which
+//! feel the cloth through their own contact models).
 //!
 //! Fluid and cloth (thesis 4.4.1): the cloth is a boundary to the fluid in the
 //! pressure solver (one layer, with the walls' planar volume calibration), and
@@ -181,9 +183,9 @@ impl ClothLenaerts2009 {
                 let damping = 2.0 * zeta * (spring * 0.5 * (mass[i] + mass[j]) * 0.5).sqrt();
                 force += n * (spring * (r - b.rest_length) + damping * (v[j] - v[i]).dot(&n));
             }
-            // Self-collision: unbonded sheet particles closer than dx.
+            // Self-collision and contact with other solids: unbonded solid particles closer than dx.
             for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
-                if phase[j] == Phase::Shell
+                if phase[j] != Phase::Fluid
                     && r < overlap_distance
                     && r > 0.0
                     && !own.iter().any(|b| b.neighbour_id == id[j])

@@ -12,6 +12,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("jelly_in_tank", include_str!("../../scenes/jelly_in_tank.toml")),
     ("sheets_on_spheres", include_str!("../../scenes/sheets_on_spheres.toml")),
     ("jet_on_cloth", include_str!("../../scenes/jet_on_cloth.toml")),
+    ("cloth_over_floating_spheres", include_str!("../../scenes/cloth_over_floating_spheres.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

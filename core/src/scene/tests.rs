@@ -30,6 +30,17 @@ fn every_builtin_scene_parses_and_instantiates() {
 }
 
 #[test]
+fn every_builtin_scene_steps_and_stays_finite() {
+    for name in builtin_names() {
+        let mut sim = builtin(name).unwrap().unwrap().instantiate().unwrap();
+        for _ in 0..10 {
+            sim.step().unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+        assert!(sim.time_s() > 0.0, "{name} did not advance");
+    }
+}
+
+#[test]
 fn dam_break_has_the_canonical_particle_count() {
     let sim = builtin("dam_break").unwrap().unwrap().instantiate().unwrap();
     assert_eq!(sim.particles.len(), 20 * 40 * 20);
