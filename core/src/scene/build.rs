@@ -94,6 +94,19 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 }
                 estimate += 4.19 * radius_m.get().powi(3) / dx.powi(3);
             }
+            Shape::Bowl { radius_m, thickness_m, .. } => {
+                if thickness_m.get() < dx || thickness_m.get() >= radius_m.get() {
+                    return Err(scene.error_at(
+                        span,
+                        format!(
+                            "bowl wall thickness {} m must be at least one spacing ({dx} m) and below the radius {} m",
+                            thickness_m.get(),
+                            radius_m.get()
+                        ),
+                    ));
+                }
+                estimate += 2.1 * radius_m.get().powi(2) * thickness_m.get() / dx.powi(3);
+            }
             Shape::Sheet { edge_u, edge_v, .. } => {
                 let (u, v) = (edge_u.vec(), edge_v.vec());
                 if u.norm() < dx || v.norm() < dx || u.cross(&v).norm() < 0.5 * u.norm() * v.norm() {
@@ -258,6 +271,13 @@ impl Scene {
                 }
                 Shape::Box { min, max } => fill_box(min.vec(), max.vec(), dx),
                 Shape::Sheet { corner, edge_u, edge_v } => sample_sheet(corner.vec(), edge_u.vec(), edge_v.vec(), dx),
+                bowl @ Shape::Bowl { centre, radius_m, .. } => {
+                    let (c, r) = (centre.vec(), radius_m.get());
+                    fill_box(c - Vec3::repeat(r), c + Vec3::repeat(r), dx)
+                        .into_iter()
+                        .filter(|x| bowl.contains(x))
+                        .collect()
+                }
                 Shape::Sphere { centre, radius_m } => {
                     let (c, r) = (centre.vec(), radius_m.get());
                     fill_box(c - Vec3::repeat(r), c + Vec3::repeat(r), dx)

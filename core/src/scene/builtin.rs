@@ -13,6 +13,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("sheets_on_spheres", include_str!("../../scenes/sheets_on_spheres.toml")),
     ("jet_on_cloth", include_str!("../../scenes/jet_on_cloth.toml")),
     ("cloth_over_floating_spheres", include_str!("../../scenes/cloth_over_floating_spheres.toml")),
+    ("bowl_of_water", include_str!("../../scenes/bowl_of_water.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -176,6 +176,8 @@ pub enum Shape {
     Sphere { centre: Finite3, radius_m: Ranged<Positive> },
     /// A flat sheet of one particle layer: the parallelogram corner + s·edge_u + t·edge_v (m).
     Sheet { corner: Finite3, edge_u: Finite3, edge_v: Finite3 },
+    /// The lower half of a spherical shell, open at the top: outer radius and wall thickness (m).
+    Bowl { centre: Finite3, radius_m: Ranged<Positive>, thickness_m: Ranged<Positive> },
 }
 
 impl Shape {
@@ -184,6 +186,10 @@ impl Shape {
             Shape::Box { min, max } => (0..3).all(|a| x[a] >= min.0[a] && x[a] <= max.0[a]),
             Shape::Sphere { centre, radius_m } => (x - centre.vec()).norm() <= radius_m.get(),
             Shape::Sheet { .. } => false,
+            Shape::Bowl { centre, radius_m, thickness_m } => {
+                let d = (x - centre.vec()).norm();
+                x.y <= centre.0[1] && d <= radius_m.get() && d >= radius_m.get() - thickness_m.get()
+            }
         }
     }
 }

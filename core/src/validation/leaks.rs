@@ -1,5 +1,6 @@
 //! `leaks` case (issue 4, VALIDATION.md "No leaks"): fluid against two cloths
-//! (thesis 4.4.1), counting the fluid particles that go through:
+//! (thesis 4.4.1) and an elastic bowl (Fig 4.5), counting the fluid particles
+//! that go through:
 //! - a trampoline: a 0.3 m block of water dropped from 0.2 m onto a cloth pinned
 //!   along its four edges, which sags under it;
 //! - the jet-struck cloth of Fig 4.7 (built-in scene `jet_on_cloth`): a jet at
@@ -150,6 +151,56 @@ impl Sheet {
     }
 }
 
+/// The elastic bowl of Fig 4.5 (built-in `bowl_of_water`), dropped with its
+/// water: a fluid particle seen inside the bowl's inner sphere and later more
+/// than a spacing outside its outer sphere, below the rim both times, went
+/// through the wall. The bowl's centre follows its centre of mass.
+fn bowl_leaks(duration_s: Real) -> Result<(usize, usize, u64), String> {
+    let scene = Scene::parse(builtin_text("bowl_of_water").ok_or("missing built-in scene")?, "bowl_of_water")
+        .map_err(|e| e.to_string())?;
+    let Some(crate::scene::Shape::Bowl { centre, radius_m, thickness_m }) =
+        scene.bodies.iter().map(|b| b.get_ref().shape.clone()).find(|s| matches!(s, crate::scene::Shape::Bowl { .. }))
+    else {
+        return Err("bowl_of_water has no bowl".into());
+    };
+    let (outer, inner) = (radius_m.get(), radius_m.get() - thickness_m.get());
+    let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
+    let dx = sim.settings.particle_spacing_m;
+    let bowl_centre_of_mass = |sim: &Simulation| {
+        let p = &sim.particles;
+        let (mut sum, mut mass) = (crate::Vec3::zeros(), 0.0);
+        for i in (0..p.len()).filter(|&i| p.phase[i] == Phase::Elastic) {
+            sum += p.x[i] * p.mass[i];
+            mass += p.mass[i];
+        }
+        sum / mass
+    };
+    let offset = centre.vec() - bowl_centre_of_mass(&sim);
+    let mut leaked = BTreeSet::new();
+    let mut was_inside: HashMap<u32, bool> = HashMap::new();
+    while sim.time_s() < duration_s {
+        sim.step().map_err(|e| e.to_string())?;
+        if sim.step_count() % 10 != 0 {
+            continue;
+        }
+        let c = bowl_centre_of_mass(&sim) + offset;
+        let p = &sim.particles;
+        let below_rim: HashMap<u32, Real> = (0..p.len())
+            .filter(|&i| p.phase[i] == Phase::Fluid && p.x[i].y < c.y - dx)
+            .map(|i| (p.id[i], (p.x[i] - c).norm()))
+            .collect();
+        was_inside.retain(|id, _| below_rim.contains_key(id));
+        for (id, d) in below_rim {
+            if d < inner {
+                was_inside.insert(id, true);
+            } else if d > outer + dx && was_inside.get(&id) == Some(&true) {
+                leaked.insert(id);
+            }
+        }
+    }
+    Ok((leaked.len(), sim.particles.len(), sim.step_count()))
+}
+
 pub fn run() -> Result<CaseReport, String> {
     let start = Instant::now();
     let mut checks = Vec::new();
@@ -161,13 +212,18 @@ pub fn run() -> Result<CaseReport, String> {
         steps += s;
         checks.push(Check::reported(format!("leaked_{}", sheet.name), leaked as Real));
     }
+    let (leaked, n, s) = bowl_leaks(1.0)?;
+    total += leaked;
+    particles = particles.max(n);
+    steps += s;
+    checks.push(Check::reported("leaked_bowl", leaked as Real));
     checks.insert(0, Check::bounded("leaked_particles", total as Real, 0.0));
     Ok(CaseReport::from_checks(
         "leaks",
         particles,
         steps,
         start.elapsed().as_secs_f64(),
-        "fluid particles that go through a cloth (trampoline under dropped water; jet on a hanging cloth): 0".into(),
+        "fluid particles that go through a cloth (trampoline under dropped water; jet on a hanging cloth) or an elastic bowl (dropped with its water): 0".into(),
         checks,
     ))
 }
