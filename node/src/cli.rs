@@ -85,19 +85,24 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(args) => run::run(args).map(|_| ExitCode::SUCCESS),
         Command::Scenes { show } => {
+            stop_quietly_when_stdout_closes();
             match show {
                 Some(name) => print!("{}", scene_arg::builtin_text(&name)?),
                 None => {
+                    let width = soak_core::scene::BUILTIN_SCENES.iter().map(|(n, _)| n.len()).max().unwrap_or(0);
                     for (name, text) in soak_core::scene::BUILTIN_SCENES {
                         let description =
                             soak_core::Scene::parse(text, name).map(|s| s.description).unwrap_or_default();
-                        println!("{name:<16} {description}");
+                        println!("{name:<width$}  {description}");
                     }
                 }
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Validate { cases, json } => report::validate(&cases, json.as_deref()),
+        Command::Validate { cases, json } => {
+            stop_quietly_when_stdout_closes();
+            report::validate(&cases, json.as_deref())
+        }
         Command::Bench(args) => bench::bench(args),
         Command::Play { file, speed, repeat, no_ros, rerun, rrd } => {
             let targets =
@@ -107,6 +112,7 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay { file } => {
+            stop_quietly_when_stdout_closes();
             let r = replay::replay(&file)?;
             println!(
                 "replay of {} (scene {}): {}/{} frames compared, {} particles, largest position difference {:e} m (tolerance 0: bitwise)",
@@ -122,5 +128,17 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
             }
             Ok(if r.max_position_difference_m == 0.0 { ExitCode::SUCCESS } else { ExitCode::from(1) })
         }
+    }
+}
+
+/// Like other Unix tools, the printing commands stop quietly when the reader of
+/// their output goes away (`soak scenes | head`): Rust ignores SIGPIPE, so a
+/// print would panic instead. Only for commands without network sockets, where
+/// a peer closing a connection must stay an error, not a signal.
+fn stop_quietly_when_stdout_closes() {
+    #[cfg(unix)]
+    // SAFETY: restores the default action of one signal; no handler is involved.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }
