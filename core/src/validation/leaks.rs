@@ -151,10 +151,17 @@ impl Sheet {
     }
 }
 
+/// How far below the rim (in spacings) a particle must stay to count for the bowl.
+/// The rim dips when the bowl lands, and water sloshing over it 2 spacings
+/// below the undeformed rim was once counted as a leak (measured: a particle at
+/// 0.03 m below the rim height on its way over, 2026-12-13).
+const RIM_BAND_SPACINGS: Real = 3.0;
+
 /// The elastic bowl of Fig 4.5 (built-in `bowl_of_water`), dropped with its
 /// water: a fluid particle seen inside the bowl's inner sphere and later more
-/// than a spacing outside its outer sphere, below the rim both times, went
-/// through the wall. The bowl's centre follows its centre of mass.
+/// than a spacing outside its outer sphere, well below the rim both times
+/// ([`RIM_BAND_SPACINGS`]), went through the wall. The bowl's centre follows its
+/// centre of mass.
 fn bowl_leaks(duration_s: Real) -> Result<(usize, usize, u64), String> {
     let scene = Scene::parse(builtin_text("bowl_of_water").ok_or("missing built-in scene")?, "bowl_of_water")
         .map_err(|e| e.to_string())?;
@@ -186,7 +193,7 @@ fn bowl_leaks(duration_s: Real) -> Result<(usize, usize, u64), String> {
         let c = bowl_centre_of_mass(&sim) + offset;
         let p = &sim.particles;
         let below_rim: HashMap<u32, Real> = (0..p.len())
-            .filter(|&i| p.phase[i] == Phase::Fluid && p.x[i].y < c.y - dx)
+            .filter(|&i| p.phase[i] == Phase::Fluid && p.x[i].y < c.y - RIM_BAND_SPACINGS * dx)
             .map(|i| (p.id[i], (p.x[i] - c).norm()))
             .collect();
         was_inside.retain(|id, _| below_rim.contains_key(id));
