@@ -51,36 +51,28 @@ pub fn counts(size: Vec3, dx: Real) -> [usize; 3] {
     [0, 1, 2].map(|a| ((size[a] / dx).round() as usize).max(1))
 }
 
+/// The lattice points (in units of dx) within reach of a kernel of support h,
+/// the origin included: a cube, or with `planar` its y = 0 layer.
+fn lattice_points(dx: Real, h: Real, planar: bool) -> impl Iterator<Item = Vec3> {
+    let n = (h / dx).ceil() as i32 + 1;
+    let layers = if planar { 0..=0 } else { -n..=n };
+    (-n..=n).flat_map(move |i| {
+        layers.clone().flat_map(move |j| (-n..=n).map(move |k| Vec3::new(i as Real, j as Real, k as Real)))
+    })
+}
+
 /// Σ_j W(|x_j|, h) over an infinite cubic lattice of spacing dx, including the origin:
 /// the raw SPH density of a particle of unit mass in the interior of a lattice.
 pub fn lattice_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
     let kernel = K::new(h);
-    let n = (h / dx).ceil() as i32 + 1;
-    let mut sum = 0.0;
-    for i in -n..=n {
-        for j in -n..=n {
-            for k in -n..=n {
-                let r = Vec3::new(i as Real, j as Real, k as Real).norm() * dx;
-                sum += kernel.w(r);
-            }
-        }
-    }
-    sum
+    lattice_points(dx, h, false).map(|p| kernel.w(p.norm() * dx)).fold(0.0, |sum, w| sum + w)
 }
 
 /// Σ_k W(|x_k|, h) over an infinite square lattice of spacing dx in a plane,
 /// including the origin: what one flat wall layer sees of itself.
 pub fn planar_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
     let kernel = K::new(h);
-    let n = (h / dx).ceil() as i32 + 1;
-    let mut sum = 0.0;
-    for i in -n..=n {
-        for k in -n..=n {
-            let r = Vec3::new(i as Real, 0.0, k as Real).norm() * dx;
-            sum += kernel.w(r);
-        }
-    }
-    sum
+    lattice_points(dx, h, true).map(|p| kernel.w(p.norm() * dx)).fold(0.0, |sum, w| sum + w)
 }
 
 /// How well the discrete gradient Σ_j V ∇W(x_i − x_j) reproduces the gradient of
@@ -89,18 +81,13 @@ pub fn planar_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
 /// h = 1.55 dx gives 0.774: its discrete pressure gradient is 23 % short.
 pub fn lattice_gradient_normalisation<K: Kernel>(dx: Real, h: Real, volume: Real) -> Real {
     let kernel = K::new(h);
-    let n = (h / dx).ceil() as i32 + 1;
-    let mut sum = 0.0;
-    for i in -n..=n {
-        for j in -n..=n {
-            for k in -n..=n {
-                let xij = -Vec3::new(i as Real, j as Real, k as Real) * dx;
-                let r = xij.norm();
-                // (x_j − x_i)_y ∂W/∂y_i with x_j − x_i = −x_ij
-                sum += -xij.y * kernel.gradient(&xij, r).y;
-            }
-        }
-    }
+    let sum = lattice_points(dx, h, false)
+        .map(|p| {
+            let xij = -p * dx;
+            // (x_j − x_i)_y ∂W/∂y_i with x_j − x_i = −x_ij
+            -xij.y * kernel.gradient(&xij, xij.norm()).y
+        })
+        .fold(0.0, |sum, term| sum + term);
     volume * sum
 }
 

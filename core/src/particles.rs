@@ -152,6 +152,16 @@ impl Particles {
         self.optional.solid.is_some()
     }
 
+    /// Fills `index` so that `index[id]` is the particle's current index (ids are
+    /// stable, indices move with Z-ordering); ids no particle has map to `u32::MAX`.
+    pub fn index_by_id(&self, index: &mut Vec<u32>) {
+        index.clear();
+        index.resize(self.next_id as usize, u32::MAX);
+        for (i, &id) in self.id.iter().enumerate() {
+            index[id as usize] = i as u32;
+        }
+    }
+
     /// Index of the particle with the given id (linear scan; for tests and tools).
     pub fn index_of(&self, id: u32) -> Option<usize> {
         self.id.iter().position(|&k| k == id)

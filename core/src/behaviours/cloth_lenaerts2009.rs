@@ -31,7 +31,7 @@
 //! Pinned particles (scene `pinned`) keep their position. The time step is
 //! bounded by 0.4 / ω, ω = √(Σ k / m) over a particle's bonds.
 
-use super::{Behaviour, Stage, StepContext};
+use super::{rest_neighbourhoods, Behaviour, Stage, StepContext};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, Phase};
 use crate::scene::ranges::{Fraction, Positive, Ranged};
@@ -102,26 +102,12 @@ impl ClothLenaerts2009 {
             return None;
         }
         let ids = p.id.iter().copied().max().unwrap_or(0) as usize + 1;
-        let h_max = p.max_h();
-        let cell = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / h_max).floor() as i64);
-        let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = std::collections::HashMap::new();
-        for i in (0..p.len()).filter(|&i| cloth(i)) {
-            grid.entry(cell(&p.x[i])).or_default().push(i);
-        }
+        let members: Vec<usize> = (0..p.len()).filter(|&i| cloth(i)).collect();
         let mut bonds = vec![Vec::new(); ids];
         let mut min_dt = Real::INFINITY;
-        for i in (0..p.len()).filter(|&i| cloth(i)) {
-            let c = cell(&p.x[i]);
-            let mut own = Vec::new();
-            for d in 0..27i64 {
-                let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
-                for &j in grid.get(&key).map(Vec::as_slice).unwrap_or(&[]) {
-                    let r = (p.x[j] - p.x[i]).norm();
-                    if j != i && body[j] == body[i] && r < p.h[i] {
-                        own.push(Bond { neighbour_id: p.id[j], rest_length: r });
-                    }
-                }
-            }
+        for (&i, neighbours) in members.iter().zip(rest_neighbourhoods(p, &members, body)) {
+            let own: Vec<Bond> =
+                neighbours.into_iter().map(|(j, _, r)| Bond { neighbour_id: p.id[j], rest_length: r }).collect();
             let (k, _) = table[p.material[i] as usize].expect("cloth");
             let stiffness: Real = own.iter().map(|b| k / b.rest_length).sum();
             if stiffness > 0.0 {
@@ -142,7 +128,8 @@ impl ClothLenaerts2009 {
 
     /// Largest relative stretch |x_ij|/r⁰ − 1 over all bonds now.
     pub fn max_stretch(&self, p: &Particles) -> Real {
-        let index = index_by_id(p, self.bonds.len());
+        let mut index = Vec::new();
+        p.index_by_id(&mut index);
         let mut worst: Real = 0.0;
         for i in 0..p.len() {
             for b in self.bonds.get(p.id[i] as usize).map(Vec::as_slice).unwrap_or(&[]) {
@@ -155,7 +142,7 @@ impl ClothLenaerts2009 {
 
     fn forces(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
-        self.index_of_id = index_by_id(p, self.bonds.len());
+        p.index_by_id(&mut self.index_of_id);
         let (x, v, mass, id, material, phase) = (&p.x, &p.v, &p.mass, &p.id, &p.material, &p.phase);
         let (bonds, table, index, pinned) = (&self.bonds, &self.table, &self.index_of_id, &self.pinned);
         let lists = ctx.neighbours;
@@ -247,15 +234,6 @@ impl ClothLenaerts2009 {
             }
         }
     }
-}
-
-/// Index of every id now (ids are stable, indices move with Z-ordering).
-pub(crate) fn index_by_id(p: &Particles, ids: usize) -> Vec<u32> {
-    let mut index = vec![u32::MAX; ids.max(p.id.iter().copied().max().map_or(0, |m| m as usize + 1))];
-    for (i, &id) in p.id.iter().enumerate() {
-        index[id as usize] = i as u32;
-    }
-    index
 }
 
 impl Behaviour for ClothLenaerts2009 {

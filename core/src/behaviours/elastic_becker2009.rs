@@ -26,7 +26,7 @@
 //! The time step is bounded by 0.4 h / c with c = √((λ + 2μ)/ρ), the speed of
 //! pressure waves in the solid.
 
-use super::{Behaviour, Stage, StepContext};
+use super::{rest_neighbourhoods, Behaviour, Stage, StepContext};
 use crate::kernels::{Kernel, Spiky};
 use crate::particles::{Particles, Phase};
 use crate::scene::ranges::{NonNegative, PoissonRatio, Positive, Ranged};
@@ -64,6 +64,19 @@ struct Bond {
     rest_offset: Vec3,
     /// V̄_j g_ij: the neighbour's volume times the corrected kernel gradient.
     weighted_gradient: Vec3,
+    /// Position of the reverse bond (j → i) in the neighbour's list, `u32::MAX` if it has none.
+    back: u32,
+}
+
+/// Sets every bond's `back` (after building, and after bonds were removed).
+fn link_back(bonds: &mut [Vec<Bond>]) {
+    for own_id in 0..bonds.len() {
+        for k in 0..bonds[own_id].len() {
+            let neighbour = bonds[own_id][k].neighbour_id as usize;
+            let back = bonds[neighbour].iter().position(|c| c.neighbour_id as usize == own_id);
+            bonds[own_id][k].back = back.map_or(u32::MAX, |b| b as u32);
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -82,7 +95,7 @@ pub struct ElasticBecker2009 {
     volume: Vec<Real>,
     plastic_strain: Vec<Matrix3<Real>>,
     pinned: Vec<bool>,
-    /// Index of each id this step (ids are stable, indices move with Z-ordering).
+    /// Index of each id this step ([`Particles::index_by_id`]).
     index_of_id: Vec<u32>,
     /// V̄_i R_i σ_i of every particle (by index), this step.
     stress_term: Vec<Matrix3<Real>>,
@@ -127,28 +140,12 @@ impl ElasticBecker2009 {
         for i in 0..p.len() {
             volume[p.id[i] as usize] = p.mass[i] / rest_densities[p.material[i] as usize];
         }
-        // Rest neighbourhoods by brute force over each body's particles, on a grid.
-        let h_max = p.max_h();
-        let cell = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / h_max).floor() as i64);
-        let mut grid: std::collections::HashMap<[i64; 3], Vec<usize>> = std::collections::HashMap::new();
-        for i in (0..p.len()).filter(|&i| elastic(i)) {
-            grid.entry(cell(&p.x[i])).or_default().push(i);
-        }
+        let members: Vec<usize> = (0..p.len()).filter(|&i| elastic(i)).collect();
         let mut bonds = vec![Vec::new(); ids];
-        for i in (0..p.len()).filter(|&i| elastic(i)) {
-            let c = cell(&p.x[i]);
+        for (&i, neighbours) in members.iter().zip(rest_neighbourhoods(p, &members, body)) {
             let kernel = Spiky::new(p.h[i]);
-            let mut raw: Vec<(usize, Vec3, Vec3)> = Vec::new();
-            for d in 0..27i64 {
-                let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
-                for &j in grid.get(&key).map(Vec::as_slice).unwrap_or(&[]) {
-                    let r = p.x[j] - p.x[i];
-                    let dist = r.norm();
-                    if j != i && body[j] == body[i] && dist < p.h[i] {
-                        raw.push((j, r, kernel.gradient(&r, dist)));
-                    }
-                }
-            }
+            let raw: Vec<(usize, Vec3, Vec3)> =
+                neighbours.into_iter().map(|(j, r, dist)| (j, r, kernel.gradient(&r, dist))).collect();
             // M_i = Σ V̄_j x⁰_ij ∇Wᵀ; g_ij = M_i⁻ᵀ ∇W_ij (identity when M is singular: too few neighbours).
             let m: Matrix3<Real> = raw.iter().map(|(j, r, g)| r * g.transpose() * volume[p.id[*j] as usize]).sum();
             let correction = m.try_inverse().map(|inv| inv.transpose()).unwrap_or_else(Matrix3::identity);
@@ -158,9 +155,11 @@ impl ElasticBecker2009 {
                     neighbour_id: p.id[j],
                     rest_offset: r,
                     weighted_gradient: correction * g * volume[p.id[j] as usize],
+                    back: u32::MAX,
                 })
                 .collect();
         }
+        link_back(&mut bonds);
         let mut pinned = vec![false; ids];
         for &id in pinned_ids {
             if let Some(flag) = pinned.get_mut(id as usize) {
@@ -196,36 +195,36 @@ impl ElasticBecker2009 {
 
     fn stress(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
-        self.index_of_id.resize(self.bonds.len(), u32::MAX);
-        for (i, &id) in p.id.iter().enumerate() {
-            if let Some(slot) = self.index_of_id.get_mut(id as usize) {
-                *slot = i as u32;
-            }
-        }
+        p.index_by_id(&mut self.index_of_id);
         // Fracture first: bonds past their stretch limit go for good.
         let (x, id, material) = (&p.x, &p.id, &p.material);
         let (table, index_of_id) = (&self.table, &self.index_of_id);
-        let broken: u64 = self
-            .bonds
-            .par_iter_mut()
-            .enumerate()
-            .map(|(own_id, bonds)| {
-                let Some(&i) = index_of_id.get(own_id) else { return 0 };
-                let Some(limit) =
-                    bonds.first().and(table[material[i as usize] as usize]).and_then(|l| l.fracture_stretch)
-                else {
-                    return 0;
-                };
-                let before = bonds.len();
-                bonds.retain(|b| {
-                    let j = index_of_id[b.neighbour_id as usize] as usize;
-                    let stretch = (x[j] - x[i as usize]).norm() / b.rest_offset.norm() - 1.0;
-                    stretch <= limit
-                });
-                (before - bonds.len()) as u64
-            })
-            .sum();
+        let breaks = table.iter().flatten().any(|l| l.fracture_stretch.is_some());
+        let broken: u64 = if !breaks {
+            0
+        } else {
+            self.bonds
+                .par_iter_mut()
+                .enumerate()
+                .map(|(own_id, bonds)| {
+                    let i = match index_of_id.get(own_id) {
+                        Some(&i) if i != u32::MAX && !bonds.is_empty() => i as usize,
+                        _ => return 0,
+                    };
+                    let Some(limit) = table[material[i] as usize].and_then(|l| l.fracture_stretch) else { return 0 };
+                    let before = bonds.len();
+                    bonds.retain(|b| {
+                        let j = index_of_id[b.neighbour_id as usize] as usize;
+                        (x[j] - x[i]).norm() / b.rest_offset.norm() - 1.0 <= limit
+                    });
+                    (before - bonds.len()) as u64
+                })
+                .sum()
+        };
         self.broken_bonds += broken;
+        if broken > 0 {
+            link_back(&mut self.bonds);
+        }
 
         // F, R, ε, σ, and the stress term V̄ R σ of every elastic particle.
         self.stress_term.resize(p.len(), Matrix3::zeros());
@@ -289,8 +288,8 @@ impl ElasticBecker2009 {
                 // k's own energy term on itself: + P_k g_kj V̄_j.
                 force += stress_term[k] * b.weighted_gradient;
                 // Neighbour j's energy term on k: − P_j g_jk V̄_k, through j's bond to k.
-                let j = index_of_id[b.neighbour_id as usize] as usize;
-                if let Some(back) = bonds[b.neighbour_id as usize].iter().find(|c| c.neighbour_id == id[k]) {
+                if let Some(back) = bonds[b.neighbour_id as usize].get(b.back as usize) {
+                    let j = index_of_id[b.neighbour_id as usize] as usize;
                     force -= stress_term[j] * back.weighted_gradient;
                 }
             }

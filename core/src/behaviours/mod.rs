@@ -17,9 +17,9 @@ pub mod viscosity_monaghan1992;
 use crate::boundary::BoundaryParticles;
 use crate::control::ControlParticles;
 use crate::materials::Material;
-use crate::neighbours::PairLists;
+use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PairLists, PointSet};
 use crate::particles::Particles;
-use crate::Real;
+use crate::{Real, Vec3};
 
 /// The stages of one step, in order (DESIGN.md).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -114,6 +114,33 @@ pub fn build(materials: &[Material]) -> Vec<Box<dyn Behaviour>> {
         out.push(Box::new(b));
     }
     out
+}
+
+/// The rest neighbourhood of every member particle (elastic bodies, cloth): the
+/// other members of the same body within its h, as the particles are now, with
+/// the offset x_j − x_i and the distance. One grid search over the members.
+pub(crate) fn rest_neighbourhoods(p: &Particles, members: &[usize], body: &[u32]) -> Vec<Vec<(usize, Vec3, Real)>> {
+    let x: Vec<Vec3> = members.iter().map(|&i| p.x[i]).collect();
+    let h: Vec<Real> = members.iter().map(|&i| p.h[i]).collect();
+    let set = PointSet { x: &x, h: &h };
+    let mut lists = NeighbourLists::default();
+    GridSearch::default().search(set, set, true, 0.0, &mut lists);
+    members
+        .iter()
+        .enumerate()
+        .map(|(k, &i)| {
+            lists
+                .of(k)
+                .iter()
+                .map(|&c| members[c as usize])
+                .filter_map(|j| {
+                    let r = p.x[j] - p.x[i];
+                    let dist = r.norm();
+                    (body[j] == body[i] && dist < p.h[i]).then_some((j, r, dist))
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Per-material parameters of one behaviour, indexed by material; `None` where inactive.

@@ -25,6 +25,7 @@ use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, NO_BODY};
 use crate::{Real, Vec3};
 use nalgebra::{Matrix3, UnitQuaternion};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// How a rigid body moves (scene `motion`).
@@ -219,17 +220,26 @@ impl RigidBodiesBaraff1997 {
         self.place_particles(particles);
     }
 
-    /// x = x_cm + R r′, v = v_cm + ω × R r′ for every body particle.
+    /// x = x_cm + R r′, v = v_cm + ω × R r′ for every body particle (each
+    /// particle on its own, so in parallel).
     fn place_particles(&self, p: &mut Particles) {
         let Some(solid) = p.optional.solid.as_ref() else { return };
-        let rotations: Vec<Matrix3<Real>> =
-            self.bodies.iter().map(|b| *b.orientation.to_rotation_matrix().matrix()).collect();
-        for i in 0..p.x.len() {
-            let Some(b) = self.bodies.get(solid.body[i] as usize) else { continue };
-            let r = rotations[solid.body[i] as usize] * solid.rest_offset[i];
-            p.x[i] = b.x_cm + r;
-            p.v[i] = b.v_cm + b.angular_velocity.cross(&r);
-        }
+        let poses: Vec<(Vec3, Vec3, Vec3, Matrix3<Real>)> = self
+            .bodies
+            .iter()
+            .map(|b| (b.x_cm, b.v_cm, b.angular_velocity, *b.orientation.to_rotation_matrix().matrix()))
+            .collect();
+        p.x.par_iter_mut()
+            .zip(p.v.par_iter_mut())
+            .zip(solid.body.par_iter())
+            .zip(solid.rest_offset.par_iter())
+            .for_each(|(((x, v), body), rest)| {
+                if let Some((x_cm, v_cm, omega, rotation)) = poses.get(*body as usize) {
+                    let r = rotation * rest;
+                    *x = x_cm + r;
+                    *v = v_cm + omega.cross(&r);
+                }
+            });
     }
 }
 

@@ -18,6 +18,7 @@ use crate::emitters::{fluid_template, Jet};
 use crate::kernels::{Poly6, Spiky};
 use crate::lattice::{box_shell, fill_box, lattice_gradient_normalisation, lattice_kernel_sum};
 use crate::materials::Material;
+use crate::neighbours::{GridSearch, NeighbourLists, PointSet};
 use crate::particles::{NewParticle, Particles, Phase};
 use crate::simulation::{Simulation, SolverSettings};
 use crate::solvers::wcsph_becker2007::WcsphBecker2007;
@@ -416,30 +417,28 @@ fn calibrate_sheet_volumes(particles: &mut Particles, dx: Real) {
 /// particle are not created (a box placed in a tank pushes the water aside
 /// instead of overlapping it).
 fn displace_fluid(sampled: Vec<(NewParticle, Option<u32>, bool)>, dx: Real) -> Vec<(NewParticle, Option<u32>, bool)> {
-    let cell = |x: &Vec3| [0, 1, 2].map(|a| (x[a] / dx).floor() as i64);
-    let mut solid_cells: std::collections::HashMap<[i64; 3], Vec<Vec3>> = std::collections::HashMap::new();
-    for (p, body, _) in &sampled {
-        if body.is_some() {
-            solid_cells.entry(cell(&p.x)).or_default().push(p.x);
-        }
-    }
-    if solid_cells.is_empty() {
+    let solid: Vec<Vec3> = sampled.iter().filter(|(_, body, _)| body.is_some()).map(|(p, _, _)| p.x).collect();
+    if solid.is_empty() {
         return sampled;
     }
-    let limit2 = (0.9 * dx) * (0.9 * dx);
-    let near_solid = |x: &Vec3| {
-        let c = cell(x);
-        (-1..=1).any(|i| {
-            (-1..=1).any(|j| {
-                (-1..=1).any(|k| {
-                    solid_cells
-                        .get(&[c[0] + i, c[1] + j, c[2] + k])
-                        .is_some_and(|xs| xs.iter().any(|s| (s - x).norm_squared() < limit2))
-                })
-            })
+    let fluid: Vec<Vec3> = sampled.iter().filter(|(_, body, _)| body.is_none()).map(|(p, _, _)| p.x).collect();
+    let reach = 0.9 * dx;
+    let (solid_h, fluid_h) = (vec![reach; solid.len()], vec![reach; fluid.len()]);
+    let solid_set = PointSet { x: &solid, h: &solid_h };
+    let mut grid = GridSearch::default();
+    grid.build(solid_set, reach);
+    let mut near = NeighbourLists::default();
+    grid.query(PointSet { x: &fluid, h: &fluid_h }, solid_set, false, 0.0, &mut near);
+    let mut fluid_index = 0;
+    sampled
+        .into_iter()
+        .filter(|(_, body, _)| {
+            body.is_some() || {
+                fluid_index += 1;
+                near.of(fluid_index - 1).is_empty()
+            }
         })
-    };
-    sampled.into_iter().filter(|(p, body, _)| body.is_some() || !near_solid(&p.x)).collect()
+        .collect()
 }
 
 /// Compresses a column sampled at rest density so that every layer has the
