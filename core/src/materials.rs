@@ -23,6 +23,8 @@ pub struct Material {
     pub control: Option<ControlParams>,
     pub elastic: Option<crate::behaviours::elastic_becker2009::ElasticParams>,
     pub cloth: Option<crate::behaviours::cloth_lenaerts2009::ClothParams>,
+    /// Thin boundary against fluid (Eq 4.11–4.14): always for cloth, optional for elastic shells.
+    pub thin_boundary: Option<crate::behaviours::thin_boundary_lenaerts2009::ThinBoundaryParams>,
 }
 
 impl Material {

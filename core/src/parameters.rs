@@ -5,7 +5,7 @@
 
 use crate::behaviours;
 use crate::materials::Material;
-use crate::scene::ranges::{AnyFinite, Bound, NonNegative, Positive, Ranged, UnitInterval};
+use crate::scene::ranges::{AnyFinite, Bound, Fraction, NonNegative, Positive, Ranged, UnitInterval};
 use crate::simulation::Simulation;
 use crate::Real;
 
@@ -23,6 +23,7 @@ pub enum ParameterBound {
     AnyFinite,
     Positive,
     NonNegative,
+    Fraction,
 }
 
 impl ParameterBound {
@@ -33,6 +34,7 @@ impl ParameterBound {
             ParameterBound::AnyFinite => AnyFinite::TEXT,
             ParameterBound::Positive => Positive::TEXT,
             ParameterBound::NonNegative => NonNegative::TEXT,
+            ParameterBound::Fraction => Fraction::TEXT,
         }
     }
 
@@ -42,6 +44,7 @@ impl ParameterBound {
             ParameterBound::AnyFinite => AnyFinite::contains(v),
             ParameterBound::Positive => Positive::contains(v),
             ParameterBound::NonNegative => NonNegative::contains(v),
+            ParameterBound::Fraction => Fraction::contains(v),
         }
     }
 }
@@ -103,6 +106,18 @@ impl Simulation {
                 ));
                 out.push(spec(&name("control_thuerey2006.radius_m"), c.radius_m.get(), ParameterBound::Positive));
             }
+            if let Some(t) = &m.thin_boundary {
+                out.push(spec(
+                    &name("thin_boundary_lenaerts2009.boundary_stiffness_n_m"),
+                    t.boundary_stiffness_n_m.get(),
+                    ParameterBound::NonNegative,
+                ));
+                out.push(spec(
+                    &name("thin_boundary_lenaerts2009.friction"),
+                    t.friction.get(),
+                    ParameterBound::Fraction,
+                ));
+            }
         }
         out
     }
@@ -127,7 +142,7 @@ impl Simulation {
                     .map_err(|e| e.unwrap_or_else(|| unknown(name, self)))?;
                 self.materials[index] = changed;
                 // Behaviours copy their coefficients: rebuild them from the new materials.
-                self.replace_behaviours(behaviours::build(&self.materials));
+                self.replace_behaviours(behaviours::build(&self.materials, self.settings.particle_spacing_m));
             }
         }
         Ok(())
@@ -163,6 +178,14 @@ fn set_material_parameter(m: &mut Material, parameter: &str, v: Real) -> Result<
         "control_thuerey2006.radius_m" => {
             let value = ranged::<Positive>(&full(parameter), v)?;
             m.control.as_mut().ok_or(None)?.radius_m = value;
+        }
+        "thin_boundary_lenaerts2009.boundary_stiffness_n_m" => {
+            let value = ranged::<NonNegative>(&full(parameter), v)?;
+            m.thin_boundary.as_mut().ok_or(None)?.boundary_stiffness_n_m = value;
+        }
+        "thin_boundary_lenaerts2009.friction" => {
+            let value = ranged::<Fraction>(&full(parameter), v)?;
+            m.thin_boundary.as_mut().ok_or(None)?.friction = value;
         }
         _ => return Err(None),
     }

@@ -88,7 +88,7 @@ impl Simulation {
         solver: Box<dyn PressureSolver>,
         settings: SolverSettings,
     ) -> Self {
-        let behaviours = behaviours::build(&materials);
+        let behaviours = behaviours::build(&materials, settings.particle_spacing_m);
         let mut sim = Self {
             particles,
             boundary,

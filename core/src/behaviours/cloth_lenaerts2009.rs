@@ -18,15 +18,8 @@
 //!
 //! Fluid and cloth (thesis 4.4.1): the cloth is a boundary to the fluid in the
 //! pressure solver (one layer, with the walls' planar volume calibration), and
-//! after every move the explicit collision handling of Eq 4.13–4.14 keeps fluid
-//! out of it: a fluid particle closer than R_i + R_j = dx to a cloth particle is
-//! put back at distance dx along the line between them and loses its
-//! approaching relative velocity. With particles dx apart, every gap in the
-//! sheet (dx/√2 from its nearest particles at most) is closed while the cloth
-//! stretches less than 41 %. soak applies the correction to the fluid particle
-//! (the thesis writes it for the other particle of the pair); the boundary
-//! force Γ of Eq 4.11–4.12 is not used: the pressure coupling slows the fluid
-//! down before it touches.
+//! the thin boundary of [`super::thin_boundary_lenaerts2009`] (Eq 4.11–4.14),
+//! which every cloth material has, keeps fluid from slipping through it.
 //!
 //! Pinned particles (scene `pinned`) keep their position. The time step is
 //! bounded by 0.4 / ω, ω = √(Σ k / m) over a particle's bonds.
@@ -184,47 +177,6 @@ impl ClothLenaerts2009 {
         });
     }
 
-    /// Eq 4.13–4.14 for every fluid particle against the cloth particles it touches.
-    fn collide_fluid(&self, ctx: &mut StepContext) {
-        let p = &mut *ctx.particles;
-        let (x, v, phase) = (&p.x, &p.v, &p.phase);
-        let lists = ctx.neighbours;
-        let contact = self.spacing;
-        let corrected: Vec<Option<(Vec3, Vec3)>> = (0..p.len())
-            .into_par_iter()
-            .map(|i| {
-                if phase[i] != Phase::Fluid {
-                    return None;
-                }
-                let (mut xi, mut vi, mut hit) = (x[i], v[i], false);
-                for_each_neighbour(lists, i, &x[i], x, |j, _, _| {
-                    if phase[j] != Phase::Shell {
-                        return;
-                    }
-                    let d = xi - x[j];
-                    let r = d.norm();
-                    if r >= contact || r == 0.0 {
-                        return;
-                    }
-                    let n = d / r;
-                    xi = x[j] + n * contact;
-                    let approach = (vi - v[j]).dot(&n);
-                    if approach < 0.0 {
-                        vi -= n * approach;
-                    }
-                    hit = true;
-                });
-                hit.then_some((xi, vi))
-            })
-            .collect();
-        for (i, c) in corrected.into_iter().enumerate() {
-            if let Some((xi, vi)) = c {
-                p.x[i] = xi;
-                p.v[i] = vi;
-            }
-        }
-    }
-
     fn hold_pinned(&self, p: &mut Particles) {
         for i in 0..p.len() {
             let k = p.id[i] as usize;
@@ -257,6 +209,5 @@ impl Behaviour for ClothLenaerts2009 {
 
     fn after_integrate(&mut self, _dt: Real, ctx: &mut StepContext) {
         self.hold_pinned(ctx.particles);
-        self.collide_fluid(ctx);
     }
 }

@@ -12,6 +12,7 @@ pub mod control_thuerey2006;
 pub mod elastic_becker2009;
 pub mod rigid_bodies_baraff1997;
 pub mod surface_tension_becker2007;
+pub mod thin_boundary_lenaerts2009;
 pub mod viscosity_monaghan1992;
 
 use crate::boundary::BoundaryParticles;
@@ -101,8 +102,9 @@ pub trait Behaviour: Send + Sync {
     fn after_integrate(&mut self, _dt: Real, _ctx: &mut StepContext) {}
 }
 
-/// Creates every behaviour some material uses, in a fixed order.
-pub fn build(materials: &[Material]) -> Vec<Box<dyn Behaviour>> {
+/// Creates every behaviour some material uses, in a fixed order (`spacing_m`:
+/// the scene's particle spacing dx).
+pub fn build(materials: &[Material], spacing_m: Real) -> Vec<Box<dyn Behaviour>> {
     let mut out: Vec<Box<dyn Behaviour>> = Vec::new();
     if let Some(b) = viscosity_monaghan1992::ViscosityMonaghan1992::for_materials(materials) {
         out.push(Box::new(b));
@@ -111,6 +113,9 @@ pub fn build(materials: &[Material]) -> Vec<Box<dyn Behaviour>> {
         out.push(Box::new(b));
     }
     if let Some(b) = control_thuerey2006::ControlThuerey2006::for_materials(materials) {
+        out.push(Box::new(b));
+    }
+    if let Some(b) = thin_boundary_lenaerts2009::ThinBoundaryLenaerts2009::for_materials(materials, spacing_m) {
         out.push(Box::new(b));
     }
     out

@@ -40,6 +40,18 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     if scene.materials.is_empty() {
         return Err(SceneError::at(&scene.source.file, &scene.source.text, 0, "the scene has no [materials]".into()));
     }
+    for (name, m) in &scene.materials {
+        if m.thin_boundary_lenaerts2009.is_some() && !matches!(m.kind, MaterialKind::Elastic | MaterialKind::Cloth) {
+            let table = format!("materials.{name}.thin_boundary_lenaerts2009");
+            let at = scene.source.text.find(&table).unwrap_or(0);
+            return Err(SceneError::at(
+                &scene.source.file,
+                &scene.source.text,
+                at,
+                format!("[{table}] applies to elastic and cloth materials; \"{name}\" is {:?}", m.kind),
+            ));
+        }
+    }
     let mut estimate: Real = 0.0;
     for body in &scene.bodies {
         let span = body.span();
@@ -250,6 +262,10 @@ impl Scene {
                 control: m.control_thuerey2006.clone(),
                 elastic: m.elastic_becker2009.clone(),
                 cloth: (m.kind == MaterialKind::Cloth).then(|| m.cloth_lenaerts2009.clone().unwrap_or_default()),
+                thin_boundary: match m.kind {
+                    MaterialKind::Cloth => Some(m.thin_boundary_lenaerts2009.clone().unwrap_or_default()),
+                    _ => m.thin_boundary_lenaerts2009.clone(),
+                },
             })
             .collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;

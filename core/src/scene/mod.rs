@@ -120,6 +120,10 @@ pub struct MaterialSpec {
     /// Parameters of `kind = "cloth"` (defaults apply when absent).
     #[serde(default)]
     pub cloth_lenaerts2009: Option<crate::behaviours::cloth_lenaerts2009::ClothParams>,
+    /// Thin boundary against fluid (Eq 4.11–4.14) for elastic and cloth materials;
+    /// cloth has it with defaults when absent.
+    #[serde(default)]
+    pub thin_boundary_lenaerts2009: Option<crate::behaviours::thin_boundary_lenaerts2009::ThinBoundaryParams>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]

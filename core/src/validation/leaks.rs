@@ -3,6 +3,8 @@
 //! that go through:
 //! - a trampoline: a 0.3 m block of water dropped from 0.2 m onto a cloth pinned
 //!   along its four edges, which sags under it;
+//! - the same water on a thin elastic membrane (two particle layers, E = 1e5 Pa,
+//!   pinned along its edges) with the thin boundary of Eq 4.11–4.14;
 //! - the jet-struck cloth of Fig 4.7 (built-in scene `jet_on_cloth`): a jet at
 //!   2 m/s against a cloth hanging from its top edge.
 //!
@@ -12,7 +14,11 @@
 //! through it; water that spills around the frame and comes back from the other
 //! side does not count, because it left the frame in between. Without the
 //! explicit collision handling of Eq 4.13–4.14 the trampoline leaks (48
-//! particles measured).
+//! particles measured); without the thin boundary the membrane leaks 197, with
+//! collision handling only (k_b = 0) none (measured 2026-12-13). A softer
+//! membrane (E = 3e4 Pa) stretches its bonds by up to 105 % under the water and
+//! leaks 41 even with the thin boundary: no contact distance closes a gap that
+//! wide.
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
@@ -52,7 +58,43 @@ shape = { box = { min = [0.06, 0.5, 0.06], max = [0.34, 0.8, 0.34] } }
 plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
 "#;
 
-/// One cloth to leak through: its normal axis, which way the fluid comes
+/// The trampoline's water dropped on a thin elastic membrane (two particle
+/// layers, soft, pinned along its edges) with the thin boundary of Eq 4.11–4.14.
+const ELASTIC_TRAMPOLINE: &str = r#"
+name = "leaks_elastic_trampoline"
+[solver]
+particle_spacing_m = 0.02
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 30.0
+[materials.water.viscosity_monaghan1992]
+alpha = 0.1
+[materials.membrane]
+kind = "elastic"
+rest_density_kg_m3 = 1000.0
+[materials.membrane.elastic_becker2009]
+youngs_modulus_pa = 1e5
+poisson_ratio = 0.3
+[materials.membrane.thin_boundary_lenaerts2009]
+boundary_stiffness_n_m = 1.3e-2
+friction = 0.1
+[[bodies]]
+material = "membrane"
+shape = { box = { min = [0.0, 0.26, 0.0], max = [0.4, 0.3, 0.4] } }
+pinned = [
+    { box = { min = [-1.0, 0.0, -1.0], max = [0.01, 1.0, 1.0] } },
+    { box = { min = [0.39, 0.0, -1.0], max = [1.0, 1.0, 1.0] } },
+    { box = { min = [-1.0, 0.0, -1.0], max = [1.0, 1.0, 0.01] } },
+    { box = { min = [-1.0, 0.0, 0.39], max = [1.0, 1.0, 1.0] } },
+]
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.06, 0.5, 0.06], max = [0.34, 0.8, 0.34] } }
+[[colliders]]
+plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
+"#;
+
+/// One sheet to leak through: its normal axis, which way the fluid comes
 /// from along it, and the inside of its frame in the two other axes.
 struct Sheet {
     name: &'static str,
@@ -63,8 +105,15 @@ struct Sheet {
     duration_s: Real,
 }
 
-const SHEETS: [Sheet; 2] = [
+const SHEETS: [Sheet; 3] = [
     Sheet { name: "trampoline", normal_axis: 1, fluid_side: 1.0, frame: [(0.02, 0.38), (0.02, 0.38)], duration_s: 1.0 },
+    Sheet {
+        name: "elastic_trampoline",
+        normal_axis: 1,
+        fluid_side: 1.0,
+        frame: [(0.02, 0.38), (0.02, 0.38)],
+        duration_s: 1.0,
+    },
     Sheet {
         name: "jet_on_cloth",
         normal_axis: 0,
@@ -90,8 +139,8 @@ impl Sheet {
         let [a, b] = self.tangent_axes();
         let key = |x: &crate::Vec3| ((x[a] / dx).round() as i64, (x[b] / dx).round() as i64);
         let mut cloth: HashMap<(i64, i64), Real> = HashMap::new();
-        for i in (0..p.len()).filter(|&i| p.phase[i] == Phase::Shell) {
-            // The cloth's extent towards the far side, per cell.
+        for i in (0..p.len()).filter(|&i| matches!(p.phase[i], Phase::Shell | Phase::Elastic)) {
+            // The sheet's extent towards the far side, per cell.
             let depth = cloth.entry(key(&p.x[i])).or_insert(Real::MAX);
             *depth = depth.min(p.x[i][self.normal_axis] * self.fluid_side);
         }
@@ -119,6 +168,7 @@ impl Sheet {
     fn leaked(&self) -> Result<(usize, usize, u64), String> {
         let scene = match self.name {
             "trampoline" => Scene::parse(TRAMPOLINE, "validation:leaks"),
+            "elastic_trampoline" => Scene::parse(ELASTIC_TRAMPOLINE, "validation:leaks"),
             name => Scene::parse(builtin_text(name).ok_or("missing built-in scene")?, name),
         }
         .map_err(|e| e.to_string())?;
@@ -230,7 +280,7 @@ pub fn run() -> Result<CaseReport, String> {
         particles,
         steps,
         start.elapsed().as_secs_f64(),
-        "fluid particles that go through a cloth (trampoline under dropped water; jet on a hanging cloth) or an elastic bowl (dropped with its water): 0".into(),
+        "fluid particles that go through a cloth (trampoline under dropped water; jet on a hanging cloth), a thin elastic membrane under the same water, or an elastic bowl (dropped with its water): 0".into(),
         checks,
     ))
 }
