@@ -25,6 +25,8 @@ pub struct Material {
     pub cloth: Option<crate::behaviours::cloth_lenaerts2009::ClothParams>,
     /// Thin boundary against fluid (Eq 4.11–4.14): always for cloth, optional for elastic shells.
     pub thin_boundary: Option<crate::behaviours::thin_boundary_lenaerts2009::ThinBoundaryParams>,
+    /// Porous flow (ch. 6), for solid materials.
+    pub porous: Option<crate::behaviours::porous_lenaerts2009::PorousParams>,
 }
 
 impl Material {

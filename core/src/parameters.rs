@@ -106,6 +106,18 @@ impl Simulation {
                 ));
                 out.push(spec(&name("control_thuerey2006.radius_m"), c.radius_m.get(), ParameterBound::Positive));
             }
+            if let Some(q) = &m.porous {
+                let porous = |p: &str| name(&format!("porous_lenaerts2009.{p}"));
+                out.push(spec(
+                    &porous("capillary_pressure_pa"),
+                    q.capillary_pressure_pa.get(),
+                    ParameterBound::NonNegative,
+                ));
+                out.push(spec(&porous("capillary_exponent"), q.capillary_exponent.get(), ParameterBound::UnitInterval));
+                out.push(spec(&porous("saturation_exponent"), q.saturation_exponent.get(), ParameterBound::Positive));
+                out.push(spec(&porous("fluid_viscosity_pa_s"), q.fluid_viscosity_pa_s.get(), ParameterBound::Positive));
+                out.push(spec(&porous("wet_darkening"), q.wet_darkening.get(), ParameterBound::UnitInterval));
+            }
             if let Some(t) = &m.thin_boundary {
                 out.push(spec(
                     &name("thin_boundary_lenaerts2009.boundary_stiffness_n_m"),
@@ -178,6 +190,26 @@ fn set_material_parameter(m: &mut Material, parameter: &str, v: Real) -> Result<
         "control_thuerey2006.radius_m" => {
             let value = ranged::<Positive>(&full(parameter), v)?;
             m.control.as_mut().ok_or(None)?.radius_m = value;
+        }
+        "porous_lenaerts2009.capillary_pressure_pa" => {
+            let value = ranged::<NonNegative>(&full(parameter), v)?;
+            m.porous.as_mut().ok_or(None)?.capillary_pressure_pa = value;
+        }
+        "porous_lenaerts2009.capillary_exponent" => {
+            let value = ranged::<UnitInterval>(&full(parameter), v)?;
+            m.porous.as_mut().ok_or(None)?.capillary_exponent = value;
+        }
+        "porous_lenaerts2009.saturation_exponent" => {
+            let value = ranged::<Positive>(&full(parameter), v)?;
+            m.porous.as_mut().ok_or(None)?.saturation_exponent = value;
+        }
+        "porous_lenaerts2009.fluid_viscosity_pa_s" => {
+            let value = ranged::<Positive>(&full(parameter), v)?;
+            m.porous.as_mut().ok_or(None)?.fluid_viscosity_pa_s = value;
+        }
+        "porous_lenaerts2009.wet_darkening" => {
+            let value = ranged::<UnitInterval>(&full(parameter), v)?;
+            m.porous.as_mut().ok_or(None)?.wet_darkening = value;
         }
         "thin_boundary_lenaerts2009.boundary_stiffness_n_m" => {
             let value = ranged::<NonNegative>(&full(parameter), v)?;

@@ -29,6 +29,29 @@ pub struct OptionalFields {
     pub tint: Option<Vec<u32>>,
     /// Solid bodies (ch. 4); absent in fluid-only scenes.
     pub solid: Option<SolidFields>,
+    /// Porous particles (thesis 6.3); absent in scenes without porous materials.
+    pub porous: Option<PorousFields>,
+}
+
+/// What porous particles carry (thesis 6.3). Particles of non-porous materials
+/// have zero porosity and hold nothing.
+#[derive(Clone, Debug, Default)]
+pub struct PorousFields {
+    /// Porosity φ (void volume fraction), in [0, 1).
+    pub porosity: Vec<Real>,
+    /// Permeability K (m²), isotropic.
+    pub permeability_m2: Vec<Real>,
+    /// Absorbed fluid mass m_p (kg), in [0, ρ_fluid φ V].
+    pub absorbed_mass_kg: Vec<Real>,
+    /// Volume V the particle stands for (m³): its solid mass over its material's rest density.
+    pub volume_m3: Vec<Real>,
+}
+
+impl PorousFields {
+    /// Pore volume φ V (m³) of particle `i`.
+    pub fn pore_volume_m3(&self, i: usize) -> Real {
+        self.porosity[i] * self.volume_m3[i]
+    }
 }
 
 /// What solid particles carry beside the common fields.
@@ -110,6 +133,12 @@ impl Particles {
             solid.rest_offset.push(Vec3::zeros());
             solid.volume_m3.push(0.0);
         }
+        if let Some(porous) = &mut self.optional.porous {
+            porous.porosity.push(0.0);
+            porous.permeability_m2.push(0.0);
+            porous.absorbed_mass_kg.push(0.0);
+            porous.volume_m3.push(0.0);
+        }
         id
     }
 
@@ -135,6 +164,23 @@ impl Particles {
             permute_field(&mut solid.rest_offset, order, &mut scratch.vecs);
             permute_field(&mut solid.volume_m3, order, &mut scratch.reals);
         }
+        if let Some(porous) = &mut self.optional.porous {
+            permute_field(&mut porous.porosity, order, &mut scratch.reals);
+            permute_field(&mut porous.permeability_m2, order, &mut scratch.reals);
+            permute_field(&mut porous.absorbed_mass_kg, order, &mut scratch.reals);
+            permute_field(&mut porous.volume_m3, order, &mut scratch.reals);
+        }
+    }
+
+    /// Adds the porous fields (every particle starts non-porous) if absent.
+    pub fn porous_mut(&mut self) -> &mut PorousFields {
+        let n = self.len();
+        self.optional.porous.get_or_insert_with(|| PorousFields {
+            porosity: vec![0.0; n],
+            permeability_m2: vec![0.0; n],
+            absorbed_mass_kg: vec![0.0; n],
+            volume_m3: vec![0.0; n],
+        })
     }
 
     /// Adds the solid fields (fluid particles get [`NO_BODY`]) if absent.

@@ -251,6 +251,7 @@ impl Simulation {
             control: &self.control,
             time_s: self.time_s,
             step: self.step,
+            gravity_m_s2: self.settings.gravity_m_s2,
         };
         (ctx, self.solver.as_mut(), &mut self.behaviours)
     }

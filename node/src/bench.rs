@@ -72,10 +72,15 @@ pub enum BenchPart {
     NodeOverhead,
     /// The solid validation cases (error and wall time).
     Solids,
+    /// The porous-flow validation cases (error and wall time).
+    Porous,
 }
 
 /// Validation cases of the solids (issue 4) that `soak bench` also times.
 const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating", "plate", "stiff_elastic", "cloth_stretch", "leaks"];
+
+/// Validation cases of porous flow (issue 5) that `soak bench` also times.
+const POROUS_CASES: &[&str] = &["porous_mass", "absorption_sqrt_t"];
 
 /// What the peer script prints.
 #[derive(Deserialize, Debug, Clone)]
@@ -249,14 +254,16 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
         });
     }
 
-    // 7. Solids: their validation cases, with error and wall time.
-    if wants(BenchPart::Solids) {
-        for name in SOLID_CASES {
-            eprintln!("soak bench: {name} …");
-            let report = soak_core::validation::run_case(name).map_err(|e| anyhow!("{name}: {e}"))?;
-            eprintln!("  {:.1} s wall, {}", report.wall_s, if report.passed { "pass" } else { "FAIL" });
-            cases.push(CaseJson::from(&report));
-        }
+    // 7–8. Solids and porous flow: their validation cases, with error and wall time.
+    let timed_cases = SOLID_CASES
+        .iter()
+        .filter(|_| wants(BenchPart::Solids))
+        .chain(POROUS_CASES.iter().filter(|_| wants(BenchPart::Porous)));
+    for name in timed_cases {
+        eprintln!("soak bench: {name} …");
+        let report = soak_core::validation::run_case(name).map_err(|e| anyhow!("{name}: {e}"))?;
+        eprintln!("  {:.1} s wall, {}", report.wall_s, if report.passed { "pass" } else { "FAIL" });
+        cases.push(CaseJson::from(&report));
     }
 
     // Reports.

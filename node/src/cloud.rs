@@ -3,6 +3,7 @@
 //! and a packed `rgb` for RViz.
 
 use rayon::prelude::*;
+use soak_core::behaviours::porous_lenaerts2009 as porous;
 use soak_core::{real_to_f64, Simulation};
 use soak_msgs::builtin_interfaces::Time;
 use soak_msgs::sensor_msgs::PointCloud2;
@@ -56,8 +57,7 @@ pub fn particle_radius(mass: f64, rest_density: f64) -> f64 {
     (3.0 * mass / (4.0 * std::f64::consts::PI * rest_density)).cbrt()
 }
 
-/// 0xRRGGBBAA of a particle: its material's colour (wetness darkening, Eq 6.13,
-/// joins with porous materials).
+/// 0xRRGGBBAA of a colour (a particle's material colour, darkened by its wetness).
 pub fn colour_rgba(rgb: [u8; 3]) -> u32 {
     (rgb[0] as u32) << 24 | (rgb[1] as u32) << 16 | (rgb[2] as u32) << 8 | 0xff
 }
@@ -96,6 +96,8 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
             let i = block * ROWS + k;
             let material = &sim.materials[p.material[i] as usize];
             let key = (p.mass[i], p.material[i]);
+            let (saturation, wetness) = porous::saturation_and_wetness(p, &sim.materials, i);
+            let colour = shown_colour(material, wetness);
             let radius = match last {
                 Some((seen, r)) if seen == key => r,
                 _ => {
@@ -115,8 +117,8 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
                 f(p.pressure[i]),
                 f(p.mass[i]),
                 radius,
-                0.0, // saturation: porous materials come later
-                0.0, // wetness
+                f(saturation),
+                f(wetness),
             ];
             let mut row = [0u8; PARTICLE_STEP];
             for (k, v) in floats.iter().enumerate() {
@@ -126,19 +128,48 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
             row[at[12]] = p.phase[i] as u8;
             row[at[13]..at[14]].copy_from_slice(&p.material[i].to_le_bytes());
             row[at[14]..at[15]].copy_from_slice(&p.id[i].to_le_bytes());
-            row[at[15]..at[16]].copy_from_slice(&colour_rgba(material.colour_rgb).to_le_bytes());
+            row[at[15]..at[16]].copy_from_slice(&colour_rgba(colour).to_le_bytes());
             row[at[16]..at[17]].copy_from_slice(&radius.to_le_bytes());
-            row[at[17]..at[18]].copy_from_slice(&packed_rgb(material.colour_rgb).to_le_bytes());
+            row[at[17]..at[18]].copy_from_slice(&packed_rgb(colour).to_le_bytes());
             out.copy_from_slice(&row);
         }
     });
     w.finish(header(sim))
 }
 
-/// The wetness cloud of `/soak/wetness`: the porous particles. There are none
-/// until porous materials exist, so the cloud is empty (with its fields) for now.
+/// A material's colour as shown: darkened by the particle's wetness (Eq 6.13).
+fn shown_colour(material: &soak_core::materials::Material, wetness: soak_core::Real) -> [u8; 3] {
+    match &material.porous {
+        Some(params) if wetness > 0.0 => porous::wet_colour(material.colour_rgb, wetness, params.wet_darkening.get()),
+        _ => material.colour_rgb,
+    }
+}
+
+/// The wetness cloud of `/soak/wetness`: one point per porous particle (the
+/// particles of porous materials), with S, S·φ, m_p and the darkened colour.
 pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
-    CloudWriter::new(WETNESS_FIELDS, 0).finish(header(sim))
+    let p = &sim.particles;
+    let shown: Vec<usize> = (0..p.len()).filter(|&i| sim.materials[p.material[i] as usize].porous.is_some()).collect();
+    let f = |v: soak_core::Real| real_to_f64(v) as f32;
+    let wet: Vec<(soak_core::Real, soak_core::Real)> =
+        shown.iter().map(|&i| porous::saturation_and_wetness(p, &sim.materials, i)).collect();
+    let absorbed = |i: usize| p.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg[i]);
+    let material = |i: usize| &sim.materials[p.material[i] as usize];
+    let mut w = CloudWriter::new(WETNESS_FIELDS, shown.len());
+    w.column_f32("x", shown.iter().map(|&i| f(p.x[i].x)));
+    w.column_f32("y", shown.iter().map(|&i| f(p.x[i].y)));
+    w.column_f32("z", shown.iter().map(|&i| f(p.x[i].z)));
+    w.column_f32("saturation", wet.iter().map(|&(s, _)| f(s)));
+    w.column_f32("wetness", wet.iter().map(|&(_, wt)| f(wt)));
+    w.column_f32("absorbed_mass", shown.iter().map(|&i| f(absorbed(i))));
+    w.column_u32("colors", shown.iter().zip(&wet).map(|(&i, &(_, wt))| colour_rgba(shown_colour(material(i), wt))));
+    w.column_f32(
+        "radii",
+        shown
+            .iter()
+            .map(|&i| particle_radius(real_to_f64(p.mass[i]), real_to_f64(material(i).rest_density_kg_m3)) as f32),
+    );
+    w.finish(header(sim))
 }
 
 #[cfg(test)]
@@ -166,5 +197,24 @@ mod tests {
         let radii = r.required_f32("radii").unwrap();
         assert!((radii[0] - 0.5 * 0.1).abs() < 0.02, "radius {} for spacing 0.1", radii[0]);
         assert_eq!(cloud.header.frame_id, "world");
+    }
+
+    #[test]
+    fn wetness_cloud_has_the_porous_particles_and_wet_ones_look_darker() {
+        let scene = soak_core::Scene::parse(crate::scene_arg::builtin_text("sponges_wicking").unwrap(), "t").unwrap();
+        let sim = scene.instantiate().unwrap();
+        let cloud = wetness_cloud(&sim);
+        let r = CloudReader::new(&cloud, 1 << 20).unwrap();
+        assert_eq!(r.len(), sim.particles.len(), "every particle of this scene is porous");
+        let saturation = r.required_f32("saturation").unwrap();
+        let colours = r.u32_column("colors").unwrap().unwrap();
+        let (wet, dry) =
+            (saturation.iter().position(|&s| s == 1.0).unwrap(), saturation.iter().position(|&s| s == 0.0).unwrap());
+        let red = |c: u32| c >> 24;
+        assert!(red(colours[wet]) < red(colours[dry]), "{:#x} vs {:#x}", colours[wet], colours[dry]);
+        let particles = particle_cloud(&sim);
+        let wetness = CloudReader::new(&particles, 1 << 20).unwrap().required_f32("wetness").unwrap();
+        assert!(wetness.iter().any(|&w| (w - 0.7).abs() < 1e-6), "S·φ = 0.7 for the soaked sponge");
+        assert_eq!(cloud.header.stamp, particles.header.stamp);
     }
 }

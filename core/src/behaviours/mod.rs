@@ -10,6 +10,7 @@
 pub mod cloth_lenaerts2009;
 pub mod control_thuerey2006;
 pub mod elastic_becker2009;
+pub mod porous_lenaerts2009;
 pub mod rigid_bodies_baraff1997;
 pub mod surface_tension_becker2007;
 pub mod thin_boundary_lenaerts2009;
@@ -82,6 +83,7 @@ pub struct StepContext<'a> {
     pub control: &'a ControlParticles,
     pub time_s: Real,
     pub step: u64,
+    pub gravity_m_s2: Vec3,
 }
 
 /// One physical model that joins some stages of the step.
@@ -113,6 +115,9 @@ pub fn build(materials: &[Material], spacing_m: Real) -> Vec<Box<dyn Behaviour>>
         out.push(Box::new(b));
     }
     if let Some(b) = control_thuerey2006::ControlThuerey2006::for_materials(materials) {
+        out.push(Box::new(b));
+    }
+    if let Some(b) = porous_lenaerts2009::PorousLenaerts2009::for_materials(materials) {
         out.push(Box::new(b));
     }
     if let Some(b) = thin_boundary_lenaerts2009::ThinBoundaryLenaerts2009::for_materials(materials, spacing_m) {

@@ -51,6 +51,16 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 format!("[{table}] applies to elastic and cloth materials; \"{name}\" is {:?}", m.kind),
             ));
         }
+        if m.porous_lenaerts2009.is_some() && m.kind == MaterialKind::Fluid {
+            let table = format!("materials.{name}.porous_lenaerts2009");
+            let at = scene.source.text.find(&table).unwrap_or(0);
+            return Err(SceneError::at(
+                &scene.source.file,
+                &scene.source.text,
+                at,
+                format!("[{table}] applies to rigid, elastic and cloth materials; \"{name}\" is a fluid"),
+            ));
+        }
     }
     let mut estimate: Real = 0.0;
     for body in &scene.bodies {
@@ -266,6 +276,7 @@ impl Scene {
                     MaterialKind::Cloth => Some(m.thin_boundary_lenaerts2009.clone().unwrap_or_default()),
                     _ => m.thin_boundary_lenaerts2009.clone(),
                 },
+                porous: m.porous_lenaerts2009.clone(),
             })
             .collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;
@@ -340,6 +351,7 @@ impl Scene {
                 *solid.volume_m3.last_mut().expect("just pushed") = 1.0 / lattice_sum;
             }
         }
+        set_porous_fields(&mut particles, &materials);
 
         let mut boundary = BoundaryParticles::default();
         let mut colliders: Vec<Collider> = Vec::new();
@@ -471,4 +483,24 @@ fn hydrostatic_column(points: Vec<Vec3>, bottom: Real, top: Real, m: &Material, 
         (0..steps).map(|k| ds / density_ratio(top - (bottom + (k as Real + 0.5) * ds))).sum::<Real>() + bottom
     };
     points.into_iter().map(|x| Vec3::new(x.x, compressed(x.y), x.z)).collect()
+}
+
+/// Porous particles (thesis 6.3): φ0, K and the initial absorbed mass from
+/// their material; V = m/ρ0, the lattice volume of a sampled particle.
+fn set_porous_fields(particles: &mut Particles, materials: &[Material]) {
+    if materials.iter().all(|m| m.porous.is_none()) {
+        return;
+    }
+    let (mass, material) = (particles.mass.clone(), particles.material.clone());
+    let porous = particles.porous_mut();
+    for (i, (m, k)) in mass.iter().zip(&material).enumerate() {
+        let mat = &materials[*k as usize];
+        let Some(params) = &mat.porous else { continue };
+        let volume = m / mat.rest_density_kg_m3;
+        porous.porosity[i] = params.porosity.get();
+        porous.permeability_m2[i] = params.permeability_m2.get();
+        porous.volume_m3[i] = volume;
+        porous.absorbed_mass_kg[i] =
+            params.initial_saturation.get() * params.fluid_density_kg_m3.get() * params.porosity.get() * volume;
+    }
 }

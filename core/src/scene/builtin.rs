@@ -14,6 +14,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("jet_on_cloth", include_str!("../../scenes/jet_on_cloth.toml")),
     ("cloth_over_floating_spheres", include_str!("../../scenes/cloth_over_floating_spheres.toml")),
     ("bowl_of_water", include_str!("../../scenes/bowl_of_water.toml")),
+    ("sponges_wicking", include_str!("../../scenes/sponges_wicking.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -124,6 +124,9 @@ pub struct MaterialSpec {
     /// cloth has it with defaults when absent.
     #[serde(default)]
     pub thin_boundary_lenaerts2009: Option<crate::behaviours::thin_boundary_lenaerts2009::ThinBoundaryParams>,
+    /// Porous flow (thesis ch. 6) for rigid, elastic and cloth materials.
+    #[serde(default)]
+    pub porous_lenaerts2009: Option<crate::behaviours::porous_lenaerts2009::PorousParams>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]

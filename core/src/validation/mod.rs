@@ -2,6 +2,7 @@
 //! against the reference (VALIDATION.md). `soak validate` prints and exports
 //! them; `soak bench` reuses the runners at several resolutions.
 
+pub mod absorption_sqrt_t;
 pub mod cloth_stretch;
 pub mod dam_break;
 pub mod floating;
@@ -10,6 +11,7 @@ pub mod kernels;
 pub mod leaks;
 pub mod momentum;
 pub mod plate;
+pub mod porous_mass;
 pub mod rigid_free_flight;
 pub mod stiff_elastic;
 
@@ -75,6 +77,8 @@ pub const CASES: &[&str] = &[
     "stiff_elastic",
     "cloth_stretch",
     "leaks",
+    "porous_mass",
+    "absorption_sqrt_t",
 ];
 
 /// Runs the case `name`.
@@ -90,6 +94,8 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "stiff_elastic" => stiff_elastic::run(),
         "cloth_stretch" => cloth_stretch::run(),
         "leaks" => leaks::run(),
+        "porous_mass" => porous_mass::run(),
+        "absorption_sqrt_t" => absorption_sqrt_t::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }
 }
