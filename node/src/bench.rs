@@ -455,7 +455,8 @@ fn write_markdown(md: &mut String, runs: &[DamBreakRun], peers: &[PeerRun], case
     }
     let _ = writeln!(md, "\n| check | result | metrics |\n|---|---|---|");
     for c in cases.iter().filter(|c| !c.name.starts_with("dam_break_dx") && !c.name.starts_with("peer_")) {
-        let metrics: Vec<String> = c.metrics.iter().map(|(k, v)| format!("{k} = {v:.4}")).collect();
+        let metrics: Vec<String> =
+            c.metrics.iter().map(|(k, v)| format!("{k} = {}", crate::report::format_value(*v))).collect();
         let _ = writeln!(md, "| {} | {} | {} |", c.name, if c.passed { "pass" } else { "FAIL" }, metrics.join(", "));
     }
 }

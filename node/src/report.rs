@@ -87,7 +87,7 @@ pub fn print_table(reports: &[CaseReport]) {
     }
 }
 
-fn format_value(v: f64) -> String {
+pub fn format_value(v: f64) -> String {
     if v == 0.0 || (1e-3..1e4).contains(&v.abs()) {
         format!("{v:.4}")
     } else {
