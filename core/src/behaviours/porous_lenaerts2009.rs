@@ -152,6 +152,8 @@ pub struct PorousLenaerts2009 {
     table: Vec<Option<Coefficients>>,
     saturation: Vec<Real>,
     capillary: Vec<Real>,
+    /// S^β V m_p of every particle: what its outflows scale with (Eq 6.7–6.8).
+    source_weight: Vec<Real>,
     pore_velocity: Vec<Vec3>,
     /// Per source: the share of its raw transfers it can afford this step.
     source_scale: Vec<Real>,
@@ -176,6 +178,7 @@ impl PorousLenaerts2009 {
             table,
             saturation: Vec::new(),
             capillary: Vec::new(),
+            source_weight: Vec::new(),
             pore_velocity: Vec::new(),
             source_scale: Vec::new(),
             receiver_scale: Vec::new(),
@@ -196,13 +199,21 @@ impl PorousLenaerts2009 {
 
         self.saturation.resize(n, 0.0);
         self.capillary.resize(n, 0.0);
-        self.saturation.par_iter_mut().zip(self.capillary.par_iter_mut()).enumerate().for_each(|(i, (s, pc))| {
-            let Some(c) = coefficients(i) else { return };
-            *s = (porous.absorbed_mass_kg[i] / (c.fluid_density * porous.pore_volume_m3(i))).clamp(0.0, 1.0);
-            *pc = c.capillary_pressure * (1.0 - *s).powf(c.capillary_exponent);
-        });
+        self.source_weight.resize(n, 0.0);
+        self.saturation
+            .par_iter_mut()
+            .zip(self.capillary.par_iter_mut())
+            .zip(self.source_weight.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, ((s, pc), weight))| {
+                let Some(c) = coefficients(i) else { return };
+                let m = porous.absorbed_mass_kg[i];
+                *s = (m / (c.fluid_density * porous.pore_volume_m3(i))).clamp(0.0, 1.0);
+                *pc = c.capillary_pressure * (1.0 - *s).powf(c.capillary_exponent);
+                *weight = s.powf(c.saturation_exponent) * porous.volume_m3[i] * m;
+            });
 
-        let (saturation, capillary) = (&self.saturation, &self.capillary);
+        let capillary = &self.capillary;
         let gravity = ctx.gravity_m_s2;
         self.pore_velocity.resize(n, Vec3::zeros());
         self.pore_velocity.par_iter_mut().enumerate().for_each(|(i, vp)| {
@@ -219,7 +230,15 @@ impl PorousLenaerts2009 {
                 * (porous.permeability_m2[i] / (porous.porosity[i] * c.viscosity));
         });
 
-        let flow = Flow { table, porous, material, x, h, saturation, pore_velocity: &self.pore_velocity };
+        let flow = Flow {
+            table,
+            porous,
+            material,
+            x,
+            h,
+            source_weight: &self.source_weight,
+            pore_velocity: &self.pore_velocity,
+        };
         self.max_outflow_rate = (0..n)
             .into_par_iter()
             .filter(|&i| porous.absorbed_mass_kg[i] > 0.0)
@@ -239,7 +258,7 @@ impl PorousLenaerts2009 {
         let (x, h, material) = (&p.x, &p.h, &p.material);
         let lists = ctx.neighbours;
         let n = x.len();
-        if self.saturation.len() != n {
+        if self.source_weight.len() != n {
             return;
         }
         let change: Vec<Real> = {
@@ -250,7 +269,7 @@ impl PorousLenaerts2009 {
                 material,
                 x,
                 h,
-                saturation: &self.saturation,
+                source_weight: &self.source_weight,
                 pore_velocity: &self.pore_velocity,
             };
             // Sources: their transfers together at most their absorbed mass.
@@ -308,7 +327,7 @@ struct Flow<'a> {
     material: &'a [u16],
     x: &'a [Vec3],
     h: &'a [Real],
-    saturation: &'a [Real],
+    source_weight: &'a [Real],
     pore_velocity: &'a [Vec3],
 }
 
@@ -321,8 +340,8 @@ impl Flow<'_> {
     /// expression, whichever of the two particles evaluates it.
     #[inline]
     fn rate(&self, from: usize, to: usize) -> Real {
-        let Some(c) = self.coefficients(from) else { return 0.0 };
-        if self.coefficients(to).is_none() || self.porous.absorbed_mass_kg[from] <= 0.0 {
+        let weight = self.source_weight[from];
+        if weight <= 0.0 || self.coefficients(from).is_none() || self.coefficients(to).is_none() {
             return 0.0;
         }
         let offset = self.x[to] - self.x[from];
@@ -330,9 +349,8 @@ impl Flow<'_> {
         if downstream <= 0.0 {
             return 0.0;
         }
-        let diffusivity = downstream * self.saturation[from].powf(c.saturation_exponent);
         let laplacian = averaged_laplacian(&ViscosityKernel::new(self.h[from]), self.h[to], offset.norm());
-        diffusivity * self.porous.volume_m3[from] * self.porous.absorbed_mass_kg[from] * laplacian.max(0.0)
+        downstream * weight * laplacian.max(0.0)
     }
 }
 
