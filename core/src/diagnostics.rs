@@ -13,8 +13,10 @@ pub struct StepDiagnostics {
     /// Particle count per material, indexed like the scene's materials.
     pub particles_per_material: Vec<usize>,
     pub boundary_particles: usize,
-    /// Total fluid mass (free; absorbed mass joins with porous materials).
+    /// Free fluid mass (the mass of the fluid particles).
     pub fluid_mass_kg: Real,
+    /// Fluid mass held in porous particles (ch. 6).
+    pub absorbed_mass_kg: Real,
     pub kinetic_energy_j: Real,
     /// Gravitational potential energy −Σ m g·x (J).
     pub potential_energy_j: Real,

@@ -16,6 +16,11 @@ pub struct Material {
     pub phase: Phase,
     pub rest_density_kg_m3: Real,
     pub speed_of_sound_m_s: Real,
+    /// Mass of one particle as sampled (kg): what an absorbed fluid particle
+    /// grows back to; 0 until the scene sets it.
+    pub particle_mass_kg: Real,
+    /// Support radius h of a particle of that mass (m, Eq 3.19).
+    pub smoothing_length_m: Real,
     /// Display colour (sRGB) before any wetness darkening.
     pub colour_rgb: [u8; 3],
     pub viscosity: Option<ViscosityParams>,

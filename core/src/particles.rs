@@ -88,6 +88,8 @@ pub struct Particles {
     pub phase: Vec<Phase>,
     pub optional: OptionalFields,
     next_id: u32,
+    /// Counts pushes and removals, so that index-based caches (neighbour lists) know to rebuild.
+    version: u64,
 }
 
 /// What a new particle starts with.
@@ -115,6 +117,7 @@ impl Particles {
     pub fn push(&mut self, p: NewParticle) -> u32 {
         let id = self.next_id;
         self.next_id += 1;
+        self.version += 1;
         self.id.push(id);
         self.x.push(p.x);
         self.v.push(p.v);
@@ -146,6 +149,26 @@ impl Particles {
     /// `order` must be a permutation of `0..len()`; `scratch` avoids allocation.
     pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
         debug_assert_eq!(order.len(), self.len());
+        self.select(order, scratch);
+    }
+
+    /// Removes every particle `i` with `doomed[i]`; the others keep their ids and order.
+    pub fn remove(&mut self, doomed: &[bool], scratch: &mut PermuteScratch) {
+        debug_assert_eq!(doomed.len(), self.len());
+        let keep: Vec<u32> = (0..self.len() as u32).filter(|&i| !doomed[i as usize]).collect();
+        if keep.len() != self.len() {
+            self.select(&keep, scratch);
+            self.version += 1;
+        }
+    }
+
+    /// Pushes and removals so far (a change means indices moved or appeared).
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    /// Keeps the particles `order[k]`, in that order.
+    fn select(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
         permute_field(&mut self.id, order, &mut scratch.u32s);
         permute_field(&mut self.x, order, &mut scratch.vecs);
         permute_field(&mut self.v, order, &mut scratch.vecs);
@@ -263,6 +286,22 @@ mod tests {
             assert_eq!(p.x[i].x, p.id[i] as Real, "id {} moved without its position", p.id[i]);
         }
         assert_eq!(p.index_of(4), Some(0));
+    }
+
+    #[test]
+    fn remove_keeps_the_ids_of_the_others() {
+        let mut p = Particles::default();
+        for k in 0..5 {
+            p.push(particle(k as Real));
+        }
+        p.porous_mut().absorbed_mass_kg[3] = 7.0;
+        let before = p.version();
+        p.remove(&[false, true, false, false, true], &mut PermuteScratch::default());
+        assert_eq!(p.id, vec![0, 2, 3]);
+        assert_eq!(p.x[2].x, 3.0);
+        assert_eq!(p.optional.porous.as_ref().unwrap().absorbed_mass_kg, vec![0.0, 0.0, 7.0]);
+        assert!(p.version() > before);
+        assert_eq!(p.push(particle(9.0)), 5, "ids are never reused");
     }
 
     #[test]

@@ -185,11 +185,11 @@ impl Simulation {
             self.control.push(x, v, path.strength_m_s2.map(|s| s.get()), path.radius_m.map(|r| r.get()));
         }
         self.control.extend_from(&self.external_control);
-        let before = self.particles.len();
+        let before = self.particles.version();
         for jet in &mut self.emitters {
             jet.emit(self.time_s, &mut self.particles);
         }
-        if self.particles.len() != before {
+        if self.particles.version() != before {
             self.neighbours.valid = false;
         }
     }
@@ -341,7 +341,13 @@ impl Simulation {
                     (hits, if finite { usize::MAX } else { i })
                 })
                 .reduce(|| (0, usize::MAX), |p, q| (p.0 + q.0, p.1.min(q.1)));
+        // By id: the models below may remove particles.
+        let bad = (first_bad != usize::MAX).then(|| {
+            let field = if p.v[first_bad].iter().all(|c| c.is_finite()) { "position" } else { "velocity" };
+            (p.id[first_bad], field)
+        });
         let mut models = self.take_body_models();
+        let version = self.particles.version();
         {
             let (mut ctx, _, behaviours) = self.split();
             for b in behaviours.iter_mut().map(|b| b.as_mut() as &mut dyn Behaviour).chain(models.iter_mut()) {
@@ -349,14 +355,17 @@ impl Simulation {
             }
         }
         self.put_body_models(models);
+        // Mass exchange may have removed or created particles.
+        if self.particles.version() != version {
+            self.neighbours.valid = false;
+        }
         self.time_s += dt;
         self.step += 1;
         self.diagnostics.dt_s = dt;
-        if first_bad != usize::MAX {
-            let field = if self.particles.v[first_bad].iter().all(|c| c.is_finite()) { "position" } else { "velocity" };
+        if let Some((id, field)) = bad {
             return Err(StepError::NonFinite {
                 field,
-                id: self.particles.id[first_bad],
+                id,
                 stage: Stage::Integrate.name(),
                 step: self.step,
                 time_s: self.time_s,
@@ -419,6 +428,7 @@ impl Simulation {
             })
             .reduce(Sums::default, Sums::merge);
         d.fluid_mass_kg = sums.fluid_mass;
+        d.absorbed_mass_kg = p.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg.par_iter().sum());
         d.kinetic_energy_j = sums.kinetic;
         d.potential_energy_j = sums.potential;
         d.mean_density_error = sums.compression / sums.fluid_count.max(1) as Real;

@@ -23,6 +23,7 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
         kv("particles", d.particles),
         kv("boundary_particles", d.boundary_particles),
         kv("fluid_mass_kg", real_to_f64(d.fluid_mass_kg)),
+        kv("absorbed_mass_kg", real_to_f64(d.absorbed_mass_kg)),
         kv("kinetic_energy_j", real_to_f64(d.kinetic_energy_j)),
         kv("potential_energy_j", real_to_f64(d.potential_energy_j)),
         kv("mean_density_error", real_to_f64(d.mean_density_error)),

@@ -22,18 +22,33 @@
 //!   scaled down so that together they never exceed its absorbed mass, and a
 //!   receiver's inflows so that they never exceed its free pore volume
 //!   (1 − S)φVρ_f, the thesis' explicit check against the free and occupied
-//!   volumes. The time step keeps the fastest particle's outflow below half its
-//!   mass per step.
+//!   volumes. The time step keeps the fastest particle's raw outflow below
+//!   what it holds ([`MAX_OUTFLOW_SHARE_PER_STEP`]).
 //!
-//! Porosity stays at its rest value φ0 and the pore pressure of Eq 6.4–6.5 is
-//! not built yet; neither are absorption from and emission into free fluid
-//! (6.5), nor the material changes of 6.6.
+//! Free fluid (6.5): a fluid particle beside a porous particle takes part as a
+//! saturated pore (φ = 1, S = 1, P^c = 0) in the medium of its most permeable
+//! porous neighbour, and exchanges mass with porous particles only. Its V is the
+//! volume of a full particle (m0/ρ0) however much it still holds: with its
+//! current volume the source weight V m would fall as m², and a draining
+//! particle would approach empty ever more slowly instead of being absorbed.
+//! - absorption (6.5.1): it gives mass, its h follows its mass (Eq 3.19:
+//!   h = h0 (m/m0)^(1/3)); transfers stop at [`MIN_FLUID_MASS_SHARE`] of its full
+//!   mass, and there it hands the rest to the porous neighbour with the most
+//!   room and is removed (ids of the others stay), so no particle is ever
+//!   smaller than that share and the time step keeps a floor;
+//! - emission into existing fluid (6.5.2): a shrunk fluid particle takes mass back
+//!   up to its full mass, when the pore velocity points at it (gravity on a
+//!   saturated body: capillary suction holds water in anything less).
+//!
+//! Not built yet: new fluid particles where no fluid is there to take emitted
+//! mass, porosity following compression and the pore pressure of Eq 6.4–6.5,
+//! and the material changes of 6.6.
 
 use super::{per_material, Behaviour, Stage, StepContext};
 use crate::kernels::{averaged_gradient, averaged_laplacian, Kernel, Spiky, ViscosityKernel};
 use crate::materials::Material;
 use crate::neighbours::for_each_neighbour;
-use crate::particles::PorousFields;
+use crate::particles::Phase;
 use crate::scene::ranges::{Fraction, NonNegative, Positive, Ranged, UnitInterval};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -147,20 +162,53 @@ struct Coefficients {
     fluid_density: Real,
 }
 
+/// Fluid particles shrink to this share of their full mass at most; there the
+/// rest goes into the absorbing neighbour at once, or the particle waits at this
+/// size until one has room (thesis 6.5.1: "down to 1 % of the original size").
+pub const MIN_FLUID_MASS_SHARE: Real = 0.01;
+
+/// The time step lets no particle's raw outflow exceed this share of what it
+/// holds (the limiters keep every particle in bounds for any step; this keeps
+/// the explicit Euler step of Eq 6.9 accurate).
+const MAX_OUTFLOW_SHARE_PER_STEP: Real = 1.0;
+
+/// A fluid particle this close above its floor is absorbed whole.
+const FLOOR_TOLERANCE: Real = 1e-3;
+
+/// How a particle takes part in the exchange this step.
+#[derive(Clone, Copy, Debug, Default)]
+struct Participant {
+    /// Capillary potential P^c (Eq 6.3); 0 for free fluid, which is saturated.
+    capillary: Real,
+    /// S^β V m_p: what the particle's outflows scale with (Eq 6.7–6.8); 0 if it gives nothing.
+    source_weight: Real,
+    /// Mass it holds (kg): m_p for porous particles, the particle mass for fluid.
+    held: Real,
+    /// Most it can hold (kg): ρ_f φ V, or the full particle mass for fluid.
+    capacity: Real,
+    /// Least it keeps through transfers (kg): 0, or [`MIN_FLUID_MASS_SHARE`] of a full fluid particle.
+    floor: Real,
+    /// V (m³).
+    volume: Real,
+    /// K/(φ µ) (m³ s/kg) and ρ_f of the medium it flows in; 0 for non-participants.
+    mobility: Real,
+    fluid_density: Real,
+    porous: bool,
+    fluid: bool,
+}
+
 pub struct PorousLenaerts2009 {
     /// Per material; `None` where the material is not porous.
     table: Vec<Option<Coefficients>>,
-    saturation: Vec<Real>,
-    capillary: Vec<Real>,
-    /// S^β V m_p of every particle: what its outflows scale with (Eq 6.7–6.8).
-    source_weight: Vec<Real>,
+    participants: Vec<Participant>,
     pore_velocity: Vec<Vec3>,
     /// Per source: the share of its raw transfers it can afford this step.
     source_scale: Vec<Real>,
     /// Per receiver: the share of its (source-scaled) inflows it can hold.
     receiver_scale: Vec<Real>,
-    /// Largest raw outflow of a particle over its absorbed mass (1/s), last step.
+    /// Largest raw outflow of a particle over what it holds (1/s), this step.
     max_outflow_rate: Real,
+    scratch: crate::particles::PermuteScratch,
 }
 
 impl PorousLenaerts2009 {
@@ -176,172 +224,251 @@ impl PorousLenaerts2009 {
         })
         .map(|table| Self {
             table,
-            saturation: Vec::new(),
-            capillary: Vec::new(),
-            source_weight: Vec::new(),
+            participants: Vec::new(),
             pore_velocity: Vec::new(),
             source_scale: Vec::new(),
             receiver_scale: Vec::new(),
             max_outflow_rate: 0.0,
+            scratch: Default::default(),
         })
     }
 
-    /// Eq 6.1–6.6: saturation, capillary potential, pore velocity, and the
+    /// Eq 6.1–6.6: who takes part (porous particles, and fluid particles touching
+    /// them as saturated pores, 6.5), capillary potential, pore velocity, and the
     /// fastest outflow (for the time step).
     fn prepare(&mut self, ctx: &mut StepContext) {
         let p = &*ctx.particles;
         let Some(porous) = p.optional.porous.as_ref() else { return };
-        let (x, h, material) = (&p.x, &p.h, &p.material);
+        let (x, h, material, phase, mass) = (&p.x, &p.h, &p.material, &p.phase, &p.mass);
         let lists = ctx.neighbours;
-        let table = &self.table;
+        let (table, materials) = (&self.table, ctx.materials);
         let n = x.len();
-        let coefficients = |i: usize| porous_coefficients(table, porous, material, i);
+        let porous_coefficients = |i: usize| table[material[i] as usize].filter(|_| porous.porosity[i] > 0.0);
 
-        self.saturation.resize(n, 0.0);
-        self.capillary.resize(n, 0.0);
-        self.source_weight.resize(n, 0.0);
-        self.saturation
-            .par_iter_mut()
-            .zip(self.capillary.par_iter_mut())
-            .zip(self.source_weight.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, ((s, pc), weight))| {
-                let Some(c) = coefficients(i) else { return };
-                let m = porous.absorbed_mass_kg[i];
-                *s = (m / (c.fluid_density * porous.pore_volume_m3(i))).clamp(0.0, 1.0);
-                *pc = c.capillary_pressure * (1.0 - *s).powf(c.capillary_exponent);
-                *weight = s.powf(c.saturation_exponent) * porous.volume_m3[i] * m;
-            });
+        // Porous particles (Eq 6.1, 6.3), then fluid particles beside them, in the
+        // medium of their most permeable porous neighbour.
+        self.participants.resize(n, Participant::default());
+        self.participants.par_iter_mut().enumerate().for_each(|(i, part)| {
+            *part = Participant::default();
+            if let Some(c) = porous_coefficients(i) {
+                let capacity = c.fluid_density * porous.pore_volume_m3(i);
+                let held = porous.absorbed_mass_kg[i];
+                let s = (held / capacity).clamp(0.0, 1.0);
+                *part = Participant {
+                    capillary: c.capillary_pressure * (1.0 - s).powf(c.capillary_exponent),
+                    source_weight: s.powf(c.saturation_exponent) * porous.volume_m3[i] * held,
+                    held,
+                    capacity,
+                    floor: 0.0,
+                    volume: porous.volume_m3[i],
+                    mobility: porous.permeability_m2[i] / (porous.porosity[i] * c.viscosity),
+                    fluid_density: c.fluid_density,
+                    porous: true,
+                    fluid: false,
+                };
+            } else if phase[i] == Phase::Fluid {
+                let mut medium: Option<(Real, Coefficients)> = None;
+                for_each_neighbour(lists, i, &x[i], x, |j, _, _| {
+                    if let Some(c) = porous_coefficients(j) {
+                        if medium.is_none_or(|(k, _)| porous.permeability_m2[j] > k) {
+                            medium = Some((porous.permeability_m2[j], c));
+                        }
+                    }
+                });
+                let Some((k, c)) = medium else { return };
+                // A saturated pore of the particle's full volume, however much it still holds.
+                let fluid = &materials[material[i] as usize];
+                let volume = fluid.particle_mass_kg / fluid.rest_density_kg_m3;
+                *part = Participant {
+                    capillary: 0.0,
+                    source_weight: volume * mass[i],
+                    held: mass[i],
+                    capacity: fluid.particle_mass_kg.max(mass[i]),
+                    floor: MIN_FLUID_MASS_SHARE * fluid.particle_mass_kg,
+                    volume,
+                    mobility: k / c.viscosity,
+                    fluid_density: c.fluid_density,
+                    porous: false,
+                    fluid: true,
+                };
+            }
+        });
 
-        let capillary = &self.capillary;
+        // ∇P^c (Eq 6.2, difference form) and the pore velocity (Eq 6.6).
+        let parts = &self.participants;
         let gravity = ctx.gravity_m_s2;
         self.pore_velocity.resize(n, Vec3::zeros());
         self.pore_velocity.par_iter_mut().enumerate().for_each(|(i, vp)| {
-            let Some(c) = coefficients(i) else { return };
+            let part = parts[i];
+            *vp = Vec3::zeros();
+            if part.mobility == 0.0 {
+                return;
+            }
             let kernel = Spiky::new(h[i]);
             let mut gradient = Vec3::zeros();
             for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
-                if coefficients(j).is_some() {
-                    gradient += averaged_gradient(&kernel, h[j], xij, r)
-                        * (porous.volume_m3[j] * (capillary[j] - capillary[i]));
+                let other = parts[j];
+                if other.mobility > 0.0 && (other.porous || part.porous) {
+                    gradient +=
+                        averaged_gradient(&kernel, h[j], xij, r) * (other.volume * (other.capillary - part.capillary));
                 }
             });
-            *vp = (gradient + gravity * c.fluid_density)
-                * (porous.permeability_m2[i] / (porous.porosity[i] * c.viscosity));
+            *vp = (gradient + gravity * part.fluid_density) * part.mobility;
         });
 
-        let flow = Flow {
-            table,
-            porous,
-            material,
-            x,
-            h,
-            source_weight: &self.source_weight,
-            pore_velocity: &self.pore_velocity,
-        };
+        let flow = Flow { parts, x, h, pore_velocity: &self.pore_velocity };
         self.max_outflow_rate = (0..n)
             .into_par_iter()
-            .filter(|&i| porous.absorbed_mass_kg[i] > 0.0)
+            .filter(|&i| parts[i].held > 0.0 && parts[i].source_weight > 0.0)
             .map(|i| {
                 let mut out = 0.0;
                 for_each_neighbour(lists, i, &x[i], x, |j, _, _| out += flow.rate(i, j));
-                out / porous.absorbed_mass_kg[i]
+                out / parts[i].held
             })
             .reduce(|| 0.0, Real::max);
     }
 
-    /// Eq 6.7–6.9 over `dt`, conserving the absorbed mass exactly and keeping
-    /// every particle between empty and full.
+    /// Eq 6.7–6.9 over `dt`, conserving the total (free + absorbed) mass exactly
+    /// and keeping every particle between empty and full; fluid particles
+    /// shrink and grow with their mass (Eq 3.19) and go when absorbed.
     fn apply(&mut self, dt: Real, ctx: &mut StepContext) {
-        let p = &mut *ctx.particles;
-        let Some(porous) = p.optional.porous.as_mut() else { return };
-        let (x, h, material) = (&p.x, &p.h, &p.material);
-        let lists = ctx.neighbours;
-        let n = x.len();
-        if self.source_weight.len() != n {
+        let n = ctx.particles.len();
+        if self.participants.len() != n || ctx.particles.optional.porous.is_none() {
             return;
         }
-        let change: Vec<Real> = {
-            let porous = &*porous;
-            let flow = Flow {
-                table: &self.table,
-                porous,
-                material,
-                x,
-                h,
-                source_weight: &self.source_weight,
-                pore_velocity: &self.pore_velocity,
-            };
-            // Sources: their transfers together at most their absorbed mass.
-            self.source_scale.resize(n, 1.0);
-            self.source_scale.par_iter_mut().enumerate().for_each(|(i, scale)| {
-                let mut out = 0.0;
-                for_each_neighbour(lists, i, &x[i], x, |j, _, _| out += flow.rate(i, j) * dt);
-                let m = porous.absorbed_mass_kg[i];
-                *scale = if out > m { m / out } else { 1.0 };
-            });
-            // Receivers: their inflows together at most their free pore volume.
-            let source_scale = &self.source_scale;
-            self.receiver_scale.resize(n, 1.0);
-            self.receiver_scale.par_iter_mut().enumerate().for_each(|(i, scale)| {
-                *scale = 1.0;
-                let Some(c) = flow.coefficients(i) else { return };
-                let mut inflow = 0.0;
-                for_each_neighbour(lists, i, &x[i], x, |j, _, _| inflow += source_scale[j] * flow.rate(j, i) * dt);
-                let free = (c.fluid_density * porous.pore_volume_m3(i) - porous.absorbed_mass_kg[i]).max(0.0);
-                if inflow > free {
-                    *scale = free / inflow;
+        let change = self.transfers(dt, ctx);
+        let p = &mut *ctx.particles;
+        let porous = p.optional.porous.as_mut().expect("checked above");
+        let mut doomed = vec![false; n];
+        let mut any_doomed = false;
+        for i in 0..n {
+            let part = self.participants[i];
+            if change[i] == 0.0 {
+                continue;
+            }
+            if part.porous {
+                porous.absorbed_mass_kg[i] += change[i];
+            } else if part.fluid {
+                p.mass[i] += change[i];
+                // Transfers stop at the floor; there the particle goes whole.
+                if p.mass[i] <= part.floor * (1.0 + FLOOR_TOLERANCE) {
+                    doomed[i] = true;
+                    any_doomed = true;
                 }
-            });
-            // Each pair's amount leaves one particle and enters the other.
-            let receiver_scale = &self.receiver_scale;
-            let transfer = |from: usize, to: usize| source_scale[from] * receiver_scale[to] * flow.rate(from, to) * dt;
-            (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    let mut net = 0.0;
-                    for_each_neighbour(lists, i, &x[i], x, |j, _, _| net += transfer(j, i) - transfer(i, j));
-                    net
-                })
-                .collect()
-        };
-        for (m, d) in porous.absorbed_mass_kg.iter_mut().zip(change) {
-            *m += d;
+            }
+        }
+        if any_doomed {
+            self.hand_over_remainders(&mut doomed, ctx);
+        }
+        let p = &mut *ctx.particles;
+        for i in 0..n {
+            if self.participants[i].fluid && change[i] != 0.0 && !doomed[i] {
+                let m = &ctx.materials[p.material[i] as usize];
+                p.h[i] = m.smoothing_length_m * (p.mass[i] / m.particle_mass_kg).cbrt();
+            }
+        }
+        if any_doomed {
+            p.remove(&doomed, &mut self.scratch);
         }
     }
-}
 
-fn porous_coefficients(
-    table: &[Option<Coefficients>],
-    porous: &PorousFields,
-    material: &[u16],
-    i: usize,
-) -> Option<Coefficients> {
-    table[material[i] as usize].filter(|_| porous.porosity[i] > 0.0)
+    /// The net mass change of every particle this step (kg).
+    fn transfers(&mut self, dt: Real, ctx: &StepContext) -> Vec<Real> {
+        let p = &*ctx.particles;
+        let (x, h) = (&p.x, &p.h);
+        let lists = ctx.neighbours;
+        let n = x.len();
+        let parts = &self.participants;
+        let flow = Flow { parts, x, h, pore_velocity: &self.pore_velocity };
+        // Sources: their transfers together at most what they hold above their floor.
+        self.source_scale.resize(n, 1.0);
+        self.source_scale.par_iter_mut().enumerate().for_each(|(i, scale)| {
+            let mut out = 0.0;
+            for_each_neighbour(lists, i, &x[i], x, |j, _, _| out += flow.rate(i, j) * dt);
+            let available = (parts[i].held - parts[i].floor).max(0.0);
+            *scale = if out > available { available / out } else { 1.0 };
+        });
+        // Receivers: their inflows together at most their free room.
+        let source_scale = &self.source_scale;
+        self.receiver_scale.resize(n, 1.0);
+        self.receiver_scale.par_iter_mut().enumerate().for_each(|(i, scale)| {
+            *scale = 1.0;
+            if parts[i].mobility == 0.0 {
+                return;
+            }
+            let mut inflow = 0.0;
+            for_each_neighbour(lists, i, &x[i], x, |j, _, _| inflow += source_scale[j] * flow.rate(j, i) * dt);
+            let free = (parts[i].capacity - parts[i].held).max(0.0);
+            if inflow > free {
+                *scale = free / inflow;
+            }
+        });
+        // Each pair's amount leaves one particle and enters the other.
+        let receiver_scale = &self.receiver_scale;
+        let transfer = |from: usize, to: usize| source_scale[from] * receiver_scale[to] * flow.rate(from, to) * dt;
+        (0..n)
+            .into_par_iter()
+            .map(|i| {
+                if parts[i].mobility == 0.0 {
+                    return 0.0;
+                }
+                let mut net = 0.0;
+                for_each_neighbour(lists, i, &x[i], x, |j, _, _| net += transfer(j, i) - transfer(i, j));
+                net
+            })
+            .collect()
+    }
+
+    /// A fluid particle at its floor gives what it has left to the porous
+    /// neighbour with the most room, and goes; if no neighbour has room for it,
+    /// it stays (and is not doomed) until one has.
+    fn hand_over_remainders(&self, doomed: &mut [bool], ctx: &mut StepContext) {
+        let lists = ctx.neighbours;
+        let p = &mut *ctx.particles;
+        let porous = p.optional.porous.as_mut().expect("porous scene");
+        for (i, doomed) in doomed.iter_mut().enumerate() {
+            if !*doomed {
+                continue;
+            }
+            let rest = p.mass[i];
+            let mut best: Option<(usize, Real)> = None;
+            for_each_neighbour(lists, i, &p.x[i], &p.x, |j, _, _| {
+                let part = self.participants[j];
+                if !part.porous {
+                    return;
+                }
+                let room = part.capacity - porous.absorbed_mass_kg[j];
+                if room >= rest && best.is_none_or(|(_, r)| room > r) {
+                    best = Some((j, room));
+                }
+            });
+            match best {
+                Some((j, _)) => {
+                    porous.absorbed_mass_kg[j] += rest;
+                    p.mass[i] = 0.0;
+                }
+                None => *doomed = false,
+            }
+        }
+    }
 }
 
 /// What the pairwise transfers read.
 struct Flow<'a> {
-    table: &'a [Option<Coefficients>],
-    porous: &'a PorousFields,
-    material: &'a [u16],
+    parts: &'a [Participant],
     x: &'a [Vec3],
     h: &'a [Real],
-    source_weight: &'a [Real],
     pore_velocity: &'a [Vec3],
 }
 
 impl Flow<'_> {
-    fn coefficients(&self, i: usize) -> Option<Coefficients> {
-        porous_coefficients(self.table, self.porous, self.material, i)
-    }
-
     /// The raw transfer from `from` to `to` (kg/s) of Eq 6.7–6.8: one
-    /// expression, whichever of the two particles evaluates it.
+    /// expression, whichever of the two particles evaluates it. Free fluid
+    /// exchanges only with porous particles.
     #[inline]
     fn rate(&self, from: usize, to: usize) -> Real {
-        let weight = self.source_weight[from];
-        if weight <= 0.0 || self.coefficients(from).is_none() || self.coefficients(to).is_none() {
+        let (source, receiver) = (self.parts[from], self.parts[to]);
+        if source.source_weight <= 0.0 || receiver.mobility == 0.0 || !(source.porous || receiver.porous) {
             return 0.0;
         }
         let offset = self.x[to] - self.x[from];
@@ -350,7 +477,7 @@ impl Flow<'_> {
             return 0.0;
         }
         let laplacian = averaged_laplacian(&ViscosityKernel::new(self.h[from]), self.h[to], offset.norm());
-        downstream * weight * laplacian.max(0.0)
+        downstream * source.source_weight * laplacian.max(0.0)
     }
 }
 
@@ -370,7 +497,7 @@ impl Behaviour for PorousLenaerts2009 {
     }
 
     fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
-        (self.max_outflow_rate > 0.0).then(|| 0.5 / self.max_outflow_rate)
+        (self.max_outflow_rate > 0.0).then(|| MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate)
     }
 
     /// The transfers need the step's Δt, chosen after the mass-exchange stage.
@@ -448,6 +575,109 @@ shape = {{ box = {{ min = [0.0, 0.04, 0.0], max = [0.04, 0.08, 0.04] }} }}
             sim.step().unwrap();
         }
         assert_eq!(absorbed(&sim), before.as_slice());
+    }
+
+    #[test]
+    fn fluid_on_a_dry_sponge_is_absorbed_and_removed_with_the_total_exact() {
+        let text = r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 20.0
+[materials.sponge]
+kind = "rigid"
+[materials.sponge.porous_lenaerts2009]
+permeability_m2 = 1e-9
+[[bodies]]
+material = "sponge"
+motion = "static"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.16, 0.08, 0.16] } }
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.04, 0.08, 0.04], max = [0.12, 0.12, 0.12] } }
+"#;
+        let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
+        let total = |sim: &Simulation| {
+            let p = &sim.particles;
+            let free: Real = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
+            free + absorbed(sim).iter().sum::<Real>()
+        };
+        let (before, count) = (total(&sim), sim.particles.len());
+        let full = sim.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
+        for _ in 0..2000 {
+            sim.step().unwrap();
+            let p = &sim.particles;
+            for i in (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid) {
+                assert!(
+                    p.mass[i] >= MIN_FLUID_MASS_SHARE * full * (1.0 - 1e-9),
+                    "particle {} below the floor",
+                    p.id[i]
+                );
+            }
+        }
+        assert!((total(&sim) - before).abs() <= 1e-13 * before, "{before} → {}", total(&sim));
+        let p = &sim.particles;
+        let smallest =
+            (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i] / full).fold(1.0, Real::min);
+        assert!(
+            sim.particles.len() < count,
+            "no fluid particle was absorbed whole (smallest {smallest}, t {})",
+            sim.time_s()
+        );
+        let mut ids = sim.particles.id.clone();
+        ids.sort_unstable();
+        ids.dedup();
+        assert_eq!(ids.len(), sim.particles.len(), "ids stay unique");
+    }
+
+    #[test]
+    /// Without capillary suction (k_c = 0) gravity drains the sponge; with it the
+    /// steep P^c near S = 1 (α = 0.1) holds almost everything back.
+    fn a_saturated_sponge_gives_water_back_to_shrunk_fluid_below_it() {
+        let text = r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 20.0
+[materials.sponge]
+kind = "rigid"
+[materials.sponge.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = 1.0
+capillary_pressure_pa = 0.0
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.12, 0.04, 0.12] } }
+[[bodies]]
+material = "sponge"
+motion = "static"
+shape = { box = { min = [0.0, 0.04, 0.0], max = [0.12, 0.1, 0.12] } }
+[[colliders]]
+plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
+"#;
+        let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
+        let fluid: Vec<usize> = (0..sim.particles.len()).filter(|&i| sim.particles.phase[i] == Phase::Fluid).collect();
+        for &i in &fluid {
+            sim.particles.mass[i] *= 0.5;
+        }
+        let free = |sim: &Simulation| -> Real {
+            let p = &sim.particles;
+            (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum()
+        };
+        let (free_before, absorbed_before) = (free(&sim), absorbed(&sim).iter().sum::<Real>());
+        for _ in 0..200 {
+            sim.step().unwrap();
+        }
+        let (free_after, absorbed_after) = (free(&sim), absorbed(&sim).iter().sum::<Real>());
+        assert!(free_after > free_before * 1.01, "no emission: free water {free_before} → {free_after} kg");
+        let (total_before, total_after) = (free_before + absorbed_before, free_after + absorbed_after);
+        assert!((total_after - total_before).abs() <= 1e-13 * total_before, "{total_before} → {total_after}");
+        let full = sim.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
+        assert!(sim.particles.mass.iter().all(|&m| m <= full * (1.0 + 1e-12)), "fluid grows back to full size at most");
     }
 
     #[test]

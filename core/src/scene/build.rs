@@ -248,7 +248,7 @@ impl Scene {
         let dx = self.spacing_m();
         let h = self.solver.smoothing_ratio.get() * dx;
         let names: Vec<&String> = self.materials.keys().collect();
-        let materials: Vec<Material> = self
+        let mut materials: Vec<Material> = self
             .materials
             .iter()
             .map(|(name, m)| Material {
@@ -261,6 +261,8 @@ impl Scene {
                 },
                 rest_density_kg_m3: m.rest_density_kg_m3.get(),
                 speed_of_sound_m_s: m.speed_of_sound_m_s.get(),
+                particle_mass_kg: 0.0,
+                smoothing_length_m: h,
                 colour_rgb: m.colour_rgb.unwrap_or(match m.kind {
                     MaterialKind::Fluid => FLUID_COLOUR,
                     MaterialKind::Rigid => RIGID_COLOUR,
@@ -281,6 +283,9 @@ impl Scene {
             .collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;
         let lattice_sum = lattice_kernel_sum::<Poly6>(dx, h);
+        for m in &mut materials {
+            m.particle_mass_kg = m.rest_density_kg_m3 / lattice_sum;
+        }
         let mass_of = |m: u16| materials[m as usize].rest_density_kg_m3 / lattice_sum;
 
         let mut particles = Particles::default();

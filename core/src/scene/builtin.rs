@@ -15,6 +15,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("cloth_over_floating_spheres", include_str!("../../scenes/cloth_over_floating_spheres.toml")),
     ("bowl_of_water", include_str!("../../scenes/bowl_of_water.toml")),
     ("sponges_wicking", include_str!("../../scenes/sponges_wicking.toml")),
+    ("porous_drop", include_str!("../../scenes/porous_drop.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -1,14 +1,16 @@
-//! `porous_mass` case (VALIDATION.md "Mass conservation"): the fluid mass
-//! absorbed in porous bodies must stay constant to round-off while it moves.
-//! A saturated porous block sits on a dry one of another material (both static,
-//! under gravity), and a wet elastic porous ball drops onto them: the water
-//! diffuses down and between the bodies through Eq 6.7–6.9. The metric is the
-//! largest relative change of the total mass per 10⁴ steps.
+//! `porous_mass` case (VALIDATION.md "Mass conservation"): free plus absorbed
+//! water must stay constant to round-off through absorption, diffusion and
+//! emission. A dry porous block (dynamic, rigid) is dropped into a shallow tank
+//! beside a saturated static one standing in the water, and a wet elastic porous
+//! ball drops onto the static block: fluid particles are absorbed (shrinking,
+//! and removed when empty), water diffuses between the bodies, and saturated
+//! pores give water back to shrunk fluid particles. The metric is the largest
+//! relative change of the total per 10⁴ steps.
 //!
-//! Not covered yet: absorption from and emission into free fluid (thesis 6.5)
-//! are not built, so the mass here is all absorbed mass.
+//! Not covered yet: emission by creating new fluid particles (not built).
 
 use super::{CaseReport, Check};
+use crate::particles::Phase;
 use crate::scene::Scene;
 use crate::{Real, Simulation};
 use std::time::Instant;
@@ -17,18 +19,23 @@ const SCENE: &str = r#"
 name = "porous_mass"
 [solver]
 particle_spacing_m = 0.02
-[materials.wet]
-kind = "rigid"
-rest_density_kg_m3 = 300.0
-[materials.wet.porous_lenaerts2009]
-permeability_m2 = 1e-9
-initial_saturation = 1.0
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 25.0
+[materials.water.viscosity_monaghan1992]
+alpha = 0.1
 [materials.dry]
 kind = "rigid"
 rest_density_kg_m3 = 300.0
 [materials.dry.porous_lenaerts2009]
+permeability_m2 = 1e-9
+[materials.wet]
+kind = "rigid"
+rest_density_kg_m3 = 300.0
+[materials.wet.porous_lenaerts2009]
 permeability_m2 = 3e-10
 porosity = 0.5
+initial_saturation = 1.0
 [materials.foam]
 kind = "elastic"
 rest_density_kg_m3 = 400.0
@@ -38,55 +45,73 @@ youngs_modulus_pa = 1e5
 permeability_m2 = 1e-9
 initial_saturation = 0.8
 [[bodies]]
+material = "water"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.5, 0.06, 0.2] } }
+[[bodies]]
 material = "dry"
-motion = "static"
-shape = { box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.1, 0.2] } }
+shape = { box = { min = [0.04, 0.1, 0.04], max = [0.2, 0.2, 0.16] } }
 [[bodies]]
 material = "wet"
 motion = "static"
-shape = { box = { min = [0.0, 0.1, 0.0], max = [0.2, 0.16, 0.2] } }
+shape = { box = { min = [0.3, 0.0, 0.04], max = [0.44, 0.12, 0.16] } }
 [[bodies]]
 material = "foam"
-shape = { sphere = { centre = [0.1, 0.26, 0.1], radius_m = 0.06 } }
-[[colliders]]
-plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
+shape = { sphere = { centre = [0.37, 0.22, 0.1], radius_m = 0.05 } }
+[[walls]]
+container = { min = [0.0, 0.0, 0.0], max = [0.5, 0.4, 0.2], open_top = true }
 "#;
 
 pub const STEPS: u64 = 10_000;
 pub const MAX_DRIFT: Real = 1e-12;
 
-fn absorbed_total(sim: &Simulation) -> Real {
-    sim.particles.optional.porous.as_ref().map_or(0.0, |p| p.absorbed_mass_kg.iter().sum())
+/// Free fluid mass plus the mass absorbed in porous particles (kg).
+fn water_total(sim: &Simulation) -> Real {
+    let p = &sim.particles;
+    let free: Real = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
+    free + p.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg.iter().sum())
+}
+
+/// The smallest fluid particle, as a share of the full particle mass.
+fn smallest_fluid_share(sim: &Simulation) -> Real {
+    let p = &sim.particles;
+    (0..p.len())
+        .filter(|&i| p.phase[i] == Phase::Fluid)
+        .map(|i| p.mass[i] / sim.materials[p.material[i] as usize].particle_mass_kg)
+        .fold(1.0, Real::min)
 }
 
 pub fn run() -> Result<CaseReport, String> {
     let scene = Scene::parse(SCENE, "validation:porous_mass").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
-    let m0 = absorbed_total(&sim);
-    let dry_start = dry_mass(&sim);
+    let m0 = water_total(&sim);
+    let (fluid_particles, dry_start) = (sim.particles.len(), dry_mass(&sim));
     let start = Instant::now();
-    let mut drift: Real = 0.0;
+    let (mut drift, mut smallest): (Real, Real) = (0.0, 1.0);
     for _ in 0..STEPS {
         sim.step().map_err(|e| e.to_string())?;
-        drift = drift.max((absorbed_total(&sim) - m0).abs() / m0);
+        drift = drift.max((water_total(&sim) - m0).abs() / m0);
+        smallest = smallest.min(smallest_fluid_share(&sim));
     }
     let moved = dry_mass(&sim) - dry_start;
+    let removed = fluid_particles - sim.particles.len();
     Ok(CaseReport::from_checks(
         "porous_mass",
         sim.particles.len(),
         sim.step_count(),
         start.elapsed().as_secs_f64(),
-        format!("|M(t) − M(0)|/M(0) of the absorbed water ≤ {MAX_DRIFT:e} over {STEPS} steps while it moves"),
+        format!("|M(t) − M(0)|/M(0) of free + absorbed water ≤ {MAX_DRIFT:e} over {STEPS} steps"),
         vec![
             Check::bounded("mass_drift_rel", drift, MAX_DRIFT),
-            Check::reported("moved_into_dry_block_kg", moved),
-            Check::reported("absorbed_kg", m0),
+            Check::reported("absorbed_by_dry_block_kg", moved),
+            Check::reported("water_kg", m0),
+            Check::reported("fluid_particles_removed", removed as Real),
+            Check::reported("smallest_fluid_particle_share", smallest),
             Check::reported("simulated_s", sim.time_s()),
         ],
     ))
 }
 
-/// Absorbed mass in the initially dry block (material "dry"): shows that water moved.
+/// Absorbed mass in the initially dry block (material "dry").
 fn dry_mass(sim: &Simulation) -> Real {
     let p = &sim.particles;
     let dry = sim.materials.iter().position(|m| m.name == "dry").unwrap_or(usize::MAX) as u16;
