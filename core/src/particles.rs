@@ -45,6 +45,10 @@ pub struct PorousFields {
     pub absorbed_mass_kg: Vec<Real>,
     /// Volume V the particle stands for (m³): its solid mass over its material's rest density.
     pub volume_m3: Vec<Real>,
+    /// The particle's own (dry) mass; `Particles::mass` is the bulk mass, this
+    /// plus the absorbed mass (thesis 6.6: "the solid mass and absorbed fluid
+    /// mass should be used in all computations").
+    pub solid_mass_kg: Vec<Real>,
 }
 
 impl PorousFields {
@@ -141,6 +145,7 @@ impl Particles {
             porous.permeability_m2.push(0.0);
             porous.absorbed_mass_kg.push(0.0);
             porous.volume_m3.push(0.0);
+            porous.solid_mass_kg.push(p.mass);
         }
         id
     }
@@ -192,17 +197,20 @@ impl Particles {
             permute_field(&mut porous.permeability_m2, order, &mut scratch.reals);
             permute_field(&mut porous.absorbed_mass_kg, order, &mut scratch.reals);
             permute_field(&mut porous.volume_m3, order, &mut scratch.reals);
+            permute_field(&mut porous.solid_mass_kg, order, &mut scratch.reals);
         }
     }
 
     /// Adds the porous fields (every particle starts non-porous) if absent.
     pub fn porous_mut(&mut self) -> &mut PorousFields {
         let n = self.len();
+        let mass = &self.mass;
         self.optional.porous.get_or_insert_with(|| PorousFields {
             porosity: vec![0.0; n],
             permeability_m2: vec![0.0; n],
             absorbed_mass_kg: vec![0.0; n],
             volume_m3: vec![0.0; n],
+            solid_mass_kg: mass.clone(),
         })
     }
 

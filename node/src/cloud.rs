@@ -95,13 +95,15 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
         for (k, out) in rows.chunks_exact_mut(PARTICLE_STEP).enumerate() {
             let i = block * ROWS + k;
             let material = &sim.materials[p.material[i] as usize];
-            let key = (p.mass[i], p.material[i]);
+            // Porous particles keep their size as they get heavier.
+            let own_mass = p.optional.porous.as_ref().map_or(p.mass[i], |q| q.solid_mass_kg[i]);
+            let key = (own_mass, p.material[i]);
             let (saturation, wetness) = porous::saturation_and_wetness(p, &sim.materials, i);
             let colour = shown_colour(material, wetness);
             let radius = match last {
                 Some((seen, r)) if seen == key => r,
                 _ => {
-                    let r = particle_radius(real_to_f64(p.mass[i]), real_to_f64(material.rest_density_kg_m3)) as f32;
+                    let r = particle_radius(real_to_f64(own_mass), real_to_f64(material.rest_density_kg_m3)) as f32;
                     last = Some((key, r));
                     r
                 }
@@ -155,6 +157,7 @@ pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
         shown.iter().map(|&i| porous::saturation_and_wetness(p, &sim.materials, i)).collect();
     let absorbed = |i: usize| p.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg[i]);
     let material = |i: usize| &sim.materials[p.material[i] as usize];
+    let dry_mass = |i: usize| p.optional.porous.as_ref().map_or(p.mass[i], |q| q.solid_mass_kg[i]);
     let mut w = CloudWriter::new(WETNESS_FIELDS, shown.len());
     w.column_f32("x", shown.iter().map(|&i| f(p.x[i].x)));
     w.column_f32("y", shown.iter().map(|&i| f(p.x[i].y)));
@@ -167,7 +170,7 @@ pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
         "radii",
         shown
             .iter()
-            .map(|&i| particle_radius(real_to_f64(p.mass[i]), real_to_f64(material(i).rest_density_kg_m3)) as f32),
+            .map(|&i| particle_radius(real_to_f64(dry_mass(i)), real_to_f64(material(i).rest_density_kg_m3)) as f32),
     );
     w.finish(header(sim))
 }

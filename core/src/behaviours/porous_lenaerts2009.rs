@@ -40,9 +40,15 @@
 //!   up to its full mass, when the pore velocity points at it (gravity on a
 //!   saturated body: capillary suction holds water in anything less).
 //!
+//! Wet bodies get heavier (thesis 6.6): a porous particle's mass is its solid
+//! mass plus its absorbed mass, so gravity, inertia and the rigid bodies' mass
+//! properties follow the water (the bulk rest density of Eq 6.10 would enter an
+//! equation of state; solids here have none, they are boundary volumes to the
+//! fluid).
+//!
 //! Not built yet: new fluid particles where no fluid is there to take emitted
 //! mass, porosity following compression and the pore pressure of Eq 6.4–6.5,
-//! and the material changes of 6.6.
+//! and the effective stress of Eq 6.11.
 
 use super::{per_material, Behaviour, Stage, StepContext};
 use crate::kernels::{averaged_gradient, averaged_laplacian, Kernel, Spiky, ViscosityKernel};
@@ -360,7 +366,14 @@ impl PorousLenaerts2009 {
         if any_doomed {
             self.hand_over_remainders(&mut doomed, ctx);
         }
+        // Bulk mass (thesis 6.6): the solid mass plus what the pores hold.
         let p = &mut *ctx.particles;
+        let porous = p.optional.porous.as_ref().expect("checked above");
+        for (i, m) in p.mass.iter_mut().enumerate() {
+            if self.participants[i].porous {
+                *m = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
+            }
+        }
         for i in 0..n {
             if self.participants[i].fluid && change[i] != 0.0 && !doomed[i] {
                 let m = &ctx.materials[p.material[i] as usize];
@@ -677,7 +690,9 @@ plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
         let (total_before, total_after) = (free_before + absorbed_before, free_after + absorbed_after);
         assert!((total_after - total_before).abs() <= 1e-13 * total_before, "{total_before} → {total_after}");
         let full = sim.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
-        assert!(sim.particles.mass.iter().all(|&m| m <= full * (1.0 + 1e-12)), "fluid grows back to full size at most");
+        let p = &sim.particles;
+        let too_big = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).any(|i| p.mass[i] > full * (1.0 + 1e-12));
+        assert!(!too_big, "fluid grows back to full size at most");
     }
 
     #[test]

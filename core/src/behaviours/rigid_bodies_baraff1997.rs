@@ -162,6 +162,9 @@ impl RigidBodiesBaraff1997 {
             b.force = Vec3::zeros();
             b.torque = Vec3::zeros();
         }
+        if p.optional.porous.is_some() {
+            self.update_mass_properties(p, solid);
+        }
         let (radius, rate) = (self.radius_m, self.contact_rate);
         for i in 0..p.len() {
             let body = solid.body[i];
@@ -190,6 +193,27 @@ impl RigidBodiesBaraff1997 {
             let b = &mut self.bodies[body as usize];
             b.force += f;
             b.torque += (p.x[i] - b.x_cm).cross(&f);
+        }
+    }
+
+    /// Mass and inertia from the particles' current masses (porous particles
+    /// get heavier as they absorb, thesis 6.6). The reference point stays the
+    /// dry centre of mass: the torque of the wet particles' weight about it tips
+    /// an unevenly soaked body, while the shift of the true centre of mass is
+    /// neglected in the inertia.
+    fn update_mass_properties(&mut self, p: &Particles, solid: &crate::particles::SolidFields) {
+        for b in &mut self.bodies {
+            b.mass_kg = 0.0;
+            b.inertia_body = Matrix3::zeros();
+        }
+        for i in 0..p.len() {
+            let Some(b) = self.bodies.get_mut(solid.body[i] as usize) else { continue };
+            let r = solid.rest_offset[i];
+            b.mass_kg += p.mass[i];
+            b.inertia_body += (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * p.mass[i];
+        }
+        for b in &mut self.bodies {
+            b.inertia_body_inverse = b.inertia_body.try_inverse().unwrap_or_else(Matrix3::zeros);
         }
     }
 

@@ -356,7 +356,6 @@ impl Scene {
                 *solid.volume_m3.last_mut().expect("just pushed") = 1.0 / lattice_sum;
             }
         }
-        set_porous_fields(&mut particles, &materials);
 
         let mut boundary = BoundaryParticles::default();
         let mut colliders: Vec<Collider> = Vec::new();
@@ -399,6 +398,8 @@ impl Scene {
             ClothLenaerts2009::from_rest_state(&particles, &params, &solid.body, &pinned_ids, dx)
         });
         calibrate_sheet_volumes(&mut particles, dx);
+        // After the elastic reference volumes (from dry masses), before the rigid bodies' mass properties.
+        set_porous_fields(&mut particles, &materials);
         let rigid = RigidBodiesBaraff1997::from_particles(
             &mut particles,
             &body_starts,
@@ -491,7 +492,8 @@ fn hydrostatic_column(points: Vec<Vec3>, bottom: Real, top: Real, m: &Material, 
 }
 
 /// Porous particles (thesis 6.3): φ0, K and the initial absorbed mass from
-/// their material; V = m/ρ0, the lattice volume of a sampled particle.
+/// their material; V = m/ρ0, the lattice volume of a sampled particle; the
+/// particle's mass becomes its bulk mass (solid + absorbed, thesis 6.6).
 fn set_porous_fields(particles: &mut Particles, materials: &[Material]) {
     if materials.iter().all(|m| m.porous.is_none()) {
         return;
@@ -507,5 +509,9 @@ fn set_porous_fields(particles: &mut Particles, materials: &[Material]) {
         porous.volume_m3[i] = volume;
         porous.absorbed_mass_kg[i] =
             params.initial_saturation.get() * params.fluid_density_kg_m3.get() * params.porosity.get() * volume;
+    }
+    for (i, m) in particles.mass.iter_mut().enumerate() {
+        let porous = particles.optional.porous.as_ref().expect("just added");
+        *m = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
     }
 }

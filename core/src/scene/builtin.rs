@@ -16,6 +16,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("bowl_of_water", include_str!("../../scenes/bowl_of_water.toml")),
     ("sponges_wicking", include_str!("../../scenes/sponges_wicking.toml")),
     ("porous_drop", include_str!("../../scenes/porous_drop.toml")),
+    ("porous_box_sinks", include_str!("../../scenes/porous_box_sinks.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {
