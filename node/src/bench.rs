@@ -80,7 +80,7 @@ pub enum BenchPart {
 const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating", "plate", "stiff_elastic", "cloth_stretch", "leaks"];
 
 /// Validation cases of porous flow (issue 5) that `soak bench` also times.
-const POROUS_CASES: &[&str] = &["porous_mass", "absorption_sqrt_t"];
+const POROUS_CASES: &[&str] = &["porous_mass", "absorption_sqrt_t", "heterogeneous_tank"];
 
 /// What the peer script prints.
 #[derive(Deserialize, Debug, Clone)]

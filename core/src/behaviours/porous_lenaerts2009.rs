@@ -15,7 +15,12 @@
 //!   (m²/s): soak keeps the offset's length, and keeps only the downstream
 //!   direction of the source's pore velocity, so every flow is an upwind flow
 //!   from its source. ∇²W is the viscosity kernel's Laplacian (positive), the
-//!   one Müller et al. 2005 diffuse with; sizes mix by Eq 3.20;
+//!   one Müller et al. 2005 diffuse with; sizes mix by Eq 3.20. Between two
+//!   media the source's velocity is scaled to the pair's harmonic-mean
+//!   permeability, 2 K_i/(K_i + K_j): with the source's alone, water would
+//!   enter a 500× tighter medium from a permeable neighbour as fast as it moves
+//!   inside the permeable one (measured in `heterogeneous_tank`: the tight
+//!   region's bottom then filled 0.02 s after the channel's);
 //! - explicit Euler (Eq 6.9), made exact: each pair's transfer is computed once
 //!   by the same expression for both particles and moves mass from one to the
 //!   other, so the total is conserved to round-off; a source's transfers are
@@ -198,6 +203,8 @@ struct Participant {
     volume: Real,
     /// K/(φ µ) (m³ s/kg) and ρ_f of the medium it flows in; 0 for non-participants.
     mobility: Real,
+    /// K (m²) of that medium.
+    permeability: Real,
     fluid_density: Real,
     porous: bool,
     fluid: bool,
@@ -268,6 +275,7 @@ impl PorousLenaerts2009 {
                     floor: 0.0,
                     volume: porous.volume_m3[i],
                     mobility: porous.permeability_m2[i] / (porous.porosity[i] * c.viscosity),
+                    permeability: porous.permeability_m2[i],
                     fluid_density: c.fluid_density,
                     porous: true,
                     fluid: false,
@@ -293,6 +301,7 @@ impl PorousLenaerts2009 {
                     floor: MIN_FLUID_MASS_SHARE * fluid.particle_mass_kg,
                     volume,
                     mobility: k / c.viscosity,
+                    permeability: k,
                     fluid_density: c.fluid_density,
                     porous: false,
                     fluid: true,
@@ -490,7 +499,9 @@ impl Flow<'_> {
             return 0.0;
         }
         let laplacian = averaged_laplacian(&ViscosityKernel::new(self.h[from]), self.h[to], offset.norm());
-        downstream * source.source_weight * laplacian.max(0.0)
+        // Between two media the flow takes their harmonic-mean permeability (1 when they are alike).
+        let between = 2.0 * receiver.permeability / (source.permeability + receiver.permeability);
+        downstream * source.source_weight * laplacian.max(0.0) * between
     }
 }
 

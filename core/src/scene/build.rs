@@ -77,6 +77,15 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 ),
             ));
         }
+        if !b.porous_regions.is_empty() && scene.materials[&b.material].porous_lenaerts2009.is_none() {
+            return Err(scene.error_at(
+                span.clone(),
+                format!(
+                    "porous_regions apply to porous materials; \"{}\" has no porous_lenaerts2009 table",
+                    b.material
+                ),
+            ));
+        }
         if !b.pinned.is_empty() && !matches!(kind, MaterialKind::Elastic | MaterialKind::Cloth) {
             return Err(scene.error_at(span.clone(), "pinned applies to elastic and cloth bodies".into()));
         }
@@ -292,6 +301,7 @@ impl Scene {
         let mut body_starts: Vec<BodyStart> = Vec::new();
         let mut sampled: Vec<(NewParticle, Option<u32>, bool)> = Vec::new();
         let mut elastic_bodies = 0u32;
+        let mut regions_of_body: Vec<(u32, &[super::PorousRegion])> = Vec::new();
         let mut pinned_ids: Vec<u32> = Vec::new();
         for body in &self.bodies {
             let b = body.get_ref();
@@ -323,6 +333,9 @@ impl Scene {
             let elastic = matches!(m.phase, Phase::Elastic | Phase::Shell);
             let body_index = if elastic { ELASTIC_BODY_BASE + elastic_bodies } else { body_starts.len() as u32 };
             elastic_bodies += elastic as u32;
+            if !b.porous_regions.is_empty() {
+                regions_of_body.push((body_index, &b.porous_regions));
+            }
             if rigid {
                 body_starts.push(BodyStart {
                     motion: b.motion,
@@ -399,7 +412,7 @@ impl Scene {
         });
         calibrate_sheet_volumes(&mut particles, dx);
         // After the elastic reference volumes (from dry masses), before the rigid bodies' mass properties.
-        set_porous_fields(&mut particles, &materials);
+        set_porous_fields(&mut particles, &materials, &regions_of_body);
         let rigid = RigidBodiesBaraff1997::from_particles(
             &mut particles,
             &body_starts,
@@ -494,21 +507,32 @@ fn hydrostatic_column(points: Vec<Vec3>, bottom: Real, top: Real, m: &Material, 
 /// Porous particles (thesis 6.3): φ0, K and the initial absorbed mass from
 /// their material; V = m/ρ0, the lattice volume of a sampled particle; the
 /// particle's mass becomes its bulk mass (solid + absorbed, thesis 6.6).
-fn set_porous_fields(particles: &mut Particles, materials: &[Material]) {
+fn set_porous_fields(
+    particles: &mut Particles,
+    materials: &[Material],
+    regions_of_body: &[(u32, &[super::PorousRegion])],
+) {
     if materials.iter().all(|m| m.porous.is_none()) {
         return;
     }
-    let (mass, material) = (particles.mass.clone(), particles.material.clone());
+    let (mass, material, x) = (particles.mass.clone(), particles.material.clone(), particles.x.clone());
+    let body: Vec<u32> = particles.optional.solid.as_ref().map_or_else(Vec::new, |s| s.body.clone());
     let porous = particles.porous_mut();
     for (i, (m, k)) in mass.iter().zip(&material).enumerate() {
         let mat = &materials[*k as usize];
         let Some(params) = &mat.porous else { continue };
         let volume = m / mat.rest_density_kg_m3;
-        porous.porosity[i] = params.porosity.get();
-        porous.permeability_m2[i] = params.permeability_m2.get();
+        let (mut porosity, mut permeability) = (params.porosity.get(), params.permeability_m2.get());
+        let regions = regions_of_body.iter().filter(|(b, _)| body.get(i) == Some(b)).flat_map(|(_, r)| r.iter());
+        for region in regions.filter(|r| r.shape.contains(&x[i])) {
+            porosity = region.porosity.map_or(porosity, |v| v.get());
+            permeability = region.permeability_m2.map_or(permeability, |v| v.get());
+        }
+        porous.porosity[i] = porosity;
+        porous.permeability_m2[i] = permeability;
         porous.volume_m3[i] = volume;
         porous.absorbed_mass_kg[i] =
-            params.initial_saturation.get() * params.fluid_density_kg_m3.get() * params.porosity.get() * volume;
+            params.initial_saturation.get() * params.fluid_density_kg_m3.get() * porosity * volume;
     }
     for (i, m) in particles.mass.iter_mut().enumerate() {
         let porous = particles.optional.porous.as_ref().expect("just added");

@@ -17,6 +17,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("sponges_wicking", include_str!("../../scenes/sponges_wicking.toml")),
     ("porous_drop", include_str!("../../scenes/porous_drop.toml")),
     ("porous_box_sinks", include_str!("../../scenes/porous_box_sinks.toml")),
+    ("heterogeneous_tank", include_str!("../../scenes/heterogeneous_tank.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

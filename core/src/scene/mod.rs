@@ -164,6 +164,23 @@ pub struct BodySpec {
     /// Elastic and cloth bodies: particles inside any of these shapes are held in place.
     #[serde(default)]
     pub pinned: Vec<Shape>,
+    /// Porous bodies: regions with their own permeability or porosity
+    /// (heterogeneous media, thesis 6.3); a later region wins where they overlap.
+    #[serde(default)]
+    pub porous_regions: Vec<PorousRegion>,
+}
+
+/// A region of a porous body with its own medium.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct PorousRegion {
+    pub shape: Shape,
+    /// K (m²) inside the region, > 0. Default: the material's.
+    #[serde(default)]
+    pub permeability_m2: Option<Ranged<Positive>>,
+    /// φ0 inside the region, in (0, 1]. Default: the material's.
+    #[serde(default)]
+    pub porosity: Option<Ranged<ranges::UnitInterval>>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]

@@ -83,6 +83,12 @@ fn malformed_scenes_get_clear_errors() {
         (&format!("{GOOD}[[colliders]]\nsphere = {{ centre = [0,0,0], radius_m = -1 }}\n"), 12, "radius"),
         (&format!("{GOOD}[materials.water.viscosity_monaghan1992]\nalpha = -0.1\n"), 13, "[0, inf)"),
         (&format!("unknown_key = 1\n{GOOD}"), 1, "unknown field"),
+        (
+            &GOOD.replace("shape = { box", "porous_regions = [{ shape = { sphere = { centre = [0,0,0], radius_m = 0.1 } } }]\nshape = { box"),
+            7,
+            "porous_regions apply to porous materials",
+        ),
+        (&format!("{GOOD}[materials.water.porous_lenaerts2009]\nporosity = 0.5\n"), 12, "a fluid"),
         (&format!("{GOOD}[materials.water.thin_boundary_lenaerts2009]\nfriction = 0.5\n"), 12, "elastic and cloth"),
         (&format!("{GOOD}[materials.skin]\nkind = \"cloth\"\n[materials.skin.thin_boundary_lenaerts2009]\nfriction = 2\n"), 15, "[0, 1]"),
     ];

@@ -6,6 +6,7 @@ pub mod absorption_sqrt_t;
 pub mod cloth_stretch;
 pub mod dam_break;
 pub mod floating;
+pub mod heterogeneous_tank;
 pub mod hydrostatic;
 pub mod kernels;
 pub mod leaks;
@@ -79,6 +80,7 @@ pub const CASES: &[&str] = &[
     "leaks",
     "porous_mass",
     "absorption_sqrt_t",
+    "heterogeneous_tank",
 ];
 
 /// Runs the case `name`.
@@ -96,6 +98,7 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "leaks" => leaks::run(),
         "porous_mass" => porous_mass::run(),
         "absorption_sqrt_t" => absorption_sqrt_t::run(),
+        "heterogeneous_tank" => heterogeneous_tank::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }
 }
