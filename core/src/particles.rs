@@ -49,6 +49,9 @@ pub struct PorousFields {
     /// plus the absorbed mass (thesis 6.6: "the solid mass and absorbed fluid
     /// mass should be used in all computations").
     pub solid_mass_kg: Vec<Real>,
+    /// SPH density of the solid matrix at rest ρ^s_0 (Eq 6.4), of deformable
+    /// porous particles; 0 until the porous model has measured it.
+    pub rest_solid_density: Vec<Real>,
 }
 
 impl PorousFields {
@@ -146,6 +149,7 @@ impl Particles {
             porous.absorbed_mass_kg.push(0.0);
             porous.volume_m3.push(0.0);
             porous.solid_mass_kg.push(p.mass);
+            porous.rest_solid_density.push(0.0);
         }
         id
     }
@@ -198,6 +202,7 @@ impl Particles {
             permute_field(&mut porous.absorbed_mass_kg, order, &mut scratch.reals);
             permute_field(&mut porous.volume_m3, order, &mut scratch.reals);
             permute_field(&mut porous.solid_mass_kg, order, &mut scratch.reals);
+            permute_field(&mut porous.rest_solid_density, order, &mut scratch.reals);
         }
     }
 
@@ -211,6 +216,7 @@ impl Particles {
             absorbed_mass_kg: vec![0.0; n],
             volume_m3: vec![0.0; n],
             solid_mass_kg: mass.clone(),
+            rest_solid_density: vec![0.0; n],
         })
     }
 

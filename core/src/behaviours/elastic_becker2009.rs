@@ -22,6 +22,9 @@
 //!   from later strains; fracture: a bond whose stretch passes the limit is removed
 //!   from the reference neighbourhood for good.
 //!
+//! Wet porous elastic bodies (thesis 6.6.1): the effective stress
+//! σ_eff = σ − η k_p S I of Eq 6.11 takes the place of σ, so they swell and weaken.
+//!
 //! Pinned particles (scene `pinned`) keep their position and velocity.
 //! The time step is bounded by 0.4 h / c with c = √((λ + 2μ)/ρ), the speed of
 //! pressure waves in the solid.
@@ -83,6 +86,8 @@ fn link_back(bonds: &mut [Vec<Bond>]) {
 struct Lame {
     lambda: Real,
     mu: Real,
+    /// η k_p (Pa) and ρ_f of a porous material: the effective stress of Eq 6.11.
+    wet: Option<(Real, Real)>,
     yield_strain: Option<Real>,
     fracture_stretch: Option<Real>,
 }
@@ -112,18 +117,21 @@ impl ElasticBecker2009 {
     pub fn from_rest_state(
         particles: &Particles,
         params: &[Option<ElasticParams>],
+        wet_stress: &[Option<(Real, Real)>],
         rest_densities: &[Real],
         body: &[u32],
         pinned_ids: &[u32],
     ) -> Option<Self> {
         let table: Vec<Option<Lame>> = params
             .iter()
-            .map(|p| {
+            .zip(wet_stress)
+            .map(|(p, &wet)| {
                 p.as_ref().map(|p| {
                     let (e, nu) = (p.youngs_modulus_pa.get(), p.poisson_ratio.get());
                     Lame {
                         lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
                         mu: e / (2.0 * (1.0 + nu)),
+                        wet,
                         yield_strain: p.yield_strain.map(|y| y.get()),
                         fracture_stretch: p.fracture_stretch.map(|f| f.get()),
                     }
@@ -229,6 +237,7 @@ impl ElasticBecker2009 {
         // F, R, ε, σ, and the stress term V̄ R σ of every elastic particle.
         self.stress_term.resize(p.len(), Matrix3::zeros());
         let (bonds, volume) = (&self.bonds, &self.volume);
+        let porous = p.optional.porous.as_ref();
         let plastic = &mut self.plastic_strain;
         let terms: Vec<(Matrix3<Real>, Option<Matrix3<Real>>)> = (0..p.len())
             .into_par_iter()
@@ -258,7 +267,15 @@ impl ElasticBecker2009 {
                     }
                     strain = elastic_strain;
                 }
-                let stress = strain * (2.0 * lame.mu) + Matrix3::identity() * (lame.lambda * strain.trace());
+                let mut stress = strain * (2.0 * lame.mu) + Matrix3::identity() * (lame.lambda * strain.trace());
+                if let (Some((pore_stress, fluid_density)), Some(q)) = (lame.wet, porous) {
+                    // Eq 6.11: σ_eff = σ − η k_p S I, so a wet body swells and weakens.
+                    let capacity = fluid_density * q.pore_volume_m3(i);
+                    if capacity > 0.0 {
+                        stress -=
+                            Matrix3::identity() * (pore_stress * (q.absorbed_mass_kg[i] / capacity).clamp(0.0, 1.0));
+                    }
+                }
                 (rotation * stress * volume[id[i] as usize], new_plastic)
             })
             .collect();

@@ -56,8 +56,9 @@
 //! and the effective stress of Eq 6.11.
 
 use super::{per_material, Behaviour, Stage, StepContext};
-use crate::kernels::{averaged_gradient, averaged_laplacian, Kernel, Spiky, ViscosityKernel};
+use crate::kernels::{averaged_gradient, averaged_laplacian, averaged_w, Kernel, Poly6, Spiky, ViscosityKernel};
 use crate::materials::Material;
+use crate::materials::TAIT_GAMMA;
 use crate::neighbours::for_each_neighbour;
 use crate::particles::Phase;
 use crate::scene::ranges::{Fraction, NonNegative, Positive, Ranged, UnitInterval};
@@ -93,6 +94,14 @@ pub struct PorousParams {
     /// Saturation the particles start with, in [0, 1]. Default 0 (dry).
     #[serde(default = "default_initial_saturation")]
     pub initial_saturation: Ranged<Fraction>,
+    /// k_p of Eq 6.5 (Pa), ≥ 0: pore pressure of squeezed pores in deformable
+    /// (elastic, cloth) porous bodies. Default 5e4 (the thesis' sponge).
+    #[serde(default = "default_pore_pressure")]
+    pub pore_pressure_pa: Ranged<NonNegative>,
+    /// η of Eq 6.11, ≥ 0: how much of the pore pressure k_p S offsets the stress
+    /// of a wet elastic body (it swells and weakens). Default 1.
+    #[serde(default = "default_effective_stress")]
+    pub effective_stress_factor: Ranged<NonNegative>,
     /// Darkening factor δ of Eq 6.13: a fully wet particle shows δ × its dry
     /// colour, in (0, 1]. Default 0.4.
     #[serde(default = "default_wet_darkening")]
@@ -111,6 +120,8 @@ impl Default for PorousParams {
             fluid_density_kg_m3: default_fluid_density(),
             initial_saturation: default_initial_saturation(),
             wet_darkening: default_wet_darkening(),
+            pore_pressure_pa: default_pore_pressure(),
+            effective_stress_factor: default_effective_stress(),
         }
     }
 }
@@ -142,6 +153,12 @@ fn default_initial_saturation() -> Ranged<Fraction> {
 fn default_wet_darkening() -> Ranged<UnitInterval> {
     Ranged::new(0.4)
 }
+fn default_pore_pressure() -> Ranged<NonNegative> {
+    Ranged::new(5e4)
+}
+fn default_effective_stress() -> Ranged<NonNegative> {
+    Ranged::new(1.0)
+}
 
 /// Saturation S (Eq 6.1) and wetness S·φ (Eq 6.13) of particle `i`; 0 for
 /// particles that are not porous.
@@ -166,6 +183,7 @@ pub fn wet_colour(rgb: [u8; 3], wetness: Real, darkening: Real) -> [u8; 3] {
 
 #[derive(Clone, Copy, Debug)]
 struct Coefficients {
+    pore_pressure: Real,
     capillary_pressure: Real,
     capillary_exponent: Real,
     saturation_exponent: Real,
@@ -191,6 +209,8 @@ const FLOOR_TOLERANCE: Real = 1e-3;
 struct Participant {
     /// Capillary potential P^c (Eq 6.3); 0 for free fluid, which is saturated.
     capillary: Real,
+    /// Pore pressure P^p (Eq 6.5); 0 for rigid porous bodies and free fluid.
+    pore_pressure: Real,
     /// S^β V m_p: what the particle's outflows scale with (Eq 6.7–6.8); 0 if it gives nothing.
     source_weight: Real,
     /// Mass it holds (kg): m_p for porous particles, the particle mass for fluid.
@@ -228,6 +248,7 @@ impl PorousLenaerts2009 {
     pub fn for_materials(materials: &[Material]) -> Option<Self> {
         per_material(materials, |m| {
             m.porous.as_ref().map(|p| Coefficients {
+                pore_pressure: p.pore_pressure_pa.get(),
                 capillary_pressure: p.capillary_pressure_pa.get(),
                 capillary_exponent: p.capillary_exponent.get(),
                 saturation_exponent: p.saturation_exponent.get(),
@@ -246,10 +267,50 @@ impl PorousLenaerts2009 {
         })
     }
 
+    /// ρ^s of Eq 6.4 for deformable (elastic, cloth) porous particles: SPH over
+    /// their deformable porous neighbours' solid masses; 0 for the others.
+    fn solid_densities(&self, ctx: &StepContext) -> Vec<Real> {
+        let p = &*ctx.particles;
+        let Some(porous) = p.optional.porous.as_ref() else { return Vec::new() };
+        let (x, h, material, phase) = (&p.x, &p.h, &p.material, &p.phase);
+        let lists = ctx.neighbours;
+        let table = &self.table;
+        let deformable = |i: usize| {
+            matches!(phase[i], Phase::Elastic | Phase::Shell)
+                && porous.porosity[i] > 0.0
+                && table[material[i] as usize].is_some()
+        };
+        (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                if !deformable(i) {
+                    return 0.0;
+                }
+                let kernel = Poly6::new(h[i]);
+                let mut rho = porous.solid_mass_kg[i] * kernel.w(0.0);
+                for_each_neighbour(lists, i, &x[i], x, |j, _, r| {
+                    if j != i && deformable(j) {
+                        rho += porous.solid_mass_kg[j] * averaged_w(&kernel, h[j], r);
+                    }
+                });
+                rho
+            })
+            .collect()
+    }
+
     /// Eq 6.1–6.6: who takes part (porous particles, and fluid particles touching
     /// them as saturated pores, 6.5), capillary potential, pore velocity, and the
     /// fastest outflow (for the time step).
     fn prepare(&mut self, ctx: &mut StepContext) {
+        let solid_density = self.solid_densities(ctx);
+        // The first density a particle shows is its rest density ρ^s_0.
+        if let Some(porous) = ctx.particles.optional.porous.as_mut() {
+            for (rest, &d) in porous.rest_solid_density.iter_mut().zip(&solid_density) {
+                if *rest == 0.0 {
+                    *rest = d;
+                }
+            }
+        }
         let p = &*ctx.particles;
         let Some(porous) = p.optional.porous.as_ref() else { return };
         let (x, h, material, phase, mass) = (&p.x, &p.h, &p.material, &p.phase, &p.mass);
@@ -258,23 +319,31 @@ impl PorousLenaerts2009 {
         let n = x.len();
         let porous_coefficients = |i: usize| table[material[i] as usize].filter(|_| porous.porosity[i] > 0.0);
 
-        // Porous particles (Eq 6.1, 6.3), then fluid particles beside them, in the
-        // medium of their most permeable porous neighbour.
+        // Porous particles (Eq 6.1, 6.3–6.5), then fluid particles beside them, in
+        // the medium of their most permeable porous neighbour.
         self.participants.resize(n, Participant::default());
         self.participants.par_iter_mut().enumerate().for_each(|(i, part)| {
             *part = Participant::default();
             if let Some(c) = porous_coefficients(i) {
-                let capacity = c.fluid_density * porous.pore_volume_m3(i);
+                // Eq 6.4: the pores of a squeezed matrix shrink; Eq 6.5: their water is pressed.
+                let compression = match solid_density[i] {
+                    d if d > 0.0 && porous.rest_solid_density[i] > 0.0 => d / porous.rest_solid_density[i],
+                    _ => 1.0,
+                };
+                let porosity = (porous.porosity[i] / compression).min(1.0);
+                let capacity = c.fluid_density * porosity * porous.volume_m3[i];
                 let held = porous.absorbed_mass_kg[i];
-                let s = (held / capacity).clamp(0.0, 1.0);
+                let fullness = held / capacity;
+                let s = fullness.clamp(0.0, 1.0);
                 *part = Participant {
                     capillary: c.capillary_pressure * (1.0 - s).powf(c.capillary_exponent),
+                    pore_pressure: c.pore_pressure * fullness * (compression.powi(TAIT_GAMMA) - 1.0),
                     source_weight: s.powf(c.saturation_exponent) * porous.volume_m3[i] * held,
                     held,
                     capacity,
                     floor: 0.0,
                     volume: porous.volume_m3[i],
-                    mobility: porous.permeability_m2[i] / (porous.porosity[i] * c.viscosity),
+                    mobility: porous.permeability_m2[i] / (porosity * c.viscosity),
                     permeability: porous.permeability_m2[i],
                     fluid_density: c.fluid_density,
                     porous: true,
@@ -295,6 +364,7 @@ impl PorousLenaerts2009 {
                 let volume = fluid.particle_mass_kg / fluid.rest_density_kg_m3;
                 *part = Participant {
                     capillary: 0.0,
+                    pore_pressure: 0.0,
                     source_weight: volume * mass[i],
                     held: mass[i],
                     capacity: fluid.particle_mass_kg.max(mass[i]),
@@ -309,7 +379,7 @@ impl PorousLenaerts2009 {
             }
         });
 
-        // ∇P^c (Eq 6.2, difference form) and the pore velocity (Eq 6.6).
+        // ∇P^c (Eq 6.2, difference form), ∇P^p alike, and the pore velocity (Eq 6.6).
         let parts = &self.participants;
         let gravity = ctx.gravity_m_s2;
         self.pore_velocity.resize(n, Vec3::zeros());
@@ -324,10 +394,11 @@ impl PorousLenaerts2009 {
             for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
                 let other = parts[j];
                 if other.mobility > 0.0 && (other.porous || part.porous) {
-                    gradient +=
-                        averaged_gradient(&kernel, h[j], xij, r) * (other.volume * (other.capillary - part.capillary));
+                    let drive = (other.capillary - part.capillary) - (other.pore_pressure - part.pore_pressure);
+                    gradient += averaged_gradient(&kernel, h[j], xij, r) * (other.volume * drive);
                 }
             });
+            // Eq 6.6: v_p = −K/(φµ) (∇P^p − ∇P^c − ρ g).
             *vp = (gradient + gravity * part.fluid_density) * part.mobility;
         });
 
@@ -704,6 +775,59 @@ plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
         let p = &sim.particles;
         let too_big = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).any(|i| p.mass[i] > full * (1.0 + 1e-12));
         assert!(!too_big, "fluid grows back to full size at most");
+    }
+
+    /// A free elastic porous block without gravity, at saturation `s`.
+    fn elastic_block(s: Real, effective_stress_factor: Real) -> Simulation {
+        let text = format!(
+            r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+gravity_m_s2 = [0.0, 0.0, 0.0]
+[materials.foam]
+kind = "elastic"
+rest_density_kg_m3 = 400.0
+[materials.foam.elastic_becker2009]
+youngs_modulus_pa = 2e5
+[materials.foam.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = {s}
+effective_stress_factor = {effective_stress_factor}
+[[bodies]]
+material = "foam"
+shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.12, 0.12, 0.12] }} }}
+"#
+        );
+        crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
+    }
+
+    fn width(sim: &Simulation) -> Real {
+        let xs = sim.particles.x.iter().map(|x| x.x);
+        xs.clone().fold(Real::MIN, Real::max) - xs.fold(Real::MAX, Real::min)
+    }
+
+    #[test]
+    fn an_undeformed_wet_elastic_body_has_no_pore_pressure_flow() {
+        let mut sim = elastic_block(0.6, 0.0);
+        let before = absorbed(&sim).to_vec();
+        for _ in 0..50 {
+            sim.step().unwrap();
+        }
+        assert_eq!(absorbed(&sim), before.as_slice());
+    }
+
+    #[test]
+    fn a_wet_elastic_body_swells() {
+        let (mut dry, mut wet) = (elastic_block(0.0, 1.0), elastic_block(1.0, 1.0));
+        let start = width(&dry);
+        for _ in 0..400 {
+            dry.step().unwrap();
+            wet.step().unwrap();
+        }
+        assert!((width(&dry) - start).abs() < 1e-6, "the dry block stays as it is: {start} → {}", width(&dry));
+        // η k_p / (3 K) with K = E/(3(1 − 2ν)): about 10 % linear strain for these values.
+        assert!(width(&wet) > start * 1.03, "the wet block swells: {start} → {}", width(&wet));
     }
 
     #[test]

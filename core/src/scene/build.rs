@@ -403,8 +403,16 @@ impl Scene {
         let fastest_sound = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
         let elastic = particles.optional.solid.as_ref().and_then(|solid| {
             let params: Vec<_> = materials.iter().map(|m| m.elastic.clone()).collect();
+            let wet: Vec<_> = materials
+                .iter()
+                .map(|m| {
+                    m.porous.as_ref().map(|q| {
+                        (q.effective_stress_factor.get() * q.pore_pressure_pa.get(), q.fluid_density_kg_m3.get())
+                    })
+                })
+                .collect();
             let rest: Vec<Real> = materials.iter().map(|m| m.rest_density_kg_m3).collect();
-            ElasticBecker2009::from_rest_state(&particles, &params, &rest, &solid.body, &pinned_ids)
+            ElasticBecker2009::from_rest_state(&particles, &params, &wet, &rest, &solid.body, &pinned_ids)
         });
         let cloth = particles.optional.solid.as_ref().and_then(|solid| {
             let params: Vec<_> = materials.iter().map(|m| m.cloth.clone()).collect();
