@@ -52,6 +52,9 @@ pub struct PorousFields {
     /// SPH density of the solid matrix at rest ρ^s_0 (Eq 6.4), of deformable
     /// porous particles; 0 until the porous model has measured it.
     pub rest_solid_density: Vec<Real>,
+    /// Water owed to empty space by emission, not yet made into a particle (kg;
+    /// a count, the water is still in `absorbed_mass_kg`).
+    pub emission_due_kg: Vec<Real>,
 }
 
 impl PorousFields {
@@ -150,6 +153,7 @@ impl Particles {
             porous.volume_m3.push(0.0);
             porous.solid_mass_kg.push(p.mass);
             porous.rest_solid_density.push(0.0);
+            porous.emission_due_kg.push(0.0);
         }
         id
     }
@@ -203,6 +207,7 @@ impl Particles {
             permute_field(&mut porous.volume_m3, order, &mut scratch.reals);
             permute_field(&mut porous.solid_mass_kg, order, &mut scratch.reals);
             permute_field(&mut porous.rest_solid_density, order, &mut scratch.reals);
+            permute_field(&mut porous.emission_due_kg, order, &mut scratch.reals);
         }
     }
 
@@ -217,6 +222,7 @@ impl Particles {
             volume_m3: vec![0.0; n],
             solid_mass_kg: mass.clone(),
             rest_solid_density: vec![0.0; n],
+            emission_due_kg: vec![0.0; n],
         })
     }
 

@@ -117,7 +117,7 @@ pub fn build(materials: &[Material], spacing_m: Real) -> Vec<Box<dyn Behaviour>>
     if let Some(b) = control_thuerey2006::ControlThuerey2006::for_materials(materials) {
         out.push(Box::new(b));
     }
-    if let Some(b) = porous_lenaerts2009::PorousLenaerts2009::for_materials(materials) {
+    if let Some(b) = porous_lenaerts2009::PorousLenaerts2009::for_materials(materials, spacing_m) {
         out.push(Box::new(b));
     }
     if let Some(b) = thin_boundary_lenaerts2009::ThinBoundaryLenaerts2009::for_materials(materials, spacing_m) {

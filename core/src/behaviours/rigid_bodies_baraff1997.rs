@@ -22,7 +22,7 @@
 use super::{Behaviour, Stage, StepContext};
 use crate::colliders::Collider;
 use crate::neighbours::for_each_neighbour;
-use crate::particles::{Particles, NO_BODY};
+use crate::particles::{Particles, Phase, NO_BODY};
 use crate::{Real, Vec3};
 use nalgebra::{Matrix3, UnitQuaternion};
 use rayon::prelude::*;
@@ -154,10 +154,12 @@ impl RigidBodiesBaraff1997 {
         })
     }
 
-    /// Eq 4.7–4.8 plus contacts: force and torque on every body.
-    fn sum_forces(&mut self, ctx: &StepContext) {
+    /// Eq 4.7–4.8 plus contacts: force and torque on every body. Returns the
+    /// contact reactions on elastic particles (index, force): every rigid body,
+    /// dynamic or not, pushes elastic bodies away.
+    fn sum_forces(&mut self, ctx: &StepContext) -> Vec<(usize, Vec3)> {
         let p = &*ctx.particles;
-        let Some(solid) = p.optional.solid.as_ref() else { return };
+        let Some(solid) = p.optional.solid.as_ref() else { return Vec::new() };
         for b in &mut self.bodies {
             b.force = Vec3::zeros();
             b.torque = Vec3::zeros();
@@ -166,34 +168,46 @@ impl RigidBodiesBaraff1997 {
             self.update_mass_properties(p, solid);
         }
         let (radius, rate) = (self.radius_m, self.contact_rate);
+        // Spring–damper of stiffness m ω_c² and damping ratio ζ for mass m.
+        let spring = |m: Real, depth: Real, n: Vec3, v_rel: Vec3| {
+            let (k, c) = (m * rate * rate, 2.0 * DAMPING_RATIO * m * rate);
+            let vn = v_rel.dot(&n);
+            n * (k * depth - c * vn) - (v_rel - n * vn) * c
+        };
+        let mut reactions = Vec::new();
         for i in 0..p.len() {
             let body = solid.body[i];
             let Some(b) = self.bodies.get(body as usize) else { continue };
-            if b.motion != Motion::Dynamic {
-                continue;
-            }
-            let m = p.mass[i];
-            let (k, c) = (m * rate * rate, 2.0 * DAMPING_RATIO * m * rate);
+            let dynamic = b.motion == Motion::Dynamic;
+            let (m, vi) = (p.mass[i], p.v[i]);
             let mut f = p.a[i] * m;
-            let vi = p.v[i];
-            let spring = |depth: Real, n: Vec3, v_rel: Vec3| {
-                let vn = v_rel.dot(&n);
-                n * (k * depth - c * vn) - (v_rel - n * vn) * c
-            };
-            for collider in &self.colliders {
-                collider.for_each_contact(&p.x[i], radius, |depth, n| f += spring(depth, n, vi));
+            if dynamic {
+                for collider in &self.colliders {
+                    collider.for_each_contact(&p.x[i], radius, |depth, n| f += spring(m, depth, n, vi));
+                }
             }
-            // Particles of other bodies closer than two contact radii.
+            // Particles of other bodies closer than two contact radii, with the
+            // lighter particle's spring; an elastic particle takes the reaction
+            // (other rigid bodies sum their own side).
             for_each_neighbour(ctx.neighbours, i, &p.x[i], &p.x, |j, xij, r| {
                 let other = solid.body[j];
-                if other != body && other != NO_BODY && r < 2.0 * radius && r > 0.0 {
-                    f += spring(2.0 * radius - r, xij / r, vi - p.v[j]);
+                let elastic = p.phase[j] == Phase::Elastic;
+                if other == body || other == NO_BODY || r >= 2.0 * radius || r <= 0.0 || !(dynamic || elastic) {
+                    return;
+                }
+                let contact = spring(m.min(p.mass[j]), 2.0 * radius - r, xij / r, vi - p.v[j]);
+                f += contact;
+                if elastic {
+                    reactions.push((j, -contact));
                 }
             });
-            let b = &mut self.bodies[body as usize];
-            b.force += f;
-            b.torque += (p.x[i] - b.x_cm).cross(&f);
+            if dynamic {
+                let b = &mut self.bodies[body as usize];
+                b.force += f;
+                b.torque += (p.x[i] - b.x_cm).cross(&f);
+            }
         }
+        reactions
     }
 
     /// Mass and inertia from the particles' current masses (porous particles
@@ -278,7 +292,11 @@ impl Behaviour for RigidBodiesBaraff1997 {
 
     fn run(&mut self, stage: Stage, ctx: &mut StepContext) {
         if stage == Stage::Clusters {
-            self.sum_forces(ctx);
+            let reactions = self.sum_forces(ctx);
+            let p = &mut *ctx.particles;
+            for (j, f) in reactions {
+                p.a[j] += f / p.mass[j];
+            }
         }
     }
 

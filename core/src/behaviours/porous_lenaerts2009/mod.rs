@@ -55,6 +55,8 @@
 //! mass, porosity following compression and the pore pressure of Eq 6.4–6.5,
 //! and the effective stress of Eq 6.11.
 
+mod emission;
+
 use super::{per_material, Behaviour, Stage, StepContext};
 use crate::kernels::{averaged_gradient, averaged_laplacian, averaged_w, Kernel, Poly6, Spiky, ViscosityKernel};
 use crate::materials::Material;
@@ -235,6 +237,9 @@ pub struct PorousLenaerts2009 {
     table: Vec<Option<Coefficients>>,
     participants: Vec<Participant>,
     pore_velocity: Vec<Vec3>,
+    /// The part of the pore velocity that presses water out (pore pressure and
+    /// gravity, Eq 6.6 without ∇P^c): what drives emission into empty space.
+    expulsion_velocity: Vec<Vec3>,
     /// Per source: the share of its raw transfers it can afford this step.
     source_scale: Vec<Real>,
     /// Per receiver: the share of its (source-scaled) inflows it can hold.
@@ -242,10 +247,12 @@ pub struct PorousLenaerts2009 {
     /// Largest raw outflow of a particle over what it holds (1/s), this step.
     max_outflow_rate: Real,
     scratch: crate::particles::PermuteScratch,
+    /// dx: how far downstream emitted particles are placed.
+    spacing_m: Real,
 }
 
 impl PorousLenaerts2009 {
-    pub fn for_materials(materials: &[Material]) -> Option<Self> {
+    pub fn for_materials(materials: &[Material], spacing_m: Real) -> Option<Self> {
         per_material(materials, |m| {
             m.porous.as_ref().map(|p| Coefficients {
                 pore_pressure: p.pore_pressure_pa.get(),
@@ -260,10 +267,12 @@ impl PorousLenaerts2009 {
             table,
             participants: Vec::new(),
             pore_velocity: Vec::new(),
+            expulsion_velocity: Vec::new(),
             source_scale: Vec::new(),
             receiver_scale: Vec::new(),
             max_outflow_rate: 0.0,
             scratch: Default::default(),
+            spacing_m,
         })
     }
 
@@ -383,24 +392,31 @@ impl PorousLenaerts2009 {
         let parts = &self.participants;
         let gravity = ctx.gravity_m_s2;
         self.pore_velocity.resize(n, Vec3::zeros());
-        self.pore_velocity.par_iter_mut().enumerate().for_each(|(i, vp)| {
-            let part = parts[i];
-            *vp = Vec3::zeros();
-            if part.mobility == 0.0 {
-                return;
-            }
-            let kernel = Spiky::new(h[i]);
-            let mut gradient = Vec3::zeros();
-            for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
-                let other = parts[j];
-                if other.mobility > 0.0 && (other.porous || part.porous) {
-                    let drive = (other.capillary - part.capillary) - (other.pore_pressure - part.pore_pressure);
-                    gradient += averaged_gradient(&kernel, h[j], xij, r) * (other.volume * drive);
+        self.expulsion_velocity.resize(n, Vec3::zeros());
+        self.pore_velocity.par_iter_mut().zip(self.expulsion_velocity.par_iter_mut()).enumerate().for_each(
+            |(i, (vp, expulsion))| {
+                let part = parts[i];
+                (*vp, *expulsion) = (Vec3::zeros(), Vec3::zeros());
+                if part.mobility == 0.0 {
+                    return;
                 }
-            });
-            // Eq 6.6: v_p = −K/(φµ) (∇P^p − ∇P^c − ρ g).
-            *vp = (gradient + gravity * part.fluid_density) * part.mobility;
-        });
+                let kernel = Spiky::new(h[i]);
+                let (mut capillary, mut pressure) = (Vec3::zeros(), Vec3::zeros());
+                for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
+                    let other = parts[j];
+                    if other.mobility > 0.0 && (other.porous || part.porous) {
+                        let g = averaged_gradient(&kernel, h[j], xij, r) * other.volume;
+                        capillary += g * (other.capillary - part.capillary);
+                        pressure += g * (other.pore_pressure - part.pore_pressure);
+                    }
+                });
+                // Eq 6.6: v_p = −K/(φµ) (∇P^p − ∇P^c − ρ g); into air only what
+                // presses (pore pressure, gravity), not what sucks (capillarity).
+                let pushed = gravity * part.fluid_density - pressure;
+                *vp = (capillary + pushed) * part.mobility;
+                *expulsion = pushed * part.mobility;
+            },
+        );
 
         let flow = Flow { parts, x, h, pore_velocity: &self.pore_velocity };
         self.max_outflow_rate = (0..n)
@@ -459,6 +475,19 @@ impl PorousLenaerts2009 {
                 let m = &ctx.materials[p.material[i] as usize];
                 p.h[i] = m.smoothing_length_m * (p.mass[i] / m.particle_mass_kg).cbrt();
             }
+        }
+        // New fluid particles where water is pushed into empty space (6.5.2).
+        let before = p.len();
+        let created = emission::emit_into_void(&self.participants, &self.expulsion_velocity, dt, self.spacing_m, ctx);
+        let p = &mut *ctx.particles;
+        if created > 0 {
+            let porous = p.optional.porous.as_ref().expect("checked above");
+            for i in 0..before {
+                if self.participants[i].porous {
+                    p.mass[i] = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
+                }
+            }
+            doomed.resize(p.len(), false);
         }
         if any_doomed {
             p.remove(&doomed, &mut self.scratch);
@@ -555,6 +584,13 @@ struct Flow<'a> {
 }
 
 impl Flow<'_> {
+    /// Eq 6.7–6.8 from `source` to a virtual empty neighbour one `spacing`
+    /// along its pore velocity `vp` (kg/s).
+    fn void_rate(source: Participant, vp: Vec3, spacing: Real, h: Real) -> Real {
+        let laplacian = ViscosityKernel::new(h).laplacian(spacing);
+        vp.norm() * spacing * source.source_weight * laplacian.max(0.0)
+    }
+
     /// The raw transfer from `from` to `to` (kg/s) of Eq 6.7–6.8: one
     /// expression, whichever of the two particles evaluates it. Free fluid
     /// exchanges only with porous particles.
@@ -602,237 +638,4 @@ impl Behaviour for PorousLenaerts2009 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::Simulation;
-
-    /// Two static porous blocks, one on the other, 4 × 4 × 4 particles each.
-    fn blocks(gravity: Real, wet_saturation: Real, dry_saturation: Real) -> Simulation {
-        let text = format!(
-            r#"
-name = "t"
-[solver]
-particle_spacing_m = 0.01
-gravity_m_s2 = [0.0, {gravity}, 0.0]
-max_dt_s = 0.01
-[materials.wet]
-kind = "rigid"
-[materials.wet.porous_lenaerts2009]
-permeability_m2 = 1e-9
-initial_saturation = {wet_saturation}
-[materials.dry]
-kind = "rigid"
-[materials.dry.porous_lenaerts2009]
-permeability_m2 = 1e-9
-initial_saturation = {dry_saturation}
-[[bodies]]
-material = "dry"
-motion = "static"
-shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.04, 0.04, 0.04] }} }}
-[[bodies]]
-material = "wet"
-motion = "static"
-shape = {{ box = {{ min = [0.0, 0.04, 0.0], max = [0.04, 0.08, 0.04] }} }}
-"#
-        );
-        crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
-    }
-
-    fn absorbed(sim: &Simulation) -> &[Real] {
-        &sim.particles.optional.porous.as_ref().unwrap().absorbed_mass_kg
-    }
-
-    #[test]
-    fn water_moves_into_the_dry_block_and_the_total_stays_exact() {
-        let mut sim = blocks(-9.81, 1.0, 0.0);
-        let total: Real = absorbed(&sim).iter().sum();
-        for _ in 0..300 {
-            sim.step().unwrap();
-        }
-        let p = &sim.particles;
-        let porous = p.optional.porous.as_ref().unwrap();
-        let now: Real = porous.absorbed_mass_kg.iter().sum();
-        assert!((now - total).abs() <= 1e-13 * total, "total {total} → {now}");
-        for i in 0..p.len() {
-            let capacity = 1000.0 * porous.pore_volume_m3(i);
-            let m = porous.absorbed_mass_kg[i];
-            assert!((0.0..=capacity * (1.0 + 1e-12)).contains(&m), "particle {i}: {m} of {capacity} kg");
-        }
-        let in_dry: Real = (0..p.len()).filter(|&i| p.x[i].y < 0.04).map(|i| porous.absorbed_mass_kg[i]).sum();
-        assert!(in_dry > 0.05 * total, "only {in_dry} of {total} kg moved down");
-    }
-
-    #[test]
-    fn uniform_saturation_without_gravity_does_not_flow() {
-        let mut sim = blocks(0.0, 0.5, 0.5);
-        let before = absorbed(&sim).to_vec();
-        for _ in 0..20 {
-            sim.step().unwrap();
-        }
-        assert_eq!(absorbed(&sim), before.as_slice());
-    }
-
-    #[test]
-    fn fluid_on_a_dry_sponge_is_absorbed_and_removed_with_the_total_exact() {
-        let text = r#"
-name = "t"
-[solver]
-particle_spacing_m = 0.02
-[materials.water]
-kind = "fluid"
-speed_of_sound_m_s = 20.0
-[materials.sponge]
-kind = "rigid"
-[materials.sponge.porous_lenaerts2009]
-permeability_m2 = 1e-9
-[[bodies]]
-material = "sponge"
-motion = "static"
-shape = { box = { min = [0.0, 0.0, 0.0], max = [0.16, 0.08, 0.16] } }
-[[bodies]]
-material = "water"
-shape = { box = { min = [0.04, 0.08, 0.04], max = [0.12, 0.12, 0.12] } }
-"#;
-        let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
-        let total = |sim: &Simulation| {
-            let p = &sim.particles;
-            let free: Real = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
-            free + absorbed(sim).iter().sum::<Real>()
-        };
-        let (before, count) = (total(&sim), sim.particles.len());
-        let full = sim.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
-        for _ in 0..2000 {
-            sim.step().unwrap();
-            let p = &sim.particles;
-            for i in (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid) {
-                assert!(
-                    p.mass[i] >= MIN_FLUID_MASS_SHARE * full * (1.0 - 1e-9),
-                    "particle {} below the floor",
-                    p.id[i]
-                );
-            }
-        }
-        assert!((total(&sim) - before).abs() <= 1e-13 * before, "{before} → {}", total(&sim));
-        let p = &sim.particles;
-        let smallest =
-            (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i] / full).fold(1.0, Real::min);
-        assert!(
-            sim.particles.len() < count,
-            "no fluid particle was absorbed whole (smallest {smallest}, t {})",
-            sim.time_s()
-        );
-        let mut ids = sim.particles.id.clone();
-        ids.sort_unstable();
-        ids.dedup();
-        assert_eq!(ids.len(), sim.particles.len(), "ids stay unique");
-    }
-
-    #[test]
-    /// Without capillary suction (k_c = 0) gravity drains the sponge; with it the
-    /// steep P^c near S = 1 (α = 0.1) holds almost everything back.
-    fn a_saturated_sponge_gives_water_back_to_shrunk_fluid_below_it() {
-        let text = r#"
-name = "t"
-[solver]
-particle_spacing_m = 0.02
-[materials.water]
-kind = "fluid"
-speed_of_sound_m_s = 20.0
-[materials.sponge]
-kind = "rigid"
-[materials.sponge.porous_lenaerts2009]
-permeability_m2 = 1e-9
-initial_saturation = 1.0
-capillary_pressure_pa = 0.0
-[[bodies]]
-material = "water"
-shape = { box = { min = [0.0, 0.0, 0.0], max = [0.12, 0.04, 0.12] } }
-[[bodies]]
-material = "sponge"
-motion = "static"
-shape = { box = { min = [0.0, 0.04, 0.0], max = [0.12, 0.1, 0.12] } }
-[[colliders]]
-plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
-"#;
-        let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
-        let fluid: Vec<usize> = (0..sim.particles.len()).filter(|&i| sim.particles.phase[i] == Phase::Fluid).collect();
-        for &i in &fluid {
-            sim.particles.mass[i] *= 0.5;
-        }
-        let free = |sim: &Simulation| -> Real {
-            let p = &sim.particles;
-            (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum()
-        };
-        let (free_before, absorbed_before) = (free(&sim), absorbed(&sim).iter().sum::<Real>());
-        for _ in 0..200 {
-            sim.step().unwrap();
-        }
-        let (free_after, absorbed_after) = (free(&sim), absorbed(&sim).iter().sum::<Real>());
-        assert!(free_after > free_before * 1.01, "no emission: free water {free_before} → {free_after} kg");
-        let (total_before, total_after) = (free_before + absorbed_before, free_after + absorbed_after);
-        assert!((total_after - total_before).abs() <= 1e-13 * total_before, "{total_before} → {total_after}");
-        let full = sim.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
-        let p = &sim.particles;
-        let too_big = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).any(|i| p.mass[i] > full * (1.0 + 1e-12));
-        assert!(!too_big, "fluid grows back to full size at most");
-    }
-
-    /// A free elastic porous block without gravity, at saturation `s`.
-    fn elastic_block(s: Real, effective_stress_factor: Real) -> Simulation {
-        let text = format!(
-            r#"
-name = "t"
-[solver]
-particle_spacing_m = 0.02
-gravity_m_s2 = [0.0, 0.0, 0.0]
-[materials.foam]
-kind = "elastic"
-rest_density_kg_m3 = 400.0
-[materials.foam.elastic_becker2009]
-youngs_modulus_pa = 2e5
-[materials.foam.porous_lenaerts2009]
-permeability_m2 = 1e-9
-initial_saturation = {s}
-effective_stress_factor = {effective_stress_factor}
-[[bodies]]
-material = "foam"
-shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.12, 0.12, 0.12] }} }}
-"#
-        );
-        crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
-    }
-
-    fn width(sim: &Simulation) -> Real {
-        let xs = sim.particles.x.iter().map(|x| x.x);
-        xs.clone().fold(Real::MIN, Real::max) - xs.fold(Real::MAX, Real::min)
-    }
-
-    #[test]
-    fn an_undeformed_wet_elastic_body_has_no_pore_pressure_flow() {
-        let mut sim = elastic_block(0.6, 0.0);
-        let before = absorbed(&sim).to_vec();
-        for _ in 0..50 {
-            sim.step().unwrap();
-        }
-        assert_eq!(absorbed(&sim), before.as_slice());
-    }
-
-    #[test]
-    fn a_wet_elastic_body_swells() {
-        let (mut dry, mut wet) = (elastic_block(0.0, 1.0), elastic_block(1.0, 1.0));
-        let start = width(&dry);
-        for _ in 0..400 {
-            dry.step().unwrap();
-            wet.step().unwrap();
-        }
-        assert!((width(&dry) - start).abs() < 1e-6, "the dry block stays as it is: {start} → {}", width(&dry));
-        // η k_p / (3 K) with K = E/(3(1 − 2ν)): about 10 % linear strain for these values.
-        assert!(width(&wet) > start * 1.03, "the wet block swells: {start} → {}", width(&wet));
-    }
-
-    #[test]
-    fn wet_colour_darkens_by_delta_at_full_wetness() {
-        assert_eq!(wet_colour([200, 100, 50], 0.0, 0.4), [200, 100, 50]);
-        assert_eq!(wet_colour([200, 100, 50], 1.0, 0.4), [80, 40, 20]);
-    }
-}
+mod tests;

@@ -1,0 +1,152 @@
+//! Emission into empty space (thesis 6.5.2): a porous particle whose expulsion
+//! velocity (pore pressure and gravity, without capillarity) points into space
+//! no particle occupies exchanges with a virtual empty neighbour one spacing
+//! downstream by Eq 6.7. That neighbour is air: it neither sucks nor presses
+//! (P^c = P^p = 0), so in the difference form of the gradients water leaves at
+//! K/(φµ) ((P^p − P^c)/dx + ρ g·d̂) when that is positive — a saturated body
+//! drips, a squeezed one is pressed out, and capillarity holds the water of a
+//! damp one. What that flow owes
+//! accumulates per particle (`PorousFields::emission_due_kg`, a count, not
+//! mass); once it reaches [`NEW_PARTICLE_SHARE`] of a full fluid particle, a new
+//! fluid particle of that mass is made from the absorbed water, so mass moves
+//! exactly from m_p to the new particle. Its place is one spacing along that
+//! velocity; if a particle is closer than half a spacing there, up to
+//! [`PLACEMENT_TRIES`] places are drawn in a sphere of half a particle radius
+//! around it (Adams et al. 2007 as the thesis uses it), and with none free the
+//! particle waits. The draws are a hash of the particle's id and the step, so
+//! runs replay bitwise. New particles are small and grow by taking water back
+//! (the exchange of the main module). The first fluid material of the scene is
+//! the one emitted.
+
+use super::{Flow, Participant};
+use crate::behaviours::StepContext;
+use crate::neighbours::for_each_neighbour;
+use crate::particles::{NewParticle, Phase};
+use crate::{Real, Vec3};
+
+/// A new particle is made once this share of a full fluid particle is due.
+pub const NEW_PARTICLE_SHARE: Real = 0.1;
+/// Places tried around the target before a particle waits for a later step.
+pub const PLACEMENT_TRIES: u32 = 8;
+/// No particle may be closer than this share of a spacing to a new one.
+const MIN_DISTANCE_SHARE: Real = 0.5;
+
+/// Creates the new fluid particles that porous particles owe to empty space;
+/// returns how many. `spacing` is dx; `pore_velocity` is the expulsion velocity.
+pub(super) fn emit_into_void(
+    parts: &[Participant],
+    pore_velocity: &[Vec3],
+    dt: Real,
+    spacing: Real,
+    ctx: &mut StepContext,
+) -> usize {
+    let Some(fluid_material) = ctx.materials.iter().position(|m| m.phase == Phase::Fluid) else { return 0 };
+    let fluid = &ctx.materials[fluid_material];
+    let (full_mass, full_h, rest_density) =
+        (fluid.particle_mass_kg, fluid.smoothing_length_m, fluid.rest_density_kg_m3);
+    let (step, n, gravity) = (ctx.step, ctx.particles.len(), ctx.gravity_m_s2);
+    let mut created: Vec<NewParticle> = Vec::new();
+    let min_distance = MIN_DISTANCE_SHARE * spacing;
+    for i in 0..n {
+        let part = parts[i];
+        let speed = pore_velocity[i].norm();
+        if !part.porous || part.source_weight <= 0.0 || speed == 0.0 {
+            continue;
+        }
+        let target = ctx.particles.x[i] + pore_velocity[i] / speed * spacing;
+        if !is_free(ctx, i, &created, &target, min_distance) {
+            // Space is occupied downstream: the exchange with neighbours handles it.
+            continue;
+        }
+        // The pore velocity towards a virtual empty neighbour at `target`, in the
+        // difference form of the gradients: air neither sucks (P^c = 0) nor
+        // presses (P^p = 0), so water leaves where P^p − P^c over a spacing and
+        // gravity push it out, and capillarity holds it back otherwise.
+        let direction = pore_velocity[i] / speed;
+        let drive = (part.pore_pressure - part.capillary) / spacing + gravity.dot(&direction) * part.fluid_density;
+        if drive <= 0.0 {
+            continue;
+        }
+        let rate = Flow::void_rate(part, direction * (drive * part.mobility), spacing, ctx.particles.h[i]);
+        let id = ctx.particles.id[i];
+        let porous = ctx.particles.optional.porous.as_mut().expect("porous particles");
+        porous.emission_due_kg[i] += rate * dt;
+        if porous.emission_due_kg[i] < NEW_PARTICLE_SHARE * full_mass || porous.absorbed_mass_kg[i] <= 0.0 {
+            continue;
+        }
+        let place = (0..=PLACEMENT_TRIES)
+            .map(|k| jittered(target, spacing, id, step, k))
+            .find(|x| is_free(ctx, i, &created, x, min_distance));
+        let Some(at) = place else { continue };
+        let porous = ctx.particles.optional.porous.as_mut().expect("porous particles");
+        let mass = porous.emission_due_kg[i].min(porous.absorbed_mass_kg[i]).min(full_mass);
+        porous.absorbed_mass_kg[i] -= mass;
+        porous.emission_due_kg[i] -= mass;
+        created.push(NewParticle {
+            x: at,
+            v: ctx.particles.v[i] + pore_velocity[i] / speed * (drive * part.mobility),
+            mass,
+            h: full_h * (mass / full_mass).cbrt(),
+            rest_density,
+            material: fluid_material as u16,
+            phase: Phase::Fluid,
+        });
+    }
+    let count = created.len();
+    for new in created {
+        ctx.particles.push(new);
+    }
+    count
+}
+
+/// Whether no particle (among `i`'s neighbours and the ones made this step) is
+/// closer than `min_distance` to `at`.
+fn is_free(ctx: &StepContext, i: usize, created: &[NewParticle], at: &Vec3, min_distance: Real) -> bool {
+    let x = &ctx.particles.x;
+    let mut clear = created.iter().all(|c| (c.x - at).norm() >= min_distance);
+    for_each_neighbour(ctx.neighbours, i, &x[i], x, |j, _, _| clear &= (x[j] - at).norm() >= min_distance);
+    clear && (x[i] - at).norm() >= min_distance
+}
+
+/// Try `k` of the places around `target`: the target itself first, then points
+/// drawn uniformly in a sphere of half a particle radius (dx/4).
+fn jittered(target: Vec3, spacing: Real, id: u32, step: u64, k: u32) -> Vec3 {
+    if k == 0 {
+        return target;
+    }
+    let radius = 0.25 * spacing;
+    let mut state = (id as u64) << 32 ^ step.rotate_left(17) ^ (k as u64) << 56;
+    loop {
+        let mut unit = || {
+            state = splitmix64(state);
+            (state >> 11) as Real / (1u64 << 53) as Real * 2.0 - 1.0
+        };
+        let offset = Vec3::new(unit(), unit(), unit());
+        if offset.norm_squared() <= 1.0 {
+            return target + offset * radius;
+        }
+    }
+}
+
+fn splitmix64(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn jittered_places_stay_within_half_a_radius_and_repeat() {
+        let target = Vec3::new(1.0, 2.0, 3.0);
+        for k in 1..20 {
+            let a = jittered(target, 0.02, 7, 100, k);
+            assert!((a - target).norm() <= 0.005 + 1e-12);
+            assert_eq!(a, jittered(target, 0.02, 7, 100, k), "deterministic");
+        }
+        assert_ne!(jittered(target, 0.02, 7, 100, 1), jittered(target, 0.02, 7, 101, 1));
+    }
+}

@@ -1,0 +1,353 @@
+use super::*;
+use crate::Simulation;
+
+/// Two static porous blocks, one on the other, 4 × 4 × 4 particles each.
+fn blocks(gravity: Real, wet_saturation: Real, dry_saturation: Real) -> Simulation {
+    let text = format!(
+        r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.01
+gravity_m_s2 = [0.0, {gravity}, 0.0]
+max_dt_s = 0.01
+[materials.wet]
+kind = "rigid"
+[materials.wet.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = {wet_saturation}
+[materials.dry]
+kind = "rigid"
+[materials.dry.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = {dry_saturation}
+[[bodies]]
+material = "dry"
+motion = "static"
+shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.04, 0.04, 0.04] }} }}
+[[bodies]]
+material = "wet"
+motion = "static"
+shape = {{ box = {{ min = [0.0, 0.04, 0.0], max = [0.04, 0.08, 0.04] }} }}
+"#
+    );
+    crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
+}
+
+fn absorbed(sim: &Simulation) -> &[Real] {
+    &sim.particles.optional.porous.as_ref().unwrap().absorbed_mass_kg
+}
+
+#[test]
+fn water_moves_into_the_dry_block_and_the_total_stays_exact() {
+    let mut sim = blocks(-9.81, 1.0, 0.0);
+    let total: Real = absorbed(&sim).iter().sum();
+    for _ in 0..300 {
+        sim.step().unwrap();
+    }
+    let p = &sim.particles;
+    let porous = p.optional.porous.as_ref().unwrap();
+    let now: Real = porous.absorbed_mass_kg.iter().sum();
+    assert!((now - total).abs() <= 1e-13 * total, "total {total} → {now}");
+    for i in 0..p.len() {
+        let capacity = 1000.0 * porous.pore_volume_m3(i);
+        let m = porous.absorbed_mass_kg[i];
+        assert!((0.0..=capacity * (1.0 + 1e-12)).contains(&m), "particle {i}: {m} of {capacity} kg");
+    }
+    let in_dry: Real = (0..p.len()).filter(|&i| p.x[i].y < 0.04).map(|i| porous.absorbed_mass_kg[i]).sum();
+    assert!(in_dry > 0.05 * total, "only {in_dry} of {total} kg moved down");
+}
+
+#[test]
+fn uniform_saturation_without_gravity_does_not_flow() {
+    let mut sim = blocks(0.0, 0.5, 0.5);
+    let before = absorbed(&sim).to_vec();
+    for _ in 0..20 {
+        sim.step().unwrap();
+    }
+    assert_eq!(absorbed(&sim), before.as_slice());
+}
+
+#[test]
+fn fluid_on_a_dry_sponge_is_absorbed_and_removed_with_the_total_exact() {
+    let text = r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 20.0
+[materials.sponge]
+kind = "rigid"
+[materials.sponge.porous_lenaerts2009]
+permeability_m2 = 1e-9
+[[bodies]]
+material = "sponge"
+motion = "static"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.16, 0.08, 0.16] } }
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.04, 0.08, 0.04], max = [0.12, 0.12, 0.12] } }
+"#;
+    let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
+    let total = |sim: &Simulation| {
+        let p = &sim.particles;
+        let free: Real = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
+        free + absorbed(sim).iter().sum::<Real>()
+    };
+    let (before, count) = (total(&sim), sim.particles.len());
+    let full = sim.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
+    for _ in 0..2000 {
+        sim.step().unwrap();
+        let p = &sim.particles;
+        for i in (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid) {
+            assert!(p.mass[i] >= MIN_FLUID_MASS_SHARE * full * (1.0 - 1e-9), "particle {} below the floor", p.id[i]);
+        }
+    }
+    assert!((total(&sim) - before).abs() <= 1e-13 * before, "{before} → {}", total(&sim));
+    let p = &sim.particles;
+    let smallest = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i] / full).fold(1.0, Real::min);
+    assert!(
+        sim.particles.len() < count,
+        "no fluid particle was absorbed whole (smallest {smallest}, t {})",
+        sim.time_s()
+    );
+    let mut ids = sim.particles.id.clone();
+    ids.sort_unstable();
+    ids.dedup();
+    assert_eq!(ids.len(), sim.particles.len(), "ids stay unique");
+}
+
+#[test]
+/// Without capillary suction (k_c = 0) gravity drains the sponge; with it the
+/// steep P^c near S = 1 (α = 0.1) holds almost everything back.
+fn a_saturated_sponge_gives_water_back_to_shrunk_fluid_below_it() {
+    let text = r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 20.0
+[materials.sponge]
+kind = "rigid"
+[materials.sponge.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = 1.0
+capillary_pressure_pa = 0.0
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.12, 0.04, 0.12] } }
+[[bodies]]
+material = "sponge"
+motion = "static"
+shape = { box = { min = [0.0, 0.04, 0.0], max = [0.12, 0.1, 0.12] } }
+[[colliders]]
+plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
+"#;
+    let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
+    let fluid: Vec<usize> = (0..sim.particles.len()).filter(|&i| sim.particles.phase[i] == Phase::Fluid).collect();
+    for &i in &fluid {
+        sim.particles.mass[i] *= 0.5;
+    }
+    let free = |sim: &Simulation| -> Real {
+        let p = &sim.particles;
+        (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum()
+    };
+    let (free_before, absorbed_before) = (free(&sim), absorbed(&sim).iter().sum::<Real>());
+    for _ in 0..200 {
+        sim.step().unwrap();
+    }
+    let (free_after, absorbed_after) = (free(&sim), absorbed(&sim).iter().sum::<Real>());
+    assert!(free_after > free_before * 1.01, "no emission: free water {free_before} → {free_after} kg");
+    let (total_before, total_after) = (free_before + absorbed_before, free_after + absorbed_after);
+    assert!((total_after - total_before).abs() <= 1e-13 * total_before, "{total_before} → {total_after}");
+    let full = sim.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
+    let p = &sim.particles;
+    let too_big = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).any(|i| p.mass[i] > full * (1.0 + 1e-12));
+    assert!(!too_big, "fluid grows back to full size at most");
+}
+
+/// A free elastic porous block without gravity, at saturation `s`.
+fn elastic_block(s: Real, effective_stress_factor: Real) -> Simulation {
+    let text = format!(
+        r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+gravity_m_s2 = [0.0, 0.0, 0.0]
+[materials.foam]
+kind = "elastic"
+rest_density_kg_m3 = 400.0
+[materials.foam.elastic_becker2009]
+youngs_modulus_pa = 2e5
+[materials.foam.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = {s}
+effective_stress_factor = {effective_stress_factor}
+[[bodies]]
+material = "foam"
+shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.12, 0.12, 0.12] }} }}
+"#
+    );
+    crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
+}
+
+fn width(sim: &Simulation) -> Real {
+    let xs = sim.particles.x.iter().map(|x| x.x);
+    xs.clone().fold(Real::MIN, Real::max) - xs.fold(Real::MAX, Real::min)
+}
+
+#[test]
+fn an_undeformed_wet_elastic_body_has_no_pore_pressure_flow() {
+    let mut sim = elastic_block(0.6, 0.0);
+    let before = absorbed(&sim).to_vec();
+    for _ in 0..50 {
+        sim.step().unwrap();
+    }
+    assert_eq!(absorbed(&sim), before.as_slice());
+}
+
+#[test]
+fn a_wet_elastic_body_swells() {
+    let (mut dry, mut wet) = (elastic_block(0.0, 1.0), elastic_block(1.0, 1.0));
+    let start = width(&dry);
+    for _ in 0..400 {
+        dry.step().unwrap();
+        wet.step().unwrap();
+    }
+    assert!((width(&dry) - start).abs() < 1e-6, "the dry block stays as it is: {start} → {}", width(&dry));
+    // η k_p / (3 K) with K = E/(3(1 − 2ν)): about 10 % linear strain for these values.
+    assert!(width(&wet) > start * 1.03, "the wet block swells: {start} → {}", width(&wet));
+}
+
+#[test]
+fn wet_colour_darkens_by_delta_at_full_wetness() {
+    assert_eq!(wet_colour([200, 100, 50], 0.0, 0.4), [200, 100, 50]);
+    assert_eq!(wet_colour([200, 100, 50], 1.0, 0.4), [80, 40, 20]);
+}
+
+/// A saturated static sponge in the air over a floor, with water in the scene's materials.
+fn hanging_sponge(saturation: Real) -> Simulation {
+    let text = format!(
+        r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 20.0
+[materials.sponge]
+kind = "rigid"
+[materials.sponge.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = {saturation}
+[[bodies]]
+material = "sponge"
+motion = "static"
+shape = {{ box = {{ min = [0.0, 0.2, 0.0], max = [0.1, 0.26, 0.1] }} }}
+[[colliders]]
+plane = {{ point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }}
+"#
+    );
+    crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
+}
+
+fn water_total(sim: &Simulation) -> Real {
+    let p = &sim.particles;
+    let free: Real = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
+    free + absorbed(sim).iter().sum::<Real>()
+}
+
+#[test]
+fn a_saturated_sponge_drips_new_particles_and_a_damp_one_holds_its_water() {
+    let (mut wet, mut damp) = (hanging_sponge(1.0), hanging_sponge(0.6));
+    let (total, solids) = (water_total(&wet), wet.particles.len());
+    for _ in 0..1500 {
+        wet.step().unwrap();
+        damp.step().unwrap();
+    }
+    let drops = wet.particles.len() - solids;
+    assert!(drops > 0, "no water left the saturated sponge");
+    assert!((water_total(&wet) - total).abs() <= 1e-13 * total, "{total} → {}", water_total(&wet));
+    let p = &wet.particles;
+    assert!(
+        (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).all(|i| p.x[i].y < 0.2 + 1e-9),
+        "drops fall out below"
+    );
+    let mut ids = p.id.clone();
+    ids.sort_unstable();
+    ids.dedup();
+    assert_eq!(ids.len(), p.len());
+    assert_eq!(damp.particles.len(), solids, "capillarity holds the water of a damp sponge");
+}
+
+/// A nearly saturated elastic porous blob on the floor; with `squeeze` a
+/// kinematic plate comes down on it.
+fn blob(squeeze: bool) -> Simulation {
+    let plate = if squeeze {
+        r#"
+[[bodies]]
+material = "steel"
+motion = "kinematic"
+velocity_m_s = [0.0, -0.1, 0.0]
+shape = { box = { min = [-0.06, 0.13, -0.06], max = [0.18, 0.16, 0.18] } }
+"#
+    } else {
+        ""
+    };
+    let text = format!(
+        r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 20.0
+[materials.steel]
+kind = "rigid"
+rest_density_kg_m3 = 7800.0
+[materials.foam]
+kind = "elastic"
+rest_density_kg_m3 = 300.0
+[materials.foam.elastic_becker2009]
+youngs_modulus_pa = 2e5
+[materials.foam.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = 0.95
+effective_stress_factor = 0.0
+[[bodies]]
+material = "foam"
+shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.12, 0.12, 0.12] }} }}
+{plate}
+[[colliders]]
+plane = {{ point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }}
+"#
+    );
+    crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
+}
+
+#[test]
+fn squeezing_a_wet_elastic_blob_presses_water_out() {
+    let (mut pressed, mut resting) = (blob(true), blob(false));
+    let (total, count) = (water_total(&pressed), pressed.particles.len());
+    while pressed.time_s() < 0.3 {
+        pressed.step().unwrap();
+    }
+    while resting.time_s() < 0.3 {
+        resting.step().unwrap();
+    }
+    let free = |sim: &Simulation| total_free(sim);
+    assert!((water_total(&pressed) - total).abs() <= 1e-12 * total, "{total} → {}", water_total(&pressed));
+    assert!(
+        free(&pressed) > 0.05 * total && free(&pressed) > 5.0 * free(&resting).max(1e-9),
+        "squeezed: {} kg out of {total} (resting: {} kg), {} new particles",
+        free(&pressed),
+        free(&resting),
+        pressed.particles.len() - count
+    );
+}
+
+fn total_free(sim: &Simulation) -> Real {
+    let p = &sim.particles;
+    (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum()
+}
