@@ -18,6 +18,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("porous_drop", include_str!("../../scenes/porous_drop.toml")),
     ("porous_box_sinks", include_str!("../../scenes/porous_box_sinks.toml")),
     ("heterogeneous_tank", include_str!("../../scenes/heterogeneous_tank.toml")),
+    ("squeezed_blob", include_str!("../../scenes/squeezed_blob.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -13,6 +13,8 @@ pub mod leaks;
 pub mod momentum;
 pub mod plate;
 pub mod porous_mass;
+pub mod porous_sinking;
+pub mod porous_squeeze;
 pub mod rigid_free_flight;
 pub mod stiff_elastic;
 
@@ -81,6 +83,8 @@ pub const CASES: &[&str] = &[
     "porous_mass",
     "absorption_sqrt_t",
     "heterogeneous_tank",
+    "porous_squeeze",
+    "porous_sinking",
 ];
 
 /// Runs the case `name`.
@@ -99,6 +103,8 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "porous_mass" => porous_mass::run(),
         "absorption_sqrt_t" => absorption_sqrt_t::run(),
         "heterogeneous_tank" => heterogeneous_tank::run(),
+        "porous_squeeze" => porous_squeeze::run(),
+        "porous_sinking" => porous_sinking::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }
 }

@@ -84,7 +84,8 @@ pub(super) fn emit_into_void(
         porous.emission_due_kg[i] -= mass;
         created.push(NewParticle {
             x: at,
-            v: ctx.particles.v[i] + pore_velocity[i] / speed * (drive * part.mobility),
+            // The body's velocity: the pore velocity moved the mass, not the particle.
+            v: ctx.particles.v[i],
             mass,
             h: full_h * (mass / full_mass).cbrt(),
             rest_density,
