@@ -81,7 +81,7 @@ const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating", "plate", "stiff_
 
 /// Validation cases of porous flow (issue 5) that `soak bench` also times.
 const POROUS_CASES: &[&str] =
-    &["porous_mass", "absorption_sqrt_t", "heterogeneous_tank", "porous_squeeze", "porous_sinking"];
+    &["porous_mass", "absorption_sqrt_t", "heterogeneous_tank", "porous_squeeze", "porous_sinking", "sponge_ordering"];
 
 /// What the peer script prints.
 #[derive(Deserialize, Debug, Clone)]

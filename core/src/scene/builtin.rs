@@ -19,6 +19,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("porous_box_sinks", include_str!("../../scenes/porous_box_sinks.toml")),
     ("heterogeneous_tank", include_str!("../../scenes/heterogeneous_tank.toml")),
     ("squeezed_blob", include_str!("../../scenes/squeezed_blob.toml")),
+    ("four_sponges", include_str!("../../scenes/four_sponges.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

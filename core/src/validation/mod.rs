@@ -16,6 +16,7 @@ pub mod porous_mass;
 pub mod porous_sinking;
 pub mod porous_squeeze;
 pub mod rigid_free_flight;
+pub mod sponge_ordering;
 pub mod stiff_elastic;
 
 use crate::Real;
@@ -85,6 +86,7 @@ pub const CASES: &[&str] = &[
     "heterogeneous_tank",
     "porous_squeeze",
     "porous_sinking",
+    "sponge_ordering",
 ];
 
 /// Runs the case `name`.
@@ -105,6 +107,7 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "heterogeneous_tank" => heterogeneous_tank::run(),
         "porous_squeeze" => porous_squeeze::run(),
         "porous_sinking" => porous_sinking::run(),
+        "sponge_ordering" => sponge_ordering::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }
 }

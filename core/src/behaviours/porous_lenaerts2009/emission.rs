@@ -7,9 +7,10 @@
 //! drips, a squeezed one is pressed out, and capillarity holds the water of a
 //! damp one. What that flow owes
 //! accumulates per particle (`PorousFields::emission_due_kg`, a count, not
-//! mass); once it reaches [`NEW_PARTICLE_SHARE`] of a full fluid particle, a new
-//! fluid particle of that mass is made from the absorbed water, so mass moves
-//! exactly from m_p to the new particle. Its place is one spacing along that
+//! mass); once it reaches [`NEW_PARTICLE_SHARE`] of a full fluid particle and
+//! the particle holds at least that much, a new fluid particle of that mass is
+//! made from the absorbed water, so mass moves exactly from m_p to the new
+//! particle and no new particle is below that share. Its place is one spacing along that
 //! velocity; if a particle is closer than half a spacing there, up to
 //! [`PLACEMENT_TRIES`] places are drawn in a sphere of half a particle radius
 //! around it (Adams et al. 2007 as the thesis uses it), and with none free the
@@ -71,7 +72,8 @@ pub(super) fn emit_into_void(
         let id = ctx.particles.id[i];
         let porous = ctx.particles.optional.porous.as_mut().expect("porous particles");
         porous.emission_due_kg[i] += rate * dt;
-        if porous.emission_due_kg[i] < NEW_PARTICLE_SHARE * full_mass || porous.absorbed_mass_kg[i] <= 0.0 {
+        let smallest = NEW_PARTICLE_SHARE * full_mass;
+        if porous.emission_due_kg[i] < smallest || porous.absorbed_mass_kg[i] < smallest {
             continue;
         }
         let place = (0..=PLACEMENT_TRIES)

@@ -274,6 +274,9 @@ fn a_saturated_sponge_drips_new_particles_and_a_damp_one_holds_its_water() {
         (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).all(|i| p.x[i].y < 0.2 + 1e-9),
         "drops fall out below"
     );
+    let full = wet.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
+    let smallest = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i] / full).fold(1.0, Real::min);
+    assert!(smallest >= MIN_FLUID_MASS_SHARE, "a drop of {smallest} of a full particle");
     let mut ids = p.id.clone();
     ids.sort_unstable();
     ids.dedup();
