@@ -252,6 +252,7 @@ impl Simulation {
             time_s: self.time_s,
             step: self.step,
             gravity_m_s2: self.settings.gravity_m_s2,
+            colliders: &self.colliders,
         };
         (ctx, self.solver.as_mut(), &mut self.behaviours)
     }
@@ -352,6 +353,9 @@ impl Simulation {
             let (mut ctx, _, behaviours) = self.split();
             for b in behaviours.iter_mut().map(|b| b.as_mut() as &mut dyn Behaviour).chain(models.iter_mut()) {
                 b.after_integrate(dt, &mut ctx);
+            }
+            for b in behaviours.iter_mut() {
+                b.change_particles(dt, &mut ctx);
             }
         }
         self.put_body_models(models);

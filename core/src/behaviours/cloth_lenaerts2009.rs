@@ -21,13 +21,18 @@
 //! the thin boundary of [`super::thin_boundary_lenaerts2009`] (Eq 4.11–4.14),
 //! which every cloth material has, keeps fluid from slipping through it.
 //!
+//! Wet cloth (thesis 6.8, Fig 6.8): a porous cloth (with a
+//! `porous_lenaerts2009` table) sticks to colliders in proportion to its
+//! saturation S: on contact it loses `wet_friction` × S of its tangential
+//! velocity and is pulled on by `wet_adhesion_m_s2` × S.
+//!
 //! Pinned particles (scene `pinned`) keep their position. The time step is
 //! bounded by 0.4 / ω, ω = √(Σ k / m) over a particle's bonds.
 
 use super::{rest_neighbourhoods, Behaviour, Stage, StepContext};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, Phase};
-use crate::scene::ranges::{Fraction, Positive, Ranged};
+use crate::scene::ranges::{Fraction, NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -42,11 +47,24 @@ pub struct ClothParams {
     /// Damping ratio ζ of the bond springs, in [0, 1]. Default 0.5.
     #[serde(default = "default_damping")]
     pub damping_ratio: Ranged<Fraction>,
+    /// Porous cloth (thesis 6.8, Fig 6.8): share of the tangential velocity a
+    /// fully wet particle loses on a collider each step (× S), in [0, 1]. Default 0.8.
+    #[serde(default = "default_wet_friction")]
+    pub wet_friction: Ranged<Fraction>,
+    /// Porous cloth: pull towards a collider it touches at full saturation
+    /// (m/s², × S), ≥ 0. Default 5.
+    #[serde(default = "default_wet_adhesion")]
+    pub wet_adhesion_m_s2: Ranged<NonNegative>,
 }
 
 impl Default for ClothParams {
     fn default() -> Self {
-        Self { stretch_stiffness_n_m: default_stiffness(), damping_ratio: default_damping() }
+        Self {
+            stretch_stiffness_n_m: default_stiffness(),
+            damping_ratio: default_damping(),
+            wet_friction: default_wet_friction(),
+            wet_adhesion_m_s2: default_wet_adhesion(),
+        }
     }
 }
 
@@ -55,6 +73,19 @@ fn default_stiffness() -> Ranged<Positive> {
 }
 fn default_damping() -> Ranged<Fraction> {
     Ranged::new(0.5)
+}
+fn default_wet_friction() -> Ranged<Fraction> {
+    Ranged::new(0.8)
+}
+fn default_wet_adhesion() -> Ranged<NonNegative> {
+    Ranged::new(5.0)
+}
+
+/// Wet friction and adhesion of a cloth material (0 where not porous).
+#[derive(Clone, Copy, Debug)]
+struct WetContact {
+    friction: Real,
+    adhesion: Real,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -66,6 +97,8 @@ struct Bond {
 pub struct ClothLenaerts2009 {
     /// Stretch stiffness k and damping ratio per material; `None` if not cloth.
     table: Vec<Option<(Real, Real)>>,
+    /// Wet contact of porous cloth materials, per material.
+    wet: Vec<Option<WetContact>>,
     /// Bonds by particle id.
     bonds: Vec<Vec<Bond>>,
     pinned: Vec<bool>,
@@ -81,6 +114,7 @@ impl ClothLenaerts2009 {
     pub fn from_rest_state(
         particles: &Particles,
         params: &[Option<ClothParams>],
+        porous: &[bool],
         body: &[u32],
         pinned_ids: &[u32],
         spacing: Real,
@@ -89,6 +123,15 @@ impl ClothLenaerts2009 {
         let table: Vec<Option<(Real, Real)>> = params
             .iter()
             .map(|c| c.as_ref().map(|c| (c.stretch_stiffness_n_m.get() * spacing, c.damping_ratio.get())))
+            .collect();
+        let wet: Vec<Option<WetContact>> = params
+            .iter()
+            .zip(porous)
+            .map(|(c, &porous)| {
+                c.as_ref()
+                    .filter(|_| porous)
+                    .map(|c| WetContact { friction: c.wet_friction.get(), adhesion: c.wet_adhesion_m_s2.get() })
+            })
             .collect();
         let cloth = |i: usize| p.phase[i] == Phase::Shell && table[p.material[i] as usize].is_some();
         if !(0..p.len()).any(cloth) {
@@ -116,7 +159,7 @@ impl ClothLenaerts2009 {
                 pinned_at[p.id[i] as usize] = p.x[i];
             }
         }
-        Some(Self { table, bonds, pinned, pinned_at, index_of_id: Vec::new(), spacing, min_dt })
+        Some(Self { table, wet, bonds, pinned, pinned_at, index_of_id: Vec::new(), spacing, min_dt })
     }
 
     /// Largest relative stretch |x_ij|/r⁰ − 1 over all bonds now.
@@ -177,6 +220,36 @@ impl ClothLenaerts2009 {
         });
     }
 
+    /// Wet cloth on colliders (thesis 6.8): where a porous cloth particle
+    /// touches a collider, its tangential velocity loses `wet_friction` × S
+    /// and it is pulled onto the surface by `wet_adhesion_m_s2` × S, so wet
+    /// cloth clings and folds around what it lies on.
+    fn wet_contact(&self, dt: Real, ctx: &mut StepContext) {
+        if self.wet.iter().all(Option::is_none) {
+            return;
+        }
+        let materials = ctx.materials;
+        let colliders = ctx.colliders;
+        let p = &mut *ctx.particles;
+        let reach = self.spacing;
+        for i in 0..p.len() {
+            let Some(wet) = self.wet[p.material[i] as usize] else { continue };
+            let (s, _) = super::porous_lenaerts2009::saturation_and_wetness(p, materials, i);
+            if s <= 0.0 || p.phase[i] != Phase::Shell {
+                continue;
+            }
+            let mut normal: Option<Vec3> = None;
+            for c in colliders {
+                c.for_each_contact(&p.x[i], reach, |_, n| normal = Some(n));
+            }
+            let Some(n) = normal else { continue };
+            let v = p.v[i];
+            let vn = v.dot(&n);
+            let tangential = v - n * vn;
+            p.v[i] = n * vn + tangential * (1.0 - wet.friction * s) - n * (wet.adhesion * s * dt);
+        }
+    }
+
     fn hold_pinned(&self, p: &mut Particles) {
         for i in 0..p.len() {
             let k = p.id[i] as usize;
@@ -207,7 +280,57 @@ impl Behaviour for ClothLenaerts2009 {
         self.min_dt.is_finite().then_some(self.min_dt)
     }
 
-    fn after_integrate(&mut self, _dt: Real, ctx: &mut StepContext) {
+    fn after_integrate(&mut self, dt: Real, ctx: &mut StepContext) {
+        self.wet_contact(dt, ctx);
         self.hold_pinned(ctx.particles);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::particles::Phase;
+    use crate::{Real, Simulation};
+
+    /// A cloth lying on a 30° slope (frictionless for dry cloth), at saturation `s`.
+    fn cloth_on_slope(s: Real) -> Simulation {
+        let text = format!(
+            r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+[materials.velvet]
+kind = "cloth"
+rest_density_kg_m3 = 300.0
+[materials.velvet.porous_lenaerts2009]
+initial_saturation = {s}
+[[bodies]]
+material = "velvet"
+shape = {{ sheet = {{ corner = [0.094, 0.068, 0.0], edge_u = [0.26, 0.15, 0.0], edge_v = [0.0, 0.0, 0.2] }} }}
+[[colliders]]
+plane = {{ point = [0.0, 0.0, 0.0], normal = [-0.5, 0.866, 0.0] }}
+"#
+        );
+        crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
+    }
+
+    fn mean_x(sim: &Simulation) -> Real {
+        let p = &sim.particles;
+        let cloth: Vec<usize> = (0..p.len()).filter(|&i| p.phase[i] == Phase::Shell).collect();
+        cloth.iter().map(|&i| p.x[i].x).sum::<Real>() / cloth.len() as Real
+    }
+
+    #[test]
+    fn wet_cloth_clings_to_a_slope_that_dry_cloth_slides_down() {
+        let (mut dry, mut wet) = (cloth_on_slope(0.0), cloth_on_slope(0.8));
+        let start = mean_x(&dry);
+        while dry.time_s() < 0.3 {
+            dry.step().unwrap();
+        }
+        while wet.time_s() < 0.3 {
+            wet.step().unwrap();
+        }
+        let (slid_dry, slid_wet) = (start - mean_x(&dry), start - mean_x(&wet));
+        assert!(slid_dry > 0.1, "dry cloth slides down the slope: {slid_dry} m");
+        assert!(slid_wet < 0.2 * slid_dry, "wet cloth clings: {slid_wet} m against {slid_dry} m");
     }
 }

@@ -84,6 +84,8 @@ pub struct StepContext<'a> {
     pub time_s: Real,
     pub step: u64,
     pub gravity_m_s2: Vec3,
+    /// The scene's analytic colliders.
+    pub colliders: &'a [crate::colliders::Collider],
 }
 
 /// One physical model that joins some stages of the step.
@@ -102,6 +104,10 @@ pub trait Behaviour: Send + Sync {
     /// their particles themselves, collision handling). The neighbour lists are
     /// this step's, from before the move.
     fn after_integrate(&mut self, _dt: Real, _ctx: &mut StepContext) {}
+    /// Runs last in the step, after every `after_integrate`: the one place a
+    /// behaviour may remove or create particles (the neighbour lists in `ctx`
+    /// are this step's and must not be used after it has).
+    fn change_particles(&mut self, _dt: Real, _ctx: &mut StepContext) {}
 }
 
 /// Creates every behaviour some material uses, in a fixed order (`spacing_m`:

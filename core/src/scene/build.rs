@@ -416,7 +416,8 @@ impl Scene {
         });
         let cloth = particles.optional.solid.as_ref().and_then(|solid| {
             let params: Vec<_> = materials.iter().map(|m| m.cloth.clone()).collect();
-            ClothLenaerts2009::from_rest_state(&particles, &params, &solid.body, &pinned_ids, dx)
+            let porous: Vec<bool> = materials.iter().map(|m| m.porous.is_some()).collect();
+            ClothLenaerts2009::from_rest_state(&particles, &params, &porous, &solid.body, &pinned_ids, dx)
         });
         calibrate_sheet_volumes(&mut particles, dx);
         // After the elastic reference volumes (from dry masses), before the rigid bodies' mass properties.

@@ -20,6 +20,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("heterogeneous_tank", include_str!("../../scenes/heterogeneous_tank.toml")),
     ("squeezed_blob", include_str!("../../scenes/squeezed_blob.toml")),
     ("four_sponges", include_str!("../../scenes/four_sponges.toml")),
+    ("wet_cloth_on_sphere", include_str!("../../scenes/wet_cloth_on_sphere.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -31,6 +31,10 @@ pub const NEW_PARTICLE_SHARE: Real = 0.1;
 pub const PLACEMENT_TRIES: u32 = 8;
 /// No particle may be closer than this share of a spacing to a new one.
 const MIN_DISTANCE_SHARE: Real = 0.5;
+/// Thin-boundary particles keep this many times that distance from a new one: just
+/// under a spacing, so that the place one spacing from the emitting particle
+/// counts as free despite round-off.
+const SOLID_DISTANCE_SHARE: Real = 1.9;
 
 /// Creates the new fluid particles that porous particles owe to empty space;
 /// returns how many. `spacing` is dx; `pore_velocity` is the expulsion velocity.
@@ -103,12 +107,18 @@ pub(super) fn emit_into_void(
 }
 
 /// Whether no particle (among `i`'s neighbours and the ones made this step) is
-/// closer than `min_distance` to `at`.
+/// closer than `min_distance` to `at`, and no particle of a thin boundary
+/// (cloth, shells) closer than about a spacing, where its collision handling
+/// would push the new particle away at once (measured in `wet_cloth_on_sphere`
+/// over 0.6 s: new drops reached 21.6 m/s without this rule, 2.7 m/s with it,
+/// against 2.4 m/s of free fall from the cloth).
 fn is_free(ctx: &StepContext, i: usize, created: &[NewParticle], at: &Vec3, min_distance: Real) -> bool {
-    let x = &ctx.particles.x;
+    let (x, material) = (&ctx.particles.x, &ctx.particles.material);
+    let thin = |j: usize| ctx.materials[material[j] as usize].thin_boundary.is_some();
+    let keep = |j: usize| if thin(j) { SOLID_DISTANCE_SHARE * min_distance } else { min_distance };
     let mut clear = created.iter().all(|c| (c.x - at).norm() >= min_distance);
-    for_each_neighbour(ctx.neighbours, i, &x[i], x, |j, _, _| clear &= (x[j] - at).norm() >= min_distance);
-    clear && (x[i] - at).norm() >= min_distance
+    for_each_neighbour(ctx.neighbours, i, &x[i], x, |j, _, _| clear &= (x[j] - at).norm() >= keep(j));
+    clear && (x[i] - at).norm() >= keep(i)
 }
 
 /// Try `k` of the places around `target`: the target itself first, then points

@@ -631,8 +631,9 @@ impl Behaviour for PorousLenaerts2009 {
         (self.max_outflow_rate > 0.0).then(|| MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate)
     }
 
-    /// The transfers need the step's Δt, chosen after the mass-exchange stage.
-    fn after_integrate(&mut self, dt: Real, ctx: &mut StepContext) {
+    /// The transfers need the step's Δt, chosen after the mass-exchange stage,
+    /// and they remove and create fluid particles.
+    fn change_particles(&mut self, dt: Real, ctx: &mut StepContext) {
         self.apply(dt, ctx);
     }
 }
