@@ -147,30 +147,29 @@ fn shown_colour(material: &soak_core::materials::Material, wetness: soak_core::R
     }
 }
 
-/// The wetness cloud of `/soak/wetness`: one point per porous particle (the
-/// particles of porous materials), with S, S·φ, m_p and the darkened colour.
+/// The wetness cloud of `/soak/wetness`: the wetness field of Eq 6.14 sampled
+/// half a spacing outside the surface particles of every porous body, with S,
+/// S·φ, the absorbed mass per particle there, and the darkened colour.
 pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
     let p = &sim.particles;
-    let shown: Vec<usize> = (0..p.len()).filter(|&i| sim.materials[p.material[i] as usize].porous.is_some()).collect();
+    let samples = porous::wetness::surface_wetness(p, &sim.materials);
     let f = |v: soak_core::Real| real_to_f64(v) as f32;
-    let wet: Vec<(soak_core::Real, soak_core::Real)> =
-        shown.iter().map(|&i| porous::saturation_and_wetness(p, &sim.materials, i)).collect();
-    let absorbed = |i: usize| p.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg[i]);
     let material = |i: usize| &sim.materials[p.material[i] as usize];
     let dry_mass = |i: usize| p.optional.porous.as_ref().map_or(p.mass[i], |q| q.solid_mass_kg[i]);
-    let mut w = CloudWriter::new(WETNESS_FIELDS, shown.len());
-    w.column_f32("x", shown.iter().map(|&i| f(p.x[i].x)));
-    w.column_f32("y", shown.iter().map(|&i| f(p.x[i].y)));
-    w.column_f32("z", shown.iter().map(|&i| f(p.x[i].z)));
-    w.column_f32("saturation", wet.iter().map(|&(s, _)| f(s)));
-    w.column_f32("wetness", wet.iter().map(|&(_, wt)| f(wt)));
-    w.column_f32("absorbed_mass", shown.iter().map(|&i| f(absorbed(i))));
-    w.column_u32("colors", shown.iter().zip(&wet).map(|(&i, &(_, wt))| colour_rgba(shown_colour(material(i), wt))));
+    let mut w = CloudWriter::new(WETNESS_FIELDS, samples.len());
+    w.column_f32("x", samples.iter().map(|s| f(s.x.x)));
+    w.column_f32("y", samples.iter().map(|s| f(s.x.y)));
+    w.column_f32("z", samples.iter().map(|s| f(s.x.z)));
+    w.column_f32("saturation", samples.iter().map(|s| f(s.saturation)));
+    w.column_f32("wetness", samples.iter().map(|s| f(s.wetness)));
+    w.column_f32("absorbed_mass", samples.iter().map(|s| f(s.absorbed_mass_kg)));
+    w.column_u32("colors", samples.iter().map(|s| colour_rgba(shown_colour(material(s.particle), s.wetness))));
     w.column_f32(
         "radii",
-        shown
-            .iter()
-            .map(|&i| particle_radius(real_to_f64(dry_mass(i)), real_to_f64(material(i).rest_density_kg_m3)) as f32),
+        samples.iter().map(|s| {
+            let i = s.particle;
+            particle_radius(real_to_f64(dry_mass(i)), real_to_f64(material(i).rest_density_kg_m3)) as f32
+        }),
     );
     w.finish(header(sim))
 }
@@ -203,12 +202,12 @@ mod tests {
     }
 
     #[test]
-    fn wetness_cloud_has_the_porous_particles_and_wet_ones_look_darker() {
+    fn wetness_cloud_samples_porous_surfaces_and_wet_ones_look_darker() {
         let scene = soak_core::Scene::parse(crate::scene_arg::builtin_text("sponges_wicking").unwrap(), "t").unwrap();
         let sim = scene.instantiate().unwrap();
         let cloud = wetness_cloud(&sim);
         let r = CloudReader::new(&cloud, 1 << 20).unwrap();
-        assert_eq!(r.len(), sim.particles.len(), "every particle of this scene is porous");
+        assert!(!r.is_empty() && r.len() < sim.particles.len(), "surface samples only: {}", r.len());
         let saturation = r.required_f32("saturation").unwrap();
         let colours = r.u32_column("colors").unwrap().unwrap();
         let (wet, dry) =

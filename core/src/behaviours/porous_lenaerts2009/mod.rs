@@ -56,6 +56,7 @@
 //! and the effective stress of Eq 6.11.
 
 mod emission;
+pub mod wetness;
 
 use super::{per_material, Behaviour, Stage, StepContext};
 use crate::kernels::{averaged_gradient, averaged_laplacian, averaged_w, Kernel, Poly6, Spiky, ViscosityKernel};

@@ -354,3 +354,17 @@ fn total_free(sim: &Simulation) -> Real {
     let p = &sim.particles;
     (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum()
 }
+
+#[test]
+fn the_wetness_field_is_sampled_outside_every_surface_particle() {
+    // Two 4 × 4 × 4 blocks at S = 0.5, one on the other: a 4 × 8 × 4 column of
+    // 128 particles with a 2 × 6 × 2 core of 24 inside.
+    let sim = blocks(0.0, 0.5, 0.5);
+    let samples = wetness::surface_wetness(&sim.particles, &sim.materials);
+    assert_eq!(samples.len(), 128 - 24);
+    for s in &samples {
+        assert!((s.wetness - 0.35).abs() < 1e-9 && (s.saturation - 0.5).abs() < 1e-9, "{s:?}");
+        let own = sim.particles.x[s.particle];
+        assert!(((s.x - own).norm() - sim.particles.h[s.particle] / 3.1).abs() < 1e-12, "half a spacing out");
+    }
+}
