@@ -256,6 +256,21 @@ impl Particles {
         self.id.iter().position(|&k| k == id)
     }
 
+    /// Mass of the free fluid: the fluid particles' masses (kg).
+    pub fn free_fluid_mass_kg(&self) -> Real {
+        (0..self.len()).filter(|&i| self.phase[i] == Phase::Fluid).map(|i| self.mass[i]).sum()
+    }
+
+    /// Fluid mass held in porous particles (kg).
+    pub fn absorbed_mass_kg(&self) -> Real {
+        self.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg.iter().sum())
+    }
+
+    /// A particle's own mass: a porous particle's dry (solid) mass, the mass otherwise.
+    pub fn own_mass_kg(&self, i: usize) -> Real {
+        self.optional.porous.as_ref().map_or(self.mass[i], |q| q.solid_mass_kg[i])
+    }
+
     /// Largest support radius, or 0 without particles.
     pub fn max_h(&self) -> Real {
         self.h.iter().copied().fold(0.0, Real::max)

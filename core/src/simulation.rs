@@ -432,7 +432,7 @@ impl Simulation {
             })
             .reduce(Sums::default, Sums::merge);
         d.fluid_mass_kg = sums.fluid_mass;
-        d.absorbed_mass_kg = p.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg.par_iter().sum());
+        d.absorbed_mass_kg = p.absorbed_mass_kg();
         d.kinetic_energy_j = sums.kinetic;
         d.potential_energy_j = sums.potential;
         d.mean_density_error = sums.compression / sums.fluid_count.max(1) as Real;

@@ -96,7 +96,7 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
             let i = block * ROWS + k;
             let material = &sim.materials[p.material[i] as usize];
             // Porous particles keep their size as they get heavier.
-            let own_mass = p.optional.porous.as_ref().map_or(p.mass[i], |q| q.solid_mass_kg[i]);
+            let own_mass = p.own_mass_kg(i);
             let key = (own_mass, p.material[i]);
             let (saturation, wetness) = porous::saturation_and_wetness(p, &sim.materials, i);
             let colour = shown_colour(material, wetness);
@@ -155,7 +155,6 @@ pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
     let samples = porous::wetness::surface_wetness(p, &sim.materials);
     let f = |v: soak_core::Real| real_to_f64(v) as f32;
     let material = |i: usize| &sim.materials[p.material[i] as usize];
-    let dry_mass = |i: usize| p.optional.porous.as_ref().map_or(p.mass[i], |q| q.solid_mass_kg[i]);
     let mut w = CloudWriter::new(WETNESS_FIELDS, samples.len());
     w.column_f32("x", samples.iter().map(|s| f(s.x.x)));
     w.column_f32("y", samples.iter().map(|s| f(s.x.y)));
@@ -168,7 +167,7 @@ pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
         "radii",
         samples.iter().map(|s| {
             let i = s.particle;
-            particle_radius(real_to_f64(dry_mass(i)), real_to_f64(material(i).rest_density_kg_m3)) as f32
+            particle_radius(real_to_f64(p.own_mass_kg(i)), real_to_f64(material(i).rest_density_kg_m3)) as f32
         }),
     );
     w.finish(header(sim))

@@ -11,6 +11,7 @@
 //! crosses the column in seconds instead of hours.
 
 use super::{CaseReport, Check};
+use crate::behaviours::porous_lenaerts2009::pore_capacity_kg;
 use crate::scene::Scene;
 use crate::{Real, Simulation};
 use std::time::Instant;
@@ -45,9 +46,8 @@ const MAX_SIMULATED_S: Real = 600.0;
 /// Indices of the face layer and the pore capacity ρ_f φ V of each particle.
 fn face_and_capacity(sim: &Simulation, top: Real, dx: Real) -> (Vec<bool>, Vec<Real>) {
     let p = &sim.particles;
-    let porous = p.optional.porous.as_ref().expect("porous column");
     let face = p.x.iter().map(|x| x.y > top - dx).collect();
-    let capacity = (0..p.len()).map(|i| 1000.0 * porous.pore_volume_m3(i)).collect();
+    let capacity = (0..p.len()).map(|i| pore_capacity_kg(p, &sim.materials, i)).collect();
     (face, capacity)
 }
 

@@ -8,6 +8,7 @@
 //! in the report.
 
 use super::{CaseReport, Check};
+use crate::behaviours::porous_lenaerts2009::saturation_and_wetness;
 use crate::particles::Phase;
 use crate::scene::{builtin_text, Scene};
 use crate::{Real, Simulation};
@@ -26,7 +27,7 @@ fn saturations(sim: &Simulation) -> [Real; 4] {
     let porous = p.optional.porous.as_ref().expect("porous tank");
     let mut sums = [(0.0, 0usize); 4];
     for i in (0..p.len()).filter(|&i| p.phase[i] != Phase::Fluid && porous.porosity[i] > 0.0) {
-        let s = porous.absorbed_mass_kg[i] / (1000.0 * porous.pore_volume_m3(i));
+        let (s, _) = saturation_and_wetness(p, &sim.materials, i);
         let region = if porous.permeability_m2[i] > CHANNEL_PERMEABILITY_ABOVE { 0 } else { 1 };
         sums[region].0 += s;
         sums[region].1 += 1;

@@ -27,8 +27,13 @@ use crate::{Real, Simulation};
 use std::collections::{BTreeSet, HashMap};
 use std::time::Instant;
 
-const TRAMPOLINE: &str = r#"
-name = "leaks_trampoline"
+/// A sheet pinned along its four edges over a floor, a 0.3 m block of water
+/// dropped on it from 0.2 m: `sheet` holds the sheet's material tables and its
+/// `[[bodies]]` entry up to its shape.
+fn trampoline(name: &str, sheet: &str) -> String {
+    format!(
+        r#"
+name = "{name}"
 [solver]
 particle_spacing_m = 0.02
 [materials.water]
@@ -36,7 +41,24 @@ kind = "fluid"
 speed_of_sound_m_s = 30.0
 [materials.water.viscosity_monaghan1992]
 alpha = 0.1
-[materials.linen]
+{sheet}
+pinned = [
+    {{ box = {{ min = [-1.0, 0.0, -1.0], max = [0.01, 1.0, 1.0] }} }},
+    {{ box = {{ min = [0.39, 0.0, -1.0], max = [1.0, 1.0, 1.0] }} }},
+    {{ box = {{ min = [-1.0, 0.0, -1.0], max = [1.0, 1.0, 0.01] }} }},
+    {{ box = {{ min = [-1.0, 0.0, 0.39], max = [1.0, 1.0, 1.0] }} }},
+]
+[[bodies]]
+material = "water"
+shape = {{ box = {{ min = [0.06, 0.5, 0.06], max = [0.34, 0.8, 0.34] }} }}
+[[colliders]]
+plane = {{ point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }}
+"#
+    )
+}
+
+/// The trampoline of cloth.
+const CLOTH_SHEET: &str = r#"[materials.linen]
 kind = "cloth"
 rest_density_kg_m3 = 300.0
 [materials.linen.cloth_lenaerts2009]
@@ -44,32 +66,10 @@ stretch_stiffness_n_m = 3000.0
 damping_ratio = 0.5
 [[bodies]]
 material = "linen"
-shape = { sheet = { corner = [0.0, 0.3, 0.0], edge_u = [0.4, 0.0, 0.0], edge_v = [0.0, 0.0, 0.4] } }
-pinned = [
-    { box = { min = [-1.0, 0.0, -1.0], max = [0.01, 1.0, 1.0] } },
-    { box = { min = [0.39, 0.0, -1.0], max = [1.0, 1.0, 1.0] } },
-    { box = { min = [-1.0, 0.0, -1.0], max = [1.0, 1.0, 0.01] } },
-    { box = { min = [-1.0, 0.0, 0.39], max = [1.0, 1.0, 1.0] } },
-]
-[[bodies]]
-material = "water"
-shape = { box = { min = [0.06, 0.5, 0.06], max = [0.34, 0.8, 0.34] } }
-[[colliders]]
-plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
-"#;
+shape = { sheet = { corner = [0.0, 0.3, 0.0], edge_u = [0.4, 0.0, 0.0], edge_v = [0.0, 0.0, 0.4] } }"#;
 
-/// The trampoline's water dropped on a thin elastic membrane (two particle
-/// layers, soft, pinned along its edges) with the thin boundary of Eq 4.11–4.14.
-const ELASTIC_TRAMPOLINE: &str = r#"
-name = "leaks_elastic_trampoline"
-[solver]
-particle_spacing_m = 0.02
-[materials.water]
-kind = "fluid"
-speed_of_sound_m_s = 30.0
-[materials.water.viscosity_monaghan1992]
-alpha = 0.1
-[materials.membrane]
+/// A thin elastic membrane (two particle layers, soft) with the thin boundary of Eq 4.11–4.14.
+const MEMBRANE_SHEET: &str = r#"[materials.membrane]
 kind = "elastic"
 rest_density_kg_m3 = 1000.0
 [materials.membrane.elastic_becker2009]
@@ -80,19 +80,7 @@ boundary_stiffness_n_m = 1.3e-2
 friction = 0.1
 [[bodies]]
 material = "membrane"
-shape = { box = { min = [0.0, 0.26, 0.0], max = [0.4, 0.3, 0.4] } }
-pinned = [
-    { box = { min = [-1.0, 0.0, -1.0], max = [0.01, 1.0, 1.0] } },
-    { box = { min = [0.39, 0.0, -1.0], max = [1.0, 1.0, 1.0] } },
-    { box = { min = [-1.0, 0.0, -1.0], max = [1.0, 1.0, 0.01] } },
-    { box = { min = [-1.0, 0.0, 0.39], max = [1.0, 1.0, 1.0] } },
-]
-[[bodies]]
-material = "water"
-shape = { box = { min = [0.06, 0.5, 0.06], max = [0.34, 0.8, 0.34] } }
-[[colliders]]
-plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
-"#;
+shape = { box = { min = [0.0, 0.26, 0.0], max = [0.4, 0.3, 0.4] } }"#;
 
 /// One sheet to leak through: its normal axis, which way the fluid comes
 /// from along it, and the inside of its frame in the two other axes.
@@ -167,8 +155,10 @@ impl Sheet {
     /// Runs the sheet's scene and returns (particles crossing, particles, steps).
     fn leaked(&self) -> Result<(usize, usize, u64), String> {
         let scene = match self.name {
-            "trampoline" => Scene::parse(TRAMPOLINE, "validation:leaks"),
-            "elastic_trampoline" => Scene::parse(ELASTIC_TRAMPOLINE, "validation:leaks"),
+            "trampoline" => Scene::parse(&trampoline("leaks_trampoline", CLOTH_SHEET), "validation:leaks"),
+            "elastic_trampoline" => {
+                Scene::parse(&trampoline("leaks_elastic_trampoline", MEMBRANE_SHEET), "validation:leaks")
+            }
             name => Scene::parse(builtin_text(name).ok_or("missing built-in scene")?, name),
         }
         .map_err(|e| e.to_string())?;

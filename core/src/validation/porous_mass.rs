@@ -66,13 +66,11 @@ pub const MAX_DRIFT: Real = 1e-12;
 
 /// Free fluid mass plus the mass absorbed in porous particles (kg).
 fn water_total(sim: &Simulation) -> Real {
-    let p = &sim.particles;
-    let free: Real = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
-    free + p.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg.iter().sum())
+    sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg()
 }
 
-/// The smallest fluid particle, as a share of the full particle mass.
-fn smallest_fluid_share(sim: &Simulation) -> Real {
+/// The smallest fluid particle, as a share of the full particle mass (1 without fluid).
+pub(super) fn smallest_fluid_share(sim: &Simulation) -> Real {
     let p = &sim.particles;
     (0..p.len())
         .filter(|&i| p.phase[i] == Phase::Fluid)

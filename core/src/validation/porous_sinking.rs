@@ -6,6 +6,7 @@
 //! the run.
 
 use super::{CaseReport, Check};
+use crate::behaviours::porous_lenaerts2009::saturation_and_wetness;
 use crate::particles::Phase;
 use crate::scene::{builtin_text, Scene};
 use crate::{Real, Simulation};
@@ -16,15 +17,13 @@ const DURATION_S: Real = 4.0;
 /// Top of the box, the water's surface (99th percentile of fluid heights), and the box's mean saturation.
 fn state(sim: &Simulation) -> (Real, Real, Real) {
     let p = &sim.particles;
-    let porous = p.optional.porous.as_ref().expect("porous box");
     let solid: Vec<usize> = (0..p.len()).filter(|&i| p.phase[i] == Phase::Rigid).collect();
     let top = solid.iter().map(|&i| p.x[i].y).fold(Real::MIN, Real::max);
     let mut heights: Vec<Real> = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.x[i].y).collect();
     heights.sort_by(|a, b| a.total_cmp(b));
     let surface = heights.get(heights.len() * 99 / 100).copied().unwrap_or(0.0);
-    let saturation =
-        solid.iter().map(|&i| porous.absorbed_mass_kg[i] / (1000.0 * porous.pore_volume_m3(i))).sum::<Real>()
-            / solid.len().max(1) as Real;
+    let saturation = solid.iter().map(|&i| saturation_and_wetness(p, &sim.materials, i).0).sum::<Real>()
+        / solid.len().max(1) as Real;
     (top, surface, saturation)
 }
 

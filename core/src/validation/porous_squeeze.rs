@@ -7,8 +7,8 @@
 //! exact (≤ 1e-12), and no value may turn non-finite (the step reports that as
 //! an error, which fails the case).
 
+use super::porous_mass::smallest_fluid_share;
 use super::{CaseReport, Check};
-use crate::particles::Phase;
 use crate::scene::{builtin_text, Scene};
 use crate::{Real, Simulation};
 use std::time::Instant;
@@ -17,32 +17,21 @@ const DURATION_S: Real = 1.0;
 pub const MIN_EMITTED_SHARE: Real = 0.05;
 pub const MAX_DRIFT: Real = 1e-12;
 
-fn free_and_absorbed(sim: &Simulation) -> (Real, Real) {
-    let p = &sim.particles;
-    let free = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
-    (free, p.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg.iter().sum()))
-}
-
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("squeezed_blob").ok_or("missing built-in scene squeezed_blob")?;
     let mut sim =
         Scene::parse(text, "squeezed_blob").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
-    let (free0, absorbed0) = free_and_absorbed(&sim);
-    let (total, start_count) = (free0 + absorbed0, sim.particles.len());
-    let full = sim.materials.iter().find(|m| m.phase == Phase::Fluid).map_or(1.0, |m| m.particle_mass_kg);
+    let water = |sim: &Simulation| sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg();
+    let (total, start_count) = (water(&sim), sim.particles.len());
     let start = Instant::now();
     let (mut drift, mut smallest, mut most_particles): (Real, Real, usize) = (0.0, 1.0, start_count);
     while sim.time_s() < DURATION_S {
         sim.step().map_err(|e| e.to_string())?;
-        let (free, absorbed) = free_and_absorbed(&sim);
-        drift = drift.max((free + absorbed - total).abs() / total);
-        let p = &sim.particles;
-        smallest =
-            (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i] / full).fold(smallest, Real::min);
-        most_particles = most_particles.max(p.len());
+        drift = drift.max((water(&sim) - total).abs() / total);
+        smallest = smallest.min(smallest_fluid_share(&sim));
+        most_particles = most_particles.max(sim.particles.len());
     }
-    let (free, _) = free_and_absorbed(&sim);
-    let emitted = free / total;
+    let emitted = sim.particles.free_fluid_mass_kg() / total;
     Ok(CaseReport::from_checks(
         "porous_squeeze",
         sim.particles.len(),

@@ -14,6 +14,7 @@
 //! the report.
 
 use super::{CaseReport, Check};
+use crate::behaviours::porous_lenaerts2009::saturation_and_wetness;
 use crate::kernels::{Kernel, Poly6};
 use crate::scene::{builtin_text, Scene};
 use crate::{Real, Simulation};
@@ -39,7 +40,7 @@ fn sponge(sim: &Simulation, name: &str) -> Result<Sponge, String> {
     let mut s = Sponge::default();
     for &i in &members {
         s.absorbed += porous.absorbed_mass_kg[i];
-        if porous.absorbed_mass_kg[i] >= WET * 1000.0 * porous.pore_volume_m3(i) {
+        if saturation_and_wetness(p, &sim.materials, i).0 >= WET {
             s.rise = s.rise.max(p.x[i].y);
         }
         // ρ^s_i over the sponge's own particles (a sponge has about a hundred).

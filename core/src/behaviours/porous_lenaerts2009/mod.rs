@@ -166,16 +166,18 @@ fn default_effective_stress() -> Ranged<NonNegative> {
 /// Saturation S (Eq 6.1) and wetness S·φ (Eq 6.13) of particle `i`; 0 for
 /// particles that are not porous.
 pub fn saturation_and_wetness(p: &crate::particles::Particles, materials: &[Material], i: usize) -> (Real, Real) {
-    let (Some(porous), Some(params)) = (p.optional.porous.as_ref(), materials[p.material[i] as usize].porous.as_ref())
-    else {
-        return (0.0, 0.0);
-    };
-    let capacity = params.fluid_density_kg_m3.get() * porous.pore_volume_m3(i);
-    if capacity <= 0.0 {
-        return (0.0, 0.0);
-    }
+    let capacity = pore_capacity_kg(p, materials, i);
+    let Some(porous) = p.optional.porous.as_ref().filter(|_| capacity > 0.0) else { return (0.0, 0.0) };
     let s = (porous.absorbed_mass_kg[i] / capacity).clamp(0.0, 1.0);
     (s, s * porous.porosity[i])
+}
+
+/// Fluid mass the rest pores of particle `i` hold when full, ρ_f φ0 V (kg); 0 if not porous.
+pub fn pore_capacity_kg(p: &crate::particles::Particles, materials: &[Material], i: usize) -> Real {
+    match (p.optional.porous.as_ref(), materials[p.material[i] as usize].porous.as_ref()) {
+        (Some(porous), Some(params)) => params.fluid_density_kg_m3.get() * porous.pore_volume_m3(i),
+        _ => 0.0,
+    }
 }
 
 /// The wet look of Eq 6.13 applied to a colour: w δ c + (1 − w) c for wetness w.

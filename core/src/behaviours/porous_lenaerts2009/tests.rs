@@ -49,7 +49,7 @@ fn water_moves_into_the_dry_block_and_the_total_stays_exact() {
     let now: Real = porous.absorbed_mass_kg.iter().sum();
     assert!((now - total).abs() <= 1e-13 * total, "total {total} → {now}");
     for i in 0..p.len() {
-        let capacity = 1000.0 * porous.pore_volume_m3(i);
+        let capacity = pore_capacity_kg(p, &sim.materials, i);
         let m = porous.absorbed_mass_kg[i];
         assert!((0.0..=capacity * (1.0 + 1e-12)).contains(&m), "particle {i}: {m} of {capacity} kg");
     }
@@ -89,11 +89,7 @@ material = "water"
 shape = { box = { min = [0.04, 0.08, 0.04], max = [0.12, 0.12, 0.12] } }
 "#;
     let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
-    let total = |sim: &Simulation| {
-        let p = &sim.particles;
-        let free: Real = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
-        free + absorbed(sim).iter().sum::<Real>()
-    };
+    let total = water_total;
     let (before, count) = (total(&sim), sim.particles.len());
     let full = sim.materials.iter().find(|m| m.name == "water").unwrap().particle_mass_kg;
     for _ in 0..2000 {
@@ -149,10 +145,7 @@ plane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }
     for &i in &fluid {
         sim.particles.mass[i] *= 0.5;
     }
-    let free = |sim: &Simulation| -> Real {
-        let p = &sim.particles;
-        (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum()
-    };
+    let free = |sim: &Simulation| sim.particles.free_fluid_mass_kg();
     let (free_before, absorbed_before) = (free(&sim), absorbed(&sim).iter().sum::<Real>());
     for _ in 0..200 {
         sim.step().unwrap();
@@ -253,9 +246,7 @@ plane = {{ point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }}
 }
 
 fn water_total(sim: &Simulation) -> Real {
-    let p = &sim.particles;
-    let free: Real = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum();
-    free + absorbed(sim).iter().sum::<Real>()
+    sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg()
 }
 
 #[test]
@@ -339,7 +330,7 @@ fn squeezing_a_wet_elastic_blob_presses_water_out() {
     while resting.time_s() < 0.3 {
         resting.step().unwrap();
     }
-    let free = |sim: &Simulation| total_free(sim);
+    let free = |sim: &Simulation| sim.particles.free_fluid_mass_kg();
     assert!((water_total(&pressed) - total).abs() <= 1e-12 * total, "{total} → {}", water_total(&pressed));
     assert!(
         free(&pressed) > 0.05 * total && free(&pressed) > 5.0 * free(&resting).max(1e-9),
@@ -348,11 +339,6 @@ fn squeezing_a_wet_elastic_blob_presses_water_out() {
         free(&resting),
         pressed.particles.len() - count
     );
-}
-
-fn total_free(sim: &Simulation) -> Real {
-    let p = &sim.particles;
-    (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.mass[i]).sum()
 }
 
 #[test]
