@@ -100,6 +100,8 @@ pub struct Particles {
     next_id: u32,
     /// Counts pushes and removals, so that index-based caches (neighbour lists) know to rebuild.
     version: u64,
+    /// The indices the last change kept, if it was a removal (see [`Particles::kept_by_last_change`]).
+    kept_by_last_removal: Option<Vec<u32>>,
 }
 
 /// What a new particle starts with.
@@ -128,6 +130,7 @@ impl Particles {
         let id = self.next_id;
         self.next_id += 1;
         self.version += 1;
+        self.kept_by_last_removal = None;
         self.id.push(id);
         self.x.push(p.x);
         self.v.push(p.v);
@@ -172,7 +175,15 @@ impl Particles {
         if keep.len() != self.len() {
             self.select(&keep, scratch);
             self.version += 1;
+            self.kept_by_last_removal = Some(keep);
         }
+    }
+
+    /// If the last push or removal was a removal: the old indices it kept, in
+    /// order (new index k was old index `kept[k]`), so index-based caches can
+    /// follow it instead of being rebuilt.
+    pub fn kept_by_last_change(&self) -> Option<&[u32]> {
+        self.kept_by_last_removal.as_deref()
     }
 
     /// Pushes and removals so far (a change means indices moved or appeared).

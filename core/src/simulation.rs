@@ -52,6 +52,19 @@ struct Neighbours {
     rebuilds: u64,
 }
 
+impl Neighbours {
+    /// Keeps the candidate lists of the particles a removal kept (`kept`, old
+    /// indices in order) instead of searching again.
+    fn follow_removal(&mut self, kept: &[u32]) {
+        if !self.valid {
+            return;
+        }
+        self.fluid.retain(kept, true);
+        self.walls.retain(kept, false);
+        self.x_at_build = kept.iter().map(|&k| self.x_at_build[k as usize]).collect();
+    }
+}
+
 /// A running simulation: particles, walls, materials and the step pipeline.
 pub struct Simulation {
     pub particles: Particles,
@@ -359,9 +372,13 @@ impl Simulation {
             }
         }
         self.put_body_models(models);
-        // Mass exchange may have removed or created particles.
+        // Mass exchange may have removed or created particles: the lists follow
+        // a removal alone, anything else rebuilds them.
         if self.particles.version() != version {
-            self.neighbours.valid = false;
+            match self.particles.kept_by_last_change() {
+                Some(kept) if self.particles.version() == version + 1 => self.neighbours.follow_removal(kept),
+                _ => self.neighbours.valid = false,
+            }
         }
         self.time_s += dt;
         self.step += 1;

@@ -80,8 +80,15 @@ pub enum BenchPart {
 const SOLID_CASES: &[&str] = &["rigid_free_flight", "floating", "plate", "stiff_elastic", "cloth_stretch", "leaks"];
 
 /// Validation cases of porous flow (issue 5) that `soak bench` also times.
-const POROUS_CASES: &[&str] =
-    &["porous_mass", "absorption_sqrt_t", "heterogeneous_tank", "porous_squeeze", "porous_sinking", "sponge_ordering"];
+const POROUS_CASES: &[&str] = &[
+    "porous_mass",
+    "absorption_sqrt_t",
+    "heterogeneous_tank",
+    "porous_squeeze",
+    "porous_sinking",
+    "sponge_ordering",
+    "porous_cost",
+];
 
 /// What the peer script prints.
 #[derive(Deserialize, Debug, Clone)]

@@ -59,6 +59,29 @@ impl NeighbourLists {
         self.indices.clear();
     }
 
+    /// Follows a removal of query points (and, with `remap_targets`, of the same
+    /// points as targets): row k becomes old row `kept[k]`; targets that were
+    /// removed go and the others take their new index. What the lists promise
+    /// (every pair within reach + skin at the last build) still holds.
+    pub(crate) fn retain(&mut self, kept: &[u32], remap_targets: bool) {
+        let old_len = self.len();
+        let mut new_index = vec![u32::MAX; if remap_targets { old_len } else { 0 }];
+        for (k, &old) in kept.iter().enumerate().filter(|_| remap_targets) {
+            new_index[old as usize] = k as u32;
+        }
+        let (offsets, indices) = (std::mem::take(&mut self.offsets), std::mem::take(&mut self.indices));
+        self.clear();
+        for &old in kept {
+            let row = &indices[offsets[old as usize] as usize..offsets[old as usize + 1] as usize];
+            if remap_targets {
+                self.indices.extend(row.iter().map(|&j| new_index[j as usize]).filter(|&j| j != u32::MAX));
+            } else {
+                self.indices.extend_from_slice(row);
+            }
+            self.offsets.push(self.indices.len() as u32);
+        }
+    }
+
     pub(crate) fn push_list(&mut self, neighbours: &[u32]) {
         self.indices.extend_from_slice(neighbours);
         self.offsets.push(self.indices.len() as u32);

@@ -36,6 +36,43 @@ impl PairLists {
         self.count.iter().map(|&c| c as usize).sum()
     }
 
+    /// Length of a buffer with one value per slot ([`PairLists::per_slot`]).
+    pub fn slot_count(&self) -> usize {
+        self.j.len()
+    }
+
+    /// The values of `buffer` (one per slot, [`PairLists::slot_count`] long)
+    /// that line up with `of(i)`.
+    #[inline]
+    pub fn per_slot<'a, T>(&self, buffer: &'a [T], i: usize) -> &'a [T] {
+        let start = self.offsets[i] as usize;
+        &buffer[start..start + self.count[i] as usize]
+    }
+
+    /// Calls `f(i, values)` for every query point in parallel, with `values`
+    /// the part of `buffer` (one value per slot) that lines up with `of(i)`:
+    /// a pass that stores something per pair for later passes of the step.
+    pub fn par_fill_per_slot<T: Send>(&self, buffer: &mut [T], f: impl Fn(usize, &mut [T]) + Sync) {
+        assert_eq!(buffer.len(), self.slot_count(), "one value per slot");
+        let n = self.count.len();
+        let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
+        let mut rest = buffer;
+        for block_start in (0..n).step_by(BLOCK) {
+            let block_end = (block_start + BLOCK).min(n);
+            let len = (self.offsets[block_end] - self.offsets[block_start]) as usize;
+            let (piece, tail) = rest.split_at_mut(len);
+            pieces.push((block_start, block_end, piece));
+            rest = tail;
+        }
+        pieces.into_par_iter().for_each(|(block_start, block_end, piece)| {
+            let base = self.offsets[block_start] as usize;
+            for i in block_start..block_end {
+                let start = self.offsets[i] as usize - base;
+                f(i, &mut piece[start..start + self.count[i] as usize]);
+            }
+        });
+    }
+
     /// Keeps the candidates of `lists` that lie within max(h_query, h_target).
     pub fn refresh(&mut self, lists: &NeighbourLists, query: PointSet, target: PointSet) {
         let n = lists.len();

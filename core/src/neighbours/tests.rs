@@ -83,3 +83,29 @@ fn zorder_permutation_is_a_permutation_grouping_cells() {
     seen.sort_unstable();
     assert_eq!(seen, (0..1000).collect::<Vec<u32>>());
 }
+
+#[test]
+fn lists_that_follow_a_removal_match_a_new_search() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let x: Vec<Vec3> = (0..800).map(|_| Vec3::new(rng.gen(), rng.gen(), rng.gen())).collect();
+    let h: Vec<Real> = (0..x.len()).map(|_| 0.05 + 0.05 * rng.gen::<Real>()).collect();
+    let walls: Vec<Vec3> = (0..200).map(|_| Vec3::new(rng.gen(), 0.0, rng.gen())).collect();
+    let wall_h = vec![0.08; walls.len()];
+    let search = |x: &[Vec3], h: &[Real], target: Option<(&[Vec3], &[Real])>| {
+        let mut out = NeighbourLists::default();
+        let query = PointSet { x, h };
+        match target {
+            None => GridSearch::default().search(query, query, true, 0.01, &mut out),
+            Some((tx, th)) => GridSearch::default().search(query, PointSet { x: tx, h: th }, false, 0.01, &mut out),
+        }
+        out
+    };
+    let (mut fluid, mut wall) = (search(&x, &h, None), search(&x, &h, Some((&walls, &wall_h))));
+    let kept: Vec<u32> = (0..x.len() as u32).filter(|i| i % 3 != 1 && *i != 0).collect();
+    fluid.retain(&kept, true);
+    wall.retain(&kept, false);
+    let (x2, h2): (Vec<Vec3>, Vec<Real>) = kept.iter().map(|&k| (x[k as usize], h[k as usize])).unzip();
+    assert_eq!(sorted_lists(&fluid), sorted_lists(&search(&x2, &h2, None)));
+    assert_eq!(sorted_lists(&wall), sorted_lists(&search(&x2, &h2, Some((&walls, &wall_h)))));
+    assert!(fluid.pair_count() > 0 && wall.pair_count() > 0);
+}

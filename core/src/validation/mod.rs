@@ -12,6 +12,7 @@ pub mod kernels;
 pub mod leaks;
 pub mod momentum;
 pub mod plate;
+pub mod porous_cost;
 pub mod porous_mass;
 pub mod porous_sinking;
 pub mod porous_squeeze;
@@ -87,6 +88,7 @@ pub const CASES: &[&str] = &[
     "porous_squeeze",
     "porous_sinking",
     "sponge_ordering",
+    "porous_cost",
 ];
 
 /// Runs the case `name`.
@@ -108,6 +110,7 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "porous_squeeze" => porous_squeeze::run(),
         "porous_sinking" => porous_sinking::run(),
         "sponge_ordering" => sponge_ordering::run(),
+        "porous_cost" => porous_cost::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }
 }

@@ -7,8 +7,11 @@
 //!   neighbours: the thesis' Σ_j V_j P^c_j ∇W_ij is not zero for a uniform
 //!   potential at the surface of a body, where it would drive mass out into the
 //!   air;
-//! - pore velocity v_p = K/(φ µ) (∇P^c + ρ_f g) (Eq 6.6 without the pore
-//!   pressure of Eq 6.5, which is not built yet);
+//! - porosity following the matrix density φ = φ0 ρ^s_0/ρ^s (Eq 6.4) and the
+//!   pore pressure P^p = k_p S ((ρ^s/ρ^s_0)^γ − 1) (Eq 6.5) of deformable
+//!   (elastic, cloth) bodies, ρ^s by SPH over their solid masses;
+//! - pore velocity v_p = K/(φ µ) (∇P^c − ∇P^p + ρ_f g) (Eq 6.6), ∇P^p in the
+//!   same difference form;
 //! - diffusion (Eq 6.7–6.8): mass flows from j to i at the rate
 //!   d_ji V_j m_pj ∇²W_ij with d_ji = max(0, v_pj · (x_i − x_j)) S_j^β. The thesis
 //!   writes d_ij = v_pj · x̂ S_j^β, a velocity, where Eq 6.7 needs a diffusivity
@@ -28,7 +31,11 @@
 //!   receiver's inflows so that they never exceed its free pore volume
 //!   (1 − S)φVρ_f, the thesis' explicit check against the free and occupied
 //!   volumes. The time step keeps the fastest particle's raw outflow below
-//!   what it holds ([`MAX_OUTFLOW_SHARE_PER_STEP`]).
+//!   what it holds ([`MAX_OUTFLOW_SHARE_PER_EXCHANGE`]). Every pair's raw rates
+//!   are evaluated once per exchange and kept per neighbour slot;
+//! - multi-rate stepping: the exchange runs over several mechanical steps at
+//!   once where its own bound allows (`schedule.rs`; soak's choice, its cost
+//!   measured by the `porous_cost` case).
 //!
 //! Free fluid (6.5): a fluid particle beside a porous particle takes part as a
 //! saturated pore (φ = 1, S = 1, P^c = 0) in the medium of its most permeable
@@ -51,11 +58,13 @@
 //! equation of state; solids here have none, they are boundary volumes to the
 //! fluid).
 //!
-//! Not built yet: new fluid particles where no fluid is there to take emitted
-//! mass, porosity following compression and the pore pressure of Eq 6.4–6.5,
-//! and the effective stress of Eq 6.11.
+//! New fluid particles where no fluid is there to take emitted water (6.5.2)
+//! are made in `emission.rs`; the effective stress of wet elastic bodies
+//! (Eq 6.11) is applied by the elastic model; the wetness field (6.7) is
+//! sampled in [`wetness`].
 
 mod emission;
+mod schedule;
 pub mod wetness;
 
 use super::{per_material, Behaviour, Stage, StepContext};
@@ -201,10 +210,11 @@ struct Coefficients {
 /// size until one has room (thesis 6.5.1: "down to 1 % of the original size").
 pub const MIN_FLUID_MASS_SHARE: Real = 0.01;
 
-/// The time step lets no particle's raw outflow exceed this share of what it
-/// holds (the limiters keep every particle in bounds for any step; this keeps
-/// the explicit Euler step of Eq 6.9 accurate).
-const MAX_OUTFLOW_SHARE_PER_STEP: Real = 1.0;
+/// Neither a step nor the interval between two exchanges (`schedule.rs`) lets
+/// a particle's raw outflow exceed this share of what it holds (the limiters
+/// keep every particle in bounds for any interval; this keeps the explicit
+/// Euler step of Eq 6.9 accurate).
+pub const MAX_OUTFLOW_SHARE_PER_EXCHANGE: Real = 1.0;
 
 /// A fluid particle this close above its floor is absorbed whole.
 const FLOOR_TOLERANCE: Real = 1e-3;
@@ -243,6 +253,11 @@ pub struct PorousLenaerts2009 {
     /// The part of the pore velocity that presses water out (pore pressure and
     /// gravity, Eq 6.6 without ∇P^c): what drives emission into empty space.
     expulsion_velocity: Vec<Vec3>,
+    /// Per neighbour slot of each particle (aligned with the step's pair
+    /// lists): the raw rates to and from that neighbour, evaluated once.
+    pair_rates: Vec<PairRates>,
+    /// Per particle: the sum of its raw outflow rates (kg/s).
+    total_out: Vec<Real>,
     /// Per source: the share of its raw transfers it can afford this step.
     source_scale: Vec<Real>,
     /// Per receiver: the share of its (source-scaled) inflows it can hold.
@@ -252,6 +267,7 @@ pub struct PorousLenaerts2009 {
     scratch: crate::particles::PermuteScratch,
     /// dx: how far downstream emitted particles are placed.
     spacing_m: Real,
+    schedule: schedule::ExchangeSchedule,
 }
 
 impl PorousLenaerts2009 {
@@ -271,11 +287,14 @@ impl PorousLenaerts2009 {
             participants: Vec::new(),
             pore_velocity: Vec::new(),
             expulsion_velocity: Vec::new(),
+            pair_rates: Vec::new(),
+            total_out: Vec::new(),
             source_scale: Vec::new(),
             receiver_scale: Vec::new(),
             max_outflow_rate: 0.0,
             scratch: Default::default(),
             spacing_m,
+            schedule: Default::default(),
         })
     }
 
@@ -421,15 +440,30 @@ impl PorousLenaerts2009 {
             },
         );
 
+        // Eq 6.7–6.8: every pair's raw rates, once per step (the limiters and the
+        // transfers read them), and the fastest outflow for the time step.
         let flow = Flow { parts, x, h, pore_velocity: &self.pore_velocity };
+        self.pair_rates.resize(lists.slot_count(), PairRates::default());
+        lists.par_fill_per_slot(&mut self.pair_rates, |i, rates| {
+            let part = parts[i];
+            let (gives, takes) = (part.source_weight > 0.0, part.mobility > 0.0);
+            for (rate, &j) in rates.iter_mut().zip(lists.of(i).0) {
+                let j = j as usize;
+                *rate = PairRates {
+                    out: if gives { flow.rate(i, j) } else { 0.0 },
+                    inflow: if takes { flow.rate(j, i) } else { 0.0 },
+                };
+            }
+        });
+        let pair_rates = &self.pair_rates;
+        self.total_out.resize(n, 0.0);
+        self.total_out.par_iter_mut().enumerate().for_each(|(i, out)| {
+            *out = lists.per_slot(pair_rates, i).iter().map(|r| r.out).sum();
+        });
         self.max_outflow_rate = (0..n)
             .into_par_iter()
-            .filter(|&i| parts[i].held > 0.0 && parts[i].source_weight > 0.0)
-            .map(|i| {
-                let mut out = 0.0;
-                for_each_neighbour(lists, i, &x[i], x, |j, _, _| out += flow.rate(i, j));
-                out / parts[i].held
-            })
+            .filter(|&i| parts[i].held > 0.0)
+            .map(|i| self.total_out[i] / parts[i].held)
             .reduce(|| 0.0, Real::max);
     }
 
@@ -497,20 +531,16 @@ impl PorousLenaerts2009 {
         }
     }
 
-    /// The net mass change of every particle this step (kg).
+    /// The net mass change of every particle this step (kg), from the pair
+    /// rates of [`Self::prepare`].
     fn transfers(&mut self, dt: Real, ctx: &StepContext) -> Vec<Real> {
-        let p = &*ctx.particles;
-        let (x, h) = (&p.x, &p.h);
         let lists = ctx.neighbours;
-        let n = x.len();
-        let parts = &self.participants;
-        let flow = Flow { parts, x, h, pore_velocity: &self.pore_velocity };
+        let n = ctx.particles.len();
+        let (parts, rates) = (&self.participants, &self.pair_rates);
         // Sources: their transfers together at most what they hold above their floor.
         self.source_scale.resize(n, 1.0);
-        self.source_scale.par_iter_mut().enumerate().for_each(|(i, scale)| {
-            let mut out = 0.0;
-            for_each_neighbour(lists, i, &x[i], x, |j, _, _| out += flow.rate(i, j) * dt);
-            let available = (parts[i].held - parts[i].floor).max(0.0);
+        self.source_scale.par_iter_mut().zip(&self.total_out).enumerate().for_each(|(i, (scale, &total))| {
+            let (out, available) = (total * dt, (parts[i].held - parts[i].floor).max(0.0));
             *scale = if out > available { available / out } else { 1.0 };
         });
         // Receivers: their inflows together at most their free room.
@@ -521,25 +551,29 @@ impl PorousLenaerts2009 {
             if parts[i].mobility == 0.0 {
                 return;
             }
-            let mut inflow = 0.0;
-            for_each_neighbour(lists, i, &x[i], x, |j, _, _| inflow += source_scale[j] * flow.rate(j, i) * dt);
+            let (js, _) = lists.of(i);
+            let inflow: Real =
+                js.iter().zip(lists.per_slot(rates, i)).map(|(&j, r)| source_scale[j as usize] * r.inflow * dt).sum();
             let free = (parts[i].capacity - parts[i].held).max(0.0);
             if inflow > free {
                 *scale = free / inflow;
             }
         });
-        // Each pair's amount leaves one particle and enters the other.
+        // Each pair's amount leaves one particle and enters the other: the two
+        // particles of a pair evaluate the same product of the same numbers.
         let receiver_scale = &self.receiver_scale;
-        let transfer = |from: usize, to: usize| source_scale[from] * receiver_scale[to] * flow.rate(from, to) * dt;
+        let transfer = |from: usize, to: usize, rate: Real| source_scale[from] * receiver_scale[to] * rate * dt;
         (0..n)
             .into_par_iter()
             .map(|i| {
                 if parts[i].mobility == 0.0 {
                     return 0.0;
                 }
-                let mut net = 0.0;
-                for_each_neighbour(lists, i, &x[i], x, |j, _, _| net += transfer(j, i) - transfer(i, j));
-                net
+                let (js, _) = lists.of(i);
+                js.iter()
+                    .zip(lists.per_slot(rates, i))
+                    .map(|(&j, r)| transfer(j as usize, i, r.inflow) - transfer(i, j as usize, r.out))
+                    .sum()
             })
             .collect()
     }
@@ -576,6 +610,15 @@ impl PorousLenaerts2009 {
             }
         }
     }
+}
+
+/// The raw rates (kg/s) between a particle and one of its neighbours.
+#[derive(Clone, Copy, Debug, Default)]
+struct PairRates {
+    /// From the particle to the neighbour.
+    out: Real,
+    /// From the neighbour to the particle.
+    inflow: Real,
 }
 
 /// What the pairwise transfers read.
@@ -625,19 +668,26 @@ impl Behaviour for PorousLenaerts2009 {
     }
 
     fn run(&mut self, stage: Stage, ctx: &mut StepContext) {
-        if stage == Stage::MassExchange {
+        if stage == Stage::MassExchange && self.schedule.due() {
             self.prepare(ctx);
         }
     }
 
     fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
-        (self.max_outflow_rate > 0.0).then(|| MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate)
+        (self.max_outflow_rate > 0.0).then(|| MAX_OUTFLOW_SHARE_PER_EXCHANGE / self.max_outflow_rate)
     }
 
     /// The transfers need the step's Δt, chosen after the mass-exchange stage,
-    /// and they remove and create fluid particles.
+    /// and they remove and create fluid particles. They run over the time since
+    /// the last exchange, on the steps the [`schedule`] picks.
     fn change_particles(&mut self, dt: Real, ctx: &mut StepContext) {
-        self.apply(dt, ctx);
+        let bound = match self.max_outflow_rate {
+            r if r > 0.0 => MAX_OUTFLOW_SHARE_PER_EXCHANGE / r,
+            _ => Real::INFINITY,
+        };
+        if let Some(interval) = self.schedule.end_step(dt, bound) {
+            self.apply(interval, ctx);
+        }
     }
 }
 

@@ -197,7 +197,10 @@ fn an_undeformed_wet_elastic_body_has_no_pore_pressure_flow() {
     for _ in 0..50 {
         sim.step().unwrap();
     }
-    assert_eq!(absorbed(&sim), before.as_slice());
+    // Round-off of the resting body's positions is all that may move (≈1e-16 relative).
+    for (now, then) in absorbed(&sim).iter().zip(&before) {
+        assert!((now - then).abs() <= 1e-12 * then, "{now} against {then}");
+    }
 }
 
 #[test]
