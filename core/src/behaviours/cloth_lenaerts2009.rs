@@ -26,9 +26,11 @@
 //! saturation S: on contact it loses `wet_friction` × S of its tangential
 //! velocity and is pulled on by `wet_adhesion_m_s2` × S.
 //!
-//! Pinned particles (scene `pinned`) keep their position. The time step is
+//! Held particles (scene `pinned` and `grips`, [`super::holds`]) feel no force
+//! and go where their pin or grip has them. The time step is
 //! bounded by 0.4 / ω, ω = √(Σ k / m) over a particle's bonds.
 
+use super::holds::Holds;
 use super::{rest_neighbourhoods, Behaviour, Stage, StepContext};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, Phase};
@@ -101,8 +103,7 @@ pub struct ClothLenaerts2009 {
     wet: Vec<Option<WetContact>>,
     /// Bonds by particle id.
     bonds: Vec<Vec<Bond>>,
-    pinned: Vec<bool>,
-    pinned_at: Vec<Vec3>,
+    holds: Holds,
     index_of_id: Vec<u32>,
     spacing: Real,
     min_dt: Real,
@@ -116,7 +117,7 @@ impl ClothLenaerts2009 {
         params: &[Option<ClothParams>],
         porous: &[bool],
         body: &[u32],
-        pinned_ids: &[u32],
+        holds: Holds,
         spacing: Real,
     ) -> Option<Self> {
         let p = particles;
@@ -151,15 +152,7 @@ impl ClothLenaerts2009 {
             }
             bonds[p.id[i] as usize] = own;
         }
-        let mut pinned = vec![false; ids];
-        let mut pinned_at = vec![Vec3::zeros(); ids];
-        for i in 0..p.len() {
-            if pinned_ids.contains(&p.id[i]) {
-                pinned[p.id[i] as usize] = true;
-                pinned_at[p.id[i] as usize] = p.x[i];
-            }
-        }
-        Some(Self { table, wet, bonds, pinned, pinned_at, index_of_id: Vec::new(), spacing, min_dt })
+        Some(Self { table, wet, bonds, holds, index_of_id: Vec::new(), spacing, min_dt })
     }
 
     /// Largest relative stretch |x_ij|/r⁰ − 1 over all bonds now.
@@ -180,7 +173,7 @@ impl ClothLenaerts2009 {
         let p = &mut *ctx.particles;
         p.index_by_id(&mut self.index_of_id);
         let (x, v, mass, id, material, phase) = (&p.x, &p.v, &p.mass, &p.id, &p.material, &p.phase);
-        let (bonds, table, index, pinned) = (&self.bonds, &self.table, &self.index_of_id, &self.pinned);
+        let (bonds, table, index, holds) = (&self.bonds, &self.table, &self.index_of_id, &self.holds);
         let lists = ctx.neighbours;
         let overlap_distance = self.spacing;
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
@@ -188,7 +181,7 @@ impl ClothLenaerts2009 {
                 return;
             }
             let Some((k, zeta)) = table[material[i] as usize] else { return };
-            if pinned[id[i] as usize] {
+            if holds.holds(id[i]) {
                 *ai = Vec3::zeros();
                 return;
             }
@@ -249,16 +242,6 @@ impl ClothLenaerts2009 {
             p.v[i] = n * vn + tangential * (1.0 - wet.friction * s) - n * (wet.adhesion * s * dt);
         }
     }
-
-    fn hold_pinned(&self, p: &mut Particles) {
-        for i in 0..p.len() {
-            let k = p.id[i] as usize;
-            if self.pinned.get(k).copied().unwrap_or(false) {
-                p.x[i] = self.pinned_at[k];
-                p.v[i] = Vec3::zeros();
-            }
-        }
-    }
 }
 
 impl Behaviour for ClothLenaerts2009 {
@@ -282,7 +265,7 @@ impl Behaviour for ClothLenaerts2009 {
 
     fn after_integrate(&mut self, dt: Real, ctx: &mut StepContext) {
         self.wet_contact(dt, ctx);
-        self.hold_pinned(ctx.particles);
+        self.holds.place(ctx.particles, ctx.time_s + dt, Phase::Shell);
     }
 }
 

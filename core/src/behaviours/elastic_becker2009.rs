@@ -25,10 +25,12 @@
 //! Wet porous elastic bodies (thesis 6.6.1): the effective stress
 //! σ_eff = σ − η k_p S I of Eq 6.11 takes the place of σ, so they swell and weaken.
 //!
-//! Pinned particles (scene `pinned`) keep their position and velocity.
+//! Held particles (scene `pinned` and `grips`, [`super::holds`]) feel no
+//! force and go where their pin or grip has them.
 //! The time step is bounded by 0.4 h / c with c = √((λ + 2μ)/ρ), the speed of
 //! pressure waves in the solid.
 
+use super::holds::Holds;
 use super::{rest_neighbourhoods, Behaviour, Stage, StepContext};
 use crate::kernels::{Kernel, Spiky};
 use crate::particles::{Particles, Phase};
@@ -99,7 +101,7 @@ pub struct ElasticBecker2009 {
     bonds: Vec<Vec<Bond>>,
     volume: Vec<Real>,
     plastic_strain: Vec<Matrix3<Real>>,
-    pinned: Vec<bool>,
+    holds: Holds,
     /// Index of each id this step ([`Particles::index_by_id`]).
     index_of_id: Vec<u32>,
     /// V̄_i R_i σ_i of every particle (by index), this step.
@@ -120,7 +122,7 @@ impl ElasticBecker2009 {
         wet_stress: &[Option<(Real, Real)>],
         rest_densities: &[Real],
         body: &[u32],
-        pinned_ids: &[u32],
+        holds: Holds,
     ) -> Option<Self> {
         let table: Vec<Option<Lame>> = params
             .iter()
@@ -168,12 +170,6 @@ impl ElasticBecker2009 {
                 .collect();
         }
         link_back(&mut bonds);
-        let mut pinned = vec![false; ids];
-        for &id in pinned_ids {
-            if let Some(flag) = pinned.get_mut(id as usize) {
-                *flag = true;
-            }
-        }
         let max_wave_speed = (0..p.len())
             .filter(|&i| elastic(i))
             .map(|i| {
@@ -187,7 +183,7 @@ impl ElasticBecker2009 {
             bonds,
             volume,
             plastic_strain: vec![Matrix3::zeros(); ids],
-            pinned,
+            holds,
             index_of_id: Vec::new(),
             stress_term: Vec::new(),
             max_wave_speed,
@@ -288,7 +284,7 @@ impl ElasticBecker2009 {
 
         // Forces (Eq 4.5–4.6): j gets −P_i g_ij V̄_j from each bond i→j, i the opposite.
         let stress_term = &self.stress_term;
-        let pinned = &self.pinned;
+        let holds = &self.holds;
         let (mass, phase) = (&p.mass, &p.phase);
         // Bonds are symmetric at rest (same body, within h of both when h is uniform),
         // so each particle gathers its own term and its neighbours' terms.
@@ -296,7 +292,7 @@ impl ElasticBecker2009 {
             if phase[k] != Phase::Elastic {
                 return;
             }
-            if pinned[id[k] as usize] {
+            if holds.holds(id[k]) {
                 *ak = Vec3::zeros();
                 return;
             }
@@ -312,15 +308,6 @@ impl ElasticBecker2009 {
             }
             *ak += force / mass[k];
         });
-    }
-
-    /// Pinned particles keep position and velocity.
-    fn hold_pinned(&self, p: &mut Particles) {
-        for i in 0..p.len() {
-            if self.pinned.get(p.id[i] as usize).copied().unwrap_or(false) {
-                p.v[i] = Vec3::zeros();
-            }
-        }
     }
 }
 
@@ -356,9 +343,8 @@ impl Behaviour for ElasticBecker2009 {
         (self.max_wave_speed > 0.0).then(|| 0.4 * self.min_h / self.max_wave_speed)
     }
 
-    fn after_integrate(&mut self, _dt: Real, ctx: &mut StepContext) {
-        let particles = &mut *ctx.particles;
-        self.hold_pinned(particles);
+    fn after_integrate(&mut self, dt: Real, ctx: &mut StepContext) {
+        self.holds.place(ctx.particles, ctx.time_s + dt, Phase::Elastic);
     }
 }
 

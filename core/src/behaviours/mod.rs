@@ -10,6 +10,7 @@
 pub mod cloth_lenaerts2009;
 pub mod control_thuerey2006;
 pub mod elastic_becker2009;
+pub mod holds;
 pub mod porous_lenaerts2009;
 pub mod rigid_bodies_baraff1997;
 pub mod surface_tension_becker2007;

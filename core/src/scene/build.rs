@@ -11,6 +11,7 @@
 use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
 use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
 use crate::behaviours::elastic_becker2009::ElasticBecker2009;
+use crate::behaviours::holds::{GripMotion, Holds};
 use crate::behaviours::rigid_bodies_baraff1997::{BodyStart, Motion, RigidBodiesBaraff1997};
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
@@ -86,8 +87,9 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 ),
             ));
         }
-        if !b.pinned.is_empty() && !matches!(kind, MaterialKind::Elastic | MaterialKind::Cloth) {
-            return Err(scene.error_at(span.clone(), "pinned applies to elastic and cloth bodies".into()));
+        let holds = !b.pinned.is_empty() || !b.grips.is_empty();
+        if holds && !matches!(kind, MaterialKind::Elastic | MaterialKind::Cloth) {
+            return Err(scene.error_at(span.clone(), "pinned and grips apply to elastic and cloth bodies".into()));
         }
         let moves_as_body = b.motion != Motion::Dynamic || b.angular_velocity_rad_s.vec() != Vec3::zeros();
         if kind != MaterialKind::Rigid && moves_as_body {
@@ -201,6 +203,14 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 let valid = finite(point) && finite(normal) && Vec3::from(*normal).norm() > 0.0;
                 (!valid).then_some("plane needs a finite point and a finite, non-zero normal")
             }
+            Collider::Funnel { outlet, outlet_radius_m, rim_radius_m, height_m, thickness_m } => {
+                let positive = [*outlet_radius_m, *rim_radius_m, *height_m, *thickness_m]
+                    .iter()
+                    .all(|v| v.is_finite() && *v > 0.0);
+                (!(positive && finite(outlet))).then_some(
+                    "funnel needs a finite outlet and outlet_radius_m, rim_radius_m, height_m, thickness_m in (0, inf)",
+                )
+            }
         };
         if let Some(message) = bad {
             return Err(scene.error_at(collider.span(), message.into()));
@@ -299,10 +309,12 @@ impl Scene {
 
         let mut particles = Particles::default();
         let mut body_starts: Vec<BodyStart> = Vec::new();
-        let mut sampled: Vec<(NewParticle, Option<u32>, bool)> = Vec::new();
+        let mut sampled: Vec<(NewParticle, Option<u32>, Option<u16>)> = Vec::new();
         let mut elastic_bodies = 0u32;
         let mut regions_of_body: Vec<(u32, &[super::PorousRegion])> = Vec::new();
-        let mut pinned_ids: Vec<u32> = Vec::new();
+        // Pins and grips of every body, in one list; each sampled particle notes the one holding it.
+        let mut grips: Vec<(GripMotion, Option<Vec3>)> = Vec::new();
+        let mut held: Vec<(u32, u16, Vec3)> = Vec::new();
         for body in &self.bodies {
             let b = body.get_ref();
             let material = index_of(&b.material);
@@ -343,6 +355,18 @@ impl Scene {
                     angular_velocity: b.angular_velocity_rad_s.vec(),
                 });
             }
+            let first_grip = grips.len();
+            grips.extend(b.pinned.iter().map(|_| (GripMotion::pin(), None)));
+            grips.extend(b.grips.iter().map(|g| {
+                let motion = GripMotion {
+                    centre: Vec3::zeros(),
+                    velocity: g.velocity_m_s.vec(),
+                    angular_velocity: g.angular_velocity_rad_s.vec(),
+                    duration_s: g.duration_s.map_or(Real::INFINITY, |d| d.get()),
+                };
+                (motion, g.centre.map(|c| c.vec()))
+            }));
+            let hold_shapes: Vec<&Shape> = b.pinned.iter().chain(b.grips.iter().map(|g| &g.shape)).collect();
             for x in points {
                 let new = NewParticle {
                     x,
@@ -353,14 +377,14 @@ impl Scene {
                     material,
                     phase: materials[material as usize].phase,
                 };
-                let pinned = b.pinned.iter().any(|shape| shape.contains(&x));
-                sampled.push((new, (rigid || elastic).then_some(body_index), pinned));
+                let grip = hold_shapes.iter().position(|shape| shape.contains(&x)).map(|k| (first_grip + k) as u16);
+                sampled.push((new, (rigid || elastic).then_some(body_index), grip));
             }
         }
-        for (new, body, pinned) in displace_fluid(sampled, dx) {
+        for (new, body, grip) in displace_fluid(sampled, dx) {
             let id = particles.push(new);
-            if pinned {
-                pinned_ids.push(id);
+            if let Some(grip) = grip {
+                held.push((id, grip, new.x));
             }
             if let Some(body_index) = body {
                 // A filled body stands for its lattice volume: fluid beside it sees what it would see beside fluid.
@@ -401,6 +425,7 @@ impl Scene {
         };
         let control_paths = self.control_particles.iter().map(|c| c.get_ref().clone()).collect();
         let fastest_sound = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
+        let holds = Holds::new(&held, grip_motions(grips, &held));
         let elastic = particles.optional.solid.as_ref().and_then(|solid| {
             let params: Vec<_> = materials.iter().map(|m| m.elastic.clone()).collect();
             let wet: Vec<_> = materials
@@ -412,12 +437,12 @@ impl Scene {
                 })
                 .collect();
             let rest: Vec<Real> = materials.iter().map(|m| m.rest_density_kg_m3).collect();
-            ElasticBecker2009::from_rest_state(&particles, &params, &wet, &rest, &solid.body, &pinned_ids)
+            ElasticBecker2009::from_rest_state(&particles, &params, &wet, &rest, &solid.body, holds.clone())
         });
         let cloth = particles.optional.solid.as_ref().and_then(|solid| {
             let params: Vec<_> = materials.iter().map(|m| m.cloth.clone()).collect();
             let porous: Vec<bool> = materials.iter().map(|m| m.porous.is_some()).collect();
-            ClothLenaerts2009::from_rest_state(&particles, &params, &porous, &solid.body, &pinned_ids, dx)
+            ClothLenaerts2009::from_rest_state(&particles, &params, &porous, &solid.body, holds, dx)
         });
         calibrate_sheet_volumes(&mut particles, dx);
         // After the elastic reference volumes (from dry masses), before the rigid bodies' mass properties.
@@ -469,10 +494,26 @@ fn calibrate_sheet_volumes(particles: &mut Particles, dx: Real) {
     }
 }
 
+/// The grips' motions, each centred where its scene says or else on the
+/// centroid of the particles it holds.
+fn grip_motions(grips: Vec<(GripMotion, Option<Vec3>)>, held: &[(u32, u16, Vec3)]) -> Vec<GripMotion> {
+    grips
+        .into_iter()
+        .enumerate()
+        .map(|(k, (mut motion, centre))| {
+            motion.centre = centre.unwrap_or_else(|| {
+                let mine: Vec<Vec3> = held.iter().filter(|h| h.1 as usize == k).map(|h| h.2).collect();
+                mine.iter().sum::<Vec3>() / mine.len().max(1) as Real
+            });
+            motion
+        })
+        .collect()
+}
+
 /// Solid bodies displace fluid: fluid particles closer than 0.9 dx to a solid
 /// particle are not created (a box placed in a tank pushes the water aside
 /// instead of overlapping it).
-fn displace_fluid(sampled: Vec<(NewParticle, Option<u32>, bool)>, dx: Real) -> Vec<(NewParticle, Option<u32>, bool)> {
+fn displace_fluid<T>(sampled: Vec<(NewParticle, Option<u32>, T)>, dx: Real) -> Vec<(NewParticle, Option<u32>, T)> {
     let solid: Vec<Vec3> = sampled.iter().filter(|(_, body, _)| body.is_some()).map(|(p, _, _)| p.x).collect();
     if solid.is_empty() {
         return sampled;

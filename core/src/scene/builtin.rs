@@ -21,6 +21,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("squeezed_blob", include_str!("../../scenes/squeezed_blob.toml")),
     ("four_sponges", include_str!("../../scenes/four_sponges.toml")),
     ("wet_cloth_on_sphere", include_str!("../../scenes/wet_cloth_on_sphere.toml")),
+    ("wrung_cloth", include_str!("../../scenes/wrung_cloth.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

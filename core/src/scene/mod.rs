@@ -164,6 +164,11 @@ pub struct BodySpec {
     /// Elastic and cloth bodies: particles inside any of these shapes are held in place.
     #[serde(default)]
     pub pinned: Vec<Shape>,
+    /// Elastic and cloth bodies: particles inside a grip's shape move with it
+    /// (a rigid motion, like a kinematic body); the first grip or pin that
+    /// contains a particle holds it.
+    #[serde(default)]
+    pub grips: Vec<GripSpec>,
     /// Porous bodies: regions with their own permeability or porosity
     /// (heterogeneous media, thesis 6.3); a later region wins where they overlap.
     #[serde(default)]
@@ -181,6 +186,26 @@ pub struct PorousRegion {
     /// φ0 inside the region, in (0, 1]. Default: the material's.
     #[serde(default)]
     pub porosity: Option<Ranged<ranges::UnitInterval>>,
+}
+
+/// `grips = [{ shape, velocity_m_s, angular_velocity_rad_s, centre, duration_s }]`:
+/// a kinematic hold on the particles of an elastic or cloth body.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripSpec {
+    pub shape: Shape,
+    /// Velocity of the grip's centre (m/s). Default 0.
+    #[serde(default)]
+    pub velocity_m_s: Finite3,
+    /// Angular velocity about the centre (rad/s). Default 0.
+    #[serde(default)]
+    pub angular_velocity_rad_s: Finite3,
+    /// Centre of rotation at t = 0 (m). Default: the centroid of the particles it holds.
+    #[serde(default)]
+    pub centre: Option<Finite3>,
+    /// How long it moves (s), > 0; then it holds still. Default: the whole run.
+    #[serde(default)]
+    pub duration_s: Option<Ranged<Positive>>,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]

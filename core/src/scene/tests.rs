@@ -89,6 +89,12 @@ fn malformed_scenes_get_clear_errors() {
             "porous_regions apply to porous materials",
         ),
         (&format!("{GOOD}[materials.water.porous_lenaerts2009]\nporosity = 0.5\n"), 12, "a fluid"),
+        (
+            &GOOD.replace("shape = { box", "grips = [{ shape = { sphere = { centre = [0,0,0], radius_m = 0.1 } } }]\nshape = { box"),
+            7,
+            "pinned and grips apply to elastic and cloth bodies",
+        ),
+        (&GOOD.replace("shape = { box", "grips = [{ shape = { sphere = { centre = [0,0,0], radius_m = 0.1 } }, duration_s = -1 }]\nshape = { box"), 9, "(0, inf)"),
         (&format!("{GOOD}[materials.water.thin_boundary_lenaerts2009]\nfriction = 0.5\n"), 12, "elastic and cloth"),
         (&format!("{GOOD}[materials.skin]\nkind = \"cloth\"\n[materials.skin.thin_boundary_lenaerts2009]\nfriction = 2\n"), 15, "[0, 1]"),
     ];

@@ -4,6 +4,7 @@
 
 pub mod absorption_sqrt_t;
 pub mod cloth_stretch;
+pub mod cloth_wringing;
 pub mod dam_break;
 pub mod floating;
 pub mod heterogeneous_tank;
@@ -88,6 +89,7 @@ pub const CASES: &[&str] = &[
     "porous_squeeze",
     "porous_sinking",
     "sponge_ordering",
+    "cloth_wringing",
     "porous_cost",
 ];
 
@@ -110,6 +112,7 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "porous_squeeze" => porous_squeeze::run(),
         "porous_sinking" => porous_sinking::run(),
         "sponge_ordering" => sponge_ordering::run(),
+        "cloth_wringing" => cloth_wringing::run(),
         "porous_cost" => porous_cost::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }

@@ -73,6 +73,11 @@ impl RerunView {
                 Collider::Plane { point, normal } => self
                     .stream
                     .log_static(path, &rerun::LineStrips3D::new([plane_square(point, normal)]).with_colors([grey]))?,
+                Collider::Funnel { outlet, outlet_radius_m, rim_radius_m, height_m, .. } => self.stream.log_static(
+                    path,
+                    &rerun::LineStrips3D::new(funnel_lines(outlet, outlet_radius_m, rim_radius_m, height_m))
+                        .with_colors([grey]),
+                )?,
             }
         }
         let walls = &sim.boundary;
@@ -188,6 +193,25 @@ fn stat(stats: &DiagnosticArray, key: &str) -> Option<f64> {
 }
 
 /// A 2 m square in the plane, to draw it.
+/// The outlet and rim circles of a funnel and eight lines between them.
+fn funnel_lines(
+    outlet: [soak_core::Real; 3],
+    outlet_radius: soak_core::Real,
+    rim_radius: soak_core::Real,
+    height: soak_core::Real,
+) -> Vec<Vec<[f32; 3]>> {
+    let [cx, cy, cz] = outlet.map(|v| real_to_f64(v) as f32);
+    let (r0, r1, h) = (real_to_f64(outlet_radius) as f32, real_to_f64(rim_radius) as f32, real_to_f64(height) as f32);
+    let at = |r: f32, y: f32, angle: f32| [cx + r * angle.cos(), cy + y, cz + r * angle.sin()];
+    let circle = |r: f32, y: f32| (0..=48).map(|k| at(r, y, k as f32 / 48.0 * std::f32::consts::TAU)).collect();
+    let mut lines: Vec<Vec<[f32; 3]>> = vec![circle(r0, 0.0), circle(r1, h)];
+    lines.extend((0..8).map(|k| {
+        let angle = k as f32 / 8.0 * std::f32::consts::TAU;
+        vec![at(r0, 0.0, angle), at(r1, h, angle)]
+    }));
+    lines
+}
+
 fn plane_square(point: [soak_core::Real; 3], normal: [soak_core::Real; 3]) -> Vec<[f32; 3]> {
     let p = nalgebra::Vector3::from(point.map(real_to_f64));
     let n = nalgebra::Vector3::from(normal.map(real_to_f64)).normalize();

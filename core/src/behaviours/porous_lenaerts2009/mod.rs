@@ -31,7 +31,7 @@
 //!   receiver's inflows so that they never exceed its free pore volume
 //!   (1 − S)φVρ_f, the thesis' explicit check against the free and occupied
 //!   volumes. The time step keeps the fastest particle's raw outflow below
-//!   what it holds ([`MAX_OUTFLOW_SHARE_PER_EXCHANGE`]). Every pair's raw rates
+//!   what it holds ([`MAX_OUTFLOW_SHARE_PER_STEP`]). Every pair's raw rates
 //!   are evaluated once per exchange and kept per neighbour slot;
 //! - multi-rate stepping: the exchange runs over several mechanical steps at
 //!   once where its own bound allows (`schedule.rs`; soak's choice, its cost
@@ -210,11 +210,17 @@ struct Coefficients {
 /// size until one has room (thesis 6.5.1: "down to 1 % of the original size").
 pub const MIN_FLUID_MASS_SHARE: Real = 0.01;
 
-/// Neither a step nor the interval between two exchanges (`schedule.rs`) lets
-/// a particle's raw outflow exceed this share of what it holds (the limiters
-/// keep every particle in bounds for any interval; this keeps the explicit
-/// Euler step of Eq 6.9 accurate).
-pub const MAX_OUTFLOW_SHARE_PER_EXCHANGE: Real = 1.0;
+/// The time step lets no particle's raw outflow exceed this share of what it
+/// holds (the limiters keep every particle in bounds for any step; this keeps
+/// the explicit Euler step of Eq 6.9 accurate).
+pub const MAX_OUTFLOW_SHARE_PER_STEP: Real = 1.0;
+
+/// An exchange over several steps (`schedule.rs`) covers at most the time in
+/// which the fastest particle's raw outflow reaches this share of what it
+/// holds (never less than one step). With 1, as for a single step, the
+/// channel of `heterogeneous_tank` reached its bottom 0.6 s later than with
+/// an exchange every step: the limiters then clip many transfers.
+pub const MAX_OUTFLOW_SHARE_PER_INTERVAL: Real = 0.25;
 
 /// A fluid particle this close above its floor is absorbed whole.
 const FLOOR_TOLERANCE: Real = 1e-3;
@@ -674,7 +680,7 @@ impl Behaviour for PorousLenaerts2009 {
     }
 
     fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
-        (self.max_outflow_rate > 0.0).then(|| MAX_OUTFLOW_SHARE_PER_EXCHANGE / self.max_outflow_rate)
+        (self.max_outflow_rate > 0.0).then(|| MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate)
     }
 
     /// The transfers need the step's Δt, chosen after the mass-exchange stage,
@@ -682,7 +688,7 @@ impl Behaviour for PorousLenaerts2009 {
     /// the last exchange, on the steps the [`schedule`] picks.
     fn change_particles(&mut self, dt: Real, ctx: &mut StepContext) {
         let bound = match self.max_outflow_rate {
-            r if r > 0.0 => MAX_OUTFLOW_SHARE_PER_EXCHANGE / r,
+            r if r > 0.0 => MAX_OUTFLOW_SHARE_PER_INTERVAL / r,
             _ => Real::INFINITY,
         };
         if let Some(interval) = self.schedule.end_step(dt, bound) {

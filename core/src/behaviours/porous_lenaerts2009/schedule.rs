@@ -5,9 +5,9 @@
 //! step: in `four_sponges` at 5 mm the fastest particle's outflow would empty
 //! it in 4–18 × 10⁻⁴ s while the step is 1.3 × 10⁻⁵ s. So the exchange
 //! (participants, pore velocities, pair rates, transfers, emission) runs over
-//! the time gathered since its last run, once that interval would next
-//! reach the bound the last run found — the same bound a single step would
-//! have to keep ([`super::MAX_OUTFLOW_SHARE_PER_EXCHANGE`]) — and at least every
+//! the time gathered since its last run, before that interval would pass the
+//! bound the last run found ([`super::MAX_OUTFLOW_SHARE_PER_INTERVAL`] of what
+//! the fastest particle holds flowing out) — and at least every
 //! [`MAX_STEPS_BETWEEN_EXCHANGES`] steps, so water arriving at a dry body
 //! waits at most that many steps. Each run is exact (its limiters see the
 //! whole interval), so only the timing of the transfers changes, never the
@@ -50,8 +50,9 @@ impl ExchangeSchedule {
         if self.due {
             (self.pending_s, self.steps_since) = (0.0, 0);
         }
-        // The next step is about as long as this one.
-        self.due = self.pending_s + dt > bound_s || self.steps_since + 1 >= MAX_STEPS_BETWEEN_EXCHANGES;
+        // Steps are about as long as this one: the next one exchanges if waiting
+        // one step more would take the interval past the bound.
+        self.due = self.pending_s + 2.0 * dt > bound_s || self.steps_since + 1 >= MAX_STEPS_BETWEEN_EXCHANGES;
         interval
     }
 }
@@ -68,7 +69,8 @@ mod tests {
             let dt = 1e-4 * (1.0 + 0.1 * ((step % 7) as Real));
             assert!(step > 0 || schedule.due(), "the first step exchanges");
             if let Some(interval) = schedule.end_step(dt, 5e-4) {
-                assert!(interval <= 5e-4 + 2e-4, "interval {interval} past the bound");
+                // Past the bound only by how much one step is longer than the one before.
+                assert!(interval <= 5e-4 + 0.6e-4, "interval {interval} past the bound");
                 exchanged += interval;
             }
             total += dt;
