@@ -8,7 +8,7 @@
 //! total must stay exact, and no value may turn non-finite (that stops a step
 //! with an error, which fails the case).
 
-use super::porous_mass::smallest_fluid_share;
+use super::porous_mass::WaterWatch;
 use super::{CaseReport, Check};
 use crate::scene::{builtin_text, Scene};
 use crate::{Real, Simulation};
@@ -20,15 +20,11 @@ pub const MAX_DRIFT: Real = 1e-12;
 
 /// Share of the water out, largest relative drift of the total, smallest fluid particle.
 fn wring(mut sim: Simulation) -> Result<(Real, Real, Real, u64), String> {
-    let water = |sim: &Simulation| sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg();
-    let total = water(&sim);
-    let (mut drift, mut smallest): (Real, Real) = (0.0, 1.0);
+    let mut watch = WaterWatch::new(&sim);
     while sim.time_s() < DURATION_S {
-        sim.step().map_err(|e| e.to_string())?;
-        drift = drift.max((water(&sim) - total).abs() / total);
-        smallest = smallest.min(smallest_fluid_share(&sim));
+        watch.step(&mut sim)?;
     }
-    Ok((sim.particles.free_fluid_mass_kg() / total, drift, smallest, sim.step_count()))
+    Ok((sim.particles.free_fluid_mass_kg() / watch.total, watch.drift, watch.smallest, sim.step_count()))
 }
 
 pub fn run() -> Result<CaseReport, String> {

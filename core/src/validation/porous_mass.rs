@@ -65,8 +65,35 @@ pub const STEPS: u64 = 10_000;
 pub const MAX_DRIFT: Real = 1e-12;
 
 /// Free fluid mass plus the mass absorbed in porous particles (kg).
-fn water_total(sim: &Simulation) -> Real {
+pub(super) fn water_total(sim: &Simulation) -> Real {
     sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg()
+}
+
+/// Steps a porous scene and keeps what the porous cases report about its water.
+pub(super) struct WaterWatch {
+    /// Free + absorbed water at the start (kg).
+    pub total: Real,
+    /// Largest |M(t) − M(0)|/M(0) seen.
+    pub drift: Real,
+    /// Smallest fluid particle seen, as a share of a full one.
+    pub smallest: Real,
+    /// Most particles at once.
+    pub most_particles: usize,
+}
+
+impl WaterWatch {
+    pub fn new(sim: &Simulation) -> Self {
+        Self { total: water_total(sim), drift: 0.0, smallest: 1.0, most_particles: sim.particles.len() }
+    }
+
+    /// One step of `sim`, then the water's figures.
+    pub fn step(&mut self, sim: &mut Simulation) -> Result<(), String> {
+        sim.step().map_err(|e| e.to_string())?;
+        self.drift = self.drift.max((water_total(sim) - self.total).abs() / self.total);
+        self.smallest = self.smallest.min(smallest_fluid_share(sim));
+        self.most_particles = self.most_particles.max(sim.particles.len());
+        Ok(())
+    }
 }
 
 /// The smallest fluid particle, as a share of the full particle mass (1 without fluid).
@@ -81,14 +108,11 @@ pub(super) fn smallest_fluid_share(sim: &Simulation) -> Real {
 pub fn run() -> Result<CaseReport, String> {
     let scene = Scene::parse(SCENE, "validation:porous_mass").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
-    let m0 = water_total(&sim);
+    let mut watch = WaterWatch::new(&sim);
     let (fluid_particles, dry_start) = (sim.particles.len(), dry_mass(&sim));
     let start = Instant::now();
-    let (mut drift, mut smallest): (Real, Real) = (0.0, 1.0);
     for _ in 0..STEPS {
-        sim.step().map_err(|e| e.to_string())?;
-        drift = drift.max((water_total(&sim) - m0).abs() / m0);
-        smallest = smallest.min(smallest_fluid_share(&sim));
+        watch.step(&mut sim)?;
     }
     let moved = dry_mass(&sim) - dry_start;
     let removed = fluid_particles - sim.particles.len();
@@ -99,11 +123,11 @@ pub fn run() -> Result<CaseReport, String> {
         start.elapsed().as_secs_f64(),
         format!("|M(t) − M(0)|/M(0) of free + absorbed water ≤ {MAX_DRIFT:e} over {STEPS} steps"),
         vec![
-            Check::bounded("mass_drift_rel", drift, MAX_DRIFT),
+            Check::bounded("mass_drift_rel", watch.drift, MAX_DRIFT),
             Check::reported("absorbed_by_dry_block_kg", moved),
-            Check::reported("water_kg", m0),
+            Check::reported("water_kg", watch.total),
             Check::reported("fluid_particles_removed", removed as Real),
-            Check::reported("smallest_fluid_particle_share", smallest),
+            Check::reported("smallest_fluid_particle_share", watch.smallest),
             Check::reported("simulated_s", sim.time_s()),
         ],
     ))

@@ -7,10 +7,10 @@
 //! exact (≤ 1e-12), and no value may turn non-finite (the step reports that as
 //! an error, which fails the case).
 
-use super::porous_mass::smallest_fluid_share;
+use super::porous_mass::WaterWatch;
 use super::{CaseReport, Check};
 use crate::scene::{builtin_text, Scene};
-use crate::{Real, Simulation};
+use crate::Real;
 use std::time::Instant;
 
 const DURATION_S: Real = 1.0;
@@ -21,17 +21,12 @@ pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("squeezed_blob").ok_or("missing built-in scene squeezed_blob")?;
     let mut sim =
         Scene::parse(text, "squeezed_blob").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
-    let water = |sim: &Simulation| sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg();
-    let (total, start_count) = (water(&sim), sim.particles.len());
+    let (mut watch, start_count) = (WaterWatch::new(&sim), sim.particles.len());
     let start = Instant::now();
-    let (mut drift, mut smallest, mut most_particles): (Real, Real, usize) = (0.0, 1.0, start_count);
     while sim.time_s() < DURATION_S {
-        sim.step().map_err(|e| e.to_string())?;
-        drift = drift.max((water(&sim) - total).abs() / total);
-        smallest = smallest.min(smallest_fluid_share(&sim));
-        most_particles = most_particles.max(sim.particles.len());
+        watch.step(&mut sim)?;
     }
-    let emitted = sim.particles.free_fluid_mass_kg() / total;
+    let emitted = sim.particles.free_fluid_mass_kg() / watch.total;
     Ok(CaseReport::from_checks(
         "porous_squeeze",
         sim.particles.len(),
@@ -41,9 +36,9 @@ pub fn run() -> Result<CaseReport, String> {
         vec![
             Check::reported("emission_fraction", emitted),
             Check::bounded("emission_shortfall", (MIN_EMITTED_SHARE - emitted).max(0.0), 0.0),
-            Check::bounded("mass_drift_rel", drift, MAX_DRIFT),
-            Check::reported("new_particles", (most_particles - start_count) as Real),
-            Check::reported("smallest_fluid_particle_share", smallest),
+            Check::bounded("mass_drift_rel", watch.drift, MAX_DRIFT),
+            Check::reported("new_particles", (watch.most_particles - start_count) as Real),
+            Check::reported("smallest_fluid_particle_share", watch.smallest),
         ],
     ))
 }
