@@ -31,8 +31,8 @@ pub enum Collider {
 
 /// The funnel's wall in the half-plane (distance from the axis, height) of a
 /// point: the closest point of the wall's mid-surface, the unit normal from
-/// there to the point (3-D), and the distance.
-fn funnel_nearest(
+/// there to the point (3-D), and the distance. Also the body shape `funnel`.
+pub(crate) fn funnel_nearest(
     x: &Vec3,
     outlet: &[Real; 3],
     outlet_radius: Real,

@@ -87,6 +87,8 @@ const POROUS_CASES: &[&str] = &[
     "porous_squeeze",
     "porous_sinking",
     "sponge_ordering",
+    "cloth_wringing",
+    "funnel_sag",
     "porous_cost",
 ];
 

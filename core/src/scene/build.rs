@@ -141,6 +141,20 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
                 }
                 estimate += 2.1 * radius_m.get().powi(2) * thickness_m.get() / dx.powi(3);
             }
+            Shape::Funnel { outlet_radius_m, rim_radius_m, height_m, thickness_m, .. } => {
+                let (r0, r1, t) = (outlet_radius_m.get(), rim_radius_m.get(), thickness_m.get());
+                if t < dx || t > 2.0 * r0.min(r1) {
+                    return Err(scene.error_at(
+                        span,
+                        format!(
+                            "funnel wall thickness {t} m must be at least one spacing ({dx} m) and at most the smaller diameter ({} m)",
+                            2.0 * r0.min(r1)
+                        ),
+                    ));
+                }
+                let slant = (r1 - r0).hypot(height_m.get());
+                estimate += std::f64::consts::PI as Real * (r0 + r1) * slant * t / dx.powi(3);
+            }
             Shape::Sheet { edge_u, edge_v, .. } => {
                 let (u, v) = (edge_u.vec(), edge_v.vec());
                 if u.norm() < dx || v.norm() < dx || u.cross(&v).norm() < 0.5 * u.norm() * v.norm() {
@@ -339,6 +353,13 @@ impl Scene {
                         .into_iter()
                         .filter(|x| (x - c).norm() <= r)
                         .collect()
+                }
+                funnel @ Shape::Funnel { outlet, outlet_radius_m, rim_radius_m, height_m, thickness_m } => {
+                    let reach = outlet_radius_m.get().max(rim_radius_m.get()) + thickness_m.get();
+                    let (o, t) = (outlet.vec(), thickness_m.get());
+                    let min = o - Vec3::new(reach, t, reach);
+                    let max = o + Vec3::new(reach, height_m.get() + t, reach);
+                    fill_box(min, max, dx).into_iter().filter(|x| funnel.contains(x)).collect()
                 }
             };
             let rigid = m.phase == Phase::Rigid;

@@ -22,6 +22,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("four_sponges", include_str!("../../scenes/four_sponges.toml")),
     ("wet_cloth_on_sphere", include_str!("../../scenes/wet_cloth_on_sphere.toml")),
     ("wrung_cloth", include_str!("../../scenes/wrung_cloth.toml")),
+    ("funnel_blob", include_str!("../../scenes/funnel_blob.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -17,7 +17,7 @@ pub use error::SceneError;
 use crate::behaviours::control_thuerey2006::ControlParams;
 use crate::behaviours::surface_tension_becker2007::SurfaceTensionParams;
 use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
-use crate::colliders::Collider;
+use crate::colliders::{funnel_nearest, Collider};
 use crate::emitters::JetSpec;
 use crate::Real;
 use ranges::{Finite3, Positive, Ranged, SmoothingRatio, UnitInterval};
@@ -227,6 +227,16 @@ pub enum Shape {
     Sheet { corner: Finite3, edge_u: Finite3, edge_v: Finite3 },
     /// The lower half of a spherical shell, open at the top: outer radius and wall thickness (m).
     Bowl { centre: Finite3, radius_m: Ranged<Positive>, thickness_m: Ranged<Positive> },
+    /// A funnel's wall (the collider `funnel` filled): a conical shell about the
+    /// vertical axis through `outlet`, from the outlet circle up to the rim circle
+    /// `height_m` higher, `thickness_m` thick about that surface (m).
+    Funnel {
+        outlet: Finite3,
+        outlet_radius_m: Ranged<Positive>,
+        rim_radius_m: Ranged<Positive>,
+        height_m: Ranged<Positive>,
+        thickness_m: Ranged<Positive>,
+    },
 }
 
 impl Shape {
@@ -238,6 +248,11 @@ impl Shape {
             Shape::Bowl { centre, radius_m, thickness_m } => {
                 let d = (x - centre.vec()).norm();
                 x.y <= centre.0[1] && d <= radius_m.get() && d >= radius_m.get() - thickness_m.get()
+            }
+            Shape::Funnel { outlet, outlet_radius_m, rim_radius_m, height_m, thickness_m } => {
+                let (_, _, distance) =
+                    funnel_nearest(x, &outlet.0, outlet_radius_m.get(), rim_radius_m.get(), height_m.get());
+                distance <= 0.5 * thickness_m.get()
             }
         }
     }

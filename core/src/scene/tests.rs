@@ -40,6 +40,32 @@ fn every_builtin_scene_steps_and_stays_finite() {
     }
 }
 
+const FUNNEL: &str = "shape = { funnel = { outlet = [0.5, 0.2, 0.5], outlet_radius_m = 0.1, rim_radius_m = 0.4, height_m = 0.3, thickness_m = 0.05 } }";
+
+/// A funnel body fills its conical wall: every particle within half the
+/// thickness of the mid-surface, and as many as the wall's volume holds.
+#[test]
+fn funnel_bodies_fill_the_conical_wall() {
+    let text = GOOD
+        .replace("shape = { box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.2, 0.2] } }", FUNNEL)
+        .replace("0.05 } }", "0.1 } }");
+    let text = text
+        .replace("particle_spacing_m = 0.05", "particle_spacing_m = 0.02")
+        .replace("[0.4, 0.4, 0.4]", "[1.0, 1.0, 1.0]");
+    let sim = Scene::parse(&text, "funnel.toml").unwrap().instantiate().unwrap();
+    let (r0, r1, height, thickness, dx): (Real, Real, Real, Real, Real) = (0.1, 0.4, 0.3, 0.1, 0.02);
+    for x in &sim.particles.x {
+        let (_, _, d) = crate::colliders::funnel_nearest(x, &[0.5, 0.2, 0.5], r0, r1, height);
+        assert!(d <= 0.5 * thickness + 1e-9, "particle at {x:?} is {d} m from the mid-surface");
+    }
+    // The shell π (r0 + r1) s t plus the rounded rims (half-discs swept around the axis).
+    let slant: Real = (r1 - r0).hypot(height);
+    let rims = std::f64::consts::PI as Real * (r0 + r1) * std::f64::consts::PI as Real * (0.5 * thickness).powi(2);
+    let expected = (std::f64::consts::PI as Real * (r0 + r1) * slant * thickness + rims) / dx.powi(3);
+    let n = sim.particles.len() as Real;
+    assert!((n / expected - 1.0).abs() < 0.05, "{n} particles against {expected:.0} for the wall's volume");
+}
+
 #[test]
 fn dam_break_has_the_canonical_particle_count() {
     let sim = builtin("dam_break").unwrap().unwrap().instantiate().unwrap();
@@ -96,6 +122,7 @@ fn malformed_scenes_get_clear_errors() {
         ),
         (&GOOD.replace("shape = { box", "grips = [{ shape = { sphere = { centre = [0,0,0], radius_m = 0.1 } }, duration_s = -1 }]\nshape = { box"), 9, "(0, inf)"),
         (&format!("{GOOD}[materials.water.thin_boundary_lenaerts2009]\nfriction = 0.5\n"), 12, "elastic and cloth"),
+        (&GOOD.replace("shape = { box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.2, 0.2] } }", FUNNEL).replace("0.05 } }", "0.01 } }"), 7, "at least one spacing"),
         (&format!("{GOOD}[materials.skin]\nkind = \"cloth\"\n[materials.skin.thin_boundary_lenaerts2009]\nfriction = 2\n"), 15, "[0, 1]"),
     ];
     assert!(cases.len() >= 10);

@@ -7,6 +7,7 @@ pub mod cloth_stretch;
 pub mod cloth_wringing;
 pub mod dam_break;
 pub mod floating;
+pub mod funnel_sag;
 pub mod heterogeneous_tank;
 pub mod hydrostatic;
 pub mod kernels;
@@ -90,6 +91,7 @@ pub const CASES: &[&str] = &[
     "porous_sinking",
     "sponge_ordering",
     "cloth_wringing",
+    "funnel_sag",
     "porous_cost",
 ];
 
@@ -113,6 +115,7 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "porous_sinking" => porous_sinking::run(),
         "sponge_ordering" => sponge_ordering::run(),
         "cloth_wringing" => cloth_wringing::run(),
+        "funnel_sag" => funnel_sag::run(),
         "porous_cost" => porous_cost::run(),
         other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
     }

@@ -1,0 +1,93 @@
+//! `funnel_sag` case (issue 5, Fig 6.10: "the material is strong enough to
+//! support and hold the Bunny above the funnel … as water is absorbed the
+//! porous material weakens and the Bunny sags through"): the built-in
+//! `funnel_blob`, a dry foam blob resting in a funnel under a pour, against the
+//! same blob without the pour. Reported: how far above the outlet the dry blob's
+//! centre rests at the end, when the wet blob's centre passes the outlet, and the
+//! most water the blob held; bounded: the dry blob must stay above the outlet and
+//! the wet one must pass it within the run.
+
+use super::porous_mass::smallest_fluid_share;
+use super::{CaseReport, Check};
+use crate::particles::Phase;
+use crate::scene::{builtin_text, Scene, Shape};
+use crate::{Real, Simulation};
+use std::time::Instant;
+
+const DURATION_S: Real = 3.0;
+/// Steps between looks at the blob.
+const LOOK_EVERY: u64 = 20;
+
+/// Height of the elastic particles' centre and the water they hold (kg).
+fn blob(sim: &Simulation) -> (Real, Real) {
+    let p = &sim.particles;
+    let blob: Vec<usize> = (0..p.len()).filter(|&i| p.phase[i] == Phase::Elastic).collect();
+    let centre = blob.iter().map(|&i| p.x[i].y).sum::<Real>() / blob.len().max(1) as Real;
+    let water = p.optional.porous.as_ref().map_or(0.0, |q| blob.iter().map(|&i| q.absorbed_mass_kg[i]).sum());
+    (centre, water)
+}
+
+struct Run {
+    /// When the blob's centre first went below the outlet.
+    through_s: Option<Real>,
+    /// Centre height at the end (or when it went through).
+    centre: Real,
+    most_water: Real,
+    smallest: Real,
+    steps: u64,
+}
+
+fn run_until_through(mut sim: Simulation, outlet_y: Real) -> Result<Run, String> {
+    let (mut most_water, mut smallest) = (0.0, 1.0 as Real);
+    let mut centre = blob(&sim).0;
+    let mut through_s = None;
+    while sim.time_s() < DURATION_S && through_s.is_none() {
+        sim.step().map_err(|e| e.to_string())?;
+        if sim.step_count().is_multiple_of(LOOK_EVERY) {
+            let water;
+            (centre, water) = blob(&sim);
+            most_water = Real::max(most_water, water);
+            smallest = smallest.min(smallest_fluid_share(&sim));
+            if centre < outlet_y {
+                through_s = Some(sim.time_s());
+            }
+        }
+    }
+    Ok(Run { through_s, centre, most_water, smallest, steps: sim.step_count() })
+}
+
+pub fn run() -> Result<CaseReport, String> {
+    let text = builtin_text("funnel_blob").ok_or("missing built-in scene funnel_blob")?;
+    let wet = Scene::parse(text, "funnel_blob").map_err(|e| e.to_string())?;
+    let outlet_y = wet
+        .bodies
+        .iter()
+        .find_map(|b| match &b.get_ref().shape {
+            Shape::Funnel { outlet, .. } => Some(outlet.0[1]),
+            _ => None,
+        })
+        .ok_or("funnel_blob has no funnel body")?;
+    let mut dry = wet.clone();
+    dry.emitters.clear();
+    let start = Instant::now();
+    let particles = wet.instantiate().map_err(|e| e.to_string())?.particles.len();
+    let dry = run_until_through(dry.instantiate().map_err(|e| e.to_string())?, outlet_y)?;
+    let wet = run_until_through(wet.instantiate().map_err(|e| e.to_string())?, outlet_y)?;
+    let sagged_as_it_should = dry.through_s.is_none() && wet.through_s.is_some();
+    Ok(CaseReport::from_checks(
+        "funnel_sag",
+        particles,
+        dry.steps + wet.steps,
+        start.elapsed().as_secs_f64(),
+        format!(
+            "a dry foam blob rests in a funnel for {DURATION_S} s; under a pour it soaks and its centre passes the outlet within that time (thesis Fig 6.10)"
+        ),
+        vec![
+            Check::reported("dry_centre_above_outlet_m", dry.centre - outlet_y),
+            Check::reported("wet_through_s", wet.through_s.unwrap_or(Real::INFINITY)),
+            Check::bounded("ordering_failed", (!sagged_as_it_should) as u8 as Real, 0.0),
+            Check::reported("most_water_held_kg", wet.most_water),
+            Check::reported("smallest_fluid_particle_share", wet.smallest),
+        ],
+    ))
+}
