@@ -32,7 +32,8 @@ pub enum Command {
     },
     /// Run validation cases against their references (all by default).
     Validate {
-        /// Cases to run: kernels, momentum, hydrostatic, dam_break.
+        /// Cases to run (all when none is named).
+        #[arg(value_parser = clap::builder::PossibleValuesParser::new(soak_core::validation::CASES))]
         cases: Vec<String>,
         /// Write the results as JSON.
         #[arg(long)]
