@@ -340,26 +340,9 @@ impl Scene {
                 }
                 Shape::Box { min, max } => fill_box(min.vec(), max.vec(), dx),
                 Shape::Sheet { corner, edge_u, edge_v } => sample_sheet(corner.vec(), edge_u.vec(), edge_v.vec(), dx),
-                bowl @ Shape::Bowl { centre, radius_m, .. } => {
-                    let (c, r) = (centre.vec(), radius_m.get());
-                    fill_box(c - Vec3::repeat(r), c + Vec3::repeat(r), dx)
-                        .into_iter()
-                        .filter(|x| bowl.contains(x))
-                        .collect()
-                }
-                Shape::Sphere { centre, radius_m } => {
-                    let (c, r) = (centre.vec(), radius_m.get());
-                    fill_box(c - Vec3::repeat(r), c + Vec3::repeat(r), dx)
-                        .into_iter()
-                        .filter(|x| (x - c).norm() <= r)
-                        .collect()
-                }
-                funnel @ Shape::Funnel { outlet, outlet_radius_m, rim_radius_m, height_m, thickness_m } => {
-                    let reach = outlet_radius_m.get().max(rim_radius_m.get()) + thickness_m.get();
-                    let (o, t) = (outlet.vec(), thickness_m.get());
-                    let min = o - Vec3::new(reach, t, reach);
-                    let max = o + Vec3::new(reach, height_m.get() + t, reach);
-                    fill_box(min, max, dx).into_iter().filter(|x| funnel.contains(x)).collect()
+                solid @ (Shape::Sphere { .. } | Shape::Bowl { .. } | Shape::Funnel { .. }) => {
+                    let (min, max) = solid.bounding_box();
+                    fill_box(min, max, dx).into_iter().filter(|x| solid.contains(x)).collect()
                 }
             };
             let rigid = m.phase == Phase::Rigid;

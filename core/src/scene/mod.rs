@@ -240,6 +240,29 @@ pub enum Shape {
 }
 
 impl Shape {
+    /// Corners of an axis-aligned box around the shape: the lattice a filled shape is cut from.
+    pub fn bounding_box(&self) -> (crate::Vec3, crate::Vec3) {
+        use crate::Vec3;
+        match self {
+            Shape::Box { min, max } => (min.vec(), max.vec()),
+            Shape::Sphere { centre, radius_m: r } | Shape::Bowl { centre, radius_m: r, .. } => {
+                (centre.vec() - Vec3::repeat(r.get()), centre.vec() + Vec3::repeat(r.get()))
+            }
+            Shape::Sheet { corner, edge_u, edge_v } => {
+                let corners =
+                    [Vec3::zeros(), edge_u.vec(), edge_v.vec(), edge_u.vec() + edge_v.vec()].map(|d| corner.vec() + d);
+                let min = corners.iter().fold(corners[0], |m, c| m.inf(c));
+                let max = corners.iter().fold(corners[0], |m, c| m.sup(c));
+                (min, max)
+            }
+            Shape::Funnel { outlet, outlet_radius_m, rim_radius_m, height_m, thickness_m } => {
+                let t = thickness_m.get();
+                let reach = outlet_radius_m.get().max(rim_radius_m.get()) + t;
+                (outlet.vec() - Vec3::new(reach, t, reach), outlet.vec() + Vec3::new(reach, height_m.get() + t, reach))
+            }
+        }
+    }
+
     pub fn contains(&self, x: &crate::Vec3) -> bool {
         match self {
             Shape::Box { min, max } => (0..3).all(|a| x[a] >= min.0[a] && x[a] <= max.0[a]),

@@ -70,9 +70,10 @@ pub fn run() -> Result<CaseReport, String> {
     let mut dry = wet.clone();
     dry.emitters.clear();
     let start = Instant::now();
-    let particles = wet.instantiate().map_err(|e| e.to_string())?.particles.len();
+    let wet = wet.instantiate().map_err(|e| e.to_string())?;
+    let particles = wet.particles.len();
     let dry = run_until_through(dry.instantiate().map_err(|e| e.to_string())?, outlet_y)?;
-    let wet = run_until_through(wet.instantiate().map_err(|e| e.to_string())?, outlet_y)?;
+    let wet = run_until_through(wet, outlet_y)?;
     let sagged_as_it_should = dry.through_s.is_none() && wet.through_s.is_some();
     Ok(CaseReport::from_checks(
         "funnel_sag",
