@@ -2,11 +2,13 @@
 """Run SPlisHSPlasH (pip package pysplishsplash) on soak's canonical dam break.
 
 Used by `soak bench` as the peer measured in the same run. Installs the package
-with pip when it is missing, writes a SPlisHSPlasH scene with the same geometry
-and particle spacing as soak's `dam_break`, runs it headless, and prints one
-JSON object: the method, particles, steps, wall seconds, mean time step, the
-surge front (T, Z) per exported frame (soak computes the errors from it with its
-own reference tables), and how many particles left the tank.
+with pip when it is missing, writes a SPlisHSPlasH scene with the same geometry,
+particle spacing and particle positions as soak's `dam_break` (a 20 x 40 x 20
+block at 0.025 m), runs it headless through its Python API, and prints one JSON
+object: the method, particles, steps, wall seconds of its own steps, mean time
+step, the surge front (T, Z) after every step at the simulated time its time
+manager reports (soak computes the errors from it with its own reference
+tables), and how many particles left the tank.
 
 Usage: splishsplash.py --method {wcsph,dfsph} --spacing 0.025 --until 0.5
 """
@@ -15,13 +17,12 @@ import glob
 import json
 import os
 import re
-import struct
 import subprocess
 import sys
 import tempfile
 import time
 
-PACKAGE = "pysplishsplash==2.19.0"
+PACKAGES = ["pysplishsplash==2.19.0", "numpy"]
 METHODS = {"wcsph": 0, "dfsph": 4}
 COLUMN_WIDTH = 0.5
 TANK = (2.0, 1.5, 0.5)
@@ -30,8 +31,8 @@ TANK = (2.0, 1.5, 0.5)
 def ensure_installed():
     """Installs the wheel if needed. Importing it here would crash (see gl_preload)."""
     import importlib.util
-    if importlib.util.find_spec("pySPlisHSPlasH") is None:
-        subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", PACKAGE], check=True,
+    if importlib.util.find_spec("pySPlisHSPlasH") is None or importlib.util.find_spec("numpy") is None:
+        subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", *PACKAGES], check=True,
                        stdout=sys.stderr)
 
 
@@ -53,9 +54,6 @@ def scene(method, spacing, unit_box):
         "particleRadius": radius,
         "simulationMethod": METHODS[method],
         "gravitation": [0, -9.81, 0],
-        "enableVTKExport": True,
-        "dataExportFPS": 200,
-        "particleAttributes": "velocity",
         "boundaryHandlingMethod": 2,
     }
     if method == "wcsph":
@@ -81,24 +79,12 @@ def scene(method, spacing, unit_box):
             "mapThickness": 0.0,
             "mapResolution": [40, 30, 15],
         }],
-        "FluidBlocks": [{"denseMode": 0, "start": [0.0, 0.0, 0.0], "end": [0.5, 1.0, 0.5]}],
+        # SPlisHSPlasH fills round(size/d) - 1 particles per side from start + d and
+        # keeps them a diameter d from its walls: a block from 0 to n d + d holds
+        # soak's n particles per side (20 x 40 x 20 at 0.025 m), each d/2 further in.
+        "FluidBlocks": [{"denseMode": 0, "start": [0.0, 0.0, 0.0],
+                         "end": [COLUMN_WIDTH + spacing, 2 * COLUMN_WIDTH + spacing, COLUMN_WIDTH + spacing]}],
     }
-
-
-def read_vtk_points(path):
-    """Positions from a legacy binary VTK file (big-endian float32 POINTS)."""
-    with open(path, "rb") as f:
-        data = f.read()
-    m = re.search(rb"POINTS (\d+) (\w+)\n", data)
-    if not m:
-        return []
-    n = int(m.group(1))
-    kind = m.group(2)
-    size = 8 if kind == b"double" else 4
-    start = m.end()
-    fmt = ">" + ("d" if size == 8 else "f") * (3 * n)
-    values = struct.unpack_from(fmt, data, start)
-    return [values[3 * i:3 * i + 3] for i in range(n)]
 
 
 def main():
@@ -118,64 +104,88 @@ def main():
     with open(scene_path, "w") as f:
         json.dump(scene(args.method, args.spacing, unit_box), f, indent=1)
 
-    env = dict(os.environ)
-    preload = gl_preload()
-    if preload:
-        env["LD_PRELOAD"] = preload
-    splash = os.path.join(os.path.dirname(sys.executable), "splash")
-    cmd = [splash if os.path.exists(splash) else "splash", "--no-gui", "--stopAt", str(args.until),
-           "--output-dir", work, scene_path]
-    start = time.time()
-    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
-    wall = time.time() - start
+    # The wheel's libGLdispatch crashes beside the system libGLX at import: run
+    # this script again in a child with the system's copy preloaded.
+    if os.environ.get("SOAK_PEER_CHILD") != "1":
+        env = dict(os.environ, SOAK_PEER_CHILD="1")
+        preload = gl_preload()
+        if preload:
+            env["LD_PRELOAD"] = preload
+        proc = subprocess.run([sys.executable] + sys.argv, env=env, capture_output=True, text=True)
+        return report(args, proc, work)
+    return run(args, scene_path, work)
+
+
+def report(args, proc, work):
+    """The child's JSON line, timed by SPlisHSPlasH's own log (the sum of its steps)."""
     log = proc.stdout + proc.stderr
     with open(os.path.join(work, "splash.log"), "w") as f:
         f.write(log)
-    if proc.returncode != 0:
-        print(json.dumps({"method": args.method, "error": f"splash exited {proc.returncode}", "log_tail": log[-2000:]}))
+    lines = [l for l in proc.stdout.splitlines() if l.startswith('{"method"')]
+    if proc.returncode != 0 or not lines:
+        print(json.dumps({"method": args.method, "error": f"peer exited {proc.returncode}", "log_tail": log[-2000:]}))
         return 1
+    result = json.loads(lines[-1])
 
-    frames = sorted(glob.glob(os.path.join(work, "vtk", "*.vtk")),
-                    key=lambda p: int(re.findall(r"(\d+)\.vtk$", p)[0]))
-    time_scale = (2 * 9.81 / COLUMN_WIDTH) ** 0.5
-    fps = 200.0
-    front, particles, escaped = [], 0, 0
-    for k, path in enumerate(frames):
-        pts = read_vtk_points(path)
-        if not pts:
-            continue
-        particles = len(pts)
-        near_floor = [p[0] for p in pts if p[1] < 2 * args.spacing]
-        z = (max(near_floor) if near_floor else 0.0) + args.spacing / 2
-        front.append([k / fps * time_scale, z / COLUMN_WIDTH])
-        if k == len(frames) - 1:
-            d = args.spacing
-            escaped = sum(1 for p in pts if p[0] < -d or p[0] > TANK[0] + d or p[1] < -d or p[2] < -d or p[2] > TANK[2] + d)
-
-    # Its timing log: "Average time: SimStep: X ms", "Time sum: SimStep: Y ms",
-    # "Average number: Time step size: dt". Steps = sum / average.
     def number(pattern):
         m = re.search(pattern, log)
         return float(m.group(1)) if m else None
-    step_ms = number(r"Average time: SimStep:\s*([0-9.eE+-]+)\s*ms")
     sum_ms = number(r"Time sum: SimStep:\s*([0-9.eE+-]+)\s*ms")
-    search_ms = number(r"Average time: neighborhood_search:\s*([0-9.eE+-]+)\s*ms")
-    mean_dt = number(r"Average number: Time step size:\s*([0-9.eE+-]+)")
-    steps = int(round(sum_ms / step_ms)) if step_ms and sum_ms else None
+    if sum_ms is not None:
+        result["process_wall_s"] = result["wall_s"]
+        result["wall_s"] = sum_ms / 1000.0
+    result["step_ms"] = number(r"Average time: SimStep:\s*([0-9.eE+-]+)\s*ms")
+    result["neighbour_search_ms"] = number(r"Average time: neighborhood_search:\s*([0-9.eE+-]+)\s*ms")
+    print(json.dumps(result))
+    return 0
+
+
+def run(args, scene_path, work):
+    import numpy as np
+    import pysplishsplash as sph
+
+    base = sph.Exec.SimulatorBase()
+    base.init(sceneFile=scene_path, useGui=False, outputDir=work, stopAt=args.until)
+    time_scale = (2 * 9.81 / COLUMN_WIDTH) ** 0.5
+    front, callback_s, last = [], [0.0], {}
+
+    def after_step():
+        # Timed apart, so that reading the particles is not counted as the peer's time.
+        start = time.perf_counter()
+        sim = sph.Simulation.getCurrent()
+        t = sph.TimeManager.getCurrent().getTime()
+        model = sim.getFluidModel(0)
+        x = np.asarray(model.getFieldBuffer("position"))[: model.numActiveParticles()]
+        near_floor = x[x[:, 1] < 2 * args.spacing, 0]
+        z = (near_floor.max() if near_floor.size else 0.0) + args.spacing / 2
+        front.append([float(t) * time_scale, float(z) / COLUMN_WIDTH])
+        last["x"], last["t"] = x.copy(), float(t)
+        callback_s[0] += time.perf_counter() - start
+
+    base.setTimeStepCB(after_step)
+    # Only the steps are timed: building the volume maps takes seconds and is not simulation.
+    base.initSimulation()
+    start = time.perf_counter()
+    base.runSimulation()
+    wall = time.perf_counter() - start - callback_s[0]
+    base.cleanup()
+    x = last.get("x")
+    d = args.spacing
+    escaped = 0 if x is None else int(((x[:, 0] < -d) | (x[:, 0] > TANK[0] + d) | (x[:, 1] < -d)
+                                       | (x[:, 2] < -d) | (x[:, 2] > TANK[2] + d)).sum())
+    steps = len(front)
+    simulated = last.get("t", 0.0)
     print(json.dumps({
         "method": args.method,
-        "particles": particles,
+        "particles": 0 if x is None else int(x.shape[0]),
         "steps": steps,
-        "wall_s": sum_ms / 1000.0 if sum_ms else wall,
-        "process_wall_s": wall,
-        "step_ms": step_ms,
-        "neighbour_search_ms": search_ms,
-        "mean_dt_s": mean_dt,
-        "simulated_s": args.until,
+        "wall_s": wall,
+        "mean_dt_s": simulated / max(steps, 1),
+        "simulated_s": simulated,
         "front": front,
         "escaped": escaped,
         "work_dir": work,
-    }))
+    }), flush=True)
     return 0
 
 

@@ -25,13 +25,15 @@ pub struct StepDiagnostics {
     pub max_density_error: Real,
     pub max_speed_m_s: Real,
     /// Wall time spent in each stage of this step (s), in [`Stage::ALL`] order.
-    pub stage_seconds: [f64; 8],
+    pub stage_seconds: [f64; Stage::COUNT],
     /// Whether this step rebuilt the neighbour lists.
     pub neighbours_rebuilt: bool,
     /// Candidate pairs in the neighbour lists.
     pub neighbour_pairs: usize,
     /// Particles the analytic colliders had to correct this step.
     pub collider_corrections: usize,
+    /// Iterations and errors of an implicit pressure solver.
+    pub solver: Option<crate::solvers::SolverReport>,
 }
 
 impl StepDiagnostics {

@@ -61,6 +61,12 @@ fn lattice_points(dx: Real, h: Real, planar: bool) -> impl Iterator<Item = Vec3>
     })
 }
 
+/// Neighbours of a point inside an infinite cubic lattice of spacing dx:
+/// the other lattice points closer than h.
+pub fn lattice_neighbour_count(dx: Real, h: Real) -> usize {
+    lattice_points(dx, h, false).filter(|p| p.norm() > 0.0 && p.norm() * dx < h).count()
+}
+
 /// Σ_j W(|x_j|, h) over an infinite cubic lattice of spacing dx, including the origin:
 /// the raw SPH density of a particle of unit mass in the interior of a lattice.
 pub fn lattice_kernel_sum<K: Kernel>(dx: Real, h: Real) -> Real {
@@ -89,6 +95,16 @@ pub fn lattice_gradient_normalisation<K: Kernel>(dx: Real, h: Real, volume: Real
         })
         .fold(0.0, |sum, term| sum + term);
     volume * sum
+}
+
+/// Σ_j |∇W(x_j, h)|² over an infinite cubic lattice of spacing dx (the origin
+/// adds nothing): with m² it is a sampled particle's own share of the DFSPH
+/// diagonal (BK17's 1/α).
+pub fn lattice_gradient_square_sum<K: Kernel>(dx: Real, h: Real) -> Real {
+    let kernel = K::new(h);
+    lattice_points(dx, h, false)
+        .map(|p| kernel.gradient(&(p * dx), p.norm() * dx).norm_squared())
+        .fold(0.0, |sum, term| sum + term)
 }
 
 #[cfg(test)]

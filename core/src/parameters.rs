@@ -5,7 +5,9 @@
 
 use crate::behaviours;
 use crate::materials::Material;
-use crate::scene::ranges::{AnyFinite, Bound, Fraction, NonNegative, Positive, Ranged, UnitInterval};
+use crate::scene::ranges::{
+    AnyFinite, Bound, Fraction, IterationCount, NonNegative, Percent, Positive, Ranged, UnitInterval,
+};
 use crate::simulation::Simulation;
 use crate::Real;
 
@@ -24,6 +26,8 @@ pub enum ParameterBound {
     Positive,
     NonNegative,
     Fraction,
+    Percent,
+    IterationCount,
 }
 
 impl ParameterBound {
@@ -35,6 +39,8 @@ impl ParameterBound {
             ParameterBound::Positive => Positive::TEXT,
             ParameterBound::NonNegative => NonNegative::TEXT,
             ParameterBound::Fraction => Fraction::TEXT,
+            ParameterBound::Percent => Percent::TEXT,
+            ParameterBound::IterationCount => IterationCount::TEXT,
         }
     }
 
@@ -45,6 +51,8 @@ impl ParameterBound {
             ParameterBound::Positive => Positive::contains(v),
             ParameterBound::NonNegative => NonNegative::contains(v),
             ParameterBound::Fraction => Fraction::contains(v),
+            ParameterBound::Percent => Percent::contains(v),
+            ParameterBound::IterationCount => IterationCount::contains(v),
         }
     }
 }
@@ -79,6 +87,7 @@ impl Simulation {
             spec("solver.cfl_factor", self.settings.cfl_factor, ParameterBound::UnitInterval),
             spec("gravity.y_m_s2", self.settings.gravity_m_s2.y, ParameterBound::AnyFinite),
         ];
+        out.extend(self.solver_parameters());
         for m in &self.materials {
             let name = |p: &str| format!("materials.{}.{p}", m.name);
             out.push(spec(&name("speed_of_sound_m_s"), m.speed_of_sound_m_s, ParameterBound::Positive));
@@ -142,6 +151,9 @@ impl Simulation {
         match name {
             "solver.cfl_factor" => self.settings.cfl_factor = checked::<UnitInterval>(name, v)?,
             "gravity.y_m_s2" => self.settings.gravity_m_s2.y = checked::<AnyFinite>(name, v)?,
+            _ if name.starts_with("solver.") => {
+                self.set_solver_parameter(name, v).unwrap_or_else(|| Err(unknown(name, self)))?
+            }
             _ => {
                 let (material, parameter) = name
                     .strip_prefix("materials.")

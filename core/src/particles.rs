@@ -31,6 +31,9 @@ pub struct OptionalFields {
     pub solid: Option<SolidFields>,
     /// Porous particles (thesis 6.3); absent in scenes without porous materials.
     pub porous: Option<PorousFields>,
+    /// The divergence-free solve's last stiffness per particle (its warm start,
+    /// [`crate::solvers::dfsph_bender2017`]); absent with other pressure solvers.
+    pub divergence_stiffness: Option<Vec<Real>>,
 }
 
 /// What porous particles carry (thesis 6.3). Particles of non-porous materials
@@ -158,6 +161,9 @@ impl Particles {
             porous.rest_solid_density.push(0.0);
             porous.emission_due_kg.push(0.0);
         }
+        if let Some(stiffness) = &mut self.optional.divergence_stiffness {
+            stiffness.push(0.0);
+        }
         id
     }
 
@@ -220,6 +226,9 @@ impl Particles {
             permute_field(&mut porous.rest_solid_density, order, &mut scratch.reals);
             permute_field(&mut porous.emission_due_kg, order, &mut scratch.reals);
         }
+        if let Some(stiffness) = &mut self.optional.divergence_stiffness {
+            permute_field(stiffness, order, &mut scratch.reals);
+        }
     }
 
     /// Adds the porous fields (every particle starts non-porous) if absent.
@@ -235,6 +244,12 @@ impl Particles {
             rest_solid_density: vec![0.0; n],
             emission_due_kg: vec![0.0; n],
         })
+    }
+
+    /// Adds the divergence-free solve's stiffness (0 for every particle) if absent.
+    pub fn divergence_stiffness_mut(&mut self) -> &mut Vec<Real> {
+        let n = self.len();
+        self.optional.divergence_stiffness.get_or_insert_with(|| vec![0.0; n])
     }
 
     /// Adds the solid fields (fluid particles get [`NO_BODY`]) if absent.

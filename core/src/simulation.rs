@@ -86,6 +86,8 @@ pub struct Simulation {
     /// Cloth with its rest distances, when the scene has any.
     pub cloth: Option<ClothLenaerts2009>,
     neighbours: Neighbours,
+    /// This step's Δt once chosen (before the pressure solve of an implicit solver).
+    step_dt_s: Option<Real>,
     time_s: Real,
     step: u64,
     diagnostics: StepDiagnostics,
@@ -118,11 +120,12 @@ impl Simulation {
             elastic: None,
             cloth: None,
             neighbours: Neighbours::default(),
+            step_dt_s: None,
             time_s: 0.0,
             step: 0,
             diagnostics: StepDiagnostics::default(),
         };
-        sim.update_diagnostics([0.0; 8], 0);
+        sim.update_diagnostics([0.0; Stage::COUNT], 0);
         sim
     }
 
@@ -170,6 +173,7 @@ impl Simulation {
     /// Advances the simulation by one adaptive time step.
     pub fn step(&mut self) -> Result<&StepDiagnostics, StepError> {
         let mut clock = StageClock::start();
+        self.step_dt_s = None;
         self.evaluate_timeline();
         clock.lap(Stage::Timeline);
         self.find_neighbours();
@@ -180,6 +184,8 @@ impl Simulation {
         clock.lap(Stage::PairForces);
         self.run_behaviours(Stage::Stress);
         clock.lap(Stage::Stress);
+        self.pressure_solve()?;
+        clock.lap(Stage::PressureSolve);
         self.run_behaviours(Stage::Clusters);
         clock.lap(Stage::Clusters);
         self.run_behaviours(Stage::MassExchange);
@@ -266,6 +272,7 @@ impl Simulation {
             step: self.step,
             gravity_m_s2: self.settings.gravity_m_s2,
             colliders: &self.colliders,
+            dt_s: self.step_dt_s,
         };
         (ctx, self.solver.as_mut(), &mut self.behaviours)
     }
@@ -314,7 +321,37 @@ impl Simulation {
         )
     }
 
-    /// Stages 5–7: behaviours only (none of the fluid models joins them).
+    /// Stage 6, implicit solvers only: Δt is chosen from the step's other
+    /// forces and the solver adds the pressure that keeps the fluid at rest density.
+    fn pressure_solve(&mut self) -> Result<(), StepError> {
+        if !self.solver.is_implicit() {
+            return Ok(());
+        }
+        let dt = self.checked_dt()?;
+        self.step_dt_s = Some(dt);
+        let (mut ctx, solver, _) = self.split();
+        solver.solve(&mut ctx, dt);
+        check_finite_vectors(
+            &self.particles,
+            &self.particles.a,
+            "acceleration",
+            Stage::PressureSolve,
+            self.step,
+            self.time_s,
+        )
+    }
+
+    /// Δt of Eq 3.15 (or the solver's own bound), refused when it collapsed.
+    fn checked_dt(&mut self) -> Result<Real, StepError> {
+        let dt = self.next_dt_s();
+        // NaN compares false, so a NaN step is refused here too.
+        if dt.is_nan() || dt < self.settings.min_dt_s {
+            return Err(StepError::TimeStepCollapsed { dt_s: dt, step: self.step, time_s: self.time_s });
+        }
+        Ok(dt)
+    }
+
+    /// Stages 5, 7, 8: behaviours only (none of the fluid models joins them).
     fn run_behaviours(&mut self, stage: Stage) {
         let mut models = self.take_body_models();
         {
@@ -329,13 +366,14 @@ impl Simulation {
         self.put_body_models(models);
     }
 
-    /// Stage 8: choose Δt (Eq 3.15), symplectic Euler, analytic colliders.
+    /// Stage 9: choose Δt (Eq 3.15) unless the pressure solve did, symplectic
+    /// Euler, analytic colliders.
     fn integrate(&mut self) -> Result<usize, StepError> {
-        let dt = self.next_dt_s();
-        // NaN compares false, so a NaN step is refused here too.
-        if dt.is_nan() || dt < self.settings.min_dt_s {
-            return Err(StepError::TimeStepCollapsed { dt_s: dt, step: self.step, time_s: self.time_s });
-        }
+        let dt = match self.step_dt_s {
+            Some(dt) => dt,
+            None => self.checked_dt()?,
+        };
+        self.step_dt_s = Some(dt);
         let colliders = &self.colliders;
         let p = &mut self.particles;
         // One pass: integrate, collide, and find the first non-finite particle.
@@ -412,7 +450,7 @@ impl Simulation {
         (self.settings.cfl_factor * dt).min(self.settings.max_dt_s)
     }
 
-    fn update_diagnostics(&mut self, stage_seconds: [f64; 8], collider_corrections: usize) {
+    fn update_diagnostics(&mut self, stage_seconds: [f64; Stage::COUNT], collider_corrections: usize) {
         let p = &self.particles;
         let materials = &self.materials;
         let g = self.settings.gravity_m_s2;
@@ -455,6 +493,7 @@ impl Simulation {
         d.mean_density_error = sums.compression / sums.fluid_count.max(1) as Real;
         d.max_density_error = sums.max_compression;
         d.max_speed_m_s = sums.max_speed2.sqrt();
+        d.solver = self.solver.report();
     }
 
     pub fn time_s(&self) -> Real {
@@ -472,6 +511,16 @@ impl Simulation {
     /// How often the neighbour lists were rebuilt.
     pub fn neighbour_rebuilds(&self) -> u64 {
         self.neighbours.rebuilds
+    }
+
+    /// The pressure solver's live parameters.
+    pub(crate) fn solver_parameters(&self) -> Vec<crate::parameters::ParameterSpec> {
+        self.solver.parameters()
+    }
+
+    /// Sets one of the pressure solver's parameters (`None`: not one of them).
+    pub(crate) fn set_solver_parameter(&mut self, name: &str, value: Real) -> Option<Result<(), String>> {
+        self.solver.set_parameter(name, value)
     }
 
     /// Names of the behaviours in the pipeline (the pressure solver first).
@@ -533,12 +582,12 @@ impl Sums {
 /// Wall time per stage.
 struct StageClock {
     last: Instant,
-    seconds: [f64; 8],
+    seconds: [f64; Stage::COUNT],
 }
 
 impl StageClock {
     fn start() -> Self {
-        Self { last: Instant::now(), seconds: [0.0; 8] }
+        Self { last: Instant::now(), seconds: [0.0; Stage::COUNT] }
     }
 
     fn lap(&mut self, stage: Stage) {

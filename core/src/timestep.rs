@@ -15,19 +15,26 @@ pub struct FlowLimits {
     pub force_dt_s: Real,
     pub min_h_m: Real,
     pub max_speed_m_s: Real,
+    /// min_i h_i/|v_i| (∞ when nothing moves): the velocity CFL of implicit solvers.
+    pub min_h_over_speed_s: Real,
 }
 
 impl FlowLimits {
     pub fn of(particles: &Particles) -> Self {
-        let (a2h, min_h, max_v2) = (0..particles.len())
+        let (a2h, min_h, max_v2, max_v2_h2) = (0..particles.len())
             .into_par_iter()
             .map(|i| {
                 let h = particles.h[i];
-                // max |a|/h, so that the square root is taken once.
-                (particles.a[i].norm() / h, h, particles.v[i].norm_squared())
+                let v2 = particles.v[i].norm_squared();
+                // max |a|/h and |v|²/h², so that the square roots are taken once.
+                (particles.a[i].norm() / h, h, v2, v2 / (h * h))
             })
-            .reduce(|| (0.0, Real::INFINITY, 0.0), |p, q| (p.0.max(q.0), p.1.min(q.1), p.2.max(q.2)));
+            .reduce(
+                || (0.0, Real::INFINITY, 0.0, 0.0),
+                |p, q| (p.0.max(q.0), p.1.min(q.1), p.2.max(q.2), p.3.max(q.3)),
+            );
         let force_dt_s = if a2h > 0.0 { 0.25 / a2h.sqrt() } else { Real::INFINITY };
-        Self { force_dt_s, min_h_m: min_h, max_speed_m_s: max_v2.sqrt() }
+        let min_h_over_speed_s = if max_v2_h2 > 0.0 { 1.0 / max_v2_h2.sqrt() } else { Real::INFINITY };
+        Self { force_dt_s, min_h_m: min_h, max_speed_m_s: max_v2.sqrt(), min_h_over_speed_s }
     }
 }

@@ -119,7 +119,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     );
     let start = Instant::now();
     let mut next_log = 0.0;
-    let mut stage_totals = [0.0f64; 8];
+    let mut stage_totals = [0.0f64; soak_core::behaviours::Stage::COUNT];
     let mut interrupted = false;
     while sim.time_s() < until {
         if INTERRUPTED.load(Ordering::SeqCst) {
@@ -179,10 +179,11 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         interrupted,
     };
     eprintln!(
-        "soak: {:.3} s simulated in {} steps, {:.1} s wall ({:.2} M particle-steps/s); max speed {:.2} m/s, mean compression {:.3} %",
+        "soak: {:.3} s simulated in {} steps, {:.1} s wall ({:.2} s per simulated s, {:.2} M particle-steps/s); max speed {:.2} m/s, mean compression {:.3} %",
         summary.simulated_s,
         summary.steps,
         wall_s,
+        wall_s / summary.simulated_s.max(f64::MIN_POSITIVE),
         summary.particles as f64 * summary.steps as f64 / wall_s / 1e6,
         d.max_speed_m_s,
         100.0 * d.mean_density_error

@@ -37,6 +37,12 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
         kv("rejected_inputs.parameters", counters.rejected_parameters),
         kv("recorded_messages", counters.recorded_messages),
     ];
+    if let Some(r) = d.solver {
+        values.push(kv("solver.density_iterations", r.density_iterations));
+        values.push(kv("solver.divergence_iterations", r.divergence_iterations));
+        values.push(kv("solver.density_error", real_to_f64(r.density_error)));
+        values.push(kv("solver.divergence_error", real_to_f64(r.divergence_error)));
+    }
     for (material, count) in sim.materials.iter().zip(&d.particles_per_material) {
         values.push(kv(&format!("particles.{}", material.name), count));
     }

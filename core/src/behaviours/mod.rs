@@ -37,6 +37,9 @@ pub enum Stage {
     PairForces,
     /// Elastic and frictional forces from the gradients of the pair pass.
     Stress,
+    /// Implicit pressure solvers: the step's Δt is chosen, then the pressure
+    /// that keeps the density at rest under every other force (DFSPH).
+    PressureSolve,
     /// Rigid bodies and rigid sand clusters (Eq 4.7–4.10).
     Clusters,
     /// Porous diffusion, absorption, emission (ch. 6).
@@ -46,12 +49,14 @@ pub enum Stage {
 }
 
 impl Stage {
-    pub const ALL: [Stage; 8] = [
+    pub const COUNT: usize = 9;
+    pub const ALL: [Stage; Stage::COUNT] = [
         Stage::Timeline,
         Stage::Neighbours,
         Stage::Density,
         Stage::PairForces,
         Stage::Stress,
+        Stage::PressureSolve,
         Stage::Clusters,
         Stage::MassExchange,
         Stage::Integrate,
@@ -64,6 +69,7 @@ impl Stage {
             Stage::Density => "density",
             Stage::PairForces => "pair_forces",
             Stage::Stress => "stress",
+            Stage::PressureSolve => "pressure_solve",
             Stage::Clusters => "clusters",
             Stage::MassExchange => "mass_exchange",
             Stage::Integrate => "integrate",
@@ -87,6 +93,9 @@ pub struct StepContext<'a> {
     pub gravity_m_s2: Vec3,
     /// The scene's analytic colliders.
     pub colliders: &'a [crate::colliders::Collider],
+    /// This step's Δt once it is chosen (before the pressure solve with an
+    /// implicit solver, at integration otherwise).
+    pub dt_s: Option<Real>,
 }
 
 /// One physical model that joins some stages of the step.

@@ -77,6 +77,16 @@ pub fn averaged_gradient<K: Kernel>(ki: &K, hj: Real, x: &Vec3, r: Real) -> Vec3
     x * (averaged_dw_dr(ki, hj, r) / r)
 }
 
+/// The averaged gradient ∇W(x, hij) as a factor of x: dW/dr / r (Eq 3.20), 0
+/// at r = 0. Kept per pair, it gives the gradient as `x * factor` for any x.
+#[inline]
+pub fn averaged_gradient_factor<K: Kernel>(ki: &K, hj: Real, r: Real) -> Real {
+    if r <= Real::EPSILON * ki.support().min(hj) {
+        return 0.0;
+    }
+    averaged_dw_dr(ki, hj, r) / r
+}
+
 /// Averaged Laplacian ∇²W(r, hij) (Eq 3.20).
 #[inline]
 pub fn averaged_laplacian<K: Kernel>(ki: &K, hj: Real, r: Real) -> Real {

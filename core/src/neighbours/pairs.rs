@@ -53,22 +53,37 @@ impl PairLists {
     /// the part of `buffer` (one value per slot) that lines up with `of(i)`:
     /// a pass that stores something per pair for later passes of the step.
     pub fn par_fill_per_slot<T: Send>(&self, buffer: &mut [T], f: impl Fn(usize, &mut [T]) + Sync) {
+        let mut nothing = vec![(); self.count.len()];
+        self.par_fill_per_slot_and_point(buffer, &mut nothing, |i, slots, _| f(i, slots));
+    }
+
+    /// [`PairLists::par_fill_per_slot`] that also writes one value per query
+    /// point: `f(i, slot values of i, value of i)`.
+    pub fn par_fill_per_slot_and_point<T: Send, U: Send>(
+        &self,
+        buffer: &mut [T],
+        per_point: &mut [U],
+        f: impl Fn(usize, &mut [T], &mut U) + Sync,
+    ) {
         assert_eq!(buffer.len(), self.slot_count(), "one value per slot");
+        assert_eq!(per_point.len(), self.count.len(), "one value per query point");
         let n = self.count.len();
         let mut pieces = Vec::with_capacity(n.div_ceil(BLOCK));
-        let mut rest = buffer;
+        let (mut rest, mut points) = (buffer, per_point);
         for block_start in (0..n).step_by(BLOCK) {
             let block_end = (block_start + BLOCK).min(n);
             let len = (self.offsets[block_end] - self.offsets[block_start]) as usize;
             let (piece, tail) = rest.split_at_mut(len);
-            pieces.push((block_start, block_end, piece));
-            rest = tail;
+            let (point_piece, point_tail) = points.split_at_mut(block_end - block_start);
+            pieces.push((block_start, piece, point_piece));
+            (rest, points) = (tail, point_tail);
         }
-        pieces.into_par_iter().for_each(|(block_start, block_end, piece)| {
+        pieces.into_par_iter().for_each(|(block_start, piece, point_piece)| {
             let base = self.offsets[block_start] as usize;
-            for i in block_start..block_end {
+            for (k, value) in point_piece.iter_mut().enumerate() {
+                let i = block_start + k;
                 let start = self.offsets[i] as usize - base;
-                f(i, &mut piece[start..start + self.count[i] as usize]);
+                f(i, &mut piece[start..start + self.count[i] as usize], value);
             }
         });
     }

@@ -8,7 +8,7 @@
 //! - Walls are one layer of boundary particles dx/2 outside the wall surface
 //!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
 
-use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
+use super::{InitialState, MaterialKind, PressureSolverKind, Scene, SceneError, Shape, WallSpec};
 use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
 use crate::behaviours::elastic_becker2009::ElasticBecker2009;
 use crate::behaviours::holds::{GripMotion, Holds};
@@ -17,12 +17,17 @@ use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
 use crate::emitters::{fluid_template, Jet};
 use crate::kernels::{Poly6, Spiky};
-use crate::lattice::{box_shell, fill_box, lattice_gradient_normalisation, lattice_kernel_sum};
+use crate::lattice::{
+    box_shell, fill_box, lattice_gradient_normalisation, lattice_gradient_square_sum, lattice_kernel_sum,
+    lattice_neighbour_count,
+};
 use crate::materials::Material;
 use crate::neighbours::{GridSearch, NeighbourLists, PointSet};
 use crate::particles::{NewParticle, Particles, Phase};
 use crate::simulation::{Simulation, SolverSettings};
+use crate::solvers::dfsph_bender2017::DfsphBender2017;
 use crate::solvers::wcsph_becker2007::WcsphBecker2007;
+use crate::solvers::PressureSolver;
 use crate::{Real, Vec3};
 
 /// Scenes larger than this are refused rather than exhausting memory.
@@ -334,7 +339,11 @@ impl Scene {
             let material = index_of(&b.material);
             let m = &materials[material as usize];
             let points = match &b.shape {
-                Shape::Box { min, max } if b.initial_state == InitialState::Hydrostatic => {
+                // An incompressible solver holds a resting column at rest density.
+                Shape::Box { min, max }
+                    if b.initial_state == InitialState::Hydrostatic
+                        && self.solver.pressure == PressureSolverKind::WcsphBecker2007 =>
+                {
                     let g = -self.solver.gravity_m_s2.0[1];
                     hydrostatic_column(fill_box(min.vec(), max.vec(), dx), min.0[1], max.0[1], m, g)
                 }
@@ -398,6 +407,8 @@ impl Scene {
             }
         }
 
+        set_hydrostatic_pressure(self, &mut particles, &materials, &index_of);
+
         let mut boundary = BoundaryParticles::default();
         let mut colliders: Vec<Collider> = Vec::new();
         for wall in &self.walls {
@@ -458,17 +469,23 @@ impl Scene {
             dx,
             fastest_sound / h,
         );
-        Ok(Simulation::new(
-            particles,
-            boundary,
-            materials,
-            colliders,
-            emitters,
-            Box::new(WcsphBecker2007::new(1.0 / lattice_gradient_normalisation::<Spiky>(dx, h, 1.0 / lattice_sum))),
-            settings,
-        )
-        .with_control_paths(control_paths)
-        .with_bodies(rigid, elastic, cloth))
+        // Each solver's pressure gradient, against the true gradient on the sampling lattice.
+        let normalisation = |spiky: bool| match spiky {
+            true => lattice_gradient_normalisation::<Spiky>(dx, h, 1.0 / lattice_sum),
+            false => lattice_gradient_normalisation::<Poly6>(dx, h, 1.0 / lattice_sum),
+        };
+        let solver: Box<dyn PressureSolver> = match self.solver.pressure {
+            PressureSolverKind::WcsphBecker2007 => Box::new(WcsphBecker2007::new(1.0 / normalisation(true))),
+            PressureSolverKind::DfsphBender2017 => Box::new(DfsphBender2017::new(
+                self.solver.dfsph.clone(),
+                1.0 / normalisation(false),
+                lattice_neighbour_count(dx, h),
+                lattice_gradient_square_sum::<Poly6>(dx, h),
+            )),
+        };
+        Ok(Simulation::new(particles, boundary, materials, colliders, emitters, solver, settings)
+            .with_control_paths(control_paths)
+            .with_bodies(rigid, elastic, cloth))
     }
 }
 
@@ -556,6 +573,26 @@ fn hydrostatic_column(points: Vec<Vec3>, bottom: Real, top: Real, m: &Material, 
         (0..steps).map(|k| ds / density_ratio(top - (bottom + (k as Real + 0.5) * ds))).sum::<Real>() + bottom
     };
     points.into_iter().map(|x| Vec3::new(x.x, compressed(x.y), x.z)).collect()
+}
+
+/// Fluid boxes that start `hydrostatic` start with the pressure ρ0 g (H − y)
+/// as well: an implicit solver takes it as its first warm start (from zero, the
+/// first solve only stops the bottom layer and the column rings for seconds).
+fn set_hydrostatic_pressure(scene: &Scene, p: &mut Particles, materials: &[Material], index_of: &dyn Fn(&str) -> u16) {
+    let g = -scene.solver.gravity_m_s2.0[1];
+    for body in &scene.bodies {
+        let b = body.get_ref();
+        let Shape::Box { min, max } = &b.shape else { continue };
+        if b.initial_state != InitialState::Hydrostatic {
+            continue;
+        }
+        let (material, shape) = (index_of(&b.material), &b.shape);
+        let rho0 = materials[material as usize].rest_density_kg_m3;
+        for i in (0..p.len()).filter(|&i| p.material[i] == material && shape.contains(&p.x[i])) {
+            p.pressure[i] = rho0 * g * (max.0[1] - p.x[i].y).max(0.0);
+        }
+        let _ = min;
+    }
 }
 
 /// Porous particles (thesis 6.3): φ0, K and the initial absorbed mass from

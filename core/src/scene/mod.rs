@@ -61,9 +61,13 @@ struct Source {
 #[derive(Clone, Debug, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSpec {
-    /// Pressure solver. Default `wcsph_becker2007`.
+    /// Pressure solver: `wcsph_becker2007` (default, the thesis' Tait WCSPH) or
+    /// `dfsph_bender2017` (implicit, divergence-free; time step from the flow's speed).
     #[serde(default)]
     pub pressure: PressureSolverKind,
+    /// `[solver.dfsph]`: tolerances of `dfsph_bender2017` (ignored by WCSPH).
+    #[serde(default)]
+    pub dfsph: crate::solvers::dfsph_bender2017::DfsphParams,
     /// Particle spacing dx (m), > 0: bodies are sampled on a lattice of this spacing.
     pub particle_spacing_m: Ranged<Positive>,
     /// ε of Eq 3.19 (h = ε dx), in [1, 4]. Default 1.55 (the thesis' value).
@@ -91,6 +95,7 @@ pub struct SolverSpec {
 pub enum PressureSolverKind {
     #[default]
     WcsphBecker2007,
+    DfsphBender2017,
 }
 
 /// `[materials.NAME]`: a material and the behaviours it uses.

@@ -48,8 +48,25 @@ bound!(/// ε of Eq 3.19: [1, 4]
     SmoothingRatio, 1.0, 4.0, false, false, "[1, 4]");
 bound!(/// Poisson's ratio: [0, 0.5)
     PoissonRatio, 0.0, 0.5, false, true, "[0, 0.5)");
+bound!(/// A share in percent: (0, 100]
+    Percent, 0.0, 100.0, true, false, "(0, 100]");
 bound!(/// Any finite number.
     AnyFinite, Real::NEG_INFINITY, Real::INFINITY, true, true, "any finite number");
+
+/// An iteration count: a whole number in [1, 10000].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct IterationCount;
+impl Bound for IterationCount {
+    const LO: Real = 1.0;
+    const HI: Real = 10000.0;
+    const LO_OPEN: bool = false;
+    const HI_OPEN: bool = false;
+    const TEXT: &'static str = "whole numbers in [1, 10000]";
+
+    fn contains(v: Real) -> bool {
+        v.fract() == 0.0 && (Self::LO..=Self::HI).contains(&v)
+    }
+}
 
 /// A `Real` that deserialises only inside the range `B`.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -29,14 +29,20 @@ fn every_builtin_scene_parses_and_instantiates() {
     }
 }
 
+/// Every built-in scene steps with either pressure solver.
 #[test]
-fn every_builtin_scene_steps_and_stays_finite() {
-    for name in builtin_names() {
-        let mut sim = builtin(name).unwrap().unwrap().instantiate().unwrap();
-        for _ in 0..10 {
-            sim.step().unwrap_or_else(|e| panic!("{name}: {e}"));
+fn every_builtin_scene_steps_and_stays_finite_with_both_solvers() {
+    for solver in ["wcsph_becker2007", "dfsph_bender2017"] {
+        for name in builtin_names() {
+            let set = [format!("solver.pressure=\"{solver}\"")];
+            let scene = Scene::parse_with_overrides(builtin_text(name).unwrap(), name, &set).unwrap();
+            let mut sim = scene.instantiate().unwrap();
+            for _ in 0..10 {
+                sim.step().unwrap_or_else(|e| panic!("{name} with {solver}: {e}"));
+            }
+            assert!(sim.time_s() > 0.0, "{name} with {solver} did not advance");
+            assert_eq!(sim.pipeline()[0], solver);
         }
-        assert!(sim.time_s() > 0.0, "{name} did not advance");
     }
 }
 

@@ -61,6 +61,11 @@ pub struct DamBreakRun {
     pub rms_koshizuka_oka: Real,
     /// Fluid particles outside the tank at the end.
     pub escaped: usize,
+    /// Iterations of an implicit solver's density and divergence solves, summed over the run.
+    pub density_iterations: u64,
+    pub divergence_iterations: u64,
+    /// Wall time per stage over the run (s), in [`crate::behaviours::Stage::ALL`] order.
+    pub stage_seconds: [f64; crate::behaviours::Stage::COUNT],
 }
 
 impl DamBreakRun {
@@ -92,8 +97,17 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
     let time_scale = (2.0 * g / COLUMN_WIDTH_M).sqrt();
     let mut front = vec![(0.0, front_z(&sim) / COLUMN_WIDTH_M)];
     let start = Instant::now();
+    let (mut density_iterations, mut divergence_iterations) = (0u64, 0u64);
+    let mut stage_seconds = [0.0; crate::behaviours::Stage::COUNT];
     while sim.time_s() < until_s {
         sim.step().map_err(|e| e.to_string())?;
+        for (t, s) in stage_seconds.iter_mut().zip(sim.diagnostics().stage_seconds) {
+            *t += s;
+        }
+        if let Some(r) = sim.diagnostics().solver {
+            density_iterations += r.density_iterations as u64;
+            divergence_iterations += r.divergence_iterations as u64;
+        }
         front.push((sim.time_s() * time_scale, front_z(&sim) / COLUMN_WIDTH_M));
     }
     let wall_s = start.elapsed().as_secs_f64();
@@ -113,6 +127,9 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
         rms_koshizuka_oka: rms_relative_error(&front, KOSHIZUKA_OKA),
         front,
         escaped,
+        density_iterations,
+        divergence_iterations,
+        stage_seconds,
     })
 }
 
