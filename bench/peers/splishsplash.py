@@ -28,6 +28,13 @@ COLUMN_WIDTH = 0.5
 TANK = (2.0, 1.5, 0.5)
 
 
+def tank(spacing):
+    """SPlisHSPlasH keeps its particles a diameter from its walls, soak half a
+    spacing: its tank is one spacing deeper (z) so the same 20 particles fit
+    across it (in x and y the column's far faces are free)."""
+    return (TANK[0], TANK[1], TANK[2] + spacing)
+
+
 def ensure_installed():
     """Installs the wheel if needed. Importing it here would crash (see gl_preload)."""
     import importlib.util
@@ -71,8 +78,8 @@ def scene(method, spacing, unit_box):
         "Materials": [material],
         "RigidBodies": [{
             "geometryFile": unit_box,
-            "translation": [TANK[0] / 2, TANK[1] / 2, TANK[2] / 2],
-            "scale": list(TANK),
+            "translation": [t / 2 for t in tank(spacing)],
+            "scale": list(tank(spacing)),
             "isDynamic": False,
             "isWall": True,
             "mapInvert": True,
@@ -171,8 +178,9 @@ def run(args, scene_path, work):
     base.cleanup()
     x = last.get("x")
     d = args.spacing
-    escaped = 0 if x is None else int(((x[:, 0] < -d) | (x[:, 0] > TANK[0] + d) | (x[:, 1] < -d)
-                                       | (x[:, 2] < -d) | (x[:, 2] > TANK[2] + d)).sum())
+    box = tank(d)
+    escaped = 0 if x is None else int(((x[:, 0] < -d) | (x[:, 0] > box[0] + d) | (x[:, 1] < -d)
+                                       | (x[:, 2] < -d) | (x[:, 2] > box[2] + d)).sum())
     steps = len(front)
     simulated = last.get("t", 0.0)
     print(json.dumps({

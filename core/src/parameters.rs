@@ -261,7 +261,8 @@ mod tests {
         let scene = crate::Scene::parse_with_overrides(
             crate::scene::BUILTIN_SCENES[0].1,
             "t",
-            &["solver.particle_spacing_m=0.1".into()],
+            // WCSPH: its acoustic step scales with the CFL factor at rest too.
+            &["solver.particle_spacing_m=0.1".into(), "solver.pressure=\"wcsph_becker2007\"".into()],
         )
         .unwrap();
         scene.instantiate().unwrap()

@@ -47,6 +47,8 @@ struct Neighbours {
     fluid_pairs: PairLists,
     wall_pairs: PairLists,
     x_at_build: Vec<Vec3>,
+    /// `Particles::version()` the lists were built or last followed for.
+    particles_version: u64,
     valid: bool,
     scratch: PermuteScratch,
     rebuilds: u64,
@@ -174,6 +176,8 @@ impl Simulation {
     pub fn step(&mut self) -> Result<&StepDiagnostics, StepError> {
         let mut clock = StageClock::start();
         self.step_dt_s = None;
+        // A velocity set from outside between steps: named here, before a solve spreads it.
+        check_finite_vectors(&self.particles, &self.particles.v, "velocity", Stage::Timeline, self.step, self.time_s)?;
         self.evaluate_timeline();
         clock.lap(Stage::Timeline);
         self.find_neighbours();
@@ -254,6 +258,7 @@ impl Simulation {
         }
         nb.wall_grid.query(fluid, walls, false, skin, &mut nb.walls);
         nb.x_at_build.clone_from(&self.particles.x);
+        nb.particles_version = self.particles.version();
         nb.valid = true;
         nb.rebuilds += 1;
         self.diagnostics.neighbours_rebuilt = true;
@@ -273,6 +278,7 @@ impl Simulation {
             gravity_m_s2: self.settings.gravity_m_s2,
             colliders: &self.colliders,
             dt_s: self.step_dt_s,
+            particles_version_at_lists: self.neighbours.particles_version,
         };
         (ctx, self.solver.as_mut(), &mut self.behaviours)
     }
@@ -414,7 +420,10 @@ impl Simulation {
         // a removal alone, anything else rebuilds them.
         if self.particles.version() != version {
             match self.particles.kept_by_last_change() {
-                Some(kept) if self.particles.version() == version + 1 => self.neighbours.follow_removal(kept),
+                Some(kept) if self.particles.version() == version + 1 => {
+                    self.neighbours.follow_removal(kept);
+                    self.neighbours.particles_version = self.particles.version();
+                }
                 _ => self.neighbours.valid = false,
             }
         }
@@ -435,7 +444,7 @@ impl Simulation {
 
     /// Δt of Eq 3.15 for the current accelerations, velocities and behaviours.
     fn next_dt_s(&mut self) -> Real {
-        let limits = FlowLimits::of(&self.particles);
+        let limits = FlowLimits::of(&self.particles, &self.neighbours.fluid_pairs);
         let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
         let mut models = self.take_body_models();
         {

@@ -3,7 +3,14 @@
 //! with λ the scene's `cfl_factor` (1 reproduces the thesis). The thesis prints
 //! the force term as h/|f|; the square root is Monaghan's, and the only form
 //! with units of time. The acoustic term comes from the pressure solver.
+//!
+//! With particles of several sizes (thesis 3.4) a particle interacts over the
+//! support max(h_i, h_j) of each pair (Eq 3.20 gathers and shoots over it), so
+//! the step criteria take h_i* = min_j max(h_i, h_j), the smallest support of
+//! its pairs: a small particle among full ones does not shorten every step,
+//! two small ones side by side still do. With one size h_i* = h_i.
 
+use crate::neighbours::PairLists;
 use crate::particles::Particles;
 use crate::Real;
 use rayon::prelude::*;
@@ -20,11 +27,15 @@ pub struct FlowLimits {
 }
 
 impl FlowLimits {
-    pub fn of(particles: &Particles) -> Self {
+    /// The limits of `particles` with this step's `pairs`.
+    pub fn of(particles: &Particles, pairs: &PairLists) -> Self {
+        let hs = &particles.h;
         let (a2h, min_h, max_v2, max_v2_h2) = (0..particles.len())
             .into_par_iter()
             .map(|i| {
-                let h = particles.h[i];
+                let (js, _) = pairs.of(i);
+                let h = js.iter().map(|&j| hs[i].max(hs[j as usize])).fold(Real::INFINITY, Real::min);
+                let h = if h.is_finite() { h } else { hs[i] };
                 let v2 = particles.v[i].norm_squared();
                 // max |a|/h and |v|²/h², so that the square roots are taken once.
                 (particles.a[i].norm() / h, h, v2, v2 / (h * h))

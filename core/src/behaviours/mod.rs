@@ -11,6 +11,7 @@ pub mod cloth_lenaerts2009;
 pub mod control_thuerey2006;
 pub mod elastic_becker2009;
 pub mod holds;
+pub mod merging_winchenbach2017;
 pub mod porous_lenaerts2009;
 pub mod rigid_bodies_baraff1997;
 pub mod surface_tension_becker2007;
@@ -96,6 +97,9 @@ pub struct StepContext<'a> {
     /// This step's Δt once it is chosen (before the pressure solve with an
     /// implicit solver, at integration otherwise).
     pub dt_s: Option<Real>,
+    /// `particles.version()` for which `neighbours` were found: a behaviour in
+    /// the last hook may use them only while the particles still have it.
+    pub particles_version_at_lists: u64,
 }
 
 /// One physical model that joins some stages of the step.
@@ -137,6 +141,10 @@ pub fn build(materials: &[Material], spacing_m: Real) -> Vec<Box<dyn Behaviour>>
         out.push(Box::new(b));
     }
     if let Some(b) = thin_boundary_lenaerts2009::ThinBoundaryLenaerts2009::for_materials(materials, spacing_m) {
+        out.push(Box::new(b));
+    }
+    // Last: it merges on the steps the others left the particles as they were.
+    if let Some(b) = merging_winchenbach2017::MergingWinchenbach2017::for_materials(materials) {
         out.push(Box::new(b));
     }
     out

@@ -15,6 +15,9 @@
 //! k = m ω_c², c = 2 ζ m ω_c, ω_c = c_s / h and ζ = 0.5. Since the time step
 //! is bounded by 0.4 h / c_s (Eq 3.15), ω_c Δt ≤ 0.4 and the contact is
 //! stable for symplectic Euler; a resting 10-layer box sinks 5 µm into the floor.
+//! An implicit pressure solver steps far longer than that; with its Δt known
+//! before the contacts, ω_c is lowered to 0.4/Δt so that ω_c Δt ≤ 0.4 still
+//! holds (a resting box then sinks g (Δt/0.4)² per layer, 0.3 mm at Δt 2 ms).
 //!
 //! Sums run sequentially over the particles in index order, so a step gives the
 //! same bits whatever the thread count (replays are bitwise).
@@ -87,6 +90,8 @@ pub struct RigidBodiesBaraff1997 {
 }
 
 const DAMPING_RATIO: Real = 0.5;
+/// ω_c Δt at most.
+const CONTACT_STEP_SHARE: Real = 0.4;
 
 impl RigidBodiesBaraff1997 {
     /// Builds the bodies from the particles already tagged with their body
@@ -167,7 +172,8 @@ impl RigidBodiesBaraff1997 {
         if p.optional.porous.is_some() {
             self.update_mass_properties(p, solid);
         }
-        let (radius, rate) = (self.radius_m, self.contact_rate);
+        let radius = self.radius_m;
+        let rate = ctx.dt_s.map_or(self.contact_rate, |dt| self.contact_rate.min(CONTACT_STEP_SHARE / dt));
         // Spring–damper of stiffness m ω_c² and damping ratio ζ for mass m.
         let spring = |m: Real, depth: Real, n: Vec3, v_rel: Vec3| {
             let (k, c) = (m * rate * rate, 2.0 * DAMPING_RATIO * m * rate);

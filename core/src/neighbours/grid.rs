@@ -101,18 +101,13 @@ impl GridSearch {
                 }
                 cached_cell = Some(c);
             }
-            // Branch-free compaction: write every candidate, advance only for a pair.
+            // Distances first (a loop the compiler vectorises), then a branch-free
+            // compaction: write every candidate, advance only for a pair.
+            cand.inside(&xi, hi, skin, uniform_reach);
             let before = indices.len();
             indices.resize(before + cand.j.len(), 0);
             let mut kept = before;
-            for k in 0..cand.j.len() {
-                let reach = match uniform_reach {
-                    Some(r) => r,
-                    None => hi.max(cand.h[k]) + skin,
-                };
-                let (dx, dy, dz) = (xi.x - cand.x[k], xi.y - cand.y[k], xi.z - cand.z[k]);
-                let inside = dx * dx + dy * dy + dz * dz < reach * reach;
-                let j = cand.j[k];
+            for (&j, &inside) in cand.j.iter().zip(&cand.keep) {
                 indices[kept] = j;
                 kept += (inside & !(exclude_self & (j as usize == i))) as usize;
             }
@@ -131,9 +126,36 @@ struct Candidates {
     y: Vec<Real>,
     z: Vec<Real>,
     h: Vec<Real>,
+    /// Whether each candidate is within reach of the current query point.
+    keep: Vec<bool>,
 }
 
 impl Candidates {
+    /// Fills `keep` for the query point `xi` of support `hi`.
+    #[inline]
+    fn inside(&mut self, xi: &crate::Vec3, hi: Real, skin: Real, uniform_reach: Option<Real>) {
+        self.keep.resize(self.j.len(), false);
+        let (x, y, z) = (&self.x[..], &self.y[..], &self.z[..]);
+        let keep = &mut self.keep[..x.len()];
+        match uniform_reach {
+            Some(reach) => {
+                let reach2 = reach * reach;
+                for k in 0..keep.len() {
+                    let (dx, dy, dz) = (xi.x - x[k], xi.y - y[k], xi.z - z[k]);
+                    keep[k] = dx * dx + dy * dy + dz * dz < reach2;
+                }
+            }
+            None => {
+                let h = &self.h[..x.len()];
+                for k in 0..keep.len() {
+                    let reach = hi.max(h[k]) + skin;
+                    let (dx, dy, dz) = (xi.x - x[k], xi.y - y[k], xi.z - z[k]);
+                    keep[k] = dx * dx + dy * dy + dz * dz < reach * reach;
+                }
+            }
+        }
+    }
+
     fn clear(&mut self) {
         self.j.clear();
         self.x.clear();

@@ -436,7 +436,7 @@ impl Scene {
             max_dt_s: self.solver.max_dt_s.get(),
             min_dt_s: 1e-9,
             particle_spacing_m: dx,
-            neighbour_skin_ratio: self.solver.neighbour_skin_ratio.get(),
+            neighbour_skin_ratio: self.neighbour_skin_ratio(),
         };
         let control_paths = self.control_particles.iter().map(|c| c.get_ref().clone()).collect();
         let fastest_sound = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);

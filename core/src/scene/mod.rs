@@ -79,9 +79,12 @@ pub struct SolverSpec {
     /// Largest time step (s), > 0. Default 0.005.
     #[serde(default = "default_max_dt")]
     pub max_dt_s: Ranged<Positive>,
-    /// Verlet skin of the neighbour lists as a fraction of h, in [0, 1]. Default 0.25.
-    #[serde(default = "default_skin")]
-    pub neighbour_skin_ratio: Ranged<ranges::Fraction>,
+    /// Verlet skin of the neighbour lists as a fraction of h, in [0, 1].
+    /// Default 0.25 with WCSPH (lists last several of its short steps) and 0
+    /// with DFSPH (its velocity CFL moves the fastest particle 0.4 h per step,
+    /// so lists are rebuilt every step and a skin only adds candidates).
+    #[serde(default)]
+    pub neighbour_skin_ratio: Option<Ranged<ranges::Fraction>>,
     /// Gravity (m/s²). Default [0, −9.81, 0].
     #[serde(default = "default_gravity")]
     pub gravity_m_s2: Finite3,
@@ -331,9 +334,6 @@ fn one() -> Ranged<UnitInterval> {
 fn default_max_dt() -> Ranged<Positive> {
     Ranged::new(0.005)
 }
-fn default_skin() -> Ranged<ranges::Fraction> {
-    Ranged::new(0.25)
-}
 fn default_gravity() -> Finite3 {
     Finite3([0.0, -9.81, 0.0])
 }
@@ -388,6 +388,14 @@ impl Scene {
     /// An error located at a span of the source text.
     pub(crate) fn error_at(&self, span: std::ops::Range<usize>, message: String) -> SceneError {
         SceneError::at(&self.source.file, &self.source.text, span.start, message)
+    }
+
+    /// The neighbour lists' skin ratio, the scene's or the solver's default.
+    pub fn neighbour_skin_ratio(&self) -> Real {
+        self.solver.neighbour_skin_ratio.map(|r| r.get()).unwrap_or(match self.solver.pressure {
+            PressureSolverKind::WcsphBecker2007 => 0.25,
+            PressureSolverKind::DfsphBender2017 => 0.0,
+        })
     }
 
     /// Spacing dx (m).

@@ -14,8 +14,10 @@ use std::time::Instant;
 
 /// Column width a (m).
 pub const COLUMN_WIDTH_M: Real = 0.5;
-/// SPlisHSPlasH DFSPH's Martin & Moyce error on this geometry (VALIDATION.md).
-pub const PEER_FRONT_RMS_MM: Real = 0.374;
+/// Largest accepted RMS error against Martin & Moyce: what a good solver
+/// reaches. A column that never moves scores 0.453, a front that covers 18 %
+/// or 182 % of the experiment's run-out scores more than 0.2.
+pub const FRONT_RMS_BOUND: Real = 0.20;
 
 /// Martin & Moyce 1952, a = 2.25 in and a = 1.125 in: (T, Z).
 pub const MARTIN_MOYCE: &[(Real, Real)] = &[
@@ -50,6 +52,8 @@ pub const END_TIME_S: Real = 0.5;
 /// What one dam-break run measured.
 #[derive(Clone, Debug)]
 pub struct DamBreakRun {
+    /// The pressure solver's method name.
+    pub solver: &'static str,
     pub spacing_m: Real,
     pub particles: usize,
     pub steps: u64,
@@ -79,6 +83,11 @@ impl DamBreakRun {
 
     pub fn wall_s_per_simulated_s(&self) -> f64 {
         self.wall_s / crate::real_to_f64(self.simulated_s)
+    }
+
+    /// Whether the run kept its water and its front within [`FRONT_RMS_BOUND`].
+    pub fn passed(&self) -> bool {
+        self.escaped == 0 && self.rms_martin_moyce.is_finite() && self.rms_martin_moyce <= FRONT_RMS_BOUND
     }
 }
 
@@ -118,6 +127,7 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
         .filter(|x| x.x < -dx || x.x > 2.0 + dx || x.y < -dx || x.z < -dx || x.z > 0.5 + dx)
         .count();
     Ok(DamBreakRun {
+        solver: sim.pipeline()[0],
         spacing_m: dx,
         particles: sim.particles.len(),
         steps: sim.step_count(),
@@ -142,9 +152,12 @@ pub fn run_case() -> Result<CaseReport, String> {
         r.particles,
         r.steps,
         r.wall_s,
-        format!("Martin & Moyce 1952 / Koshizuka & Oka 1996 surge front; pass: MM RMS ≤ {PEER_FRONT_RMS_MM} (SPlisHSPlasH DFSPH)"),
+        format!(
+            "Martin & Moyce 1952 / Koshizuka & Oka 1996 surge front ({}); pass: MM RMS ≤ {FRONT_RMS_BOUND}",
+            r.solver
+        ),
         vec![
-            Check::bounded("front_rms_rel_error_mm", r.rms_martin_moyce, PEER_FRONT_RMS_MM),
+            Check::bounded("front_rms_rel_error_mm", r.rms_martin_moyce, FRONT_RMS_BOUND),
             Check::reported("front_rms_rel_error_ko", r.rms_koshizuka_oka),
             Check::bounded("escaped_particles", r.escaped as Real, 0.0),
         ],

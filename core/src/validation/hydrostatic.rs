@@ -5,7 +5,6 @@
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
-use crate::scene::builtin;
 use crate::{Real, Simulation};
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -13,8 +12,27 @@ use std::time::Instant;
 pub const SETTLE_S: Real = 1.0;
 pub const REST_S: Real = 2.0;
 
+/// The thesis' WCSPH (the scene's solver).
 pub fn run() -> Result<CaseReport, String> {
-    let scene = builtin("hydrostatic").ok_or("built-in scene hydrostatic is missing")?.map_err(|e| e.to_string())?;
+    run_with("hydrostatic", &[], 0.005, 0.01, Some(0.005))
+}
+
+/// `hydrostatic_dfsph`: the same column with DFSPH, to its tighter bounds
+/// (mean compression ≤ 0.1 %, surface drift ≤ 0.1 % of H). Its raw summation
+/// density is short at the free surface, so |ρ − ρ0| is only reported.
+pub fn run_dfsph() -> Result<CaseReport, String> {
+    run_with("hydrostatic_dfsph", &["solver.pressure=\"dfsph_bender2017\"".to_string()], 0.001, 0.001, None)
+}
+
+fn run_with(
+    name: &str,
+    overrides: &[String],
+    max_compression: Real,
+    max_drift: Real,
+    max_density_error: Option<Real>,
+) -> Result<CaseReport, String> {
+    let text = crate::scene::builtin_text("hydrostatic").ok_or("built-in scene hydrostatic is missing")?;
+    let scene = crate::Scene::parse_with_overrides(text, "hydrostatic", overrides).map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let start = Instant::now();
     advance(&mut sim, SETTLE_S)?;
@@ -24,18 +42,26 @@ pub fn run() -> Result<CaseReport, String> {
     let errors = profile_errors(&sim, h_end);
     let depth = 1.0;
     Ok(CaseReport::from_checks(
-        "hydrostatic",
+        name,
         sim.particles.len(),
         sim.step_count(),
         start.elapsed().as_secs_f64(),
-        "p = ρ0 g (H − y); compression |ρ − ρ0|/ρ0; surface drift over 2 s of rest / H".into(),
+        format!(
+            "p = ρ0 g (H − y) ({}); mean compression max(0, ρ/ρ0 − 1) ≤ {max_compression}; surface drift over 2 s of rest / H ≤ {max_drift}",
+            sim.pipeline()[0]
+        ),
         vec![
-            Check::bounded("mean_density_error", errors.mean_density, 0.005),
+            Check::bounded("mean_compression", sim.diagnostics().mean_density_error, max_compression),
+            match max_density_error {
+                Some(bound) => Check::bounded("mean_density_error", errors.mean_density, bound),
+                None => Check::reported("mean_density_error", errors.mean_density),
+            },
             Check::reported("max_density_error", errors.max_density),
             Check::bounded("pressure_rel_l2", errors.pressure_rel_l2, 0.03),
             Check::reported("pressure_profile_rel_l2", errors.layer_profile_rel_l2),
-            Check::bounded("surface_drift_rel", (h_end - h_settled).abs() / depth, 0.01),
+            Check::bounded("surface_drift_rel", (h_end - h_settled).abs() / depth, max_drift),
             Check::reported("surface_height_m", h_end),
+            Check::reported("max_speed_m_s", sim.diagnostics().max_speed_m_s),
         ],
     ))
 }

@@ -19,6 +19,7 @@ pub mod porous_mass;
 pub mod porous_sinking;
 pub mod porous_squeeze;
 pub mod rigid_free_flight;
+pub mod sinking_box;
 pub mod sponge_ordering;
 pub mod stiff_elastic;
 
@@ -77,9 +78,11 @@ pub const CASES: &[&str] = &[
     "kernels",
     "momentum",
     "hydrostatic",
+    "hydrostatic_dfsph",
     "dam_break",
     "rigid_free_flight",
     "floating",
+    "sinking_box",
     "plate",
     "stiff_elastic",
     "cloth_stretch",
@@ -101,9 +104,11 @@ pub fn run_case(name: &str) -> Result<CaseReport, String> {
         "kernels" => Ok(kernels::run()),
         "momentum" => momentum::run(),
         "hydrostatic" => hydrostatic::run(),
+        "hydrostatic_dfsph" => hydrostatic::run_dfsph(),
         "dam_break" => dam_break::run_case(),
         "rigid_free_flight" => rigid_free_flight::run(),
         "floating" => floating::run(),
+        "sinking_box" => sinking_box::run(),
         "plate" => plate::run(),
         "stiff_elastic" => stiff_elastic::run(),
         "cloth_stretch" => cloth_stretch::run(),

@@ -222,6 +222,10 @@ pub const MAX_OUTFLOW_SHARE_PER_STEP: Real = 1.0;
 /// an exchange every step: the limiters then clip many transfers.
 pub const MAX_OUTFLOW_SHARE_PER_INTERVAL: Real = 0.25;
 
+/// The step and exchange bounds measure a particle's outflow against at least
+/// this share of its capacity.
+const RATE_HOLDING_SHARE: Real = 0.1;
+
 /// A fluid particle this close above its floor is absorbed whole.
 const FLOOR_TOLERANCE: Real = 1e-3;
 
@@ -466,10 +470,13 @@ impl PorousLenaerts2009 {
         self.total_out.par_iter_mut().enumerate().for_each(|(i, out)| {
             *out = lists.per_slot(pair_rates, i).iter().map(|r| r.out).sum();
         });
+        // Against at least a tenth of what a particle can hold: a nearly empty
+        // one is kept in bounds by the limiters, and would otherwise bound every
+        // step of the scene (to 1e-6 s in four_sponges, measured).
         self.max_outflow_rate = (0..n)
             .into_par_iter()
             .filter(|&i| parts[i].held > 0.0)
-            .map(|i| self.total_out[i] / parts[i].held)
+            .map(|i| self.total_out[i] / parts[i].held.max(RATE_HOLDING_SHARE * parts[i].capacity))
             .reduce(|| 0.0, Real::max);
     }
 

@@ -1,0 +1,319 @@
+//! `soak bench`: speed against error. The dam break with both of soak's
+//! pressure solvers at several resolutions and about a million particles,
+//! SPlisHSPlasH (WCSPH and DFSPH) on the same geometry and particles in the
+//! same run, the parallel speed-up, what unused behaviours and the node cost,
+//! and the solid and porous validation cases. Writes Markdown (with a per-stage
+//! profile), JSON (the `cases` format of `soak validate`) and a PNG of error
+//! against wall time.
+
+mod node_overhead;
+mod race;
+
+use crate::plot::{self, Series};
+use crate::report::{CaseJson, CasesJson};
+use anyhow::{anyhow, Context, Result};
+use clap::Args;
+use race::PeerRun;
+use soak_core::validation::dam_break::{self, DamBreakRun, MARTIN_MOYCE};
+use soak_core::Simulation;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Write the results as JSON (default: OUT/bench.json).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Directory for bench.md, bench.json and error_vs_time.png.
+    #[arg(long, default_value = "bench-results")]
+    pub out: PathBuf,
+    /// Particle spacings of the dam break (m); 0.05, 0.025, 0.0125 give ≈2k, 16k, 128k particles.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.05, 0.025, 0.0125])]
+    pub spacings: Vec<f64>,
+    /// soak's pressure solvers to run the dam break with.
+    #[arg(long, value_delimiter = ',', default_values_t = ["wcsph_becker2007".to_string(), "dfsph_bender2017".to_string()])]
+    pub solvers: Vec<String>,
+    /// Simulated seconds per dam break (covers every reference point at 0.5).
+    #[arg(long, default_value_t = dam_break::END_TIME_S)]
+    pub until: f64,
+    /// Skip the SPlisHSPlasH peer.
+    #[arg(long)]
+    pub no_peer: bool,
+    /// The peer script (installs pysplishsplash with pip when missing).
+    #[arg(long, default_value = "bench/peers/splishsplash.py")]
+    pub peer_script: PathBuf,
+    /// Spacings the peer's DFSPH runs at; its WCSPH (fixed Δt 1e-4 s) runs at the first only.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.025, 0.0125])]
+    pub peer_spacings: Vec<f64>,
+    /// Spacing of the million-particle dam break (0.00625 m: 1 024 000 particles).
+    #[arg(long, default_value_t = 0.00625)]
+    pub million_spacing: f64,
+    /// Simulated seconds of the million-particle dam break.
+    #[arg(long, default_value_t = 0.05)]
+    pub million_until: f64,
+    /// Steps timed for the 1- and 2-thread speed-up at the finest spacing.
+    #[arg(long, default_value_t = 60)]
+    pub speedup_steps: u64,
+    /// Steps timed per round of the unused-behaviour overhead measurement.
+    #[arg(long, default_value_t = 300)]
+    pub overhead_steps: u64,
+    /// Steps timed for the node-overhead measurement at ≈100k particles.
+    #[arg(long, default_value_t = 200)]
+    pub node_steps: u64,
+    /// Run only these parts (default: all).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub only: Vec<BenchPart>,
+}
+
+/// The parts of `soak bench`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BenchPart {
+    /// soak's dam break at every resolution, with each solver.
+    DamBreak,
+    /// SPlisHSPlasH on the same dam break.
+    Peer,
+    /// The dam break at about a million particles: time per particle-step and memory.
+    Million,
+    /// 1- against 2-thread step rate.
+    Speedup,
+    /// Cost of behaviours no particle uses.
+    UnusedBehaviours,
+    /// Cost of recording and publishing at ≈100k particles.
+    NodeOverhead,
+    /// The solid validation cases (error and wall time).
+    Solids,
+    /// The porous-flow validation cases (error and wall time).
+    Porous,
+}
+
+/// Validation cases of the solids (issue 4) that `soak bench` also times.
+const SOLID_CASES: &[&str] =
+    &["rigid_free_flight", "floating", "sinking_box", "plate", "stiff_elastic", "cloth_stretch", "leaks"];
+
+/// Validation cases of porous flow (issue 5) that `soak bench` also times.
+const POROUS_CASES: &[&str] = &[
+    "porous_mass",
+    "absorption_sqrt_t",
+    "heterogeneous_tank",
+    "porous_squeeze",
+    "porous_sinking",
+    "sponge_ordering",
+    "cloth_wringing",
+    "funnel_sag",
+    "porous_cost",
+];
+
+pub fn bench(args: BenchArgs) -> Result<ExitCode> {
+    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    let mut cases: Vec<CaseJson> = Vec::new();
+    let mut md = String::from("# soak bench\n\n");
+    let wants = |part: BenchPart| args.only.is_empty() || args.only.contains(&part);
+
+    // 1. soak's dam break at every resolution, with each pressure solver.
+    let mut runs: Vec<DamBreakRun> = Vec::new();
+    for solver in args.solvers.iter().filter(|_| wants(BenchPart::DamBreak)) {
+        for &dx in &args.spacings {
+            let run = race::soak_run(dx, solver, args.until)?;
+            cases.push(race::dam_break_case(&run));
+            runs.push(run);
+        }
+    }
+
+    // 2. The peer, same geometry and particles, same run.
+    let mut peers: Vec<PeerRun> = Vec::new();
+    if !args.no_peer && wants(BenchPart::Peer) {
+        peers = race::peer_runs(&args);
+        cases.extend(peers.iter().map(race::peer_case));
+    }
+
+    // 3. Against the peer: throughput of the thesis' WCSPH, and the race per simulated second.
+    cases.extend(race::against_peer(&runs, &peers));
+
+    // 4. About a million particles.
+    if wants(BenchPart::Million) {
+        let reference = runs.iter().find(|r| r.solver == "dfsph_bender2017" && (r.spacing_m - 0.025).abs() < 1e-12);
+        cases.push(race::million(&args, reference)?);
+    }
+
+    // 5. Parallel speed-up at the finest resolution.
+    if let Some(&finest) = args.spacings.iter().filter(|_| wants(BenchPart::Speedup)).min_by(|a, b| a.total_cmp(b)) {
+        eprintln!("soak bench: parallel speed-up at spacing {finest} m …");
+        let (one, two, particles) = speedup(finest, args.speedup_steps)?;
+        let mut metrics = BTreeMap::new();
+        metrics.insert("steps_per_s_1_thread".into(), one);
+        metrics.insert("steps_per_s_2_threads".into(), two);
+        metrics.insert("speedup".into(), two / one);
+        eprintln!("  {particles} particles: {one:.2} steps/s on 1 thread, {two:.2} on 2: ×{:.2}", two / one);
+        cases.push(CaseJson {
+            name: "parallel_speedup".into(),
+            particles,
+            steps: args.speedup_steps,
+            wall_s: args.speedup_steps as f64 / one + args.speedup_steps as f64 / two,
+            metrics,
+            reference: "2-thread over 1-thread step rate of the dam break as built in (its default solver) ≥ 1.8"
+                .into(),
+            passed: two / one >= 1.8,
+        });
+    }
+
+    // 6. What a fluid-only scene pays for behaviours it does not use.
+    if wants(BenchPart::UnusedBehaviours) {
+        eprintln!("soak bench: unused-behaviour overhead …");
+        let (base, with_unused) = overhead(args.overhead_steps)?;
+        let mut metrics = BTreeMap::new();
+        metrics.insert("fluid_only_wall_s".into(), base);
+        metrics.insert("with_unused_behaviours_wall_s".into(), with_unused);
+        metrics.insert("overhead_rel".into(), with_unused / base - 1.0);
+        eprintln!("  {base:.3} s against {with_unused:.3} s: {:+.2} %", 100.0 * (with_unused / base - 1.0));
+        cases.push(CaseJson {
+            name: "unused_behaviour_overhead".into(),
+            particles: 16000,
+            steps: args.overhead_steps,
+            wall_s: base + with_unused,
+            metrics,
+            reference:
+                "dam break with an extra material whose behaviours no particle uses, against the plain dam break: ≤ 3 %"
+                    .into(),
+            passed: with_unused / base - 1.0 <= 0.03,
+        });
+    }
+
+    // 7. What recording and publishing 100k-particle clouds at 30 Hz cost the simulation.
+    if wants(BenchPart::NodeOverhead) {
+        cases.push(node_overhead::case(args.node_steps, &args.out)?);
+    }
+
+    // 8–9. Solids and porous flow: their validation cases, with error and wall time.
+    let timed_cases = SOLID_CASES
+        .iter()
+        .filter(|_| wants(BenchPart::Solids))
+        .chain(POROUS_CASES.iter().filter(|_| wants(BenchPart::Porous)));
+    for name in timed_cases {
+        eprintln!("soak bench: {name} …");
+        let report = soak_core::validation::run_case(name).map_err(|e| anyhow!("{name}: {e}"))?;
+        eprintln!("  {:.1} s wall, {}", report.wall_s, if report.passed { "pass" } else { "FAIL" });
+        cases.push(CaseJson::from(&report));
+    }
+
+    // Reports.
+    race::write_markdown(&mut md, &runs, &peers);
+    write_checks(&mut md, &cases);
+    let md_path = args.out.join("bench.md");
+    std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
+    let json_path = args.json.clone().unwrap_or_else(|| args.out.join("bench.json"));
+    let passed = cases.iter().all(|c| c.passed);
+    std::fs::write(&json_path, serde_json::to_string_pretty(&CasesJson { cases })?)
+        .with_context(|| format!("writing {}", json_path.display()))?;
+    let png_path = args.out.join("error_vs_time.png");
+    match plot::error_against_time(
+        &png_path,
+        "Dam break: front error against Martin & Moyce vs compute time",
+        "wall seconds per simulated second",
+        "front RMS relative error",
+        &plot_series(&runs, &peers),
+    ) {
+        Ok(()) => {
+            eprintln!("soak bench: wrote {}, {} and {}", md_path.display(), json_path.display(), png_path.display())
+        }
+        Err(e) => eprintln!("soak bench: plot not written: {e:#}"),
+    }
+    print!("{md}");
+    Ok(if passed { ExitCode::SUCCESS } else { ExitCode::from(1) })
+}
+
+/// One series per soak solver (its spacings) and per peer method.
+fn plot_series(runs: &[DamBreakRun], peers: &[PeerRun]) -> Vec<Series> {
+    let mut solvers: Vec<&str> = runs.iter().map(|r| r.solver).collect();
+    solvers.dedup();
+    let mut series: Vec<Series> = solvers
+        .iter()
+        .enumerate()
+        .map(|(k, solver)| {
+            let mine: Vec<&DamBreakRun> = runs.iter().filter(|r| r.solver == *solver).collect();
+            let spacings: Vec<String> = mine.iter().map(|r| r.spacing_m.to_string()).collect();
+            Series {
+                label: format!("soak {}, dx {} m", race::solver_label(solver), spacings.join(" / ")),
+                points: mine.iter().map(|r| (r.wall_s_per_simulated_s(), r.rms_martin_moyce)).collect(),
+                colour: k,
+            }
+        })
+        .collect();
+    let mut methods: Vec<&str> = peers.iter().map(|p| p.method.as_str()).collect();
+    methods.dedup();
+    for (k, method) in methods.iter().enumerate() {
+        let mine: Vec<&PeerRun> = peers.iter().filter(|p| p.method == *method).collect();
+        let spacings: Vec<String> = mine.iter().map(|p| p.spacing_m.to_string()).collect();
+        series.push(Series {
+            label: format!("SPlisHSPlasH {}, dx {} m", method.to_uppercase(), spacings.join(" / ")),
+            points: mine
+                .iter()
+                .map(|p| (p.wall_s / p.simulated_s, dam_break::rms_relative_error(&p.front, MARTIN_MOYCE)))
+                .collect(),
+            colour: solvers.len() + k,
+        });
+    }
+    series
+}
+
+fn dam_break_sim(dx: f64, extra: &[String]) -> Result<Simulation> {
+    let scene = dam_break::scene(dx as soak_core::Real, extra).map_err(|e| anyhow!("{e}"))?;
+    scene.instantiate().map_err(|e| anyhow!("{e}"))
+}
+
+/// Step rates (steps/s) on 1 and 2 threads at spacing `dx`, and the particle count.
+fn speedup(dx: f64, steps: u64) -> Result<(f64, f64, usize)> {
+    let rate = |threads: usize| -> Result<(f64, usize)> {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+        pool.install(|| {
+            let mut sim = dam_break_sim(dx, &[])?;
+            for _ in 0..5 {
+                sim.step().map_err(|e| anyhow!("{e}"))?;
+            }
+            let start = Instant::now();
+            for _ in 0..steps {
+                sim.step().map_err(|e| anyhow!("{e}"))?;
+            }
+            Ok((steps as f64 / start.elapsed().as_secs_f64(), sim.particles.len()))
+        })
+    };
+    let (one, particles) = rate(1)?;
+    let (two, _) = rate(2)?;
+    Ok((one, two, particles))
+}
+
+/// Wall time of `steps` dam-break steps, plain and with an extra material whose
+/// behaviours no particle uses (best of three alternating rounds each).
+fn overhead(steps: u64) -> Result<(f64, f64)> {
+    let unused = [
+        "materials.unused.kind=\"fluid\"".to_string(),
+        "materials.unused.surface_tension_becker2007.kappa=0.1".to_string(),
+        "materials.unused.viscosity_monaghan1992.alpha=0.1".to_string(),
+        "materials.unused_solid.kind=\"rigid\"".to_string(),
+    ];
+    let time = |extra: &[String]| -> Result<f64> {
+        let mut sim = dam_break_sim(0.025, extra)?;
+        let start = Instant::now();
+        for _ in 0..steps {
+            sim.step().map_err(|e| anyhow!("{e}"))?;
+        }
+        Ok(start.elapsed().as_secs_f64())
+    };
+    let (mut base, mut with_unused) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..3 {
+        base = base.min(time(&[])?);
+        with_unused = with_unused.min(time(&unused)?);
+    }
+    Ok((base, with_unused))
+}
+
+fn write_checks(md: &mut String, cases: &[CaseJson]) {
+    let _ = writeln!(md, "\n| check | result | metrics |\n|---|---|---|");
+    for c in cases.iter().filter(|c| !c.name.starts_with("dam_break_") && !c.name.starts_with("peer_")) {
+        let metrics: Vec<String> =
+            c.metrics.iter().map(|(k, v)| format!("{k} = {}", crate::report::format_value(*v))).collect();
+        let _ = writeln!(md, "| {} | {} | {} |", c.name, if c.passed { "pass" } else { "FAIL" }, metrics.join(", "));
+    }
+}
