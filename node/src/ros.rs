@@ -99,7 +99,7 @@ impl RosOutputs {
         options = options.declare_parameter(Self::PAUSED, RosValue::Boolean(false));
         for p in parameters {
             if let ParameterValue::Double(v) = p.value {
-                options = options.declare_parameter(&p.name, RosValue::Double(v));
+                options = options.declare_parameter(&p.name, RosValue::Double(soak_core::real_to_f64(v)));
             }
         }
         let specs = parameters.to_vec();

@@ -82,7 +82,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let until = match args.until {
         Some(t) if t.is_finite() && t > 0.0 => t,
         Some(t) => return Err(anyhow!("--until {t}: must be a positive number of seconds")),
-        None => scene.solver.end_time_s.get(),
+        None => soak_core::real_to_f64(scene.solver.end_time_s.get()),
     };
     let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
     let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name)));
@@ -99,7 +99,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         record,
         ros,
         rerun: RerunTargets { url: args.rerun.clone(), rrd: args.rrd.clone() },
-        frame_interval_s: scene.output.interval_s.get(),
+        frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
         live_hz: args.publish_hz,
     };
     let mut outputs = Outputs::open(options, &scene, &sim)?;
@@ -121,7 +121,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let mut next_log = 0.0;
     let mut stage_totals = [0.0f64; soak_core::behaviours::Stage::COUNT];
     let mut interrupted = false;
-    while sim.time_s() < until {
+    while soak_core::real_to_f64(sim.time_s()) < until {
         if INTERRUPTED.load(Ordering::SeqCst) {
             interrupted = true;
             eprintln!("soak: interrupted at t = {:.4} s", sim.time_s());
@@ -144,7 +144,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             *total += s;
         }
         if let Some(every) = args.log_interval {
-            if d.time_s >= next_log {
+            if soak_core::real_to_f64(d.time_s) >= next_log {
                 let line = format!(
                     "t {:.4} s step {} dt {:.3e} s: {} particles, max speed {:.3} m/s, compression mean {:.4} % max {:.4} %, KE {:.4e} J, PE {:.4e} J",
                     d.time_s, d.step, d.dt_s, d.particles, d.max_speed_m_s, 100.0 * d.mean_density_error,
@@ -172,7 +172,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let summary = RunSummary {
         steps: sim.step_count(),
         particles: sim.particles.len(),
-        simulated_s: sim.time_s(),
+        simulated_s: soak_core::real_to_f64(sim.time_s()),
         wall_s,
         frames_written,
         recording,

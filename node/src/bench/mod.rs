@@ -14,7 +14,7 @@ use crate::report::{CaseJson, CasesJson};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use race::PeerRun;
-use soak_core::validation::dam_break::{self, DamBreakRun, MARTIN_MOYCE};
+use soak_core::validation::dam_break::{self, DamBreakRun};
 use soak_core::Simulation;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -37,7 +37,7 @@ pub struct BenchArgs {
     #[arg(long, value_delimiter = ',', default_values_t = ["wcsph_becker2007".to_string(), "dfsph_bender2017".to_string()])]
     pub solvers: Vec<String>,
     /// Simulated seconds per dam break (covers every reference point at 0.5).
-    #[arg(long, default_value_t = dam_break::END_TIME_S)]
+    #[arg(long, default_value_t = soak_core::real_to_f64(dam_break::END_TIME_S))]
     pub until: f64,
     /// Skip the SPlisHSPlasH peer.
     #[arg(long)]
@@ -236,7 +236,10 @@ fn plot_series(runs: &[DamBreakRun], peers: &[PeerRun]) -> Vec<Series> {
             let spacings: Vec<String> = mine.iter().map(|r| r.spacing_m.to_string()).collect();
             Series {
                 label: format!("soak {}, dx {} m", race::solver_label(solver), spacings.join(" / ")),
-                points: mine.iter().map(|r| (r.wall_s_per_simulated_s(), r.rms_martin_moyce)).collect(),
+                points: mine
+                    .iter()
+                    .map(|r| (r.wall_s_per_simulated_s(), soak_core::real_to_f64(r.rms_martin_moyce)))
+                    .collect(),
                 colour: k,
             }
         })
@@ -248,10 +251,7 @@ fn plot_series(runs: &[DamBreakRun], peers: &[PeerRun]) -> Vec<Series> {
         let spacings: Vec<String> = mine.iter().map(|p| p.spacing_m.to_string()).collect();
         series.push(Series {
             label: format!("SPlisHSPlasH {}, dx {} m", method.to_uppercase(), spacings.join(" / ")),
-            points: mine
-                .iter()
-                .map(|p| (p.wall_s / p.simulated_s, dam_break::rms_relative_error(&p.front, MARTIN_MOYCE)))
-                .collect(),
+            points: mine.iter().map(|p| (p.wall_s / p.simulated_s, p.rms())).collect(),
             colour: solvers.len() + k,
         });
     }

@@ -50,7 +50,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
             record: Some(path.clone()),
             ros: Some(ros.clone()),
             rerun: Default::default(),
-            frame_interval_s: scene.output.interval_s.get(),
+            frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
             live_hz: 30.0,
         };
         let mut outputs = Outputs::open(options, &scene, &sim)?;

@@ -99,7 +99,7 @@ impl PeerRun {
         self.steps.map(|s| self.particles as f64 * s as f64 / self.wall_s)
     }
 
-    fn rms(&self) -> f64 {
+    pub(super) fn rms(&self) -> f64 {
         real_to_f64(dam_break::rms_relative_error(
             &self.front.iter().map(|&(t, z)| (t as Real, z as Real)).collect::<Vec<_>>(),
             MARTIN_MOYCE,
