@@ -84,7 +84,10 @@ def scene(method, spacing, unit_box):
             "isWall": True,
             "mapInvert": True,
             "mapThickness": 0.0,
-            "mapResolution": [40, 30, 15],
+            # The volume map's cells follow the particles (40 x 30 x 15 at 0.025 m):
+            # with the coarse map at 0.0125 m particles leak into the walls and the
+            # run crawls ("Particle in boundary" every step, measured).
+            "mapResolution": [round(n * 0.025 / spacing) for n in (40, 30, 15)],
         }],
         # SPlisHSPlasH fills round(size/d) - 1 particles per side from start + d and
         # keeps them a diameter d from its walls: a block from 0 to n d + d holds
