@@ -222,8 +222,11 @@ pub const MAX_OUTFLOW_SHARE_PER_STEP: Real = 1.0;
 /// an exchange every step: the limiters then clip many transfers.
 pub const MAX_OUTFLOW_SHARE_PER_INTERVAL: Real = 0.25;
 
-/// The step and exchange bounds measure a particle's outflow against at least
-/// this share of its capacity.
+/// The step bound measures a particle's outflow against at least this share
+/// of its capacity; the exchange interval against what it holds (measured
+/// against the floor too, the S channel of `heterogeneous_tank` did not reach
+/// its bottom in 2 s: the limiters clipped the transfers of its nearly empty
+/// front).
 const RATE_HOLDING_SHARE: Real = 0.1;
 
 /// A fluid particle this close above its floor is absorbed whole.
@@ -272,8 +275,11 @@ pub struct PorousLenaerts2009 {
     source_scale: Vec<Real>,
     /// Per receiver: the share of its (source-scaled) inflows it can hold.
     receiver_scale: Vec<Real>,
-    /// Largest raw outflow of a particle over what it holds (1/s), this step.
+    /// Largest raw outflow of a particle over what it holds, at least
+    /// [`RATE_HOLDING_SHARE`] of its capacity (1/s): the step's bound.
     max_outflow_rate: Real,
+    /// Largest raw outflow of a particle over what it holds (1/s): the exchange interval's bound.
+    max_interval_outflow_rate: Real,
     scratch: crate::particles::PermuteScratch,
     /// dx: how far downstream emitted particles are placed.
     spacing_m: Real,
@@ -302,6 +308,7 @@ impl PorousLenaerts2009 {
             source_scale: Vec::new(),
             receiver_scale: Vec::new(),
             max_outflow_rate: 0.0,
+            max_interval_outflow_rate: 0.0,
             scratch: Default::default(),
             spacing_m,
             schedule: Default::default(),
@@ -473,11 +480,15 @@ impl PorousLenaerts2009 {
         // Against at least a tenth of what a particle can hold: a nearly empty
         // one is kept in bounds by the limiters, and would otherwise bound every
         // step of the scene (to 1e-6 s in four_sponges, measured).
-        self.max_outflow_rate = (0..n)
+        let total_out = &self.total_out;
+        (self.max_outflow_rate, self.max_interval_outflow_rate) = (0..n)
             .into_par_iter()
             .filter(|&i| parts[i].held > 0.0)
-            .map(|i| self.total_out[i] / parts[i].held.max(RATE_HOLDING_SHARE * parts[i].capacity))
-            .reduce(|| 0.0, Real::max);
+            .map(|i| {
+                let held = parts[i].held;
+                (total_out[i] / held.max(RATE_HOLDING_SHARE * parts[i].capacity), total_out[i] / held)
+            })
+            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
     }
 
     /// Eq 6.7–6.9 over `dt`, conserving the total (free + absorbed) mass exactly
@@ -694,7 +705,7 @@ impl Behaviour for PorousLenaerts2009 {
     /// and they remove and create fluid particles. They run over the time since
     /// the last exchange, on the steps the [`schedule`] picks.
     fn change_particles(&mut self, dt: Real, ctx: &mut StepContext) {
-        let bound = match self.max_outflow_rate {
+        let bound = match self.max_interval_outflow_rate {
             r if r > 0.0 => MAX_OUTFLOW_SHARE_PER_INTERVAL / r,
             _ => Real::INFINITY,
         };
