@@ -222,6 +222,15 @@ pub const MAX_OUTFLOW_SHARE_PER_STEP: Real = 1.0;
 /// an exchange every step: the limiters then clip many transfers.
 pub const MAX_OUTFLOW_SHARE_PER_INTERVAL: Real = 0.25;
 
+/// Neither the step nor the interval between exchanges lets a porous
+/// particle's raw inflow exceed this share of its capacity. An empty particle
+/// passes nothing on until the rates are evaluated again, so the wet front
+/// moves at most one neighbour per exchange, and a coarse exchange slows it.
+/// In `heterogeneous_tank` the channel's bottom reached S = 0.5 after 1.52 s
+/// with 0.02, 1.62 s with 0.05, and not within 2 s with 0.1 or without the
+/// bound. `porous_cost` pays 29×, 13× and 5.6× (measured).
+const MAX_FILL_SHARE: Real = 0.05;
+
 /// The step bound measures a particle's outflow against at least this share
 /// of its capacity; the exchange interval against what it holds (measured
 /// against the floor too, the S channel of `heterogeneous_tank` did not reach
@@ -280,6 +289,9 @@ pub struct PorousLenaerts2009 {
     max_outflow_rate: Real,
     /// Largest raw outflow of a particle over what it holds (1/s): the exchange interval's bound.
     max_interval_outflow_rate: Real,
+    /// Largest raw inflow of a porous particle over its capacity (1/s): the
+    /// bound of the step and of the exchange interval.
+    max_fill_rate: Real,
     scratch: crate::particles::PermuteScratch,
     /// dx: how far downstream emitted particles are placed.
     spacing_m: Real,
@@ -309,6 +321,7 @@ impl PorousLenaerts2009 {
             receiver_scale: Vec::new(),
             max_outflow_rate: 0.0,
             max_interval_outflow_rate: 0.0,
+            max_fill_rate: 0.0,
             scratch: Default::default(),
             spacing_m,
             schedule: Default::default(),
@@ -489,6 +502,14 @@ impl PorousLenaerts2009 {
                 (total_out[i] / held.max(RATE_HOLDING_SHARE * parts[i].capacity), total_out[i] / held)
             })
             .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        // A particle that is empty gives nothing until the next evaluation of the
+        // rates, so the wet front moves at most one neighbour per exchange: the
+        // exchange must come before a receiver has filled.
+        self.max_fill_rate = (0..n)
+            .into_par_iter()
+            .filter(|&i| parts[i].porous && parts[i].capacity > 0.0)
+            .map(|i| lists.per_slot(pair_rates, i).iter().map(|r| r.inflow).sum::<Real>() / parts[i].capacity)
+            .reduce(|| 0.0, Real::max);
     }
 
     /// Eq 6.7–6.9 over `dt`, conserving the total (free + absorbed) mass exactly
@@ -698,17 +719,18 @@ impl Behaviour for PorousLenaerts2009 {
     }
 
     fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
-        (self.max_outflow_rate > 0.0).then(|| MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate)
+        let fill = MAX_FILL_SHARE / self.max_fill_rate;
+        let outflow = MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate;
+        let bound = outflow.min(fill);
+        bound.is_finite().then_some(bound)
     }
 
     /// The transfers need the step's Δt, chosen after the mass-exchange stage,
     /// and they remove and create fluid particles. They run over the time since
     /// the last exchange, on the steps the [`schedule`] picks.
     fn change_particles(&mut self, dt: Real, ctx: &mut StepContext) {
-        let bound = match self.max_interval_outflow_rate {
-            r if r > 0.0 => MAX_OUTFLOW_SHARE_PER_INTERVAL / r,
-            _ => Real::INFINITY,
-        };
+        let bound =
+            (MAX_OUTFLOW_SHARE_PER_INTERVAL / self.max_interval_outflow_rate).min(MAX_FILL_SHARE / self.max_fill_rate);
         if let Some(interval) = self.schedule.end_step(dt, bound) {
             self.apply(interval, ctx);
         }
