@@ -54,8 +54,8 @@ pub struct BenchArgs {
     /// Simulated seconds of the million-particle dam break.
     #[arg(long, default_value_t = 0.05)]
     pub million_until: f64,
-    /// Steps timed for the 1- and 2-thread speed-up at the finest spacing.
-    #[arg(long, default_value_t = 60)]
+    /// Steps timed for the 1- and 2-thread speed-up at the finest spacing (60 gave 1.53–1.92 for one build on 2 cores).
+    #[arg(long, default_value_t = 120)]
     pub speedup_steps: u64,
     /// Steps timed per round of the unused-behaviour overhead measurement.
     #[arg(long, default_value_t = 300)]
