@@ -124,22 +124,34 @@ impl Sheet {
     /// of the cloth, `Some(false)` more than a spacing beyond it, `None` between.
     fn sides(&self, sim: &Simulation, dx: Real) -> HashMap<u32, Option<bool>> {
         let p = &sim.particles;
+        self.sides_of(&p.x, &p.phase, &p.id, dx)
+    }
+
+    /// [`Sheet::sides`] on particle arrays. The sheet's depth under a particle
+    /// is that of the sheet particles in its cell (spacing `dx`, across the
+    /// normal), or, where the cell has none (a hole, or a sheet sampled coarser
+    /// than `dx`), that of the nearest cell that has some: a particle that goes
+    /// through a hole counts like any other.
+    fn sides_of(&self, x: &[crate::Vec3], phase: &[Phase], id: &[u32], dx: Real) -> HashMap<u32, Option<bool>> {
         let [a, b] = self.tangent_axes();
         let key = |x: &crate::Vec3| ((x[a] / dx).round() as i64, (x[b] / dx).round() as i64);
         let mut cloth: HashMap<(i64, i64), Real> = HashMap::new();
-        for i in (0..p.len()).filter(|&i| matches!(p.phase[i], Phase::Shell | Phase::Elastic)) {
+        for i in (0..x.len()).filter(|&i| matches!(phase[i], Phase::Shell | Phase::Elastic)) {
             // The sheet's extent towards the far side, per cell.
-            let depth = cloth.entry(key(&p.x[i])).or_insert(Real::MAX);
-            *depth = depth.min(p.x[i][self.normal_axis] * self.fluid_side);
+            let depth = cloth.entry(key(&x[i])).or_insert(Real::MAX);
+            *depth = depth.min(x[i][self.normal_axis] * self.fluid_side);
+        }
+        if cloth.is_empty() {
+            return HashMap::new();
         }
         let inside = |x: &crate::Vec3| {
             (self.frame[0].0..self.frame[0].1).contains(&x[a]) && (self.frame[1].0..self.frame[1].1).contains(&x[b])
         };
-        (0..p.len())
-            .filter(|&i| p.phase[i] == Phase::Fluid && inside(&p.x[i]))
-            .filter_map(|i| {
-                let cloth_depth = *cloth.get(&key(&p.x[i]))?;
-                let depth = p.x[i][self.normal_axis] * self.fluid_side;
+        (0..x.len())
+            .filter(|&i| phase[i] == Phase::Fluid && inside(&x[i]))
+            .map(|i| {
+                let cloth_depth = nearest_cell_value(&cloth, key(&x[i]));
+                let depth = x[i][self.normal_axis] * self.fluid_side;
                 let side = if depth > cloth_depth {
                     Some(true)
                 } else if depth < cloth_depth - dx {
@@ -147,7 +159,7 @@ impl Sheet {
                 } else {
                     None
                 };
-                Some((p.id[i], side))
+                (id[i], side)
             })
             .collect()
     }
@@ -189,6 +201,35 @@ impl Sheet {
         }
         Ok((leaked.len(), sim.particles.len(), sim.step_count()))
     }
+}
+
+/// The value of `cells` at `cell`, or at the nearest cell that has one
+/// (the closest cell of the first square ring around it that has any).
+/// `cells` must not be empty.
+fn nearest_cell_value(cells: &HashMap<(i64, i64), Real>, cell: (i64, i64)) -> Real {
+    if let Some(&v) = cells.get(&cell) {
+        return v;
+    }
+    for ring in 1i64.. {
+        let mut best: Option<(i64, Real)> = None;
+        for da in -ring..=ring {
+            for db in -ring..=ring {
+                if da.abs() != ring && db.abs() != ring {
+                    continue;
+                }
+                if let Some(&v) = cells.get(&(cell.0 + da, cell.1 + db)) {
+                    let d2 = da * da + db * db;
+                    if best.is_none_or(|(bd, _)| d2 < bd) {
+                        best = Some((d2, v));
+                    }
+                }
+            }
+        }
+        if let Some((_, v)) = best {
+            return v;
+        }
+    }
+    unreachable!("the rings grow until they meet a cell of a non-empty map")
 }
 
 /// How far below the rim (in spacings) a particle must stay to count for the bowl.
@@ -273,4 +314,49 @@ pub fn run() -> Result<CaseReport, String> {
         "fluid particles that go through a cloth (trampoline under dropped water; jet on a hanging cloth), a thin elastic membrane under the same water, or an elastic bowl (dropped with its water): 0".into(),
         checks,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Vec3;
+
+    /// A horizontal sheet at y = 0.3 (spacing 0.02) over the trampoline's
+    /// frame with a hole three cells wide, and two fluid particles in the hole:
+    /// one above the sheet, one well below it.
+    fn holed_sheet() -> (Vec<Vec3>, Vec<Phase>, Vec<u32>) {
+        let dx = 0.02;
+        let (mut x, mut phase) = (Vec::new(), Vec::new());
+        for i in 0..=20 {
+            for k in 0..=20 {
+                if (9..=11).contains(&i) && (9..=11).contains(&k) {
+                    continue;
+                }
+                x.push(Vec3::new(i as Real * dx, 0.3, k as Real * dx));
+                phase.push(Phase::Shell);
+            }
+        }
+        x.push(Vec3::new(0.2, 0.33, 0.2));
+        x.push(Vec3::new(0.2, 0.25, 0.2));
+        phase.extend([Phase::Fluid, Phase::Fluid]);
+        let id = (0..x.len() as u32).collect();
+        (x, phase, id)
+    }
+
+    #[test]
+    fn particles_in_a_hole_of_the_sheet_are_counted() {
+        let (x, phase, id) = holed_sheet();
+        let sides = SHEETS[0].sides_of(&x, &phase, &id, 0.02);
+        let (above, below) = (id[id.len() - 2], id[id.len() - 1]);
+        assert_eq!(sides.get(&above), Some(&Some(true)));
+        assert_eq!(sides.get(&below), Some(&Some(false)));
+    }
+
+    #[test]
+    fn nearest_cell_value_takes_the_closest_ring_cell() {
+        let cells: HashMap<(i64, i64), Real> = [((3, 0), 1.0), ((0, 2), 2.0), ((5, 5), 3.0)].into_iter().collect();
+        assert_eq!(nearest_cell_value(&cells, (0, 0)), 2.0);
+        assert_eq!(nearest_cell_value(&cells, (3, 0)), 1.0);
+        assert_eq!(nearest_cell_value(&cells, (6, 6)), 3.0);
+    }
 }
