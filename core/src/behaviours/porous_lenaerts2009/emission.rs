@@ -112,10 +112,20 @@ pub(super) fn emit_into_void(
 /// would push the new particle away at once (measured in `wet_cloth_on_sphere`
 /// over 0.6 s: new drops reached 21.6 m/s without this rule, 2.7 m/s with it,
 /// against 2.4 m/s of free fall from the cloth).
+///
+/// Nor may it be inside a wall or a collider (a place the collider would push
+/// a particle out of), or closer than `min_distance` to a wall particle: a
+/// saturated body resting on the floor made its drops inside the floor.
 fn is_free(ctx: &StepContext, i: usize, created: &[NewParticle], at: &Vec3, min_distance: Real) -> bool {
     let (x, material) = (&ctx.particles.x, &ctx.particles.material);
     let thin = |j: usize| ctx.materials[material[j] as usize].thin_boundary.is_some();
     let keep = |j: usize| if thin(j) { SOLID_DISTANCE_SHARE * min_distance } else { min_distance };
+    let inside_a_collider = ctx.colliders.iter().any(|c| c.enforce(&mut at.clone(), &mut Vec3::zeros()));
+    let (walls, _) = ctx.boundary_neighbours.of(i);
+    let near_a_wall = walls.iter().any(|&b| (ctx.boundary.x[b as usize] - at).norm() < min_distance);
+    if inside_a_collider || near_a_wall {
+        return false;
+    }
     let mut clear = created.iter().all(|c| (c.x - at).norm() >= min_distance);
     for_each_neighbour(ctx.neighbours, i, &x[i], x, |j, _, _| clear &= (x[j] - at).norm() >= keep(j));
     clear && (x[i] - at).norm() >= keep(i)

@@ -357,3 +357,54 @@ fn the_wetness_field_is_sampled_outside_every_surface_particle() {
         assert!(((s.x - own).norm() - sim.particles.h[s.particle] / 3.1).abs() < 1e-12, "half a spacing out");
     }
 }
+
+/// A saturated sponge resting on the floor of a tank (walls and their
+/// container collider), or on a plane collider.
+fn sponge_on_the_floor(floor: &str) -> Simulation {
+    let text = format!(
+        r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 20.0
+[materials.sponge]
+kind = "rigid"
+[materials.sponge.porous_lenaerts2009]
+permeability_m2 = 1e-9
+initial_saturation = 1.0
+[[bodies]]
+material = "sponge"
+motion = "static"
+shape = {{ box = {{ min = [0.04, 0.0, 0.04], max = [0.14, 0.06, 0.14] }} }}
+{floor}
+"#
+    );
+    crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
+}
+
+#[test]
+fn a_saturated_sponge_on_the_floor_never_emits_into_it() {
+    let floors = [
+        "[[walls]]\ncontainer = { min = [0.0, 0.0, 0.0], max = [0.18, 0.2, 0.18], open_top = true }",
+        "[[colliders]]\nplane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }",
+    ];
+    for floor in floors {
+        // Before walls and colliders counted as occupied, the tank's version
+        // made a drop at y = −dx/2 after 1217 steps (measured).
+        let mut sim = sponge_on_the_floor(floor);
+        let total = water_total(&sim);
+        for _ in 0..1500 {
+            sim.step().unwrap();
+            let p = &sim.particles;
+            let lowest = (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| p.x[i].y).fold(1.0, Real::min);
+            assert!(
+                lowest >= 0.0,
+                "{floor}: water made at y = {lowest} m, inside the floor (step {})",
+                sim.step_count()
+            );
+        }
+        assert!((water_total(&sim) - total).abs() <= 1e-13 * total, "{floor}: {total} → {}", water_total(&sim));
+    }
+}
