@@ -33,7 +33,7 @@ pub enum Command {
     /// Run validation cases against their references (all by default).
     Validate {
         /// Cases to run (all when none is named).
-        #[arg(value_parser = clap::builder::PossibleValuesParser::new(soak_core::validation::CASES))]
+        #[arg(value_parser = clap::builder::PossibleValuesParser::new(soak_core::validation::case_names()))]
         cases: Vec<String>,
         /// Write the results as JSON.
         #[arg(long)]

@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use serde::Serialize;
-use soak_core::validation::{run_case, CaseReport, CASES};
+use soak_core::validation::{case_names, run_case, CaseReport};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::ExitCode;
@@ -39,8 +39,7 @@ pub struct CasesJson {
 }
 
 pub fn validate(cases: &[String], json: Option<&Path>) -> Result<ExitCode> {
-    let names: Vec<String> =
-        if cases.is_empty() { CASES.iter().map(|s| s.to_string()).collect() } else { cases.to_vec() };
+    let names: Vec<String> = if cases.is_empty() { case_names().map(String::from).collect() } else { cases.to_vec() };
     let mut reports = Vec::new();
     for name in &names {
         eprintln!("soak validate: running {name} …");

@@ -73,56 +73,64 @@ impl CaseReport {
     }
 }
 
-/// Names of all validation cases, in the order `soak validate` runs them.
-pub const CASES: &[&str] = &[
-    "kernels",
-    "momentum",
-    "hydrostatic",
-    "hydrostatic_dfsph",
-    "dam_break",
-    "rigid_free_flight",
-    "floating",
-    "sinking_box",
-    "plate",
-    "stiff_elastic",
-    "cloth_stretch",
-    "leaks",
-    "porous_mass",
-    "absorption_sqrt_t",
-    "heterogeneous_tank",
-    "porous_squeeze",
-    "porous_sinking",
-    "sponge_ordering",
-    "cloth_wringing",
-    "funnel_sag",
-    "porous_cost",
+/// What a validation case checks: the fluid core, the solids (issue 4) or
+/// porous flow (issue 5). `soak bench` also times the solid and porous ones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Group {
+    Fluid,
+    Solids,
+    Porous,
+}
+
+/// One validation case: its name, its group and how it runs.
+pub struct Case {
+    pub name: &'static str,
+    pub group: Group,
+    run: fn() -> Result<CaseReport, String>,
+}
+
+const fn case(name: &'static str, group: Group, run: fn() -> Result<CaseReport, String>) -> Case {
+    Case { name, group, run }
+}
+
+/// All validation cases, in the order `soak validate` runs them.
+pub const CASES: &[Case] = &[
+    case("kernels", Group::Fluid, || Ok(kernels::run())),
+    case("momentum", Group::Fluid, momentum::run),
+    case("hydrostatic", Group::Fluid, hydrostatic::run),
+    case("hydrostatic_dfsph", Group::Fluid, hydrostatic::run_dfsph),
+    case("dam_break", Group::Fluid, dam_break::run_case),
+    case("rigid_free_flight", Group::Solids, rigid_free_flight::run),
+    case("floating", Group::Solids, floating::run),
+    case("sinking_box", Group::Solids, sinking_box::run),
+    case("plate", Group::Solids, plate::run),
+    case("stiff_elastic", Group::Solids, stiff_elastic::run),
+    case("cloth_stretch", Group::Solids, cloth_stretch::run),
+    case("leaks", Group::Solids, leaks::run),
+    case("porous_mass", Group::Porous, porous_mass::run),
+    case("absorption_sqrt_t", Group::Porous, absorption_sqrt_t::run),
+    case("heterogeneous_tank", Group::Porous, heterogeneous_tank::run),
+    case("porous_squeeze", Group::Porous, porous_squeeze::run),
+    case("porous_sinking", Group::Porous, porous_sinking::run),
+    case("sponge_ordering", Group::Porous, sponge_ordering::run),
+    case("cloth_wringing", Group::Porous, cloth_wringing::run),
+    case("funnel_sag", Group::Porous, funnel_sag::run),
+    case("porous_cost", Group::Porous, porous_cost::run),
 ];
+
+/// The names of all cases, in [`CASES`] order.
+pub fn case_names() -> impl Iterator<Item = &'static str> {
+    CASES.iter().map(|c| c.name)
+}
 
 /// Runs the case `name`.
 pub fn run_case(name: &str) -> Result<CaseReport, String> {
-    match name {
-        "kernels" => Ok(kernels::run()),
-        "momentum" => momentum::run(),
-        "hydrostatic" => hydrostatic::run(),
-        "hydrostatic_dfsph" => hydrostatic::run_dfsph(),
-        "dam_break" => dam_break::run_case(),
-        "rigid_free_flight" => rigid_free_flight::run(),
-        "floating" => floating::run(),
-        "sinking_box" => sinking_box::run(),
-        "plate" => plate::run(),
-        "stiff_elastic" => stiff_elastic::run(),
-        "cloth_stretch" => cloth_stretch::run(),
-        "leaks" => leaks::run(),
-        "porous_mass" => porous_mass::run(),
-        "absorption_sqrt_t" => absorption_sqrt_t::run(),
-        "heterogeneous_tank" => heterogeneous_tank::run(),
-        "porous_squeeze" => porous_squeeze::run(),
-        "porous_sinking" => porous_sinking::run(),
-        "sponge_ordering" => sponge_ordering::run(),
-        "cloth_wringing" => cloth_wringing::run(),
-        "funnel_sag" => funnel_sag::run(),
-        "porous_cost" => porous_cost::run(),
-        other => Err(format!("unknown validation case \"{other}\"; the cases are: {}", CASES.join(", "))),
+    match CASES.iter().find(|c| c.name == name) {
+        Some(c) => (c.run)(),
+        None => Err(format!(
+            "unknown validation case \"{name}\"; the cases are: {}",
+            case_names().collect::<Vec<_>>().join(", ")
+        )),
     }
 }
 

@@ -15,6 +15,7 @@ use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use race::PeerRun;
 use soak_core::validation::dam_break::{self, DamBreakRun};
+use soak_core::validation::{Case, Group, CASES};
 use soak_core::Simulation;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -88,23 +89,6 @@ pub enum BenchPart {
     /// The porous-flow validation cases (error and wall time).
     Porous,
 }
-
-/// Validation cases of the solids (issue 4) that `soak bench` also times.
-const SOLID_CASES: &[&str] =
-    &["rigid_free_flight", "floating", "sinking_box", "plate", "stiff_elastic", "cloth_stretch", "leaks"];
-
-/// Validation cases of porous flow (issue 5) that `soak bench` also times.
-const POROUS_CASES: &[&str] = &[
-    "porous_mass",
-    "absorption_sqrt_t",
-    "heterogeneous_tank",
-    "porous_squeeze",
-    "porous_sinking",
-    "sponge_ordering",
-    "cloth_wringing",
-    "funnel_sag",
-    "porous_cost",
-];
 
 pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
@@ -187,11 +171,12 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     }
 
     // 8–9. Solids and porous flow: their validation cases, with error and wall time.
-    let timed_cases = SOLID_CASES
-        .iter()
-        .filter(|_| wants(BenchPart::Solids))
-        .chain(POROUS_CASES.iter().filter(|_| wants(BenchPart::Porous)));
-    for name in timed_cases {
+    let timed = |c: &&Case| match c.group {
+        Group::Solids => wants(BenchPart::Solids),
+        Group::Porous => wants(BenchPart::Porous),
+        Group::Fluid => false,
+    };
+    for name in CASES.iter().filter(timed).map(|c| c.name) {
         eprintln!("soak bench: {name} …");
         let report = soak_core::validation::run_case(name).map_err(|e| anyhow!("{name}: {e}"))?;
         eprintln!("  {:.1} s wall, {}", report.wall_s, if report.passed { "pass" } else { "FAIL" });

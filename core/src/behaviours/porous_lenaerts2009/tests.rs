@@ -224,6 +224,13 @@ fn wet_colour_darkens_by_delta_at_full_wetness() {
 
 /// A saturated static sponge in the air over a floor, with water in the scene's materials.
 fn hanging_sponge(saturation: Real) -> Simulation {
+    let floor = "[[colliders]]\nplane = { point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }";
+    static_sponge(saturation, [[0.0, 0.2, 0.0], [0.1, 0.26, 0.1]], floor)
+}
+
+/// A static porous sponge (box `[min, max]`, spacing 0.02) at `saturation`,
+/// with water as the scene's fluid and `floor` (scene tables) under it.
+fn static_sponge(saturation: Real, [min, max]: [[Real; 3]; 2], floor: &str) -> Simulation {
     let text = format!(
         r#"
 name = "t"
@@ -240,9 +247,8 @@ initial_saturation = {saturation}
 [[bodies]]
 material = "sponge"
 motion = "static"
-shape = {{ box = {{ min = [0.0, 0.2, 0.0], max = [0.1, 0.26, 0.1] }} }}
-[[colliders]]
-plane = {{ point = [0.0, 0.0, 0.0], normal = [0.0, 1.0, 0.0] }}
+shape = {{ box = {{ min = {min:?}, max = {max:?} }} }}
+{floor}
 "#
     );
     crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
@@ -358,32 +364,6 @@ fn the_wetness_field_is_sampled_outside_every_surface_particle() {
     }
 }
 
-/// A saturated sponge resting on the floor of a tank (walls and their
-/// container collider), or on a plane collider.
-fn sponge_on_the_floor(floor: &str) -> Simulation {
-    let text = format!(
-        r#"
-name = "t"
-[solver]
-particle_spacing_m = 0.02
-[materials.water]
-kind = "fluid"
-speed_of_sound_m_s = 20.0
-[materials.sponge]
-kind = "rigid"
-[materials.sponge.porous_lenaerts2009]
-permeability_m2 = 1e-9
-initial_saturation = 1.0
-[[bodies]]
-material = "sponge"
-motion = "static"
-shape = {{ box = {{ min = [0.04, 0.0, 0.04], max = [0.14, 0.06, 0.14] }} }}
-{floor}
-"#
-    );
-    crate::Scene::parse(&text, "t").unwrap().instantiate().unwrap()
-}
-
 #[test]
 fn a_saturated_sponge_on_the_floor_never_emits_into_it() {
     let floors = [
@@ -393,7 +373,7 @@ fn a_saturated_sponge_on_the_floor_never_emits_into_it() {
     for floor in floors {
         // Before walls and colliders counted as occupied, the tank's version
         // made a drop at y = −dx/2 after 1217 steps (measured).
-        let mut sim = sponge_on_the_floor(floor);
+        let mut sim = static_sponge(1.0, [[0.04, 0.0, 0.04], [0.14, 0.06, 0.14]], floor);
         let total = water_total(&sim);
         for _ in 0..1500 {
             sim.step().unwrap();
