@@ -51,6 +51,11 @@ pub struct Jet {
 }
 
 impl Jet {
+    /// Centre of the nozzle (m).
+    pub fn origin(&self) -> Vec3 {
+        self.spec.origin.vec()
+    }
+
     /// `template` holds mass, h, material and rest density of the emitted particles.
     pub fn new(spec: JetSpec, dx: Real, template: NewParticle) -> Self {
         let direction = spec.direction.vec().normalize();

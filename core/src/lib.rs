@@ -11,6 +11,7 @@ pub mod boundary;
 pub mod colliders;
 pub mod control;
 pub mod diagnostics;
+pub mod domain;
 pub mod emitters;
 pub mod kernels;
 pub mod lattice;

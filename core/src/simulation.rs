@@ -9,6 +9,7 @@ use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
 use crate::control::{ControlParticles, ControlPath};
 use crate::diagnostics::{StepDiagnostics, StepError};
+use crate::domain::Domain;
 use crate::emitters::Jet;
 use crate::materials::Material;
 use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, NeighbourSearch, PairLists, PointSet};
@@ -93,6 +94,8 @@ pub struct Simulation {
     time_s: Real,
     step: u64,
     diagnostics: StepDiagnostics,
+    /// Where the scene starts, with a margin (fixed at construction).
+    domain: Domain,
 }
 
 impl Simulation {
@@ -126,7 +129,9 @@ impl Simulation {
             time_s: 0.0,
             step: 0,
             diagnostics: StepDiagnostics::default(),
+            domain: Domain::around([]),
         };
+        sim.domain = Domain::around(sim.scene_points());
         sim.update_diagnostics([0.0; Stage::COUNT], 0);
         sim
     }
@@ -134,7 +139,25 @@ impl Simulation {
     /// Adds the scene's keyframed control particles.
     pub fn with_control_paths(mut self, paths: Vec<ControlPath>) -> Self {
         self.control_paths = paths;
+        self.domain = Domain::around(self.scene_points());
         self
+    }
+
+    /// Where the scene starts: particles, wall particles, jet nozzles, control keyframes.
+    fn scene_points(&self) -> impl Iterator<Item = Vec3> + '_ {
+        let keyframes = self.control_paths.iter().flat_map(|p| p.keyframes.iter().map(|k| k.position.vec()));
+        self.particles
+            .x
+            .iter()
+            .chain(&self.boundary.x)
+            .copied()
+            .chain(self.emitters.iter().map(Jet::origin))
+            .chain(keyframes)
+    }
+
+    /// The box the scene starts in, grown by its size on every side ([`Domain`]).
+    pub fn domain(&self) -> Domain {
+        self.domain
     }
 
     /// Adds the scene's rigid bodies, elastic bodies and cloth.

@@ -3,6 +3,7 @@
 //! them as ROS does), the `.msg` schema text for MCAP recordings, and a typed,
 //! bounds-checked PointCloud2 writer and reader.
 
+pub mod bounded_cloud;
 pub mod builtin_interfaces;
 pub mod diagnostic_msgs;
 pub mod pointcloud;
@@ -13,4 +14,5 @@ pub mod sensor_msgs;
 mod seq_bytes;
 pub mod std_msgs;
 
+pub use bounded_cloud::BoundedCloud;
 pub use pointcloud::{CloudError, CloudReader, CloudWriter, FieldType};

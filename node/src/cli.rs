@@ -1,6 +1,6 @@
 //! Command-line interface (DESIGN.md, "Node contract").
 
-use crate::{bench, play, replay, report, run, scene_arg};
+use crate::{bench, play, recover, replay, report, run, scene_arg};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -46,6 +46,15 @@ pub enum Command {
         /// The MCAP recording.
         file: std::path::PathBuf,
     },
+    /// Rewrite a damaged recording (a killed run, a full disk) as a complete
+    /// file with a summary, keeping every record before the damage.
+    Recover {
+        /// The damaged MCAP file.
+        file: std::path::PathBuf,
+        /// Where the repaired file goes (default: FILE.recovered.mcap).
+        #[arg(long, short)]
+        out: Option<std::path::PathBuf>,
+    },
     /// Republish a recording's frames to ROS 2 and/or Rerun at real time (or scaled).
     Play {
         /// The MCAP recording.
@@ -80,6 +89,13 @@ pub fn main() -> ExitCode {
 }
 
 pub fn execute(cli: Cli) -> Result<ExitCode> {
+    // A file that may not grow (RLIMIT_FSIZE) makes the write fail with EFBIG,
+    // which the recorder reports, instead of killing the process with SIGXFSZ.
+    #[cfg(unix)]
+    // SAFETY: sets the disposition of one signal to "ignore"; no handler is involved.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     if let Some(n) = cli.threads {
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global()?;
     }
@@ -110,6 +126,27 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
                 play::PlayTargets { ros: !no_ros, rerun: crate::rerun_view::RerunTargets { url: rerun, rrd } };
             let frames = play::play(&file, speed, repeat, targets)?;
             eprintln!("soak: played {frames} frames");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Recover { file, out } => {
+            stop_quietly_when_stdout_closes();
+            let out = out.unwrap_or_else(|| file.with_extension("recovered.mcap"));
+            let r = recover::recover(&file, &out)?;
+            println!(
+                "recovered {} messages on {} channels, {} attachments, {} metadata records from the {} bytes of {} into {}",
+                r.messages,
+                r.channels,
+                r.attachments,
+                r.metadata,
+                r.input_bytes,
+                file.display(),
+                out.display()
+            );
+            match &r.damage {
+                Some(damage) => println!("stopped at the damage: {damage}"),
+                None if r.finished => println!("the input had no damage"),
+                None => println!("the input had no damaged record, but its run never closed it (no summary)"),
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Replay { file } => {

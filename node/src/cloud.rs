@@ -33,6 +33,16 @@ pub const PARTICLE_FIELDS: &[(&str, FieldType)] = &[
     ("rgb", FieldType::F32),
 ];
 
+/// Fields of `/soak/particles/live`, in order: what a viewer draws, 22 bytes a point.
+pub const LIVE_FIELDS: &[(&str, FieldType)] = &[
+    ("x", FieldType::F32),
+    ("y", FieldType::F32),
+    ("z", FieldType::F32),
+    ("colors", FieldType::U32),
+    ("radii", FieldType::F32),
+    ("material", FieldType::U16),
+];
+
 /// Fields of `/soak/wetness`, in order.
 pub const WETNESS_FIELDS: &[(&str, FieldType)] = &[
     ("x", FieldType::F32),
@@ -67,39 +77,53 @@ pub fn packed_rgb(rgb: [u8; 3]) -> f32 {
     f32::from_bits((rgb[0] as u32) << 16 | (rgb[1] as u32) << 8 | rgb[2] as u32)
 }
 
-/// Byte offsets of the packed, dense layout of [`PARTICLE_FIELDS`] (as CloudWriter lays it out).
-const PARTICLE_OFFSETS: [usize; PARTICLE_FIELDS.len() + 1] = {
-    let mut at = [0; PARTICLE_FIELDS.len() + 1];
+/// Byte offsets of the packed, dense layout of `fields` (as CloudWriter lays it out).
+const fn offsets<const N: usize>(fields: &[(&str, FieldType)]) -> [usize; N] {
+    let mut at = [0; N];
     let mut k = 0;
-    while k < PARTICLE_FIELDS.len() {
-        at[k + 1] = at[k] + PARTICLE_FIELDS[k].1.size();
+    while k + 1 < N {
+        at[k + 1] = at[k] + fields[k].1.size();
         k += 1;
     }
     at
-};
-const PARTICLE_STEP: usize = PARTICLE_OFFSETS[PARTICLE_FIELDS.len()];
+}
 
-pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
+const PARTICLE_OFFSETS: [usize; PARTICLE_FIELDS.len() + 1] = offsets(PARTICLE_FIELDS);
+const PARTICLE_STEP: usize = PARTICLE_OFFSETS[PARTICLE_FIELDS.len()];
+const LIVE_OFFSETS: [usize; LIVE_FIELDS.len() + 1] = offsets(LIVE_FIELDS);
+const LIVE_STEP: usize = LIVE_OFFSETS[LIVE_FIELDS.len()];
+
+/// How a particle is shown: its colour (darkened when wet) and radius, with S and S·φ.
+struct Look {
+    colour: [u8; 3],
+    radius: f32,
+    saturation: soak_core::Real,
+    wetness: soak_core::Real,
+}
+
+/// Fills a dense cloud of `STEP` bytes a point, one row per particle, in
+/// parallel blocks: one pass over the cloud's memory, each row assembled at
+/// fixed offsets and copied whole. Neighbouring particles mostly share mass and
+/// material, so each block remembers its last radius rather than taking a cube
+/// root per particle.
+fn fill_rows<const STEP: usize>(
+    sim: &Simulation,
+    fields: &[(&str, FieldType)],
+    row: impl Fn(usize, &Look, &mut [u8; STEP]) + Sync,
+) -> PointCloud2 {
     let p = &sim.particles;
-    let f = |v: soak_core::Real| real_to_f64(v) as f32;
-    let mut w = CloudWriter::new(PARTICLE_FIELDS, p.len());
-    debug_assert_eq!(w.point_step(), PARTICLE_STEP);
-    debug_assert_eq!(w.offset_of("rgb"), PARTICLE_OFFSETS[17]);
-    // Blocks of rows in parallel: one pass over the cloud's memory, each row
-    // assembled at fixed offsets and copied whole. Neighbouring particles mostly
-    // share mass and material, so each block remembers its last radius rather
-    // than taking a cube root per particle.
+    let mut w = CloudWriter::new(fields, p.len());
+    debug_assert_eq!(w.point_step(), STEP);
     const ROWS: usize = 512;
-    w.data_mut().par_chunks_mut(PARTICLE_STEP * ROWS).enumerate().for_each(|(block, rows)| {
+    w.data_mut().par_chunks_mut(STEP * ROWS).enumerate().for_each(|(block, rows)| {
         let mut last: Option<((soak_core::Real, u16), f32)> = None;
-        for (k, out) in rows.chunks_exact_mut(PARTICLE_STEP).enumerate() {
+        for (k, out) in rows.chunks_exact_mut(STEP).enumerate() {
             let i = block * ROWS + k;
             let material = &sim.materials[p.material[i] as usize];
             // Porous particles keep their size as they get heavier.
             let own_mass = p.own_mass_kg(i);
             let key = (own_mass, p.material[i]);
             let (saturation, wetness) = porous::saturation_and_wetness(p, &sim.materials, i);
-            let colour = shown_colour(material, wetness);
             let radius = match last {
                 Some((seen, r)) if seen == key => r,
                 _ => {
@@ -108,35 +132,60 @@ pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
                     r
                 }
             };
-            let floats = [
-                f(p.x[i].x),
-                f(p.x[i].y),
-                f(p.x[i].z),
-                f(p.v[i].x),
-                f(p.v[i].y),
-                f(p.v[i].z),
-                f(p.density[i]),
-                f(p.pressure[i]),
-                f(p.mass[i]),
-                radius,
-                f(saturation),
-                f(wetness),
-            ];
-            let mut row = [0u8; PARTICLE_STEP];
-            for (k, v) in floats.iter().enumerate() {
-                row[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
-            }
-            let at = PARTICLE_OFFSETS;
-            row[at[12]] = p.phase[i] as u8;
-            row[at[13]..at[14]].copy_from_slice(&p.material[i].to_le_bytes());
-            row[at[14]..at[15]].copy_from_slice(&p.id[i].to_le_bytes());
-            row[at[15]..at[16]].copy_from_slice(&colour_rgba(colour).to_le_bytes());
-            row[at[16]..at[17]].copy_from_slice(&radius.to_le_bytes());
-            row[at[17]..at[18]].copy_from_slice(&packed_rgb(colour).to_le_bytes());
-            out.copy_from_slice(&row);
+            let look = Look { colour: shown_colour(material, wetness), radius, saturation, wetness };
+            let mut bytes = [0u8; STEP];
+            row(i, &look, &mut bytes);
+            out.copy_from_slice(&bytes);
         }
     });
     w.finish(header(sim))
+}
+
+/// The full cloud of `/soak/particles` and the recording ([`PARTICLE_FIELDS`]).
+pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
+    let p = &sim.particles;
+    let f = |v: soak_core::Real| real_to_f64(v) as f32;
+    fill_rows::<PARTICLE_STEP>(sim, PARTICLE_FIELDS, |i, look, row| {
+        let floats = [
+            f(p.x[i].x),
+            f(p.x[i].y),
+            f(p.x[i].z),
+            f(p.v[i].x),
+            f(p.v[i].y),
+            f(p.v[i].z),
+            f(p.density[i]),
+            f(p.pressure[i]),
+            f(p.mass[i]),
+            look.radius,
+            f(look.saturation),
+            f(look.wetness),
+        ];
+        for (k, v) in floats.iter().enumerate() {
+            row[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        let at = PARTICLE_OFFSETS;
+        row[at[12]] = p.phase[i] as u8;
+        row[at[13]..at[14]].copy_from_slice(&p.material[i].to_le_bytes());
+        row[at[14]..at[15]].copy_from_slice(&p.id[i].to_le_bytes());
+        row[at[15]..at[16]].copy_from_slice(&colour_rgba(look.colour).to_le_bytes());
+        row[at[16]..at[17]].copy_from_slice(&look.radius.to_le_bytes());
+        row[at[17]..at[18]].copy_from_slice(&packed_rgb(look.colour).to_le_bytes());
+    })
+}
+
+/// The light cloud of `/soak/particles/live` ([`LIVE_FIELDS`]).
+pub fn live_cloud(sim: &Simulation) -> PointCloud2 {
+    let p = &sim.particles;
+    let f = |v: soak_core::Real| real_to_f64(v) as f32;
+    fill_rows::<LIVE_STEP>(sim, LIVE_FIELDS, |i, look, row| {
+        let at = LIVE_OFFSETS;
+        for (k, v) in [f(p.x[i].x), f(p.x[i].y), f(p.x[i].z)].iter().enumerate() {
+            row[4 * k..4 * k + 4].copy_from_slice(&v.to_le_bytes());
+        }
+        row[at[3]..at[4]].copy_from_slice(&colour_rgba(look.colour).to_le_bytes());
+        row[at[4]..at[5]].copy_from_slice(&look.radius.to_le_bytes());
+        row[at[5]..at[6]].copy_from_slice(&p.material[i].to_le_bytes());
+    })
 }
 
 /// A material's colour as shown: darkened by the particle's wetness (Eq 6.13).
@@ -198,6 +247,24 @@ mod tests {
         let radii = r.required_f32("radii").unwrap();
         assert!((radii[0] - 0.5 * 0.1).abs() < 0.02, "radius {} for spacing 0.1", radii[0]);
         assert_eq!(cloud.header.frame_id, "world");
+        let live = particle_cloud_and_live_agree(&sim, &cloud);
+        assert_eq!(live.point_step, 22, "about 20 bytes a point");
+    }
+
+    /// The live cloud carries the same positions, colours, radii and materials as the full one.
+    fn particle_cloud_and_live_agree(sim: &Simulation, full: &PointCloud2) -> PointCloud2 {
+        let live = live_cloud(sim);
+        let (a, b) = (CloudReader::new(full, 1 << 20).unwrap(), CloudReader::new(&live, 1 << 20).unwrap());
+        assert_eq!(a.len(), b.len());
+        for name in ["x", "y", "z", "radii"] {
+            assert_eq!(a.required_f32(name).unwrap(), b.required_f32(name).unwrap(), "{name}");
+        }
+        assert_eq!(a.u32_column("colors").unwrap(), b.u32_column("colors").unwrap());
+        assert_eq!(
+            live.fields.iter().map(|f| f.name.as_str()).collect::<Vec<_>>(),
+            ["x", "y", "z", "colors", "radii", "material"]
+        );
+        live
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! soak-node: the `soak` binary's library: CLI, headless runner, PLY export,
-//! validation and benchmark reports. (The ROS 2 node, MCAP and Rerun join here.)
+//! validation and benchmark reports, the ROS 2 node, MCAP recording and Rerun.
 
 pub mod bench;
 pub mod cdr;
@@ -11,6 +11,8 @@ pub mod play;
 pub mod plot;
 pub mod ply;
 pub mod record;
+pub mod recover;
+pub mod refusal;
 pub mod replay;
 pub mod report;
 pub mod rerun_view;

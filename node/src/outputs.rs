@@ -5,6 +5,7 @@
 use crate::record::{
     Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARAMETERS_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC,
 };
+use crate::refusal::{check_parameter_change, Input};
 use crate::rerun_view::{self, RerunTargets, RerunView};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
@@ -15,26 +16,39 @@ use soak_core::{Scene, Simulation};
 use soak_msgs::rcl_interfaces::{Parameter, ParameterEvent, ParameterValue as MsgValue};
 use soak_msgs::rosgraph_msgs::Clock;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// What a run does when its recording fails (a full disk, a file that may not grow).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum OnRecordError {
+    /// Close everything and end the run with the error.
+    #[default]
+    Stop,
+    /// Say why, and go on without recording.
+    Continue,
+}
 
 /// Where a run's frames go, and how often.
 pub struct OutputOptions<'a> {
     pub export_dir: Option<&'a Path>,
     /// `None`: no recording.
     pub record: Option<PathBuf>,
+    pub on_record_error: OnRecordError,
     /// `None`: no ROS 2 node.
     pub ros: Option<RosEnvironment>,
     pub rerun: RerunTargets,
     /// Simulated time between frames (PLY, recording, Rerun, ROS), the scene's `output.interval_s`.
     pub frame_interval_s: f64,
-    /// Between frames, `/soak/particles` and its companions are also published
-    /// live at up to this rate of wall time (0: frames only).
+    /// `/soak/particles/live` is published at up to this rate of wall time while
+    /// someone subscribes (0: never).
     pub live_hz: f64,
 }
 
 pub struct Outputs {
     export_dir: Option<PathBuf>,
     recorder: Option<Recorder>,
+    on_record_error: OnRecordError,
     ros: Option<RosOutputs>,
     rerun: Option<RerunView>,
     counters: NodeCounters,
@@ -44,7 +58,8 @@ pub struct Outputs {
     next_frame_s: f64,
     live_period: Option<Duration>,
     next_live: Instant,
-    live_frames: u64,
+    /// Control points beyond it are refused.
+    domain: soak_core::domain::Domain,
 }
 
 impl Outputs {
@@ -74,6 +89,7 @@ impl Outputs {
         Ok(Self {
             export_dir: options.export_dir.map(Path::to_path_buf),
             recorder,
+            on_record_error: options.on_record_error,
             ros,
             rerun,
             counters: NodeCounters::default(),
@@ -83,7 +99,7 @@ impl Outputs {
             next_frame_s: soak_core::real_to_f64(sim.time_s()),
             live_period,
             next_live: Instant::now(),
-            live_frames: 0,
+            domain: sim.domain(),
         })
     }
 
@@ -92,12 +108,18 @@ impl Outputs {
         self.paused
     }
 
+    /// What the node has counted (refused inputs, dropped clouds, …).
+    pub fn counters(&self) -> &NodeCounters {
+        &self.counters
+    }
+
     /// Applies the inputs that arrived — control clouds and parameter changes —
     /// at this step boundary, and records each accepted one at this boundary's
-    /// time so that a replay applies it here too.
+    /// time so that a replay applies it here too. Refused ones are counted by kind.
     pub fn apply_inputs(&mut self, sim: &mut Simulation) -> Result<()> {
         let Some(node) = &self.ros else { return Ok(()) };
-        for change in node.take_parameter_changes() {
+        let (changes, control) = (node.take_parameter_changes(), node.take_control());
+        for change in changes {
             let applied = change.and_then(|(name, value)| {
                 let unchanged = sim.parameters().iter().any(|p| p.name == name && p.value == value);
                 if name == RosOutputs::PAUSED {
@@ -107,47 +129,47 @@ impl Outputs {
                     // ros2-client re-sets declared values at start-up: nothing to apply or record.
                     Ok(None)
                 } else {
-                    sim.set_parameter(&name, value).map(|()| Some((name, value)))
+                    check_parameter_change(&sim.parameters(), &name, value)?;
+                    sim.set_parameter(&name, value)
+                        .map(|()| Some((name, value)))
+                        .map_err(|e| crate::refusal::Refusal::new(crate::refusal::Kind::OutOfRange, e))
                 }
             });
             match applied {
                 Ok(Some((name, ParameterValue::Double(v)))) => {
                     eprintln!("soak: {name} = {v} from the next step on");
-                    if let Some(r) = &mut self.recorder {
-                        let event = ParameterEvent {
-                            stamp: cloud::header(sim).stamp,
-                            node: "/soak".into(),
-                            changed_parameters: vec![Parameter {
-                                name,
-                                value: MsgValue::double(soak_core::real_to_f64(v)),
-                            }],
-                            ..Default::default()
-                        };
-                        r.write(PARAMETERS_TOPIC, event.stamp.as_nanos(), &event)?;
-                    }
+                    let event = ParameterEvent {
+                        stamp: cloud::header(sim).stamp,
+                        node: "/soak".into(),
+                        changed_parameters: vec![Parameter {
+                            name,
+                            value: MsgValue::double(soak_core::real_to_f64(v)),
+                        }],
+                        ..Default::default()
+                    };
+                    self.record(|r| r.write(PARAMETERS_TOPIC, event.stamp.as_nanos(), &event))?;
                 }
                 Ok(_) => {}
-                Err(reason) => {
-                    self.counters.rejected_parameters += 1;
-                    eprintln!("soak: refused a parameter change: {reason}");
+                Err(refused) => {
+                    self.counters.refused.count(Input::Parameters, refused.kind);
+                    eprintln!("soak: refused a parameter change: {refused}");
                 }
             }
         }
-        for input in node.take_control() {
+        for input in control {
             let parsed = input.and_then(|cloud| {
-                control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES).map(|c| (cloud, c))
+                control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES, Some(&self.domain))
+                    .map(|c| (cloud, c))
             });
             match parsed {
                 Ok((cloud, control)) => {
                     sim.set_external_control(control);
-                    if let Some(r) = &mut self.recorder {
-                        let time_ns = cloud::header(sim).stamp.as_nanos();
-                        r.write_encoded(CONTROL_TOPIC, time_ns, cdr::encode_point_cloud(&cloud))?;
-                    }
+                    let time_ns = cloud::header(sim).stamp.as_nanos();
+                    self.record(|r| r.write_encoded(CONTROL_TOPIC, time_ns, cdr::encode_point_cloud(&cloud)))?;
                 }
-                Err(reason) => {
-                    self.counters.rejected_control += 1;
-                    eprintln!("soak: refused a /soak/control_particles message: {reason}");
+                Err(refused) => {
+                    self.counters.refused.count(Input::ControlParticles, refused.kind);
+                    eprintln!("soak: refused a /soak/control_particles message: {refused}");
                 }
             }
         }
@@ -155,26 +177,47 @@ impl Outputs {
     }
 
     /// At a step boundary: a frame when the output interval of simulated time
-    /// has passed; otherwise a live ROS frame when the live period of wall time
-    /// has passed, the publisher is free and some node subscribes (no cloud is
-    /// built to be dropped or to go unread).
+    /// has passed, and a live cloud when the live period of wall time has
+    /// passed and some node subscribes to it (no cloud is built to go unread).
     pub fn tick(&mut self, sim: &Simulation) -> Result<()> {
         if soak_core::real_to_f64(sim.time_s()) >= self.next_frame_s {
             self.next_frame_s += self.frame_interval_s;
-            return self.frame(sim);
+            self.frame(sim)?;
         }
-        let (Some(period), Some(node)) = (self.live_period, self.ros.as_mut()) else { return Ok(()) };
-        if Instant::now() >= self.next_live && node.idle() && node.has_listeners() {
-            self.next_live = Instant::now() + period;
-            node.offer(build_frame(sim, &self.counters));
-            self.live_frames += 1;
-        }
+        self.live(sim);
         Ok(())
     }
 
-    /// Whether a ROS node subscribes to the clouds.
+    /// A live cloud when one is due: built only when the publisher is free, or
+    /// counted as dropped.
+    fn live(&mut self, sim: &Simulation) {
+        let (Some(period), Some(node)) = (self.live_period, self.ros.as_mut()) else { return };
+        let now = Instant::now();
+        if now < self.next_live || !node.has_live_listeners() {
+            return;
+        }
+        // Keep the rate when steps are long: the next cloud is due a period after
+        // this one was due, unless that has passed too.
+        self.next_live += period;
+        if self.next_live < now {
+            self.next_live = now + period;
+        }
+        if node.idle() {
+            node.offer_live(cloud::live_cloud(sim));
+            self.counters.live_clouds += 1;
+        } else {
+            node.skip_live();
+        }
+    }
+
+    /// Whether a ROS node subscribes to the frame clouds.
     pub fn has_listeners(&self) -> bool {
         self.ros.as_ref().is_some_and(RosOutputs::has_listeners)
+    }
+
+    /// Whether a ROS node subscribes to `/soak/particles/live`.
+    pub fn has_live_listeners(&self) -> bool {
+        self.ros.as_ref().is_some_and(RosOutputs::has_live_listeners)
     }
 
     /// Frames sent so far (to every output).
@@ -182,30 +225,54 @@ impl Outputs {
         self.frames
     }
 
-    /// Live frames published between frames so far.
+    /// Live clouds published so far.
     pub fn live_frames(&self) -> u64 {
-        self.live_frames
+        self.counters.live_clouds
     }
 
-    /// One output frame everywhere.
+    /// One output frame everywhere: the cloud is built once and shared.
     pub fn frame(&mut self, sim: &Simulation) -> Result<()> {
-        if let Some(period) = self.live_period {
-            self.next_live = Instant::now() + period;
-        }
         if let Some(dir) = &self.export_dir {
             ply::write_frame(dir, self.frames, sim)?;
         }
         if self.recorder.is_some() || self.ros.is_some() || self.rerun.is_some() {
-            let sinks = FrameSinks {
-                recorder: self.recorder.as_mut(),
-                ros: self.ros.as_mut(),
-                rerun: self.rerun.as_ref(),
-                counters: &mut self.counters,
-            };
-            send_frame(sim, sinks)?;
+            if let Some(r) = &self.recorder {
+                // The stats report the messages recorded, themselves included.
+                self.counters.recorded_messages = r.messages() + FRAME_MESSAGES;
+            }
+            if let Some(node) = &self.ros {
+                let dropped = node.dropped();
+                (self.counters.dropped_frames, self.counters.dropped_live_clouds) = (dropped.frames, dropped.live);
+            }
+            let frame = build_frame(sim, &self.counters);
+            self.record(|r| record_frame(r, &frame))?;
+            if let Some(view) = &self.rerun {
+                log_to_rerun(view, sim, &frame)?;
+            }
+            if let Some(node) = &mut self.ros {
+                node.offer_frame(frame);
+            }
         }
         self.frames += 1;
         Ok(())
+    }
+
+    /// Runs `write` on the recorder, if there is one; a failed recording stops
+    /// the run or is dropped with a message, as the user chose.
+    fn record(&mut self, write: impl FnOnce(&mut Recorder) -> Result<()>) -> Result<()> {
+        let Some(r) = &mut self.recorder else { return Ok(()) };
+        let Err(e) = write(r) else { return Ok(()) };
+        let path = r.path().display().to_string();
+        self.recorder = None;
+        match self.on_record_error {
+            OnRecordError::Stop => {
+                Err(e.context("the recording failed, so the run stops (--on-record-error continue goes on without it)"))
+            }
+            OnRecordError::Continue => {
+                eprintln!("soak: {e:#}; the run goes on without recording to {path}");
+                Ok(())
+            }
+        }
     }
 
     /// PLY frames written so far.
@@ -223,8 +290,12 @@ impl Outputs {
             view.finish();
         }
         if let Some(node) = self.ros.take() {
-            if node.dropped > 0 {
-                eprintln!("soak: {} frames were not published because the publisher was busy", node.dropped);
+            let dropped = node.dropped();
+            if dropped.frames + dropped.live > 0 {
+                eprintln!(
+                    "soak: the ROS publisher was busy for {} frames and {} live clouds, which were dropped",
+                    dropped.frames, dropped.live
+                );
             }
         }
         match self.recorder.take() {
@@ -239,6 +310,9 @@ impl Outputs {
     }
 }
 
+/// Messages a frame records: `/clock`, `/soak/particles`, `/soak/wetness`, `/soak/stats`.
+const FRAME_MESSAGES: u64 = 4;
+
 /// Where one frame goes; each part is optional.
 pub struct FrameSinks<'a> {
     pub recorder: Option<&'a mut Recorder>,
@@ -249,37 +323,45 @@ pub struct FrameSinks<'a> {
 
 /// One output frame, all messages with the same stamp: recorded, logged to
 /// Rerun, then handed to the ROS publisher (the cloud is built once for all).
+/// An error of any sink ends it ([`Outputs`] lets a run go on without its recording).
 pub fn send_frame(sim: &Simulation, sinks: FrameSinks) -> Result<()> {
     let FrameSinks { recorder, ros, rerun, counters } = sinks;
     if let Some(r) = &recorder {
-        // The stats report the messages recorded, themselves included.
-        counters.recorded_messages = r.messages() + 4;
+        counters.recorded_messages = r.messages() + FRAME_MESSAGES;
     }
     let frame = build_frame(sim, counters);
     if let Some(r) = recorder {
-        let time_ns = frame.clock.clock.as_nanos();
-        r.write(CLOCK_TOPIC, time_ns, &frame.clock)?;
-        r.write_encoded(PARTICLES_TOPIC, time_ns, cdr::encode_point_cloud(&frame.particles))?;
-        r.write_encoded(WETNESS_TOPIC, time_ns, cdr::encode_point_cloud(&frame.wetness))?;
-        r.write(STATS_TOPIC, time_ns, &frame.stats)?;
+        record_frame(r, &frame)?;
     }
     if let Some(view) = rerun {
-        view.log_frame(&frame.particles, &frame.stats)?;
-        let spacing = soak_core::real_to_f64(sim.settings.particle_spacing_m) as f32;
-        view.log_control(&rerun_view::control_positions(sim), spacing)?;
+        log_to_rerun(view, sim, &frame)?;
     }
     if let Some(node) = ros {
-        node.offer(frame);
+        node.offer_frame(frame);
     }
     Ok(())
 }
 
-/// The messages of one step, all with its stamp.
+/// The messages of one step, all with its stamp; the clouds shared by every consumer.
 fn build_frame(sim: &Simulation, counters: &NodeCounters) -> Frame {
-    let particles = cloud::particle_cloud(sim);
-    let wetness = cloud::wetness_cloud(sim);
+    let particles = Arc::new(cloud::particle_cloud(sim));
+    let wetness = Arc::new(cloud::wetness_cloud(sim));
     let clock = Clock { clock: particles.header.stamp };
     Frame { stats: stats::diagnostics(sim, counters), particles, wetness, clock }
+}
+
+fn record_frame(r: &mut Recorder, frame: &Frame) -> Result<()> {
+    let time_ns = frame.clock.clock.as_nanos();
+    r.write(CLOCK_TOPIC, time_ns, &frame.clock)?;
+    r.write_cloud(PARTICLES_TOPIC, time_ns, frame.particles.clone())?;
+    r.write_cloud(WETNESS_TOPIC, time_ns, frame.wetness.clone())?;
+    r.write(STATS_TOPIC, time_ns, &frame.stats)
+}
+
+fn log_to_rerun(view: &RerunView, sim: &Simulation, frame: &Frame) -> Result<()> {
+    view.log_frame(&frame.particles, &frame.stats)?;
+    let spacing = soak_core::real_to_f64(sim.settings.particle_spacing_m) as f32;
+    view.log_control(&rerun_view::control_positions(sim), spacing)
 }
 
 /// Starts the ROS 2 node; without a usable network the run goes on without it.

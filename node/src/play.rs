@@ -24,8 +24,8 @@ pub struct PlayTargets {
 /// The messages of one recorded frame (same log time).
 #[derive(Default)]
 struct Recorded {
-    particles: Option<PointCloud2>,
-    wetness: Option<PointCloud2>,
+    particles: Option<std::sync::Arc<PointCloud2>>,
+    wetness: Option<std::sync::Arc<PointCloud2>>,
     stats: Option<DiagnosticArray>,
     clock: Option<Clock>,
     /// Control particles applied at this time (positions), if any arrived.
@@ -70,12 +70,11 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
                 }
             }
             if let Some(node) = &mut node {
-                let wetness = f
-                    .wetness
-                    .clone()
-                    .unwrap_or_else(|| PointCloud2 { header: particles.header.clone(), ..Default::default() });
+                let wetness = f.wetness.clone().unwrap_or_else(|| {
+                    std::sync::Arc::new(PointCloud2 { header: particles.header.clone(), ..Default::default() })
+                });
                 let clock = f.clock.unwrap_or(Clock { clock: particles.header.stamp });
-                node.offer(Frame { particles: particles.clone(), wetness, stats, clock });
+                node.offer_frame(Frame { particles: particles.clone(), wetness, stats, clock });
             }
             played += 1;
         }
@@ -96,13 +95,13 @@ fn read_frames(bytes: &[u8]) -> Result<BTreeMap<u64, Recorded>> {
         let Ok(m) = message else { break };
         let frame = frames.entry(m.log_time).or_default();
         match m.channel.topic.as_str() {
-            PARTICLES_TOPIC => frame.particles = Some(cdr::decode(&m.data)?),
-            WETNESS_TOPIC => frame.wetness = Some(cdr::decode(&m.data)?),
+            PARTICLES_TOPIC => frame.particles = Some(std::sync::Arc::new(cdr::decode(&m.data)?)),
+            WETNESS_TOPIC => frame.wetness = Some(std::sync::Arc::new(cdr::decode(&m.data)?)),
             STATS_TOPIC => frame.stats = Some(cdr::decode(&m.data)?),
             CLOCK_TOPIC => frame.clock = Some(cdr::decode(&m.data)?),
             CONTROL_TOPIC => {
                 let cloud: PointCloud2 = cdr::decode(&m.data)?;
-                if let Ok(c) = control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES) {
+                if let Ok(c) = control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES, None) {
                     frame.control = Some(c.x.iter().map(|x| [x.x as f32, x.y as f32, x.z as f32]).collect());
                 }
             }

@@ -2,20 +2,28 @@
 //! schemas `ros2msg` with their full text, messages `cdr` — chunked and zstd
 //! compressed on a writer thread of its own, so compression overlaps the
 //! simulation (a bounded queue: a recording never drops a message; when the
-//! disk falls behind, the simulation waits). The scene goes in as an attachment `scene.toml` and a metadata
-//! record `soak`, so a recording says how it was made. Every complete chunk is
-//! on disk, so a killed run stays readable up to its last chunk; `finish` (also
-//! run on Ctrl-C and SIGTERM) writes the summary.
+//! disk falls behind, the simulation waits). The scene goes in as an attachment
+//! `scene.toml` and a metadata record `soak`, so a recording says how it was made.
+//!
+//! The file on disk only ever ends between records: the writer builds each chunk
+//! in memory (mcap's non-seeking mode, so no length field is patched later) and
+//! [`CommitSink`] hands the finished records to the file in one `write` after
+//! each call. A killed run (even `kill -9`) leaves a file that reads to its last
+//! chunk; a write that fails (disk full, RLIMIT_FSIZE) is cut back to the last
+//! whole record and stops the recording with the reason. `finish` (also run on
+//! Ctrl-C and SIGTERM) writes the summary.
 
 use crate::cdr;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use soak_msgs::schema::{self, MessageSchema};
+use soak_msgs::sensor_msgs::PointCloud2;
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::BufWriter;
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
 pub const PARTICLES_TOPIC: &str = "/soak/particles";
@@ -45,7 +53,14 @@ pub struct Recorder {
 struct Entry {
     topic: &'static str,
     time_ns: u64,
-    payload: Vec<u8>,
+    payload: Payload,
+}
+
+/// A message as it reaches the writer thread.
+enum Payload {
+    Encoded(Vec<u8>),
+    /// A cloud shared with the other consumers of its frame: encoded on the writer thread.
+    Cloud(Arc<PointCloud2>),
 }
 
 impl Recorder {
@@ -78,8 +93,17 @@ impl Recorder {
 
     /// Records an already CDR-encoded message.
     pub fn write_encoded(&mut self, topic: &'static str, time_ns: u64, payload: Vec<u8>) -> Result<()> {
+        self.send(Entry { topic, time_ns, payload: Payload::Encoded(payload) })
+    }
+
+    /// Records a cloud shared with other consumers; the writer thread encodes it.
+    pub fn write_cloud(&mut self, topic: &'static str, time_ns: u64, cloud: Arc<PointCloud2>) -> Result<()> {
+        self.send(Entry { topic, time_ns, payload: Payload::Cloud(cloud) })
+    }
+
+    fn send(&mut self, entry: Entry) -> Result<()> {
         let sender = self.sender.as_ref().context("the recording is closed")?;
-        if sender.send(Entry { topic, time_ns, payload }).is_err() {
+        if sender.send(entry).is_err() {
             // The writer stopped: its error says why.
             return Err(self.join().err().unwrap_or_else(|| anyhow::anyhow!("the recording thread stopped")));
         }
@@ -117,21 +141,139 @@ impl Drop for Recorder {
     }
 }
 
+/// Where the MCAP writer's bytes go: into memory, and to the file only when
+/// [`CommitSink::commit`] is called between writer calls, when they end at a
+/// record boundary.
+///
+/// Between commits the file always ends in a Footer (summary_start 0: "no
+/// summary, read linearly") and the end magic, so readers that look for the
+/// footer first, like Python's `mcap`, read a killed run too. A commit keeps the
+/// file valid at every instant: it writes the next provisional footer past the
+/// new end (the tail is a footer again at once), then the new records except
+/// their first 37 bytes (behind the old footer, which readers stop at), then
+/// those 37 bytes over the old footer in one small write. The last commit (the
+/// writer's own summary and footer) goes the same way, except that its footer
+/// is its own. A failed write is cut back to the last valid file.
+#[derive(Clone)]
+struct CommitSink {
+    shared: Arc<Mutex<SinkState>>,
+}
+
+struct SinkState {
+    file: File,
+    pending: Vec<u8>,
+    /// Where the provisional footer starts: every byte before it is in a whole record.
+    end: u64,
+}
+
+/// A Footer record (opcode 0x02, length 20, summary_start 0, summary_offset_start 0,
+/// summary_crc 0) and the end magic: 37 bytes.
+const PROVISIONAL_FOOTER: [u8; 37] = {
+    let mut b = [0u8; 37];
+    b[0] = 0x02;
+    b[1] = 20;
+    let magic = MCAP_MAGIC;
+    let mut k = 0;
+    while k < 8 {
+        b[29 + k] = magic[k];
+        k += 1;
+    }
+    b
+};
+const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
+
+impl CommitSink {
+    fn new(file: File) -> Self {
+        Self { shared: Arc::new(Mutex::new(SinkState { file, pending: Vec::new(), end: 0 })) }
+    }
+
+    fn state(&self) -> std::io::Result<std::sync::MutexGuard<'_, SinkState>> {
+        self.shared.lock().map_err(|_| std::io::Error::other("the recording sink is poisoned"))
+    }
+
+    /// Puts the pending records on disk. `last`: they end with the writer's own
+    /// footer and magic (after `finish`), so no provisional footer follows.
+    /// Fewer than 37 pending bytes wait for the next commit (they could not
+    /// cover the old footer in one piece).
+    fn commit(&self, last: bool) -> std::io::Result<()> {
+        use std::os::unix::fs::FileExt;
+        let mut state = self.state()?;
+        let n = PROVISIONAL_FOOTER.len();
+        if state.pending.len() < n && !last {
+            return Ok(());
+        }
+        let SinkState { file, pending, end } = &mut *state;
+        let at = *end;
+        let new_end = at + pending.len() as u64;
+        let written = (|| {
+            if at == 0 {
+                // A new file: nothing to keep valid yet.
+                file.write_all_at(pending, 0)?;
+                return file.write_all_at(&PROVISIONAL_FOOTER, new_end);
+            }
+            // The file's tail stays a footer throughout: first the next one past
+            // the new end, then the records behind the old footer, then over it.
+            if !last {
+                file.write_all_at(&PROVISIONAL_FOOTER, new_end)?;
+            }
+            file.write_all_at(&pending[n..], at + n as u64)?;
+            file.write_all_at(&pending[..n], at)?;
+            if last {
+                file.set_len(new_end)?;
+            }
+            Ok(())
+        })();
+        match written {
+            Ok(()) => {
+                *end = new_end;
+                pending.clear();
+                Ok(())
+            }
+            Err(e) => {
+                // Back to the last valid file: its records, then a provisional footer.
+                pending.clear();
+                let _ = file.set_len(at).and_then(|()| file.write_all_at(&PROVISIONAL_FOOTER, at));
+                Err(e)
+            }
+        }
+    }
+
+    /// Bytes on disk in whole records.
+    fn committed(&self) -> u64 {
+        self.state().map(|s| s.end).unwrap_or(0)
+    }
+}
+
+impl Write for CommitSink {
+    fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+        self.state()?.pending.extend_from_slice(bytes);
+        Ok(bytes.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
 /// The MCAP file itself (owned by the writer thread).
 struct McapFile {
-    writer: mcap::Writer<BufWriter<File>>,
+    writer: mcap::Writer<mcap::write::NoSeek<CommitSink>>,
+    sink: CommitSink,
+    path: PathBuf,
     channels: BTreeMap<&'static str, (u16, u32)>,
 }
 
 impl McapFile {
     fn create(path: &Path, scene_name: &str, scene_file: &str, scene_text: &str, command_line: &str) -> Result<Self> {
         let file = File::create(path).with_context(|| format!("creating recording {}", path.display()))?;
+        let sink = CommitSink::new(file);
         let mut writer = mcap::WriteOptions::new()
             .profile("ros2")
             .compression(Some(mcap::Compression::Zstd))
             .chunk_size(Some(CHUNK_BYTES))
             .compression_level(1)
-            .create(BufWriter::new(file))
+            .disable_seeking(true)
+            .create(mcap::write::NoSeek::new(sink.clone()))
             .with_context(|| format!("starting recording {}", path.display()))?;
         writer.attach(&mcap::Attachment {
             log_time: 0,
@@ -148,14 +290,26 @@ impl McapFile {
             ("soak_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ]);
         writer.write_metadata(&mcap::records::Metadata { name: "soak".into(), metadata })?;
-        let mut recorder = Self { writer, channels: BTreeMap::new() };
+        let mut recorder = Self { writer, sink, path: path.to_path_buf(), channels: BTreeMap::new() };
         recorder.add_channel(PARTICLES_TOPIC, &schema::POINT_CLOUD2)?;
         recorder.add_channel(WETNESS_TOPIC, &schema::POINT_CLOUD2)?;
         recorder.add_channel(STATS_TOPIC, &schema::DIAGNOSTIC_ARRAY)?;
         recorder.add_channel(CLOCK_TOPIC, &schema::CLOCK)?;
         recorder.add_channel(CONTROL_TOPIC, &schema::POINT_CLOUD2)?;
         recorder.add_channel(PARAMETERS_TOPIC, &schema::PARAMETER_EVENT)?;
+        recorder.commit(false)?;
         Ok(recorder)
+    }
+
+    /// Puts what the writer finished on disk.
+    fn commit(&self, last: bool) -> Result<()> {
+        self.sink.commit(last).map_err(|e| {
+            anyhow::anyhow!(
+                "writing {} failed ({e}); the recording stops here and reads to its last whole chunk ({} bytes)",
+                self.path.display(),
+                self.sink.committed()
+            )
+        })
     }
 
     fn add_channel(&mut self, topic: &'static str, schema: &MessageSchema) -> Result<()> {
@@ -175,12 +329,16 @@ impl McapFile {
             log_time: entry.time_ns,
             publish_time: entry.time_ns,
         };
-        self.writer.write_to_known_channel(&header, &entry.payload)?;
-        Ok(())
+        let bytes = match entry.payload {
+            Payload::Encoded(bytes) => bytes,
+            Payload::Cloud(cloud) => cdr::encode_point_cloud(&cloud),
+        };
+        self.writer.write_to_known_channel(&header, &bytes)?;
+        self.commit(false)
     }
 
     fn finish(mut self) -> Result<()> {
         self.writer.finish()?;
-        Ok(())
+        self.commit(true)
     }
 }

@@ -71,7 +71,7 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
             while next_input < inputs.len() && inputs[next_input].0 <= now_ns(sim.time_s()) {
                 match &inputs[next_input].1 {
                     Input::Control(cloud) => {
-                        let control = control_input::parse(cloud, usize::MAX)
+                        let control = control_input::parse(cloud, usize::MAX, None)
                             .map_err(|e| anyhow!("a recorded control input is invalid: {e}"))?;
                         sim.set_external_control(control);
                     }

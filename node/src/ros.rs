@@ -1,9 +1,13 @@
 //! The ROS 2 side of `soak run` (ros2-client on RustDDS, no ROS install): node
-//! `/soak` publishing `/soak/particles`, `/soak/stats` and `/clock`.
+//! `/soak` publishing `/soak/particles`, `/soak/wetness`, `/soak/stats` and
+//! `/clock` at output frames, and the light `/soak/particles/live` between them.
 //!
-//! Publishing never stalls the simulation: the simulation hands each output
-//! frame to a publisher thread through a channel of one slot and drops the frame
-//! when the slot is still full (clouds are best effort, keep last 1, anyway).
+//! Publishing never stalls the simulation: the simulation hands each message
+//! set to a publisher thread through a channel of two slots and drops it (and
+//! counts it) when the publisher is still busy, so a slow or vanished
+//! subscriber never holds the simulation up (clouds are best effort, keep
+//! last 1, anyway). Frame clouds are shared (`Arc`) with the recording and Rerun:
+//! built once, serialised by each consumer.
 //! The node honours `ROS_DOMAIN_ID` and `ROS_LOCALHOST_ONLY=1` /
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (loopback only).
 //! It subscribes `/soak/control_particles` and `/soak/parameter_updates`
@@ -12,6 +16,8 @@
 //! with its range; a bad value is refused with the reason; an accepted one goes
 //! to the simulation thread, which applies it at the next step boundary.
 
+use crate::control_input::DEFAULT_MAX_CONTROL_PARTICLES as MAX_CONTROL_POINTS;
+use crate::refusal::{self, Kind, Refusal};
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{
@@ -19,24 +25,47 @@ use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue as RosValue, Publisher, QosProfile,
     Subscription,
 };
-use soak_core::parameters::{check_parameter, ParameterSpec, ParameterValue};
+use soak_core::parameters::{ParameterSpec, ParameterValue};
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::rcl_interfaces::ParameterEvent;
 use soak_msgs::rosgraph_msgs::Clock;
 use soak_msgs::sensor_msgs::PointCloud2;
+use soak_msgs::BoundedCloud;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-/// One output frame for the publisher thread.
+/// One output frame: the full-contract messages of one step, all with its stamp.
 pub struct Frame {
-    pub particles: PointCloud2,
-    /// Same stamp as `particles`.
-    pub wetness: PointCloud2,
+    pub particles: Arc<PointCloud2>,
+    pub wetness: Arc<PointCloud2>,
     pub stats: DiagnosticArray,
     pub clock: Clock,
+}
+
+/// What the publisher thread sends.
+enum Outgoing {
+    Frame(Frame),
+    /// A light cloud for `/soak/particles/live`.
+    Live(PointCloud2),
+}
+
+/// A cloud shared with the other consumers of a frame, serialised as the cloud itself.
+struct SharedCloud(Arc<PointCloud2>);
+
+impl serde::Serialize for SharedCloud {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(serializer)
+    }
+}
+
+/// Message sets the publisher had no time for, by kind (reported in `/soak/stats`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Dropped {
+    pub frames: u64,
+    pub live: u64,
 }
 
 /// Where the node connects, from the ROS environment variables.
@@ -65,25 +94,28 @@ impl RosEnvironment {
     }
 }
 
-/// The running node: frames go in through [`RosOutputs::offer`].
+/// The running node: frames go in through [`RosOutputs::offer_frame`] and
+/// [`RosOutputs::offer_live`].
 pub struct RosOutputs {
-    sender: Option<SyncSender<Frame>>,
+    sender: Option<SyncSender<Outgoing>>,
     thread: Option<JoinHandle<()>>,
-    control: Subscription<PointCloud2>,
+    control: Subscription<BoundedCloud<MAX_CONTROL_POINTS>>,
     parameter_updates: Subscription<ParameterEvent>,
-    /// Parameter changes accepted by the parameter services.
-    parameter_changes: Receiver<(String, ParameterValue)>,
-    /// Set while the publisher thread holds a frame it has not sent yet.
-    busy: Arc<AtomicBool>,
+    /// Parameter changes the parameter services accepted, and the ones they refused.
+    parameter_changes: Receiver<Result<(String, ParameterValue), Refusal>>,
+    /// Message sets handed to the publisher thread and not sent yet.
+    queued: Arc<AtomicU64>,
     /// Whether any reader is matched on /soak/particles or /soak/wetness.
     listeners: Arc<AtomicBool>,
-    /// Frames dropped because the publisher was still busy with the previous one.
-    pub dropped: u64,
+    /// Whether any reader is matched on /soak/particles/live.
+    live_listeners: Arc<AtomicBool>,
+    dropped: Dropped,
 }
 
 struct Publishers {
-    particles: Publisher<PointCloud2>,
-    wetness: Publisher<PointCloud2>,
+    particles: Publisher<SharedCloud>,
+    wetness: Publisher<SharedCloud>,
+    live: Publisher<PointCloud2>,
     stats: Publisher<DiagnosticArray>,
     clock: Publisher<Clock>,
 }
@@ -103,6 +135,7 @@ impl RosOutputs {
             }
         }
         let specs = parameters.to_vec();
+        let refusals = Mutex::new(changes.clone());
         options = options.parameter_validator(Box::new(move |name, value| {
             if name == Self::PAUSED {
                 return match value {
@@ -110,12 +143,21 @@ impl RosOutputs {
                     other => Err(format!("{name} takes a bool, got {other:?}")),
                 };
             }
-            check_parameter(&specs, name, to_core(value)?)
+            let checked = to_core(value).and_then(|v| refusal::check_parameter_change(&specs, name, v));
+            checked.map_err(|refused| {
+                let reason = refused.to_string();
+                // Counted by the simulation thread, like refusals from /soak/parameter_updates.
+                if let Ok(sender) = refusals.lock() {
+                    let _ = sender.send(Err(refused));
+                }
+                reason
+            })
         }));
         let changes = Mutex::new(changes);
         options = options.parameter_set_action(Box::new(move |name, value| {
             let sender = changes.lock().map_err(|_| "parameter channel poisoned".to_string())?;
-            sender.send((name.to_string(), to_core(value)?)).map_err(|_| "the simulation has stopped".to_string())
+            let value = to_core(value).map_err(|e| e.to_string())?;
+            sender.send(Ok((name.to_string(), value))).map_err(|_| "the simulation has stopped".to_string())
         }));
         let mut node = context
             .new_node(NodeName::new("/", "soak").map_err(|e| anyhow!("{e:?}"))?, options)
@@ -127,18 +169,20 @@ impl RosOutputs {
         let publishers = Publishers {
             particles: publisher(&mut node, "/soak", "particles", ("sensor_msgs", "PointCloud2"), &best_effort)?,
             wetness: publisher(&mut node, "/soak", "wetness", ("sensor_msgs", "PointCloud2"), &best_effort)?,
+            live: publisher(&mut node, "/soak/particles", "live", ("sensor_msgs", "PointCloud2"), &best_effort)?,
             stats: publisher(&mut node, "/soak", "stats", ("diagnostic_msgs", "DiagnosticArray"), &reliable)?,
             clock: publisher(&mut node, "/", "clock", ("rosgraph_msgs", "Clock"), &best_effort)?,
         };
-        let control = subscription(&mut node, "control_particles", ("sensor_msgs", "PointCloud2"), &reliable)?;
+        let control =
+            subscription(&mut node, ("/soak", "control_particles"), ("sensor_msgs", "PointCloud2"), &reliable)?;
         let parameter_updates =
-            subscription(&mut node, "parameter_updates", ("rcl_interfaces", "ParameterEvent"), &reliable)?;
+            subscription(&mut node, ("/soak", "parameter_updates"), ("rcl_interfaces", "ParameterEvent"), &reliable)?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
-        let (sender, receiver) = sync_channel::<Frame>(1);
-        let busy = Arc::new(AtomicBool::new(false));
-        let publishing = busy.clone();
-        let listeners = Arc::new(AtomicBool::new(false));
-        let listened = listeners.clone();
+        let (sender, receiver) = sync_channel::<Outgoing>(2);
+        let queued = Arc::new(AtomicU64::new(0));
+        let publishing = queued.clone();
+        let (listeners, live_listeners) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
+        let (listened, live_listened) = (listeners.clone(), live_listeners.clone());
         let thread = std::thread::Builder::new()
             .name("soak-ros".into())
             .spawn(move || {
@@ -149,20 +193,25 @@ impl RosOutputs {
                 let _keep = context;
                 loop {
                     match receiver.recv_timeout(Duration::from_millis(200)) {
-                        Ok(frame) => {
-                            // Best effort by design: a failed publish is not the simulation's problem.
+                        // Best effort by design: a failed publish is not the simulation's problem.
+                        Ok(Outgoing::Frame(frame)) => {
                             let _ = publishers.clock.publish(frame.clock);
-                            let _ = publishers.particles.publish(frame.particles);
-                            let _ = publishers.wetness.publish(frame.wetness);
+                            let _ = publishers.particles.publish(SharedCloud(frame.particles));
+                            let _ = publishers.wetness.publish(SharedCloud(frame.wetness));
                             let _ = publishers.stats.publish(frame.stats);
-                            publishing.store(false, Ordering::Release);
+                            publishing.fetch_sub(1, Ordering::AcqRel);
+                        }
+                        Ok(Outgoing::Live(cloud)) => {
+                            let _ = publishers.live.publish(cloud);
+                            publishing.fetch_sub(1, Ordering::AcqRel);
                         }
                         Err(RecvTimeoutError::Timeout) => {}
                         Err(RecvTimeoutError::Disconnected) => break,
                     }
-                    let clouds = [&publishers.particles, &publishers.wetness];
-                    let watched = clouds.iter().any(|p| p.get_subscription_count(&node) > 0);
+                    let watched = publishers.particles.get_subscription_count(&node) > 0
+                        || publishers.wetness.get_subscription_count(&node) > 0;
                     listened.store(watched, Ordering::Release);
+                    live_listened.store(publishers.live.get_subscription_count(&node) > 0, Ordering::Release);
                 }
             })
             .context("starting the ROS publisher thread")?;
@@ -172,47 +221,85 @@ impl RosOutputs {
             control,
             parameter_updates,
             parameter_changes,
-            busy,
+            queued,
             listeners,
-            dropped: 0,
+            live_listeners,
+            dropped: Dropped::default(),
         })
     }
 
-    /// Hands a frame to the publisher without waiting; drops it if the publisher is busy.
-    pub fn offer(&mut self, frame: Frame) {
-        if let Some(sender) = &self.sender {
-            self.busy.store(true, Ordering::Release);
-            match sender.try_send(frame) {
-                Ok(()) => {}
-                Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => self.dropped += 1,
+    /// Hands a frame to the publisher without waiting; drops it (and counts it)
+    /// if the publisher is still busy.
+    pub fn offer_frame(&mut self, frame: Frame) {
+        if !self.send(Outgoing::Frame(frame)) {
+            self.dropped.frames += 1;
+        }
+    }
+
+    /// Hands a live cloud to the publisher, as [`RosOutputs::offer_frame`].
+    pub fn offer_live(&mut self, cloud: PointCloud2) {
+        if !self.send(Outgoing::Live(cloud)) {
+            self.dropped.live += 1;
+        }
+    }
+
+    /// Counts a live cloud that was due but not built, the publisher being busy.
+    pub fn skip_live(&mut self) {
+        self.dropped.live += 1;
+    }
+
+    fn send(&mut self, message: Outgoing) -> bool {
+        let Some(sender) = &self.sender else { return false };
+        self.queued.fetch_add(1, Ordering::AcqRel);
+        match sender.try_send(message) {
+            Ok(()) => true,
+            Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+                self.queued.fetch_sub(1, Ordering::AcqRel);
+                false
             }
         }
     }
 
-    /// Whether the publisher has sent everything it was given (a live frame
-    /// built now would go out at once rather than be dropped).
+    /// Whether the publisher has sent everything it was given (a live cloud
+    /// built now would go out at once rather than wait or be dropped).
     pub fn idle(&self) -> bool {
-        !self.busy.load(Ordering::Acquire)
+        self.queued.load(Ordering::Acquire) == 0
     }
 
-    /// Whether another node subscribes to the particle or wetness cloud (a live
-    /// cloud nobody reads is not built).
+    /// Whether another node subscribes to the particle or wetness cloud.
     pub fn has_listeners(&self) -> bool {
         self.listeners.load(Ordering::Acquire)
+    }
+
+    /// Whether another node subscribes to `/soak/particles/live` (a live cloud
+    /// nobody reads is not built).
+    pub fn has_live_listeners(&self) -> bool {
+        self.live_listeners.load(Ordering::Acquire)
+    }
+
+    /// Message sets dropped so far because the publisher was busy.
+    pub fn dropped(&self) -> Dropped {
+        self.dropped
     }
 }
 
 impl RosOutputs {
     /// Every control cloud that arrived since the last call; a message that
-    /// does not even decode comes back as its error.
-    pub fn take_control(&self) -> Vec<Result<PointCloud2, String>> {
+    /// does not decode, or is larger than the node takes, comes back refused.
+    pub fn take_control(&self) -> Vec<Result<PointCloud2, Refusal>> {
         let mut out = Vec::new();
         loop {
             match self.control.take() {
-                Ok(Some((cloud, _info))) => out.push(Ok(cloud)),
+                Ok(Some((BoundedCloud::Kept(cloud), _info))) => out.push(Ok(cloud)),
+                Ok(Some((BoundedCloud::Oversized { points, data_bytes }, _info))) => out.push(Err(Refusal::new(
+                    Kind::TooManyPoints,
+                    format!(
+                        "a cloud of {points} points ({data_bytes} data bytes) exceeds the maximum of {MAX_CONTROL_POINTS} points; its data was not read"
+                    ),
+                ))),
                 Ok(None) => return out,
                 Err(e) => {
-                    out.push(Err(format!("undecodable message: {e:?}")));
+                    out.push(Err(Refusal::new(Kind::Undecodable, format!("undecodable message: {e:?}"))));
                     return out;
                 }
             }
@@ -223,21 +310,23 @@ impl RosOutputs {
 impl RosOutputs {
     /// Parameter changes since the last call: accepted by the services, or
     /// asked for on `/soak/parameter_updates` (to be checked by the simulation).
-    pub fn take_parameter_changes(&self) -> Vec<Result<(String, ParameterValue), String>> {
-        let mut out: Vec<Result<(String, ParameterValue), String>> =
-            self.parameter_changes.try_iter().map(Ok).collect();
+    pub fn take_parameter_changes(&self) -> Vec<Result<(String, ParameterValue), Refusal>> {
+        let mut out: Vec<_> = self.parameter_changes.try_iter().collect();
         loop {
             match self.parameter_updates.take() {
                 Ok(Some((event, _))) => {
                     for p in event.new_parameters.iter().chain(&event.changed_parameters) {
-                        out.push(
-                            from_message(&p.value).map(|v| (p.name.clone(), v)).map_err(|e| format!("{}: {e}", p.name)),
-                        );
+                        out.push(from_message(&p.value).map(|v| (p.name.clone(), v)).map_err(|e| {
+                            Refusal::new(Kind::WrongType, format!("/soak/parameter_updates {:?}: {e}", p.name))
+                        }));
                     }
                 }
                 Ok(None) => return out,
                 Err(e) => {
-                    out.push(Err(format!("undecodable /soak/parameter_updates message: {e:?}")));
+                    out.push(Err(Refusal::new(
+                        Kind::Undecodable,
+                        format!("undecodable /soak/parameter_updates message: {e:?}"),
+                    )));
                     return out;
                 }
             }
@@ -246,12 +335,12 @@ impl RosOutputs {
 }
 
 /// A ROS parameter value as the simulation takes it (integers count as doubles).
-fn to_core(value: &RosValue) -> Result<ParameterValue, String> {
+fn to_core(value: &RosValue) -> Result<ParameterValue, Refusal> {
     match value {
         RosValue::Double(v) => Ok(ParameterValue::Double(*v as soak_core::Real)),
         RosValue::Integer(v) => Ok(ParameterValue::Double(*v as soak_core::Real)),
         RosValue::Boolean(b) => Ok(ParameterValue::Bool(*b)),
-        other => Err(format!("expected a double, got {other:?}")),
+        other => Err(Refusal::new(Kind::WrongType, format!("expected a double, got {other:?}"))),
     }
 }
 
@@ -285,8 +374,9 @@ fn ros_context(env: &RosEnvironment) -> Result<Context> {
     Context::from_domain_participant(participant).map_err(|e| anyhow!("ROS 2 context: {e:?}"))
 }
 
-/// A node of its own (`/soak_listener`) that subscribes to `/soak/particles` and
-/// counts the clouds that arrive: the benchmark's stand-in for a viewer.
+/// A node of its own (`/soak_listener`) that subscribes to a cloud topic
+/// (`("/soak/particles", "live")` for `/soak/particles/live`) and counts the
+/// clouds that arrive: the benchmark's stand-in for a viewer.
 pub struct CloudListener {
     received: Arc<AtomicU64>,
     stop: Arc<AtomicBool>,
@@ -294,7 +384,7 @@ pub struct CloudListener {
 }
 
 impl CloudListener {
-    pub fn start(env: &RosEnvironment) -> Result<Self> {
+    pub fn start(env: &RosEnvironment, topic: (&str, &str)) -> Result<Self> {
         let context = ros_context(env)?;
         let mut node = context
             .new_node(
@@ -305,7 +395,7 @@ impl CloudListener {
         let qos = QosProfile::subscription_default()
             .reliability(Reliability::BestEffort)
             .history(History::KeepLast { depth: 1 });
-        let clouds = subscription::<PointCloud2>(&mut node, "particles", ("sensor_msgs", "PointCloud2"), &qos)?;
+        let clouds = subscription::<PointCloud2>(&mut node, topic, ("sensor_msgs", "PointCloud2"), &qos)?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
         std::thread::spawn(move || {
             let _ = futures::executor::block_on(spinner.spin());
@@ -346,18 +436,18 @@ impl Drop for CloudListener {
 
 fn subscription<M: serde::de::DeserializeOwned + 'static>(
     node: &mut Node,
-    name: &str,
+    (namespace, name): (&str, &str),
     (package, type_name): (&str, &str),
     qos: &QosProfile,
 ) -> Result<Subscription<M>> {
     let topic = node
         .create_topic(
-            &Name::new("/soak", name).map_err(|e| anyhow!("topic name /soak/{name}: {e:?}"))?,
+            &Name::new(namespace, name).map_err(|e| anyhow!("topic name {namespace}/{name}: {e:?}"))?,
             MessageTypeName::new(package, type_name),
             qos,
         )
         .map_err(|e| anyhow!("creating topic {name}: {e:?}"))?;
-    node.create_subscription::<M>(&topic, None).map_err(|e| anyhow!("subscribing /soak/{name}: {e:?}"))
+    node.create_subscription::<M>(&topic, None).map_err(|e| anyhow!("subscribing {namespace}/{name}: {e:?}"))
 }
 
 fn publisher<M: serde::Serialize>(

@@ -1,7 +1,7 @@
 //! `soak run`: the simulation loop, with a progress bar; its frames go out
 //! through [`crate::outputs`] (PLY, MCAP, ROS 2, Rerun).
 
-use crate::outputs::{OutputOptions, Outputs};
+use crate::outputs::{OnRecordError, OutputOptions, Outputs};
 use crate::rerun_view::{self, RerunTargets};
 use crate::ros::RosEnvironment;
 use crate::scene_arg;
@@ -32,11 +32,14 @@ pub struct RunArgs {
     /// Do not record.
     #[arg(long)]
     pub no_record: bool,
+    /// When the recording fails (disk full, file size limit): stop the run, or go on without it.
+    #[arg(long, value_enum, default_value_t = OnRecordError::Stop)]
+    pub on_record_error: OnRecordError,
     /// Do not start the ROS 2 node.
     #[arg(long)]
     pub no_ros: bool,
-    /// Between output frames, publish /soak/particles live at up to this many
-    /// frames per second of wall time (0: output frames only).
+    /// Publish the light cloud /soak/particles/live at up to this many clouds
+    /// per second of wall time, while some node subscribes to it (0: never).
     #[arg(long, value_name = "HZ", default_value_t = 30.0)]
     pub publish_hz: f64,
     /// Stream live to a Rerun viewer (`rerun` starts one; default URL rerun+http://127.0.0.1:9876/proxy).
@@ -97,6 +100,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let options = OutputOptions {
         export_dir: args.export.as_deref(),
         record,
+        on_record_error: args.on_record_error,
         ros,
         rerun: RerunTargets { url: args.rerun.clone(), rrd: args.rrd.clone() },
         frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
@@ -127,12 +131,18 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             eprintln!("soak: interrupted at t = {:.4} s", sim.time_s());
             break;
         }
-        outputs.apply_inputs(&mut sim)?;
+        if let Err(e) = outputs.apply_inputs(&mut sim) {
+            outputs.close()?;
+            return Err(e);
+        }
         if outputs.paused() {
             std::thread::sleep(std::time::Duration::from_millis(10));
             continue;
         }
-        outputs.tick(&sim)?;
+        if let Err(e) = outputs.tick(&sim) {
+            outputs.close()?;
+            return Err(e);
+        }
         let d = match sim.step() {
             Ok(d) => d,
             Err(e) => {
@@ -163,7 +173,10 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
             bar.set_message(format!("step {} dt {:.2e} s, {} particles", d.step, d.dt_s, d.particles));
         }
     }
-    outputs.frame(&sim)?;
+    if let Err(e) = outputs.frame(&sim) {
+        outputs.close()?;
+        return Err(e);
+    }
     bar.finish_and_clear();
     let frames_written = outputs.exported_frames();
     let recording = outputs.close()?;

@@ -1,5 +1,6 @@
 //! `/soak/stats`: the per-step diagnostics as a diagnostic_msgs/DiagnosticArray.
 
+use crate::refusal::{Input, Kind, RefusalCounts};
 use soak_core::behaviours::Stage;
 use soak_core::{real_to_f64, Simulation};
 use soak_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
@@ -7,11 +8,15 @@ use soak_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 /// Counters the node keeps beside the simulation's own diagnostics.
 #[derive(Clone, Debug, Default)]
 pub struct NodeCounters {
-    /// Control clouds refused (malformed, non-finite, too many points).
-    pub rejected_control: u64,
-    /// Parameter changes refused (unknown name, wrong type, out of range).
-    pub rejected_parameters: u64,
+    /// Inputs refused, by input and kind.
+    pub refused: RefusalCounts,
     pub recorded_messages: u64,
+    /// Output frames the ROS publisher had no time for (the recording has them all).
+    pub dropped_frames: u64,
+    /// Live clouds due while the ROS publisher was still busy.
+    pub dropped_live_clouds: u64,
+    /// Live clouds published.
+    pub live_clouds: u64,
 }
 
 pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray {
@@ -32,11 +37,21 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
         kv("neighbour_pairs", d.neighbour_pairs),
         kv("control_particles", sim.control.len()),
         kv("collider_corrections", d.collider_corrections),
-        kv("rejected_inputs", counters.rejected_control + counters.rejected_parameters),
-        kv("rejected_inputs.control_particles", counters.rejected_control),
-        kv("rejected_inputs.parameters", counters.rejected_parameters),
+        kv("rejected_inputs", Input::ALL.iter().map(|&i| counters.refused.total(i)).sum::<u64>()),
         kv("recorded_messages", counters.recorded_messages),
+        kv("ros.dropped_frames", counters.dropped_frames),
+        kv("ros.dropped_live_clouds", counters.dropped_live_clouds),
+        kv("ros.live_clouds", counters.live_clouds),
     ];
+    for input in Input::ALL {
+        values.push(kv(&format!("rejected_inputs.{}", input.name()), counters.refused.total(input)));
+        for kind in Kind::ALL {
+            values.push(kv(
+                &format!("rejected_inputs.{}.{}", input.name(), kind.name()),
+                counters.refused.of(input, kind),
+            ));
+        }
+    }
     if let Some(r) = d.solver {
         values.push(kv("solver.density_iterations", r.density_iterations));
         values.push(kv("solver.divergence_iterations", r.divergence_iterations));

@@ -1,13 +1,11 @@
 //! `soak run` records a rosbag2-compatible MCAP that independent readers decode:
 //! the `mcap` crate here, and Python's `mcap-ros2-support` (installed by the test
-//! itself when missing). Ctrl-C/SIGTERM closes the file with its summary; after
-//! kill -9 it stays readable up to the last complete chunk.
+//! itself when missing). Interrupted and damaged recordings: recordings_survive_faults.rs.
 
 mod common;
 
 use std::path::Path;
-use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::process::Command;
 
 fn record(path: &Path, until: &str) -> std::process::Output {
     common::soak(&[
@@ -100,40 +98,6 @@ with open(sys.argv[1], "rb") as f:
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("decoded 4 clouds of 2000 points"), "{stdout}");
-}
-
-#[test]
-fn sigterm_closes_the_recording_and_kill_9_leaves_its_chunks_readable() {
-    let dir = common::temp_dir("record-signals");
-    for (signal, finished) in [("-TERM", true), ("-KILL", false)] {
-        let path = dir.join(format!("run{signal}.mcap"));
-        let mut child = Command::new(common::soak_bin())
-            .args(["run", "dam_break", "--until", "100", "--set", "solver.particle_spacing_m=0.05"])
-            .args(["--set", "output.interval_s=0.002", "--no-ros", "--record", path.to_str().unwrap()])
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        // Wait until a few chunks are on disk.
-        let start = Instant::now();
-        while std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0) < 12 << 20
-            && start.elapsed() < Duration::from_secs(60)
-        {
-            std::thread::sleep(Duration::from_millis(100));
-        }
-        let status = Command::new("kill").arg(signal).arg(child.id().to_string()).status().unwrap();
-        assert!(status.success());
-        let exit = child.wait().unwrap();
-        let bytes = std::fs::read(&path).unwrap();
-        let summary = mcap::Summary::read(&bytes);
-        if finished {
-            assert!(exit.success(), "SIGTERM should end the run cleanly: {exit:?}");
-            let summary = summary.unwrap().expect("summary written on SIGTERM");
-            assert!(summary.stats.unwrap().message_count > 0);
-        }
-        // Both: the messages of every complete chunk decode.
-        let readable = mcap::MessageStream::new(&bytes).unwrap().take_while(|m| m.is_ok()).count();
-        assert!(readable >= 30, "{signal}: only {readable} messages readable");
-    }
 }
 
 #[test]

@@ -44,10 +44,11 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
     let as_run = || -> Result<(f64, usize, u64, u64)> {
         let mut sim = fresh()?;
         // Someone watching: live clouds are only built for a subscriber.
-        let listener = CloudListener::start(&ros)?;
+        let listener = CloudListener::start(&ros, ("/soak/particles", "live"))?;
         let options = OutputOptions {
             export_dir: None,
             record: Some(path.clone()),
+            on_record_error: Default::default(),
             ros: Some(ros.clone()),
             rerun: Default::default(),
             frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
@@ -56,7 +57,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
         let mut outputs = Outputs::open(options, &scene, &sim)?;
         // Discovery: the node must see the listener before the timing starts.
         let deadline = Instant::now() + std::time::Duration::from_secs(10);
-        while !outputs.has_listeners() && Instant::now() < deadline {
+        while !outputs.has_live_listeners() && Instant::now() < deadline {
             std::thread::sleep(std::time::Duration::from_millis(50));
         }
         let start = Instant::now();
