@@ -104,5 +104,35 @@ mod tests {
         assert_eq!(fast, encode(&cloud).unwrap());
         let back: PointCloud2 = decode(&fast).unwrap();
         assert_eq!(back, cloud);
+        // By the CDR rules themselves: row_step, one length, the bytes, is_dense last.
+        let n = cloud.data.len();
+        let tail = &fast[fast.len() - (n + 9)..];
+        assert_eq!(tail[..4], cloud.row_step.to_le_bytes());
+        assert_eq!(tail[4..8], (n as u32).to_le_bytes());
+        assert_eq!(tail[8..8 + n], cloud.data[..]);
+        assert_eq!(tail[8 + n], 1, "is_dense");
+    }
+
+    #[test]
+    fn a_bounded_cloud_keeps_small_clouds_and_only_measures_large_ones() {
+        use soak_msgs::{BoundedCloud, CloudWriter, FieldType};
+        let xyz = [("x", FieldType::F32), ("y", FieldType::F32), ("z", FieldType::F32)];
+        let small = CloudWriter::new(&xyz, 10).finish(Default::default());
+        assert_eq!(decode::<BoundedCloud<10>>(&encode_point_cloud(&small)).unwrap(), BoundedCloud::Kept(small.clone()));
+        let large = CloudWriter::new(&xyz, 11).finish(Default::default());
+        assert_eq!(
+            decode::<BoundedCloud<10>>(&encode_point_cloud(&large)).unwrap(),
+            BoundedCloud::Oversized { points: 11, data_bytes: 132 }
+        );
+        // A header that claims 10 M points over a short buffer is refused, not trusted.
+        let mut lying = CloudWriter::new(&xyz, 1).finish(Default::default());
+        lying.width = 10_000_000;
+        assert!(matches!(
+            decode::<BoundedCloud<10>>(&encode_point_cloud(&lying)).unwrap(),
+            BoundedCloud::Oversized { points: 10_000_000, data_bytes: 12 }
+        ));
+        let mut bytes = encode_point_cloud(&small);
+        bytes.truncate(bytes.len() - 5);
+        assert!(decode::<BoundedCloud<10>>(&bytes).is_err());
     }
 }

@@ -290,6 +290,9 @@ impl Outputs {
             view.finish();
         }
         if let Some(node) = self.ros.take() {
+            if self.counters.live_clouds > 0 {
+                eprintln!("soak: published {} live clouds on /soak/particles/live", self.counters.live_clouds);
+            }
             let dropped = node.dropped();
             if dropped.frames + dropped.live > 0 {
                 eprintln!(

@@ -21,7 +21,7 @@ use crate::refusal::{self, Kind, Refusal};
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{
-    qos::{History, Reliability},
+    qos::{History, Reliability, WhenFull},
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue as RosValue, Publisher, QosProfile,
     Subscription,
 };
@@ -162,14 +162,20 @@ impl RosOutputs {
         let mut node = context
             .new_node(NodeName::new("/", "soak").map_err(|e| anyhow!("{e:?}"))?, options)
             .map_err(|e| anyhow!("creating node /soak: {e:?}"))?;
+        // Clouds are offered reliable, so that both sensor-data (best effort) and
+        // reliable readers match; keep last 1 and `WhenFull::Fail`: a reader
+        // that does not keep up gets the newest cloud, never holds the publisher.
+        let clouds = QosProfile::subscription_default()
+            .reliability(Reliability::Reliable { when_full: WhenFull::Fail })
+            .history(History::KeepLast { depth: 1 });
         let best_effort = QosProfile::subscription_default()
             .reliability(Reliability::BestEffort)
             .history(History::KeepLast { depth: 1 });
         let reliable = QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
         let publishers = Publishers {
-            particles: publisher(&mut node, "/soak", "particles", ("sensor_msgs", "PointCloud2"), &best_effort)?,
-            wetness: publisher(&mut node, "/soak", "wetness", ("sensor_msgs", "PointCloud2"), &best_effort)?,
-            live: publisher(&mut node, "/soak/particles", "live", ("sensor_msgs", "PointCloud2"), &best_effort)?,
+            particles: publisher(&mut node, "/soak", "particles", ("sensor_msgs", "PointCloud2"), &clouds)?,
+            wetness: publisher(&mut node, "/soak", "wetness", ("sensor_msgs", "PointCloud2"), &clouds)?,
+            live: publisher(&mut node, "/soak/particles", "live", ("sensor_msgs", "PointCloud2"), &clouds)?,
             stats: publisher(&mut node, "/soak", "stats", ("diagnostic_msgs", "DiagnosticArray"), &reliable)?,
             clock: publisher(&mut node, "/", "clock", ("rosgraph_msgs", "Clock"), &best_effort)?,
         };

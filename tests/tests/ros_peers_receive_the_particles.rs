@@ -31,7 +31,8 @@ fn cyclone_dds_receives_particles_on_loopback() {
         stdout.split_whitespace().find_map(|w| w.strip_prefix(key)).and_then(|v| v.parse().ok()).unwrap()
     };
     let (x, y, z) = (value("x="), value("y="), value("z="));
-    assert!((0.0..=2.0).contains(&x) && (0.0..=1.5).contains(&y) && (0.0..=0.5).contains(&z), "{stdout}");
+    // Every coordinate of a particle of the column, not a misread length (a tiny denormal).
+    assert!((0.01..=2.0).contains(&x) && (0.01..=1.5).contains(&y) && (0.01..=0.5).contains(&z), "{stdout}");
     assert!(soak_out.status.success(), "soak should end cleanly on SIGTERM");
 }
 
