@@ -1,6 +1,6 @@
 //! Command-line interface (DESIGN.md, "Node contract").
 
-use crate::{bench, play, recover, replay, report, run, scene_arg};
+use crate::{bench, fuzz, play, recover, replay, report, run, scene_arg};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -46,6 +46,9 @@ pub enum Command {
         /// The MCAP recording.
         file: std::path::PathBuf,
     },
+    /// Feed every decoder of outside input (PointCloud2, CDR parameters, scene
+    /// files, MCAP) mutated inputs, and report any panic.
+    Fuzz(fuzz::FuzzArgs),
     /// Rewrite a damaged recording (a killed run, a full disk) as a complete
     /// file with a summary, keeping every record before the damage.
     Recover {
@@ -127,6 +130,26 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
             let frames = play::play(&file, speed, repeat, targets)?;
             eprintln!("soak: played {frames} frames");
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Fuzz(args) => {
+            stop_quietly_when_stdout_closes();
+            let mut crashed = false;
+            for r in fuzz::fuzz(&args)? {
+                println!(
+                    "fuzz {:?}: {} inputs in {:.1} s ({:.0} per s), {} accepted, {} crashes",
+                    r.target,
+                    r.inputs,
+                    r.seconds,
+                    r.inputs as f64 / r.seconds,
+                    r.accepted,
+                    r.crashes
+                );
+                crashed |= r.crashes > 0;
+            }
+            if crashed {
+                println!("crashing inputs are in {}", args.crashes.display());
+            }
+            Ok(if crashed { ExitCode::from(1) } else { ExitCode::SUCCESS })
         }
         Command::Recover { file, out } => {
             stop_quietly_when_stdout_closes();

@@ -6,6 +6,8 @@ pub mod cdr;
 pub mod cli;
 pub mod cloud;
 pub mod control_input;
+pub mod fuzz;
+pub mod mcap_read;
 pub mod outputs;
 pub mod play;
 pub mod plot;

@@ -91,10 +91,10 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
 /// The recorded frames by log time; a truncated file plays as far as it goes.
 fn read_frames(bytes: &[u8]) -> Result<BTreeMap<u64, Recorded>> {
     let mut frames: BTreeMap<u64, Recorded> = BTreeMap::new();
-    for message in mcap::MessageStream::new(bytes).context("not an MCAP file")? {
+    for message in crate::mcap_read::messages(bytes) {
         let Ok(m) = message else { break };
         let frame = frames.entry(m.log_time).or_default();
-        match m.channel.topic.as_str() {
+        match m.topic.as_str() {
             PARTICLES_TOPIC => frame.particles = Some(std::sync::Arc::new(cdr::decode(&m.data)?)),
             WETNESS_TOPIC => frame.wetness = Some(std::sync::Arc::new(cdr::decode(&m.data)?)),
             STATS_TOPIC => frame.stats = Some(cdr::decode(&m.data)?),

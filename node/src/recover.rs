@@ -30,17 +30,21 @@ pub fn recover(input: &Path, output: &Path) -> Result<RecoveryReport> {
     }
     let bytes = std::fs::read(input).with_context(|| format!("reading {}", input.display()))?;
     let file = std::fs::File::create(output).with_context(|| format!("creating {}", output.display()))?;
+    recover_into(&bytes, BufWriter::new(file)).with_context(|| format!("writing {}", output.display()))
+}
+
+/// Reads the MCAP `bytes` as far as they are whole and writes them complete to `out`.
+pub fn recover_into<W: std::io::Write + std::io::Seek>(bytes: &[u8], out: W) -> Result<RecoveryReport> {
     let writer = mcap::WriteOptions::new()
-        .profile(recorded_profile(&bytes).unwrap_or_default())
+        .profile(recorded_profile(bytes).unwrap_or_default())
         .compression(Some(mcap::Compression::Zstd))
         .compression_level(1)
-        .create(BufWriter::new(file))
-        .with_context(|| format!("starting {}", output.display()))?;
+        .create(out)?;
     let mut copy =
         Copier { writer, schemas: BTreeMap::new(), channels: BTreeMap::new(), report: RecoveryReport::default() };
     copy.report.input_bytes = bytes.len() as u64;
-    copy.copy_records(&bytes)?;
-    copy.writer.finish().with_context(|| format!("finishing {}", output.display()))?;
+    copy.copy_records(bytes)?;
+    copy.writer.finish()?;
     Ok(copy.report)
 }
 
@@ -70,8 +74,7 @@ impl<W: std::io::Write + std::io::Seek> Copier<W> {
         if !bytes.starts_with(b"\x89MCAP0\r\n") {
             return Err(anyhow!("not an MCAP file: it does not start with the MCAP magic bytes"));
         }
-        let reader = mcap::read::ChunkFlattener::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into())?;
-        for record in reader {
+        for record in crate::mcap_read::Records::new(bytes) {
             match record {
                 // The summary after DataEnd repeats schemas and channels: the writer builds its own.
                 Ok(Record::DataEnd(_)) => {
@@ -181,7 +184,8 @@ mod tests {
         assert!(previous >= 40, "the last cut keeps nearly everything: {previous}");
         assert!(recover(&dir.join("cut.mcap"), &dir.join("cut.mcap")).is_err(), "never overwrites its input");
         std::fs::write(dir.join("junk.mcap"), b"not an mcap").unwrap();
-        assert!(recover(&dir.join("junk.mcap"), &dir.join("out.mcap")).unwrap_err().to_string().contains("magic"));
+        let refused = recover(&dir.join("junk.mcap"), &dir.join("out.mcap")).unwrap_err();
+        assert!(format!("{refused:#}").contains("magic"), "{refused:#}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

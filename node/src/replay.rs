@@ -126,7 +126,9 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
 pub(crate) fn recorded_scene(bytes: &[u8]) -> Option<(String, String)> {
     let reader = mcap::read::LinearReader::new(bytes).ok()?;
     for record in reader {
-        let Ok(mcap::records::Record::Metadata(m)) = record else { continue };
+        // The reader repeats its error forever: stop at the first one.
+        let Ok(record) = record else { return None };
+        let mcap::records::Record::Metadata(m) = record else { continue };
         if m.name == "soak" {
             let text = m.metadata.get("scene_toml")?.clone();
             let file = m.metadata.get("scene_file").cloned().unwrap_or_else(|| "recording".into());
@@ -138,10 +140,17 @@ pub(crate) fn recorded_scene(bytes: &[u8]) -> Option<(String, String)> {
 
 /// What a recording holds: frames, inputs with their boundary times, and a
 /// note when the file ends early.
-struct Recorded {
+pub(crate) struct Recorded {
     frames: Vec<Frame>,
     inputs: Vec<(u64, Input)>,
     truncated: Option<String>,
+}
+
+impl Recorded {
+    /// Frames and inputs read (for the fuzz harness).
+    pub(crate) fn counts(&self) -> (usize, usize) {
+        (self.frames.len(), self.inputs.len())
+    }
 }
 
 /// A recorded input, with the boundary time it was applied at.
@@ -151,11 +160,11 @@ enum Input {
 }
 
 /// Every readable particle frame and input, and a note when the file ends early.
-fn recorded_messages(bytes: &[u8]) -> Result<Recorded> {
+pub(crate) fn recorded_messages(bytes: &[u8]) -> Result<Recorded> {
     let mut frames = Vec::new();
     let mut inputs: Vec<(u64, Input)> = Vec::new();
     let mut truncated = None;
-    for message in mcap::MessageStream::new(bytes)? {
+    for message in crate::mcap_read::messages(bytes) {
         let message = match message {
             Ok(m) => m,
             Err(e) => {
@@ -164,12 +173,12 @@ fn recorded_messages(bytes: &[u8]) -> Result<Recorded> {
                 break;
             }
         };
-        if message.channel.topic == crate::record::CONTROL_TOPIC {
+        if message.topic == crate::record::CONTROL_TOPIC {
             let cloud: PointCloud2 = cdr::decode(&message.data).context("decoding a recorded control input")?;
             inputs.push((message.log_time, Input::Control(cloud)));
             continue;
         }
-        if message.channel.topic == crate::record::PARAMETERS_TOPIC {
+        if message.topic == crate::record::PARAMETERS_TOPIC {
             let event: ParameterEvent = cdr::decode(&message.data).context("decoding a recorded parameter change")?;
             for p in event.changed_parameters {
                 let value =
@@ -178,7 +187,7 @@ fn recorded_messages(bytes: &[u8]) -> Result<Recorded> {
             }
             continue;
         }
-        if message.channel.topic != crate::record::PARTICLES_TOPIC {
+        if message.topic != crate::record::PARTICLES_TOPIC {
             continue;
         }
         let cloud: PointCloud2 = cdr::decode(&message.data).context("decoding a recorded /soak/particles message")?;

@@ -390,7 +390,8 @@ pub struct CloudListener {
 }
 
 impl CloudListener {
-    pub fn start(env: &RosEnvironment, topic: (&str, &str)) -> Result<Self> {
+    /// `stall_after`: stop taking clouds after this long, staying subscribed (a slow reader).
+    pub fn start(env: &RosEnvironment, topic: (&str, &str), stall_after: Option<Duration>) -> Result<Self> {
         let context = ros_context(env)?;
         let mut node = context
             .new_node(
@@ -412,7 +413,12 @@ impl CloudListener {
             .name("soak-listener".into())
             .spawn(move || {
                 let _keep = (context, node);
+                let start = std::time::Instant::now();
                 while !stopped.load(Ordering::Acquire) {
+                    if stall_after.is_some_and(|s| start.elapsed() > s) {
+                        std::thread::sleep(Duration::from_millis(20));
+                        continue;
+                    }
                     match clouds.take() {
                         Ok(Some(_)) => {
                             count.fetch_add(1, Ordering::AcqRel);

@@ -1,50 +1,71 @@
-//! What recording and publishing cost the simulation at ≈100k particles.
+//! What the node costs the simulation at ≈100k particles (the WCSPH dam break at
+//! 0.0135 m, 101 306 particles): the same steps plain, and as `soak run` does
+//! them — recording every output frame, the ROS 2 node up, live clouds at 30 Hz
+//! of wall time — with no reader, with a ros2-client reader (a node of its own
+//! on its own participant, in this process), with a Cyclone DDS reader in
+//! another process beside it, and with a reader that stops reading. On this
+//! 2-core machine the readers' own decoding competes with the simulation for
+//! the cores, so the last figures include the readers' cost too.
 
 use super::*;
-use crate::outputs::{send_frame, FrameSinks, OutputOptions, Outputs};
-use crate::record::Recorder;
-use crate::ros::{CloudListener, RosEnvironment, RosOutputs};
-use crate::stats::NodeCounters;
+use crate::outputs::{OutputOptions, Outputs};
+use crate::ros::{CloudListener, RosEnvironment};
+use std::time::Duration;
 
-struct NodeOverhead {
-    particles: usize,
-    plain_s: f64,
-    /// As `soak run` does it: frames (recorded, published) at the scene's output
-    /// interval of simulated time, live clouds published at 30 Hz of wall time between them.
-    as_run_s: f64,
+/// One way of running the steps, timed.
+struct Variant {
+    name: &'static str,
+    wall_s: f64,
+    steps: u64,
     frames: usize,
-    live_frames: u64,
-    /// Clouds a subscriber of its own (another ROS 2 node) received.
-    received: u64,
-    /// The harder case: every 30 Hz frame also recorded.
-    recording_every_live_frame_s: f64,
+    live_clouds: u64,
+    /// Clouds each reader received.
+    received: Vec<(&'static str, u64)>,
 }
 
-/// `steps` steps of a ≈100k-particle dam break: plain; as `soak run` does it
-/// (recording to OUT/node_overhead.mcap, a ROS 2 node on a private loopback
-/// domain, live clouds at 30 Hz); and with every 30 Hz frame also recorded.
-fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
-    let spacing = 0.0135; // 37 × 74 × 37 ≈ 101k particles
+/// Who watches a run.
+#[derive(Clone, Copy)]
+enum Readers {
+    None,
+    Ros2Client,
+    Ros2ClientAndCyclone,
+    Stalled,
+}
+
+const LIVE: (&str, &str) = ("/soak/particles", "live");
+
+fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
+    let spacing = 0.0135;
     let path = out.join("node_overhead.mcap");
-    let scene = dam_break::scene(spacing, &[]).map_err(|e| anyhow!("{e}"))?;
+    let scene =
+        dam_break::scene(spacing, &["solver.pressure=\"wcsph_becker2007\"".into()]).map_err(|e| anyhow!("{e}"))?;
     let ros = RosEnvironment { domain_id: 231, localhost_only: true };
     let fresh = || -> Result<Simulation> {
         let mut sim = scene.instantiate().map_err(|e| anyhow!("{e}"))?;
         sim.step().map_err(|e| anyhow!("{e}"))?;
         Ok(sim)
     };
-    let plain = || -> Result<(f64, usize)> {
+    let plain = || -> Result<Variant> {
         let mut sim = fresh()?;
         let start = Instant::now();
         for _ in 0..steps {
             sim.step().map_err(|e| anyhow!("{e}"))?;
         }
-        Ok((start.elapsed().as_secs_f64(), sim.particles.len()))
+        let wall_s = start.elapsed().as_secs_f64();
+        Ok(Variant { name: "plain", wall_s, steps, frames: 0, live_clouds: 0, received: vec![] })
     };
-    let as_run = || -> Result<(f64, usize, u64, u64)> {
+    let as_run = |name: &'static str, readers: Readers, plain_s: f64| -> Result<Variant> {
         let mut sim = fresh()?;
-        // Someone watching: live clouds are only built for a subscriber.
-        let listener = CloudListener::start(&ros, ("/soak/particles", "live"))?;
+        let listener = match readers {
+            Readers::None => None,
+            Readers::Stalled => Some(CloudListener::start(&ros, LIVE, Some(Duration::from_secs(1)))?),
+            _ => Some(CloudListener::start(&ros, LIVE, None)?),
+        };
+        // The Cyclone reader runs for about as long as the timed steps will.
+        let cyclone = match readers {
+            Readers::Ros2ClientAndCyclone => cyclone_reader(ros.domain_id, 1.4 * plain_s + 6.0),
+            _ => None,
+        };
         let options = OutputOptions {
             export_dir: None,
             record: Some(path.clone()),
@@ -55,91 +76,115 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<NodeOverhead> {
             live_hz: 30.0,
         };
         let mut outputs = Outputs::open(options, &scene, &sim)?;
-        // Discovery: the node must see the listener before the timing starts.
-        let deadline = Instant::now() + std::time::Duration::from_secs(10);
-        while !outputs.has_live_listeners() && Instant::now() < deadline {
-            std::thread::sleep(std::time::Duration::from_millis(50));
+        // Discovery: the node must see its readers before the timing starts.
+        let deadline = Instant::now() + Duration::from_secs(10);
+        let expected = !matches!(readers, Readers::None);
+        while expected && !outputs.has_live_listeners() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        if cyclone.is_some() {
+            std::thread::sleep(Duration::from_secs(3));
         }
         let start = Instant::now();
         for _ in 0..steps {
             outputs.tick(&sim)?;
             sim.step().map_err(|e| anyhow!("{e}"))?;
         }
-        let live = outputs.live_frames();
-        let frames = outputs.frames_sent();
-        let wall = start.elapsed().as_secs_f64();
+        let wall_s = start.elapsed().as_secs_f64();
+        let (frames, live_clouds) = (outputs.frames_sent(), outputs.live_frames());
         outputs.close()?;
-        std::thread::sleep(std::time::Duration::from_millis(300));
-        Ok((wall, frames, live, listener.received()))
-    };
-    let every_frame_recorded = || -> Result<f64> {
-        let mut sim = fresh()?;
-        let mut recorder = Recorder::create(&path, "dam_break", "bench", "", "soak bench")?;
-        let mut node = RosOutputs::start(&ros, &sim.parameters()).ok();
-        let mut counters = NodeCounters::default();
-        let period = std::time::Duration::from_secs_f64(1.0 / 30.0);
-        let start = Instant::now();
-        let mut next = start;
-        for _ in 0..steps {
-            if Instant::now() >= next {
-                let sinks = FrameSinks {
-                    recorder: Some(&mut recorder),
-                    ros: node.as_mut(),
-                    rerun: None,
-                    counters: &mut counters,
-                };
-                send_frame(&sim, sinks)?;
-                next += period;
-            }
-            sim.step().map_err(|e| anyhow!("{e}"))?;
+        std::thread::sleep(Duration::from_millis(300));
+        let mut received = Vec::new();
+        if let Some(l) = &listener {
+            received.push(("ros2-client", l.received()));
         }
-        recorder.finish()?;
-        Ok(start.elapsed().as_secs_f64())
+        if let Some(child) = cyclone {
+            received.push(("cyclone", cyclone_received(child)));
+        }
+        Ok(Variant { name, wall_s, steps, frames, live_clouds, received })
     };
-    let (plain_s, particles) = plain()?;
-    let (as_run_s, frames, live_frames, received) = as_run()?;
-    let recording_every_live_frame_s = every_frame_recorded()?;
+    let plain = plain()?;
+    let plain_s = plain.wall_s;
+    let variants = vec![
+        as_run("recording + node, no reader", Readers::None, plain_s)?,
+        as_run("recording + node + ros2-client reader", Readers::Ros2Client, plain_s)?,
+        as_run("recording + node + ros2-client + Cyclone readers", Readers::Ros2ClientAndCyclone, plain_s)?,
+        as_run("recording + node + a reader that stops after 1 s", Readers::Stalled, plain_s)?,
+        plain,
+    ];
     let _ = std::fs::remove_file(&path);
-    Ok(NodeOverhead { particles, plain_s, as_run_s, frames, live_frames, received, recording_every_live_frame_s })
+    Ok(variants)
+}
+
+/// The Cyclone DDS counter of tests/peers, when python3 and cyclonedds are there.
+fn cyclone_reader(domain: u16, seconds: f64) -> Option<std::process::Child> {
+    let script = std::path::Path::new("tests/peers/cyclone_cloud_counter.py");
+    let has_cyclone = std::process::Command::new("python3").args(["-c", "import cyclonedds"]).output();
+    if !script.exists() || !has_cyclone.is_ok_and(|o| o.status.success()) {
+        eprintln!("  (no Cyclone DDS reader: needs python3 with cyclonedds and tests/peers/ here)");
+        return None;
+    }
+    std::process::Command::new("python3")
+        .arg(script)
+        .args([domain.to_string(), "/soak/particles/live".into(), format!("{seconds:.1}"), "best_effort".into()])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .ok()
+}
+
+/// "received N clouds …" of the Cyclone reader.
+fn cyclone_received(child: std::process::Child) -> u64 {
+    let out = child.wait_with_output().map(|o| String::from_utf8_lossy(&o.stdout).into_owned()).unwrap_or_default();
+    out.split_whitespace().nth(1).and_then(|n| n.parse().ok()).unwrap_or(0)
 }
 
 /// The `node_overhead` case of `soak bench`.
 pub(super) fn case(steps: u64, out: &std::path::Path) -> Result<CaseJson> {
-    eprintln!("soak bench: node overhead (≈100k particles, live clouds at 30 Hz of wall time, recording) …");
-    let o = node_overhead(steps, out)?;
-    let overhead = o.as_run_s / o.plain_s - 1.0;
-    let every_frame = o.recording_every_live_frame_s / o.plain_s - 1.0;
-    eprintln!(
-        "  {} particles, {} steps: {:.2} s plain, {:.2} s as soak run ({} recorded frames, {} live clouds): {:+.1} %; \
-         recording every 30 Hz cloud too: {:.2} s, {:+.1} %",
-        o.particles,
-        steps,
-        o.plain_s,
-        o.as_run_s,
-        o.frames,
-        o.live_frames,
-        100.0 * overhead,
-        o.recording_every_live_frame_s,
-        100.0 * every_frame
-    );
+    eprintln!("soak bench: node overhead (≈100k particles, WCSPH, live clouds at 30 Hz of wall time, recording) …");
+    let variants = node_overhead(steps, out)?;
+    let plain = variants.iter().find(|v| v.name == "plain").map_or(f64::NAN, |v| v.wall_s);
     let mut metrics = BTreeMap::new();
-    metrics.insert("plain_wall_s".into(), o.plain_s);
-    metrics.insert("as_run_wall_s".into(), o.as_run_s);
-    metrics.insert("recorded_frames".into(), o.frames as f64);
-    metrics.insert("live_frames".into(), o.live_frames as f64);
-    metrics.insert("live_hz".into(), o.live_frames as f64 / o.as_run_s);
-    metrics.insert("clouds_received_by_subscriber".into(), o.received as f64);
-    metrics.insert("overhead_rel".into(), overhead);
-    metrics.insert("recording_every_live_frame_wall_s".into(), o.recording_every_live_frame_s);
-    metrics.insert("recording_every_live_frame_overhead_rel".into(), every_frame);
+    metrics.insert("plain_wall_s".into(), plain);
+    metrics.insert("plain_steps_per_s".into(), steps as f64 / plain);
+    let key = |name: &str| name.replace(['+', ',', ' '], "_").replace("__", "_").replace("__", "_");
+    for v in variants.iter().filter(|v| v.name != "plain") {
+        let overhead = v.wall_s / plain - 1.0;
+        let live_hz = v.live_clouds as f64 / v.wall_s;
+        let received: Vec<String> = v
+            .received
+            .iter()
+            .map(|(who, n)| format!("{who} {n} ({:.0} %)", 100.0 * *n as f64 / v.live_clouds.max(1) as f64))
+            .collect();
+        eprintln!(
+            "  {}: {:.2} s against {:.2} s plain for {} steps ({:+.1} %), {} frames recorded, {} live clouds ({:.1} Hz); received: {}",
+            v.name,
+            v.wall_s,
+            plain,
+            v.steps,
+            100.0 * overhead,
+            v.frames,
+            v.live_clouds,
+            live_hz,
+            if received.is_empty() { "-".into() } else { received.join(", ") }
+        );
+        let k = key(v.name);
+        metrics.insert(format!("{k}.overhead_rel"), overhead);
+        metrics.insert(format!("{k}.live_hz"), live_hz);
+        metrics.insert(format!("{k}.live_clouds"), v.live_clouds as f64);
+        for (who, n) in &v.received {
+            metrics.insert(format!("{k}.received.{who}"), *n as f64);
+        }
+    }
+    let with_readers = variants.iter().find(|v| v.name.contains("ros2-client reader")).map_or(f64::NAN, |v| v.wall_s);
     Ok(CaseJson {
         name: "node_overhead".into(),
-        particles: o.particles,
+        particles: 101_306,
         steps,
-        wall_s: o.plain_s + o.as_run_s + o.recording_every_live_frame_s,
+        wall_s: variants.iter().map(|v| v.wall_s).sum(),
         metrics,
-        reference: "publishing /soak/particles, /soak/stats, /clock at 30 Hz plus recording the output frames: ≤ 10 % of step time"
-            .into(),
-        passed: overhead <= 0.10,
+        reference:
+            "recording every frame and publishing live clouds at 30 Hz to a ros2-client reader: ≤ 10 % of step time"
+                .into(),
+        passed: with_readers / plain - 1.0 <= 0.10,
     })
 }

@@ -10,6 +10,7 @@
 
 use super::{RerunTargets, DEFAULT_URL};
 use anyhow::{anyhow, Context, Result};
+use rerun::blueprint::{Blueprint, BlueprintActivation, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
 use rerun::sink::{FileSink, GrpcSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use soak_core::colliders::Collider;
@@ -46,6 +47,9 @@ impl RerunView {
         if let Some(rrd) = &targets.rrd {
             eprintln!("soak: saving Rerun data to {}", rrd.display());
         }
+        default_blueprint()
+            .send(&stream, BlueprintActivation { make_active: true, make_default: true })
+            .context("sending the Rerun blueprint")?;
         let material_paths = material_names.iter().map(|m| format!("world/particles/{}", entity_part(m))).collect();
         Ok(Self { stream, material_paths })
     }
@@ -181,6 +185,50 @@ fn file_sink(path: &Path) -> Result<FileSink> {
 /// A name as one entity-path part: Rerun separates parts with `/`.
 fn entity_part(name: &str) -> String {
     name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
+}
+
+/// The first view of a soak stream: a large 3D view of `world/` on the left,
+/// and the statistics grouped in four time-series panels on the right.
+fn default_blueprint() -> Blueprint {
+    let series = |name: &str, contents: &[&str]| TimeSeriesView::new(name).with_contents(contents.iter().copied());
+    let panels = Vertical::new([
+        series(
+            "counts",
+            &[
+                "/stats/particles/**",
+                "/stats/boundary_particles",
+                "/stats/control_particles",
+                "/stats/neighbour_pairs",
+                "/stats/rejected_inputs/**",
+                "/stats/ros/**",
+            ],
+        )
+        .into(),
+        series(
+            "energies and mass",
+            &[
+                "/stats/kinetic_energy_j",
+                "/stats/potential_energy_j",
+                "/stats/fluid_mass_kg",
+                "/stats/absorbed_mass_kg",
+            ],
+        )
+        .into(),
+        series(
+            "step and accuracy",
+            &[
+                "/stats/dt_s",
+                "/stats/max_speed_m_s",
+                "/stats/mean_density_error",
+                "/stats/max_density_error",
+                "/stats/solver/**",
+            ],
+        )
+        .into(),
+        series("stage times", &["/stats/stage_s/**"]).into(),
+    ]);
+    let world = Spatial3DView::new("world").with_origin("/world");
+    Blueprint::new(Horizontal::new([world.into(), panels.into()]).with_column_shares([3.0, 2.0]))
 }
 
 /// `stats/<name>`, a dotted name as a hierarchy (`stage_s.density` → `stats/stage_s/density`).
