@@ -27,6 +27,14 @@ fn assert_entities(rrd: &Path, columns: &[&str]) {
     for column in columns {
         assert!(printed.contains(column), "{column} missing from {}", rrd.display());
     }
+    // The default blueprint: one 3D view and four time-series panels (counts,
+    // energies and mass, step and accuracy, stage times).
+    let blueprint_views = printed.lines().filter(|l| l.contains("ViewBlueprint:class_identifier")).count();
+    assert!(
+        printed.contains("Blueprint") && blueprint_views == 5,
+        "{blueprint_views} blueprint views in {}",
+        rrd.display()
+    );
     let tables = common::rerun_cli(&["rrd", "print", "-vv", rrd.to_str().unwrap()]);
     for timeline in ["index_name: sim_time", "index_name: step"] {
         assert!(tables.contains(timeline), "timeline {timeline} missing from {}", rrd.display());
