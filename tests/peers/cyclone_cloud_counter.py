@@ -30,6 +30,8 @@ def main():
     while time.time() < deadline:
         clouds = reader.take(N=4)
         for cloud in clouds:
+            if not hasattr(cloud, "width"):
+                continue  # an invalid sample: the writer went away
             first = first or time.time()
             received += 1
             points, size = cloud.width * cloud.height, len(cloud.data)

@@ -21,7 +21,13 @@ struct Variant {
     live_clouds: u64,
     /// Clouds each reader received.
     received: Vec<(&'static str, u64)>,
+    /// Wall time against the plain run beside it, one per round (timing on this
+    /// machine varies by ±20 % between runs a minute apart: rounds alternate).
+    ratios: Vec<f64>,
 }
+
+/// Rounds of (plain, variant) pairs per variant; the median ratio is reported.
+const ROUNDS: usize = 3;
 
 /// Who watches a run.
 #[derive(Clone, Copy)]
@@ -52,7 +58,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
             sim.step().map_err(|e| anyhow!("{e}"))?;
         }
         let wall_s = start.elapsed().as_secs_f64();
-        Ok(Variant { name: "plain", wall_s, steps, frames: 0, live_clouds: 0, received: vec![] })
+        Ok(Variant { name: "plain", wall_s, steps, frames: 0, live_clouds: 0, received: vec![], ratios: vec![] })
     };
     let as_run = |name: &'static str, readers: Readers, plain_s: f64| -> Result<Variant> {
         let mut sim = fresh()?;
@@ -60,11 +66,6 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
             Readers::None => None,
             Readers::Stalled => Some(CloudListener::start(&ros, LIVE, Some(Duration::from_secs(1)))?),
             _ => Some(CloudListener::start(&ros, LIVE, None)?),
-        };
-        // The Cyclone reader runs for about as long as the timed steps will.
-        let cyclone = match readers {
-            Readers::Ros2ClientAndCyclone => cyclone_reader(ros.domain_id, 1.4 * plain_s + 6.0),
-            _ => None,
         };
         let options = OutputOptions {
             export_dir: None,
@@ -76,6 +77,12 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
             live_hz: 30.0,
         };
         let mut outputs = Outputs::open(options, &scene, &sim)?;
+        // The Cyclone reader (started after the node, so that it finds it) runs
+        // for about as long as the timed steps will.
+        let cyclone = match readers {
+            Readers::Ros2ClientAndCyclone => cyclone_reader(ros.domain_id, 2.5 * plain_s + 5.0),
+            _ => None,
+        };
         // Discovery: the node must see its readers before the timing starts.
         let deadline = Instant::now() + Duration::from_secs(10);
         let expected = !matches!(readers, Readers::None);
@@ -83,7 +90,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
             std::thread::sleep(Duration::from_millis(50));
         }
         if cyclone.is_some() {
-            std::thread::sleep(Duration::from_secs(3));
+            std::thread::sleep(Duration::from_secs(4));
         }
         let start = Instant::now();
         for _ in 0..steps {
@@ -101,17 +108,30 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
         if let Some(child) = cyclone {
             received.push(("cyclone", cyclone_received(child)));
         }
-        Ok(Variant { name, wall_s, steps, frames, live_clouds, received })
+        Ok(Variant { name, wall_s, steps, frames, live_clouds, received, ratios: vec![] })
     };
-    let plain = plain()?;
-    let plain_s = plain.wall_s;
-    let variants = vec![
-        as_run("recording + node, no reader", Readers::None, plain_s)?,
-        as_run("recording + node + ros2-client reader", Readers::Ros2Client, plain_s)?,
-        as_run("recording + node + ros2-client + Cyclone readers", Readers::Ros2ClientAndCyclone, plain_s)?,
-        as_run("recording + node + a reader that stops after 1 s", Readers::Stalled, plain_s)?,
-        plain,
-    ];
+    let plain_s = plain()?.wall_s;
+    let mut variants = Vec::new();
+    for (name, readers) in [
+        ("recording + node, no reader", Readers::None),
+        ("recording + node + ros2-client reader", Readers::Ros2Client),
+        ("recording + node + ros2-client + Cyclone readers", Readers::Ros2ClientAndCyclone),
+        ("recording + node + a reader that stops after 1 s", Readers::Stalled),
+    ] {
+        let mut ratios = Vec::new();
+        let mut last = None;
+        for _ in 0..ROUNDS {
+            let p = plain()?;
+            let v = as_run(name, readers, plain_s)?;
+            ratios.push(v.wall_s / p.wall_s);
+            last = Some(v);
+        }
+        let mut v = last.ok_or_else(|| anyhow!("no rounds"))?;
+        ratios.sort_by(f64::total_cmp);
+        v.ratios = ratios;
+        variants.push(v);
+    }
+    variants.push(Variant { name: "plain", wall_s: plain_s, steps, frames: 0, live_clouds: 0, received: vec![], ratios: vec![] });
     let _ = std::fs::remove_file(&path);
     Ok(variants)
 }
@@ -148,20 +168,21 @@ pub(super) fn case(steps: u64, out: &std::path::Path) -> Result<CaseJson> {
     metrics.insert("plain_steps_per_s".into(), steps as f64 / plain);
     let key = |name: &str| name.replace(['+', ',', ' '], "_").replace("__", "_").replace("__", "_");
     for v in variants.iter().filter(|v| v.name != "plain") {
-        let overhead = v.wall_s / plain - 1.0;
+        let overhead = v.ratios[v.ratios.len() / 2] - 1.0;
         let live_hz = v.live_clouds as f64 / v.wall_s;
         let received: Vec<String> = v
             .received
             .iter()
             .map(|(who, n)| format!("{who} {n} ({:.0} %)", 100.0 * *n as f64 / v.live_clouds.max(1) as f64))
             .collect();
+        let spread: Vec<String> = v.ratios.iter().map(|r| format!("{:+.1} %", 100.0 * (r - 1.0))).collect();
         eprintln!(
-            "  {}: {:.2} s against {:.2} s plain for {} steps ({:+.1} %), {} frames recorded, {} live clouds ({:.1} Hz); received: {}",
+            "  {}: median {:+.1} % over {} rounds ({}) of {} steps against the plain run beside each; last round: {} frames recorded, {} live clouds ({:.1} Hz); received: {}",
             v.name,
-            v.wall_s,
-            plain,
-            v.steps,
             100.0 * overhead,
+            v.ratios.len(),
+            spread.join(", "),
+            v.steps,
             v.frames,
             v.live_clouds,
             live_hz,
@@ -175,16 +196,17 @@ pub(super) fn case(steps: u64, out: &std::path::Path) -> Result<CaseJson> {
             metrics.insert(format!("{k}.received.{who}"), *n as f64);
         }
     }
-    let with_readers = variants.iter().find(|v| v.name.contains("ros2-client reader")).map_or(f64::NAN, |v| v.wall_s);
+    let with_reader =
+        variants.iter().find(|v| v.name.contains("ros2-client reader")).map_or(f64::NAN, |v| v.ratios[v.ratios.len() / 2]);
     Ok(CaseJson {
         name: "node_overhead".into(),
         particles: 101_306,
         steps,
-        wall_s: variants.iter().map(|v| v.wall_s).sum(),
+        wall_s: variants.iter().map(|v| v.wall_s * (1 + 2 * v.ratios.len()) as f64).sum(),
         metrics,
         reference:
             "recording every frame and publishing live clouds at 30 Hz to a ros2-client reader: ≤ 10 % of step time"
                 .into(),
-        passed: with_readers / plain - 1.0 <= 0.10,
+        passed: with_reader - 1.0 <= 0.10,
     })
 }
