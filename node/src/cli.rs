@@ -1,6 +1,6 @@
 //! Command-line interface (DESIGN.md, "Node contract").
 
-use crate::{bench, fuzz, play, recover, replay, report, run, scene_arg};
+use crate::{bench, docs, fuzz, play, recover, replay, report, run, scene_arg};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -45,6 +45,16 @@ pub enum Command {
     Replay {
         /// The MCAP recording.
         file: std::path::PathBuf,
+    },
+    /// Write the generated reference pages of docs/ (CLI, topics, parameters,
+    /// scenes, validation cases) from the code, or check that they match it.
+    Docs {
+        /// The docs directory.
+        #[arg(long, default_value = "docs")]
+        out: PathBuf,
+        /// Only compare; exit 1 when a page differs from the code.
+        #[arg(long)]
+        check: bool,
     },
     /// Feed every decoder of outside input (PointCloud2, CDR parameters, scene
     /// files, MCAP) mutated inputs, and report any panic.
@@ -130,6 +140,16 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
             let frames = play::play(&file, speed, repeat, targets)?;
             eprintln!("soak: played {frames} frames");
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Docs { out, check } => {
+            stop_quietly_when_stdout_closes();
+            let stale = docs::write_or_check(&out, check)?;
+            match (stale.is_empty(), check) {
+                (true, _) => println!("{}: every generated page matches the code", out.display()),
+                (false, true) => println!("{}: out of date, run `soak docs`: {}", out.display(), stale.join(", ")),
+                (false, false) => println!("{}: rewrote {}", out.display(), stale.join(", ")),
+            }
+            Ok(if check && !stale.is_empty() { ExitCode::from(1) } else { ExitCode::SUCCESS })
         }
         Command::Fuzz(args) => {
             stop_quietly_when_stdout_closes();

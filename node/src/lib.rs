@@ -6,6 +6,7 @@ pub mod cdr;
 pub mod cli;
 pub mod cloud;
 pub mod control_input;
+pub mod docs;
 pub mod fuzz;
 pub mod mcap_read;
 pub mod outputs;

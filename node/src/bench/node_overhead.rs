@@ -131,7 +131,15 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
         v.ratios = ratios;
         variants.push(v);
     }
-    variants.push(Variant { name: "plain", wall_s: plain_s, steps, frames: 0, live_clouds: 0, received: vec![], ratios: vec![] });
+    variants.push(Variant {
+        name: "plain",
+        wall_s: plain_s,
+        steps,
+        frames: 0,
+        live_clouds: 0,
+        received: vec![],
+        ratios: vec![],
+    });
     let _ = std::fs::remove_file(&path);
     Ok(variants)
 }
@@ -196,8 +204,10 @@ pub(super) fn case(steps: u64, out: &std::path::Path) -> Result<CaseJson> {
             metrics.insert(format!("{k}.received.{who}"), *n as f64);
         }
     }
-    let with_reader =
-        variants.iter().find(|v| v.name.contains("ros2-client reader")).map_or(f64::NAN, |v| v.ratios[v.ratios.len() / 2]);
+    let with_reader = variants
+        .iter()
+        .find(|v| v.name.contains("ros2-client reader"))
+        .map_or(f64::NAN, |v| v.ratios[v.ratios.len() / 2]);
     Ok(CaseJson {
         name: "node_overhead".into(),
         particles: 101_306,
