@@ -5,7 +5,7 @@
 //! drift: `soak docs --check` (run by the tests) fails when a page and the code
 //! disagree, and `soak docs` rewrites them.
 
-use crate::{cli, cloud, record, refusal, scene_arg, stats};
+use crate::{cli, cloud, record, refusal, scene_arg, stats, topics};
 use anyhow::{anyhow, Context, Result};
 use clap::CommandFactory;
 use soak_msgs::FieldType;
@@ -85,24 +85,20 @@ fn topics_page() -> Result<String> {
     out.push_str(
         "Node `/soak`, frame `world`, stamps in simulation time. See the README for when each is published.\n\n",
     );
-    out.push_str("| topic | type | QoS |\n|---|---|---|\n");
-    for (topic, kind, qos) in [
-        (record::PARTICLES_TOPIC, "sensor_msgs/msg/PointCloud2", "reliable, keep last 1, never waits"),
-        (
-            "/soak/particles/live",
-            "sensor_msgs/msg/PointCloud2",
-            "reliable, keep last 1, never waits; only while subscribed",
-        ),
-        (record::WETNESS_TOPIC, "sensor_msgs/msg/PointCloud2", "reliable, keep last 1, never waits"),
-        (record::STATS_TOPIC, "diagnostic_msgs/msg/DiagnosticArray", "reliable, keep last 10"),
-        (record::CLOCK_TOPIC, "rosgraph_msgs/msg/Clock", "best effort, keep last 1"),
-        (record::CONTROL_TOPIC, "sensor_msgs/msg/PointCloud2 (in)", "reliable, keep last 10"),
-        (record::PARAMETERS_TOPIC, "rcl_interfaces/msg/ParameterEvent (in)", "reliable, keep last 10"),
-    ] {
-        let _ = writeln!(out, "| `{topic}` | {kind} | {qos} |");
+    out.push_str("| topic | type | direction | QoS | when |\n|---|---|---|---|---|\n");
+    for t in topics::ALL {
+        let (package, message) = t.message;
+        let direction = if t.inbound { "in" } else { "out" };
+        let _ = writeln!(
+            out,
+            "| `{}` | {package}/msg/{message} | {direction} | {} | {} |",
+            t.name,
+            t.qos.describe(),
+            t.when
+        );
     }
     let _ = writeln!(out, "\n## `{}`\n\n{}", record::PARTICLES_TOPIC, fields_table(cloud::PARTICLE_FIELDS));
-    let _ = writeln!(out, "## `/soak/particles/live`\n\n{}", fields_table(cloud::LIVE_FIELDS));
+    let _ = writeln!(out, "## `{}`\n\n{}", topics::LIVE.name, fields_table(cloud::LIVE_FIELDS));
     let _ = writeln!(out, "## `{}`\n\n{}", record::WETNESS_TOPIC, fields_table(cloud::WETNESS_FIELDS));
     out.push_str(
         "## Control particles in\n\n`x y z` float32 required; `vx vy vz strength radius` float32 optional; \

@@ -23,3 +23,4 @@ pub mod ros;
 pub mod run;
 pub mod scene_arg;
 pub mod stats;
+pub mod topics;

@@ -26,14 +26,14 @@ use std::sync::mpsc::{sync_channel, SyncSender};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 
-pub const PARTICLES_TOPIC: &str = "/soak/particles";
-pub const STATS_TOPIC: &str = "/soak/stats";
-pub const WETNESS_TOPIC: &str = "/soak/wetness";
-pub const CLOCK_TOPIC: &str = "/clock";
+pub const PARTICLES_TOPIC: &str = crate::topics::PARTICLES.name;
+pub const STATS_TOPIC: &str = crate::topics::STATS.name;
+pub const WETNESS_TOPIC: &str = crate::topics::WETNESS.name;
+pub const CLOCK_TOPIC: &str = crate::topics::CLOCK.name;
 /// Inputs are recorded at the simulation time of the step boundary they were applied at.
-pub const CONTROL_TOPIC: &str = "/soak/control_particles";
+pub const CONTROL_TOPIC: &str = crate::topics::CONTROL.name;
 /// Accepted parameter changes (rcl_interfaces/ParameterEvent), at the boundary they were applied at.
-pub const PARAMETERS_TOPIC: &str = "/soak/parameter_updates";
+pub const PARAMETERS_TOPIC: &str = crate::topics::PARAMETER_UPDATES.name;
 
 /// Chunk size: small enough that a crash loses little, large enough to compress well.
 /// zstd level 1: measured at 100k particles, level 3 costs 40 ms per frame, level 1 24 ms.

@@ -18,12 +18,11 @@
 
 use crate::control_input::DEFAULT_MAX_CONTROL_PARTICLES as MAX_CONTROL_POINTS;
 use crate::refusal::{self, Kind, Refusal};
+use crate::topics::{self, Qos, Topic};
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::dds::rustdds::DomainParticipantBuilder;
 use ros2_client::{
-    qos::{History, Reliability, WhenFull},
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue as RosValue, Publisher, QosProfile,
-    Subscription,
+    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue as RosValue, Publisher, Subscription,
 };
 use soak_core::parameters::{ParameterSpec, ParameterValue};
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
@@ -162,27 +161,15 @@ impl RosOutputs {
         let mut node = context
             .new_node(NodeName::new("/", "soak").map_err(|e| anyhow!("{e:?}"))?, options)
             .map_err(|e| anyhow!("creating node /soak: {e:?}"))?;
-        // Clouds are offered reliable, so that both sensor-data (best effort) and
-        // reliable readers match; keep last 1 and `WhenFull::Fail`: a reader
-        // that does not keep up gets the newest cloud, never holds the publisher.
-        let clouds = QosProfile::subscription_default()
-            .reliability(Reliability::Reliable { when_full: WhenFull::Fail })
-            .history(History::KeepLast { depth: 1 });
-        let best_effort = QosProfile::subscription_default()
-            .reliability(Reliability::BestEffort)
-            .history(History::KeepLast { depth: 1 });
-        let reliable = QosProfile::publisher_default().history(History::KeepLast { depth: 10 });
         let publishers = Publishers {
-            particles: publisher(&mut node, "/soak", "particles", ("sensor_msgs", "PointCloud2"), &clouds)?,
-            wetness: publisher(&mut node, "/soak", "wetness", ("sensor_msgs", "PointCloud2"), &clouds)?,
-            live: publisher(&mut node, "/soak/particles", "live", ("sensor_msgs", "PointCloud2"), &clouds)?,
-            stats: publisher(&mut node, "/soak", "stats", ("diagnostic_msgs", "DiagnosticArray"), &reliable)?,
-            clock: publisher(&mut node, "/", "clock", ("rosgraph_msgs", "Clock"), &best_effort)?,
+            particles: publisher(&mut node, &topics::PARTICLES)?,
+            wetness: publisher(&mut node, &topics::WETNESS)?,
+            live: publisher(&mut node, &topics::LIVE)?,
+            stats: publisher(&mut node, &topics::STATS)?,
+            clock: publisher(&mut node, &topics::CLOCK)?,
         };
-        let control =
-            subscription(&mut node, ("/soak", "control_particles"), ("sensor_msgs", "PointCloud2"), &reliable)?;
-        let parameter_updates =
-            subscription(&mut node, ("/soak", "parameter_updates"), ("rcl_interfaces", "ParameterEvent"), &reliable)?;
+        let control = subscription(&mut node, &topics::CONTROL, None)?;
+        let parameter_updates = subscription(&mut node, &topics::PARAMETER_UPDATES, None)?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
         let (sender, receiver) = sync_channel::<Outgoing>(2);
         let queued = Arc::new(AtomicU64::new(0));
@@ -391,7 +378,7 @@ pub struct CloudListener {
 
 impl CloudListener {
     /// `stall_after`: stop taking clouds after this long, staying subscribed (a slow reader).
-    pub fn start(env: &RosEnvironment, topic: (&str, &str), stall_after: Option<Duration>) -> Result<Self> {
+    pub fn start(env: &RosEnvironment, topic: &Topic, stall_after: Option<Duration>) -> Result<Self> {
         let context = ros_context(env)?;
         let mut node = context
             .new_node(
@@ -399,10 +386,8 @@ impl CloudListener {
                 NodeOptions::new().enable_rosout(false),
             )
             .map_err(|e| anyhow!("creating node /soak_listener: {e:?}"))?;
-        let qos = QosProfile::subscription_default()
-            .reliability(Reliability::BestEffort)
-            .history(History::KeepLast { depth: 1 });
-        let clouds = subscription::<PointCloud2>(&mut node, topic, ("sensor_msgs", "PointCloud2"), &qos)?;
+        // A sensor-data reader, as a viewer would be.
+        let clouds = subscription::<PointCloud2>(&mut node, topic, Some(Qos::BestEffort))?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
         std::thread::spawn(move || {
             let _ = futures::executor::block_on(spinner.spin());
@@ -446,37 +431,30 @@ impl Drop for CloudListener {
     }
 }
 
+/// A subscription to `topic`, with its own QoS or `qos`.
 fn subscription<M: serde::de::DeserializeOwned + 'static>(
     node: &mut Node,
-    (namespace, name): (&str, &str),
-    (package, type_name): (&str, &str),
-    qos: &QosProfile,
+    topic: &Topic,
+    qos: Option<Qos>,
 ) -> Result<Subscription<M>> {
-    let topic = node
-        .create_topic(
-            &Name::new(namespace, name).map_err(|e| anyhow!("topic name {namespace}/{name}: {e:?}"))?,
-            MessageTypeName::new(package, type_name),
-            qos,
-        )
-        .map_err(|e| anyhow!("creating topic {name}: {e:?}"))?;
-    node.create_subscription::<M>(&topic, None).map_err(|e| anyhow!("subscribing {namespace}/{name}: {e:?}"))
+    let dds_topic = create_topic(node, topic, qos.unwrap_or(topic.qos))?;
+    node.create_subscription::<M>(&dds_topic, None).map_err(|e| anyhow!("subscribing {}: {e:?}", topic.name))
 }
 
-fn publisher<M: serde::Serialize>(
-    node: &mut Node,
-    namespace: &str,
-    name: &str,
-    (package, type_name): (&str, &str),
-    qos: &QosProfile,
-) -> Result<Publisher<M>> {
-    let topic = node
-        .create_topic(
-            &Name::new(namespace, name).map_err(|e| anyhow!("topic name {namespace}/{name}: {e:?}"))?,
-            MessageTypeName::new(package, type_name),
-            qos,
-        )
-        .map_err(|e| anyhow!("creating topic {name}: {e:?}"))?;
-    node.create_publisher::<M>(&topic, None).map_err(|e| anyhow!("creating publisher {name}: {e:?}"))
+fn publisher<M: serde::Serialize>(node: &mut Node, topic: &Topic) -> Result<Publisher<M>> {
+    let dds_topic = create_topic(node, topic, topic.qos)?;
+    node.create_publisher::<M>(&dds_topic, None).map_err(|e| anyhow!("creating publisher {}: {e:?}", topic.name))
+}
+
+fn create_topic(node: &mut Node, topic: &Topic, qos: Qos) -> Result<ros2_client::dds::rustdds::Topic> {
+    let (namespace, base) = topic.split();
+    let (package, type_name) = topic.message;
+    node.create_topic(
+        &Name::new(namespace, base).map_err(|e| anyhow!("topic name {}: {e:?}", topic.name))?,
+        MessageTypeName::new(package, type_name),
+        &qos.profile(),
+    )
+    .map_err(|e| anyhow!("creating topic {}: {e:?}", topic.name))
 }
 
 #[cfg(test)]

@@ -8,6 +8,7 @@ pub mod cloth_wringing;
 pub mod dam_break;
 pub mod floating;
 pub mod funnel_sag;
+pub mod hard_cases;
 pub mod heterogeneous_tank;
 pub mod hydrostatic;
 pub mod kernels;
@@ -73,13 +74,15 @@ impl CaseReport {
     }
 }
 
-/// What a validation case checks: the fluid core, the solids (issue 4) or
-/// porous flow (issue 5). `soak bench` also times the solid and porous ones.
+/// What a validation case checks: the fluid core, the solids (issue 4),
+/// porous flow (issue 5) or stability on hard cases (issue 13). `soak bench`
+/// also times the solid and porous ones.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Group {
     Fluid,
     Solids,
     Porous,
+    Hard,
 }
 
 /// One validation case: its name, its group and how it runs.
@@ -116,6 +119,7 @@ pub const CASES: &[Case] = &[
     case("cloth_wringing", Group::Porous, cloth_wringing::run),
     case("funnel_sag", Group::Porous, funnel_sag::run),
     case("porous_cost", Group::Porous, porous_cost::run),
+    case("hard_cases", Group::Hard, hard_cases::run),
 ];
 
 /// The names of all cases, in [`CASES`] order.

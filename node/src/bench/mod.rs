@@ -174,7 +174,7 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     let timed = |c: &&Case| match c.group {
         Group::Solids => wants(BenchPart::Solids),
         Group::Porous => wants(BenchPart::Porous),
-        Group::Fluid => false,
+        Group::Fluid | Group::Hard => false,
     };
     for name in CASES.iter().filter(timed).map(|c| c.name) {
         eprintln!("soak bench: {name} …");

@@ -38,7 +38,7 @@ enum Readers {
     Stalled,
 }
 
-const LIVE: (&str, &str) = ("/soak/particles", "live");
+const LIVE: &crate::topics::Topic = &crate::topics::LIVE;
 
 fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
     let spacing = 0.0135;
