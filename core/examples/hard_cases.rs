@@ -1,9 +1,13 @@
 //! The hard cases of `soak validate hard_cases`, with a step count of your
-//! choice, one line each: `cargo run --release -p soak-core --example hard_cases -- 2000`.
+//! choice, one line each: `cargo run --release -p soak-core --example hard_cases -- 2000 [CASE…]`.
 
 fn main() {
     let steps: u64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(1000);
-    for name in soak_core::validation::hard_cases::CASE_NAMES {
+    let only: Vec<String> = std::env::args().skip(2).collect();
+    for name in soak_core::validation::hard_cases::CASE_NAMES
+        .into_iter()
+        .filter(|n| only.is_empty() || only.iter().any(|o| o == n))
+    {
         match soak_core::validation::hard_cases::run_one(name, steps) {
             Ok(r) => println!(
                 "{name}: {} particles, {} steps in {:.1} s, smallest dt {:.2e} s, outside {}, energy ratio {:.3}, failure {:?}",

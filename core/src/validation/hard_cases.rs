@@ -156,15 +156,20 @@ pub fn run_one(name: &'static str, steps: u64) -> Result<HardCaseResult, String>
     let (mut smallest_dt, mut energy_ratio, mut outside): (Real, Real, usize) = (Real::MAX, 0.0, 0);
     let start = Instant::now();
     let mut failure = None;
+    let mut changes: Vec<String> = Vec::new();
+    let initial = sim.parameters();
     for step in 0..steps {
         if name == "random_parameters" && step % 100 == 0 {
-            change_a_parameter(&mut sim, &mut rng)?;
+            changes.extend(change_a_parameter(&mut sim, &initial, &mut rng));
             g_max = g_max.max(sim.settings.gravity_m_s2.norm());
         }
         match sim.step() {
             Ok(d) => smallest_dt = smallest_dt.min(d.dt_s),
             Err(e) => {
-                failure = Some(format!("step {step}: {e}"));
+                let last: Vec<&str> = changes.iter().rev().take(3).map(String::as_str).collect();
+                let recent =
+                    if last.is_empty() { String::new() } else { format!(" (last changes: {})", last.join(", ")) };
+                failure = Some(format!("step {step}: {e}{recent}"));
                 break;
             }
         }
@@ -192,11 +197,17 @@ pub fn run_one(name: &'static str, steps: u64) -> Result<HardCaseResult, String>
     })
 }
 
-/// Sets one live parameter, picked at random, to a random value inside its range.
-fn change_a_parameter(sim: &mut Simulation, rng: &mut impl Rng) -> Result<(), String> {
-    let specs = sim.parameters();
-    let spec = &specs[rng.gen_range(0..specs.len())];
-    let ParameterValue::Double(now) = spec.value else { return Ok(()) };
+/// Sets one live parameter, picked at random, to a random value inside its
+/// range: between half and twice its value in the scene (not a random walk,
+/// which wanders off to a speed of sound of 100 km/s within 200 changes, where
+/// the step rightly stops as collapsed); says which and to what when accepted.
+fn change_a_parameter(
+    sim: &mut Simulation,
+    initial: &[crate::parameters::ParameterSpec],
+    rng: &mut impl Rng,
+) -> Option<String> {
+    let spec = &initial[rng.gen_range(0..initial.len())];
+    let ParameterValue::Double(now) = spec.value else { return None };
     let value = match spec.bound {
         ParameterBound::UnitInterval => rng.gen_range(0.05..=1.0),
         ParameterBound::AnyFinite => rng.gen_range(-20.0..=0.0),
@@ -205,8 +216,9 @@ fn change_a_parameter(sim: &mut Simulation, rng: &mut impl Rng) -> Result<(), St
     };
     // A value its range refuses (an integer count, a tolerance's own bounds) is
     // refused here as it would be from outside, and the case goes on.
-    let _ = sim.set_parameter(&spec.name, ParameterValue::Double(value));
-    Ok(())
+    sim.set_parameter(&spec.name, ParameterValue::Double(value))
+        .ok()
+        .map(|()| format!("{} = {value:.4} at t = {:.4} s", spec.name, sim.time_s()))
 }
 
 /// The `hard_cases` validation case: every hard case, [`STEPS`] steps each.
