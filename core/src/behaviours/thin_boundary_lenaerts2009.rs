@@ -5,13 +5,16 @@
 //! Two regions around each particle of a thin material (Fig 4.3):
 //! - closer than R_i + R_j = dx (the particle spacing: two particle radii),
 //!   explicit collision handling (Eq 4.13–4.14): the fluid particle is put back
-//!   at distance dx along the line between the pair and loses the approaching
-//!   part of its velocity relative to the solid particle; friction scales the
-//!   tangential part of that relative velocity by (1 − `friction`), the
-//!   thesis' "corrected velocity can be scaled down". soak corrects the fluid
-//!   particle (the thesis writes the correction for the other particle of the
-//!   pair): the sheet keeps its own dynamics and stays leak-proof while its
-//!   spacing stays below 2 dx/√2, i.e. stretches below 41 %;
+//!   at distance dx along the line between the pair, and the pair's approaching
+//!   relative velocity is removed — an inelastic collision, through the reduced
+//!   mass m_i m_j/(m_i + m_j), so the sheet takes exactly the momentum the fluid
+//!   loses (the thesis writes the correction for one particle of the pair; an
+//!   earlier soak corrected only the fluid one, and a collision lost up to 45 %
+//!   of the momentum). Friction removes the share `friction` of the tangential
+//!   relative velocity the same way, the thesis' "corrected velocity can be
+//!   scaled down". A sheet stays leak-proof while its spacing stays below
+//!   2 dx/√2, i.e. stretches below 41 %: taking the water's momentum, a soft
+//!   membrane stretches more than when collisions threw it away (see `leaks`);
 //! - from dx out to h, the boundary force of Eq 4.11,
 //!   f_ij = k_b m_j/(m_i + m_j) Γ(r, h/2) x̂_ij on the fluid particle i, with the
 //!   kernel Γ of Eq 4.12 (Fig 4.2). The thesis' q = r/R leaves R open; soak uses
@@ -139,19 +142,29 @@ impl ThinBoundaryLenaerts2009 {
         });
     }
 
-    /// Eq 4.13–4.14 with friction, for every fluid particle against the thin particles it touches.
+    /// Eq 4.13–4.14 with friction, for every fluid particle against the thin
+    /// particles it touches, conserving momentum: each contact is an inelastic
+    /// collision of the pair, its relative normal approach (and the friction
+    /// share of its tangential relative velocity) removed with the reduced mass
+    /// m_i m_j/(m_i + m_j), the fluid particle taking +J/m_i and the thin one
+    /// −J/m_j. The fluid particle is put back at the contact distance (a position
+    /// correction, which carries no momentum). Contacts are found in parallel and
+    /// the thin particles' impulses summed in fluid-particle order, so runs stay
+    /// bitwise reproducible.
     fn collide(&self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
-        let (x, v, phase, material) = (&p.x, &p.v, &p.phase, &p.material);
+        let (x, v, mass, phase, material) = (&p.x, &p.v, &p.mass, &p.phase, &p.material);
         let lists = ctx.neighbours;
         let (table, contact) = (&self.table, self.contact_m);
-        let corrected: Vec<Option<(Vec3, Vec3)>> = (0..p.len())
+        type Contact = (Vec3, Vec3, Vec<(usize, Vec3)>);
+        let corrected: Vec<Option<Contact>> = (0..p.len())
             .into_par_iter()
             .map(|i| {
                 if phase[i] != Phase::Fluid {
                     return None;
                 }
-                let (mut xi, mut vi, mut hit) = (x[i], v[i], false);
+                let (mut xi, mut vi) = (x[i], v[i]);
+                let mut impulses: Vec<(usize, Vec3)> = Vec::new();
                 for_each_neighbour(lists, i, &x[i], x, |j, _, _| {
                     if phase[j] == Phase::Fluid {
                         return;
@@ -164,23 +177,31 @@ impl ThinBoundaryLenaerts2009 {
                     }
                     let n = d / r;
                     xi = x[j] + n * contact;
+                    let reduced = mass[i] * mass[j] / (mass[i] + mass[j]);
                     let relative = vi - v[j];
                     let normal = relative.dot(&n);
+                    let mut dv_relative = Vec3::zeros();
                     if normal < 0.0 {
-                        vi -= n * normal;
+                        dv_relative -= n * normal;
                     }
                     if c.keep_tangential < 1.0 {
-                        vi -= (relative - n * normal) * (1.0 - c.keep_tangential);
+                        dv_relative -= (relative - n * normal) * (1.0 - c.keep_tangential);
                     }
-                    hit = true;
+                    // The pair's relative velocity changes by dv_relative: J = μ dv_relative.
+                    let impulse = dv_relative * reduced;
+                    vi += impulse / mass[i];
+                    impulses.push((j, -impulse));
                 });
-                hit.then_some((xi, vi))
+                (!impulses.is_empty()).then_some((xi, vi, impulses))
             })
             .collect();
         for (i, c) in corrected.into_iter().enumerate() {
-            if let Some((xi, vi)) = c {
+            if let Some((xi, vi, impulses)) = c {
                 p.x[i] = xi;
                 p.v[i] = vi;
+                for (j, impulse) in impulses {
+                    p.v[j] += impulse / p.mass[j];
+                }
             }
         }
     }
@@ -227,6 +248,52 @@ mod tests {
     }
 
     /// Mean x velocity of a water block sliding at 1 m/s over a pinned cloth, after 0.2 s.
+    /// Water thrown at a free cloth in zero gravity: the collisions stop the
+    /// water's approach, and the cloth takes what the water loses.
+    #[test]
+    fn momentum_is_conserved_through_a_collision_with_a_sheet() {
+        let text = r#"
+name = "t"
+[solver]
+particle_spacing_m = 0.02
+gravity_m_s2 = [0.0, 0.0, 0.0]
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 20.0
+[materials.linen]
+kind = "cloth"
+[materials.linen.thin_boundary_lenaerts2009]
+friction = 0.3
+[[bodies]]
+material = "linen"
+shape = { sheet = { corner = [0.0, 0.1, 0.0], edge_u = [0.3, 0.0, 0.0], edge_v = [0.0, 0.0, 0.3] } }
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.08, 0.13, 0.08], max = [0.22, 0.19, 0.22] } }
+velocity_m_s = [0.3, -1.0, 0.0]
+"#;
+        let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
+        let momentum = |sim: &crate::Simulation| {
+            let p = &sim.particles;
+            (0..p.len()).fold(Vec3::zeros(), |sum, i| sum + p.v[i] * p.mass[i])
+        };
+        let (before, water_before) = (momentum(&sim), water_momentum(&sim));
+        while sim.time_s() < 0.06 {
+            sim.step().unwrap();
+        }
+        let (after, water_after) = (momentum(&sim), water_momentum(&sim));
+        // The sheet (at rest before) took a good part of the water's downward momentum …
+        let sheet = after - water_after;
+        assert!(sheet.y < -0.2 * water_before.y.abs(), "sheet {sheet}, water {water_before} → {water_after}");
+        // … and the total is what it was, to round-off.
+        assert!((after - before).norm() <= 1e-9 * before.norm(), "{before} → {after}");
+    }
+
+    fn water_momentum(sim: &crate::Simulation) -> Vec3 {
+        let p = &sim.particles;
+        (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).fold(Vec3::zeros(), |sum, i| sum + p.v[i] * p.mass[i])
+    }
+
     fn sliding_speed(friction: Real) -> Real {
         let text = format!(
             r#"

@@ -3,7 +3,7 @@
 //! that go through:
 //! - a trampoline: a 0.3 m block of water dropped from 0.2 m onto a cloth pinned
 //!   along its four edges, which sags under it;
-//! - the same water on a thin elastic membrane (two particle layers, E = 1e5 Pa,
+//! - the same water on a thin elastic membrane (two particle layers, E = 3e5 Pa,
 //!   pinned along its edges) with the thin boundary of Eq 4.11–4.14;
 //! - the jet-struck cloth of Fig 4.7 (built-in scene `jet_on_cloth`): a jet at
 //!   2 m/s against a cloth hanging from its top edge.
@@ -14,11 +14,12 @@
 //! through it; water that spills around the frame and comes back from the other
 //! side does not count, because it left the frame in between. Without the
 //! explicit collision handling of Eq 4.13–4.14 the trampoline leaks (48
-//! particles measured); without the thin boundary the membrane leaks 197, with
-//! collision handling only (k_b = 0) none (measured 2026-12-13). A softer
-//! membrane (E = 3e4 Pa) stretches its bonds by up to 105 % under the water and
-//! leaks 41 even with the thin boundary: no contact distance closes a gap that
-//! wide.
+//! particles measured, 2026-12-13). Since collisions conserve momentum (the
+//! sheet takes what the water loses, 2026-12-16) the membrane feels the water's
+//! impact: at E = 1e5 Pa it stretched open and leaked 326, so the membrane is
+//! E = 3e5 Pa (still soft, rubber is 1e6–1e7): 0 with the thin boundary, 96
+//! without it. At E = 1e6 Pa it would hold even without the thin boundary, and
+//! the case would test nothing.
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
@@ -73,7 +74,7 @@ const MEMBRANE_SHEET: &str = r#"[materials.membrane]
 kind = "elastic"
 rest_density_kg_m3 = 1000.0
 [materials.membrane.elastic_becker2009]
-youngs_modulus_pa = 1e5
+youngs_modulus_pa = 3e5
 poisson_ratio = 0.3
 [materials.membrane.thin_boundary_lenaerts2009]
 boundary_stiffness_n_m = 1.3e-2
