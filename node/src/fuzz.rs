@@ -171,7 +171,7 @@ impl Corpus {
             Target::Scene => {
                 soak_core::scene::BUILTIN_SCENES.iter().map(|(_, text)| text.as_bytes().to_vec()).collect()
             }
-            Target::Mcap => vec![small_recording()?],
+            Target::Mcap => vec![small_recording(&small_scene, sim)?],
         };
         Ok(Self { target, seeds, specs })
     }
@@ -258,26 +258,26 @@ fn parameter_seeds(specs: &[ParameterSpec]) -> Result<Vec<Vec<u8>>> {
     [event(doubles), event(vec![string])].iter().map(cdr::encode).collect()
 }
 
-/// A real recording of a few frames of a ~100-particle dam break.
-fn small_recording() -> Result<Vec<u8>> {
+/// A real recording of a few frames of `scene` (built as `sim`).
+fn small_recording(scene: &soak_core::Scene, mut sim: soak_core::Simulation) -> Result<Vec<u8>> {
     let dir = std::env::temp_dir().join(format!("soak-fuzz-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let path = dir.join("seed.mcap");
-    let scene = scene_arg::load("dam_break", &["solver.particle_spacing_m=0.2".into()])?;
-    let mut sim = scene.instantiate().map_err(|e| anyhow!("{e}"))?;
-    let mut recorder = crate::record::Recorder::create(&path, &scene.name, "fuzz", scene.source_text(), "soak fuzz")?;
-    let mut counters = crate::stats::NodeCounters::default();
+    let options = crate::outputs::OutputOptions {
+        export_dir: None,
+        record: Some(path.clone()),
+        on_record_error: Default::default(),
+        ros: None,
+        rerun: Default::default(),
+        frame_interval_s: 0.0,
+        live_hz: 0.0,
+    };
+    let mut outputs = crate::outputs::Outputs::open(options, scene, &sim)?;
     for _ in 0..3 {
-        let sinks = crate::outputs::FrameSinks {
-            recorder: Some(&mut recorder),
-            ros: None,
-            rerun: None,
-            counters: &mut counters,
-        };
-        crate::outputs::send_frame(&sim, sinks)?;
+        outputs.frame(&sim)?;
         sim.step().map_err(|e| anyhow!("{e}"))?;
     }
-    recorder.finish()?;
+    outputs.close()?;
     let bytes = std::fs::read(&path)?;
     let _ = std::fs::remove_dir_all(&dir);
     Ok(bytes)

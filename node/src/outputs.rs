@@ -316,35 +316,6 @@ impl Outputs {
 /// Messages a frame records: `/clock`, `/soak/particles`, `/soak/wetness`, `/soak/stats`.
 const FRAME_MESSAGES: u64 = 4;
 
-/// Where one frame goes; each part is optional.
-pub struct FrameSinks<'a> {
-    pub recorder: Option<&'a mut Recorder>,
-    pub ros: Option<&'a mut RosOutputs>,
-    pub rerun: Option<&'a RerunView>,
-    pub counters: &'a mut NodeCounters,
-}
-
-/// One output frame, all messages with the same stamp: recorded, logged to
-/// Rerun, then handed to the ROS publisher (the cloud is built once for all).
-/// An error of any sink ends it ([`Outputs`] lets a run go on without its recording).
-pub fn send_frame(sim: &Simulation, sinks: FrameSinks) -> Result<()> {
-    let FrameSinks { recorder, ros, rerun, counters } = sinks;
-    if let Some(r) = &recorder {
-        counters.recorded_messages = r.messages() + FRAME_MESSAGES;
-    }
-    let frame = build_frame(sim, counters);
-    if let Some(r) = recorder {
-        record_frame(r, &frame)?;
-    }
-    if let Some(view) = rerun {
-        log_to_rerun(view, sim, &frame)?;
-    }
-    if let Some(node) = ros {
-        node.offer_frame(frame);
-    }
-    Ok(())
-}
-
 /// The messages of one step, all with its stamp; the clouds shared by every consumer.
 fn build_frame(sim: &Simulation, counters: &NodeCounters) -> Frame {
     let particles = Arc::new(cloud::particle_cloud(sim));

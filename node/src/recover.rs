@@ -50,9 +50,7 @@ pub fn recover_into<W: std::io::Write + std::io::Seek>(bytes: &[u8], out: W) -> 
 
 /// The profile of the file's Header record (`ros2` for soak's own recordings).
 fn recorded_profile(bytes: &[u8]) -> Option<String> {
-    let mut reader =
-        mcap::read::LinearReader::new_with_options(bytes, mcap::read::Options::IgnoreEndMagic.into()).ok()?;
-    match reader.next()? {
+    match crate::mcap_read::Records::new(bytes).next()? {
         Ok(Record::Header(h)) => Some(h.profile),
         _ => None,
     }

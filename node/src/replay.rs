@@ -124,11 +124,8 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
 
 /// The scene text and file name of the `soak` metadata record.
 pub(crate) fn recorded_scene(bytes: &[u8]) -> Option<(String, String)> {
-    let reader = mcap::read::LinearReader::new(bytes).ok()?;
-    for record in reader {
-        // The reader repeats its error forever: stop at the first one.
-        let Ok(record) = record else { return None };
-        let mcap::records::Record::Metadata(m) = record else { continue };
+    for record in crate::mcap_read::Records::new(bytes) {
+        let mcap::records::Record::Metadata(m) = record.ok()? else { continue };
         if m.name == "soak" {
             let text = m.metadata.get("scene_toml")?.clone();
             let file = m.metadata.get("scene_file").cloned().unwrap_or_else(|| "recording".into());

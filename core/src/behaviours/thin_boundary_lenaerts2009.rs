@@ -273,15 +273,13 @@ shape = { box = { min = [0.08, 0.13, 0.08], max = [0.22, 0.19, 0.22] } }
 velocity_m_s = [0.3, -1.0, 0.0]
 "#;
         let mut sim = crate::Scene::parse(text, "t").unwrap().instantiate().unwrap();
-        let momentum = |sim: &crate::Simulation| {
-            let p = &sim.particles;
-            (0..p.len()).fold(Vec3::zeros(), |sum, i| sum + p.v[i] * p.mass[i])
-        };
-        let (before, water_before) = (momentum(&sim), water_momentum(&sim));
+        let all = |_: Phase| true;
+        let water = |phase: Phase| phase == Phase::Fluid;
+        let (before, water_before) = (momentum(&sim, all), momentum(&sim, water));
         while sim.time_s() < 0.06 {
             sim.step().unwrap();
         }
-        let (after, water_after) = (momentum(&sim), water_momentum(&sim));
+        let (after, water_after) = (momentum(&sim, all), momentum(&sim, water));
         // The sheet (at rest before) took a good part of the water's downward momentum …
         let sheet = after - water_after;
         assert!(sheet.y < -0.2 * water_before.y.abs(), "sheet {sheet}, water {water_before} → {water_after}");
@@ -289,9 +287,10 @@ velocity_m_s = [0.3, -1.0, 0.0]
         assert!((after - before).norm() <= 1e-9 * before.norm(), "{before} → {after}");
     }
 
-    fn water_momentum(sim: &crate::Simulation) -> Vec3 {
+    /// Σ m v over the particles whose phase `keep` accepts.
+    fn momentum(sim: &crate::Simulation, keep: impl Fn(Phase) -> bool) -> Vec3 {
         let p = &sim.particles;
-        (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).fold(Vec3::zeros(), |sum, i| sum + p.v[i] * p.mass[i])
+        (0..p.len()).filter(|&i| keep(p.phase[i])).fold(Vec3::zeros(), |sum, i| sum + p.v[i] * p.mass[i])
     }
 
     fn sliding_speed(friction: Real) -> Real {
