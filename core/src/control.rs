@@ -3,7 +3,7 @@
 //! scene (keyframed paths) or from outside (the node's `/soak/control_particles`),
 //! and are gathered anew at the start of every step.
 
-use crate::scene::ranges::{Finite3, NonNegative, Positive, Ranged};
+use crate::ranges::{Finite3, NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use serde::{Deserialize, Serialize};
 

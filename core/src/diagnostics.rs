@@ -1,6 +1,6 @@
 //! Per-step diagnostics and the non-finite guard.
 
-use crate::behaviours::Stage;
+use crate::pipeline::Stage;
 use crate::Real;
 
 /// What one step measured (DESIGN.md, "Diagnostics every step").
@@ -33,12 +33,12 @@ pub struct StepDiagnostics {
     /// Particles the analytic colliders had to correct this step.
     pub collider_corrections: usize,
     /// Iterations and errors of an implicit pressure solver.
-    pub solver: Option<crate::solvers::SolverReport>,
+    pub solver: Option<SolverReport>,
 }
 
 impl StepDiagnostics {
     pub fn stage_time(&self, stage: Stage) -> f64 {
-        self.stage_seconds[Stage::ALL.iter().position(|&s| s == stage).unwrap_or(0)]
+        self.stage_seconds[stage.index()]
     }
 }
 
@@ -49,4 +49,17 @@ pub enum StepError {
     NonFinite { field: &'static str, id: u32, stage: &'static str, step: u64, time_s: Real },
     #[error("time step collapsed to {dt_s:e} s at step {step} (t = {time_s} s); the simulation is unstable")]
     TimeStepCollapsed { dt_s: Real, step: u64, time_s: Real },
+}
+
+/// Iterations and errors of an implicit solver's last step (diagnostics, `/soak/stats`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolverReport {
+    /// Iterations of the constant-density solve.
+    pub density_iterations: u32,
+    /// Iterations of the divergence-free solve.
+    pub divergence_iterations: u32,
+    /// Mean predicted compression max(0, ρ/ρ0 − 1) when the density solve stopped.
+    pub density_error: Real,
+    /// Mean predicted compression rate max(0, Dρ/Dt)/ρ0 times Δt when the divergence solve stopped.
+    pub divergence_error: Real,
 }

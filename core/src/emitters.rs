@@ -8,7 +8,7 @@
 //! left exactly on time, so the spacing along the jet is exact whatever the step.
 
 use crate::particles::{NewParticle, Particles, Phase};
-use crate::scene::ranges::{Finite3, NonNegative, Positive, Ranged};
+use crate::ranges::{Finite3, NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use serde::{Deserialize, Serialize};
 

@@ -2,144 +2,26 @@
 //! parameters, DESIGN.md "Parameters"): named `group.name` in SI units, each
 //! with its allowed range. A refused value leaves the simulation as it was; an
 //! accepted one takes effect at the next step.
+//!
+//! The solver's and the materials' parameters are derived from their Params
+//! types ([`crate::live`]); only the two global settings are named here.
 
-use crate::behaviours;
-use crate::materials::Material;
-use crate::scene::ranges::{
-    AnyFinite, Bound, Fraction, IterationCount, NonNegative, Percent, Positive, Ranged, UnitInterval,
-};
+pub use crate::live::{check_parameter, ParameterSpec, ParameterValue};
+pub use crate::ranges::ParameterBound;
 use crate::simulation::Simulation;
-use crate::Real;
 
-/// A parameter's value.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum ParameterValue {
-    Double(Real),
-    Bool(bool),
-}
-
-/// The allowed range of a parameter.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ParameterBound {
-    UnitInterval,
-    AnyFinite,
-    Positive,
-    NonNegative,
-    Fraction,
-    Percent,
-    IterationCount,
-}
-
-impl ParameterBound {
-    /// The range as people write it, e.g. "(0, 1]".
-    pub fn text(self) -> &'static str {
-        match self {
-            ParameterBound::UnitInterval => UnitInterval::TEXT,
-            ParameterBound::AnyFinite => AnyFinite::TEXT,
-            ParameterBound::Positive => Positive::TEXT,
-            ParameterBound::NonNegative => NonNegative::TEXT,
-            ParameterBound::Fraction => Fraction::TEXT,
-            ParameterBound::Percent => Percent::TEXT,
-            ParameterBound::IterationCount => IterationCount::TEXT,
-        }
-    }
-
-    pub fn contains(self, v: Real) -> bool {
-        match self {
-            ParameterBound::UnitInterval => UnitInterval::contains(v),
-            ParameterBound::AnyFinite => AnyFinite::contains(v),
-            ParameterBound::Positive => Positive::contains(v),
-            ParameterBound::NonNegative => NonNegative::contains(v),
-            ParameterBound::Fraction => Fraction::contains(v),
-            ParameterBound::Percent => Percent::contains(v),
-            ParameterBound::IterationCount => IterationCount::contains(v),
-        }
-    }
-}
-
-/// A parameter, its current value and its allowed range.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ParameterSpec {
-    pub name: String,
-    pub value: ParameterValue,
-    pub bound: ParameterBound,
-}
-
-/// Checks `value` for the parameter `name` of `specs` without touching a
-/// simulation (what the node answers a SetParameters request with).
-pub fn check_parameter(specs: &[ParameterSpec], name: &str, value: ParameterValue) -> Result<(), String> {
-    let spec = specs.iter().find(|s| s.name == name).ok_or_else(|| {
-        let known: Vec<&str> = specs.iter().map(|s| s.name.as_str()).collect();
-        format!("unknown parameter {name}; this simulation has: {}", known.join(", "))
-    })?;
-    let ParameterValue::Double(v) = value else { return Err(format!("{name} takes a double, got {value:?}")) };
-    if spec.bound.contains(v) {
-        Ok(())
-    } else {
-        Err(format!("{name}: {v} is out of range, allowed {}", spec.bound.text()))
-    }
-}
+const CFL_FACTOR: &str = "solver.cfl_factor";
+const GRAVITY_Y: &str = "gravity.y_m_s2";
 
 impl Simulation {
     /// Every parameter of this simulation with its current value.
     pub fn parameters(&self) -> Vec<ParameterSpec> {
         let mut out = vec![
-            spec("solver.cfl_factor", self.settings.cfl_factor, ParameterBound::UnitInterval),
-            spec("gravity.y_m_s2", self.settings.gravity_m_s2.y, ParameterBound::AnyFinite),
+            ParameterSpec::double(CFL_FACTOR, self.settings.cfl_factor, ParameterBound::UnitInterval),
+            ParameterSpec::double(GRAVITY_Y, self.settings.gravity_m_s2.y, ParameterBound::AnyFinite),
         ];
         out.extend(self.solver_parameters());
-        for m in &self.materials {
-            let name = |p: &str| format!("materials.{}.{p}", m.name);
-            out.push(spec(&name("speed_of_sound_m_s"), m.speed_of_sound_m_s, ParameterBound::Positive));
-            if let Some(v) = &m.viscosity {
-                out.push(spec(&name("viscosity_monaghan1992.alpha"), v.alpha.get(), ParameterBound::NonNegative));
-                out.push(spec(
-                    &name("viscosity_monaghan1992.wall_alpha"),
-                    v.wall_alpha.get(),
-                    ParameterBound::NonNegative,
-                ));
-            }
-            if let Some(s) = &m.surface_tension {
-                out.push(spec(&name("surface_tension_becker2007.kappa"), s.kappa.get(), ParameterBound::NonNegative));
-            }
-            if let Some(c) = &m.control {
-                out.push(spec(
-                    &name("control_thuerey2006.strength_m_s2"),
-                    c.strength_m_s2.get(),
-                    ParameterBound::NonNegative,
-                ));
-                out.push(spec(
-                    &name("control_thuerey2006.velocity_rate_1_s"),
-                    c.velocity_rate_1_s.get(),
-                    ParameterBound::NonNegative,
-                ));
-                out.push(spec(&name("control_thuerey2006.radius_m"), c.radius_m.get(), ParameterBound::Positive));
-            }
-            if let Some(q) = &m.porous {
-                let porous = |p: &str| name(&format!("porous_lenaerts2009.{p}"));
-                out.push(spec(
-                    &porous("capillary_pressure_pa"),
-                    q.capillary_pressure_pa.get(),
-                    ParameterBound::NonNegative,
-                ));
-                out.push(spec(&porous("capillary_exponent"), q.capillary_exponent.get(), ParameterBound::UnitInterval));
-                out.push(spec(&porous("saturation_exponent"), q.saturation_exponent.get(), ParameterBound::Positive));
-                out.push(spec(&porous("fluid_viscosity_pa_s"), q.fluid_viscosity_pa_s.get(), ParameterBound::Positive));
-                out.push(spec(&porous("wet_darkening"), q.wet_darkening.get(), ParameterBound::UnitInterval));
-            }
-            if let Some(t) = &m.thin_boundary {
-                out.push(spec(
-                    &name("thin_boundary_lenaerts2009.boundary_stiffness_n_m"),
-                    t.boundary_stiffness_n_m.get(),
-                    ParameterBound::NonNegative,
-                ));
-                out.push(spec(
-                    &name("thin_boundary_lenaerts2009.friction"),
-                    t.friction.get(),
-                    ParameterBound::Fraction,
-                ));
-            }
-        }
+        out.extend(self.materials.iter().flat_map(|m| m.parameters()));
         out
     }
 
@@ -148,114 +30,38 @@ impl Simulation {
         let ParameterValue::Double(v) = value else {
             return Err(format!("{name} takes a double, got {value:?}"));
         };
+        let global =
+            |bound: ParameterBound| crate::live::checked(&ParameterSpec::double(name, v, bound), v).map(|()| v);
         match name {
-            "solver.cfl_factor" => self.settings.cfl_factor = checked::<UnitInterval>(name, v)?,
-            "gravity.y_m_s2" => self.settings.gravity_m_s2.y = checked::<AnyFinite>(name, v)?,
+            CFL_FACTOR => self.settings.cfl_factor = global(ParameterBound::UnitInterval)?,
+            GRAVITY_Y => self.settings.gravity_m_s2.y = global(ParameterBound::AnyFinite)?,
             _ if name.starts_with("solver.") => {
-                self.set_solver_parameter(name, v).unwrap_or_else(|| Err(unknown(name, self)))?
+                self.set_solver_parameter(name, v).unwrap_or_else(|| Err(self.unknown(name)))?
             }
             _ => {
                 let (material, parameter) = name
                     .strip_prefix("materials.")
                     .and_then(|rest| rest.split_once('.'))
-                    .ok_or_else(|| unknown(name, self))?;
-                let index =
-                    self.materials.iter().position(|m| m.name == material).ok_or_else(|| unknown(name, self))?;
-                let mut changed = self.materials[index].clone();
-                set_material_parameter(&mut changed, parameter, v)
-                    .map_err(|e| e.unwrap_or_else(|| unknown(name, self)))?;
-                self.materials[index] = changed;
-                // Behaviours copy their coefficients: rebuild them from the new materials.
-                self.replace_behaviours(behaviours::build(&self.materials, self.settings.particle_spacing_m));
+                    .ok_or_else(|| self.unknown(name))?;
+                let index = self.materials.iter().position(|m| m.name == material).ok_or_else(|| self.unknown(name))?;
+                if !self.materials[index].set_parameter(parameter, v)? {
+                    return Err(self.unknown(name));
+                }
+                self.update_parameters();
             }
         }
         Ok(())
     }
-}
 
-/// `Err(None)`: no such parameter; `Err(Some(reason))`: refused.
-fn set_material_parameter(m: &mut Material, parameter: &str, v: Real) -> Result<(), Option<String>> {
-    let full = |p: &str| format!("materials.{}.{p}", m.name);
-    match parameter {
-        "speed_of_sound_m_s" => m.speed_of_sound_m_s = checked::<Positive>(&full(parameter), v).map_err(Some)?,
-        "viscosity_monaghan1992.alpha" | "viscosity_monaghan1992.wall_alpha" => {
-            let value = ranged::<NonNegative>(&full(parameter), v)?;
-            let params = m.viscosity.as_mut().ok_or(None)?;
-            if parameter.ends_with("wall_alpha") {
-                params.wall_alpha = value;
-            } else {
-                params.alpha = value;
-            }
-        }
-        "surface_tension_becker2007.kappa" => {
-            let value = ranged::<NonNegative>(&full(parameter), v)?;
-            m.surface_tension.as_mut().ok_or(None)?.kappa = value;
-        }
-        "control_thuerey2006.strength_m_s2" => {
-            let value = ranged::<NonNegative>(&full(parameter), v)?;
-            m.control.as_mut().ok_or(None)?.strength_m_s2 = value;
-        }
-        "control_thuerey2006.velocity_rate_1_s" => {
-            let value = ranged::<NonNegative>(&full(parameter), v)?;
-            m.control.as_mut().ok_or(None)?.velocity_rate_1_s = value;
-        }
-        "control_thuerey2006.radius_m" => {
-            let value = ranged::<Positive>(&full(parameter), v)?;
-            m.control.as_mut().ok_or(None)?.radius_m = value;
-        }
-        "porous_lenaerts2009.capillary_pressure_pa" => {
-            let value = ranged::<NonNegative>(&full(parameter), v)?;
-            m.porous.as_mut().ok_or(None)?.capillary_pressure_pa = value;
-        }
-        "porous_lenaerts2009.capillary_exponent" => {
-            let value = ranged::<UnitInterval>(&full(parameter), v)?;
-            m.porous.as_mut().ok_or(None)?.capillary_exponent = value;
-        }
-        "porous_lenaerts2009.saturation_exponent" => {
-            let value = ranged::<Positive>(&full(parameter), v)?;
-            m.porous.as_mut().ok_or(None)?.saturation_exponent = value;
-        }
-        "porous_lenaerts2009.fluid_viscosity_pa_s" => {
-            let value = ranged::<Positive>(&full(parameter), v)?;
-            m.porous.as_mut().ok_or(None)?.fluid_viscosity_pa_s = value;
-        }
-        "porous_lenaerts2009.wet_darkening" => {
-            let value = ranged::<UnitInterval>(&full(parameter), v)?;
-            m.porous.as_mut().ok_or(None)?.wet_darkening = value;
-        }
-        "thin_boundary_lenaerts2009.boundary_stiffness_n_m" => {
-            let value = ranged::<NonNegative>(&full(parameter), v)?;
-            m.thin_boundary.as_mut().ok_or(None)?.boundary_stiffness_n_m = value;
-        }
-        "thin_boundary_lenaerts2009.friction" => {
-            let value = ranged::<Fraction>(&full(parameter), v)?;
-            m.thin_boundary.as_mut().ok_or(None)?.friction = value;
-        }
-        _ => return Err(None),
+    fn unknown(&self, name: &str) -> String {
+        crate::live::unknown(name, &self.parameters())
     }
-    Ok(())
-}
-
-fn spec(name: &str, v: Real, bound: ParameterBound) -> ParameterSpec {
-    ParameterSpec { name: name.to_string(), value: ParameterValue::Double(v), bound }
-}
-
-fn checked<B: Bound>(name: &str, v: Real) -> Result<Real, String> {
-    Ranged::<B>::checked(v).map(Ranged::get).map_err(|e| format!("{name}: {e}"))
-}
-
-fn ranged<B: Bound>(name: &str, v: Real) -> Result<Ranged<B>, Option<String>> {
-    Ranged::<B>::checked(v).map_err(|e| Some(format!("{name}: {e}")))
-}
-
-fn unknown(name: &str, sim: &Simulation) -> String {
-    let known: Vec<String> = sim.parameters().into_iter().map(|p| p.name).collect();
-    format!("unknown parameter {name}; this simulation has: {}", known.join(", "))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Real;
 
     fn sim() -> Simulation {
         let scene = crate::Scene::parse_with_overrides(
@@ -309,5 +115,28 @@ mod tests {
             .unwrap_err()
             .contains("(0, 1]"));
         assert!(check_parameter(&before, "nope", ParameterValue::Double(2.0)).unwrap_err().contains("unknown"));
+    }
+
+    /// Elastic bodies take a live Young's modulus: their step bound follows
+    /// it, and the behaviour (with its reference shapes) is the same object
+    /// afterwards, not one rebuilt from the deformed state.
+    #[test]
+    fn body_models_take_live_changes_and_keep_their_state() {
+        use crate::behaviours::elastic_becker2009::ElasticBecker2009;
+        let scene = crate::scene::builtin("jelly_in_tank").unwrap().unwrap();
+        let mut s = scene.instantiate().unwrap();
+        s.step().unwrap();
+        let name = "materials.jelly.elastic_becker2009.youngs_modulus_pa";
+        let spec = s.parameters().into_iter().find(|p| p.name == name).expect("elastic parameters are live");
+        let ParameterValue::Double(e) = spec.value else { panic!("{spec:?}") };
+        let before: *const ElasticBecker2009 = s.behaviour::<ElasticBecker2009>().unwrap();
+        let dt_before = s.diagnostics().dt_s;
+        s.set_parameter(name, ParameterValue::Double(1e4 * e)).unwrap();
+        let after: *const ElasticBecker2009 = s.behaviour::<ElasticBecker2009>().unwrap();
+        assert!(std::ptr::eq(before, after), "the elastic model was rebuilt");
+        s.step().unwrap();
+        // c = sqrt((λ + 2µ)/ρ) grows 100× with 10⁴ E: the elastic bound takes over.
+        let dt_after = s.diagnostics().dt_s;
+        assert!(dt_after < 0.2 * dt_before, "dt {dt_before} → {dt_after}");
     }
 }

@@ -22,42 +22,172 @@ pub enum Phase {
     Control = 6,
 }
 
+/// Declares a struct of per-particle columns once: the struct, how a new
+/// particle fills each column (`= expr`, with the new particle `$new` and its
+/// id `$id` in scope) and the one `select` that keeps or reorders all of them,
+/// so that push, permute and remove cannot miss a field.
+macro_rules! columns {
+    (
+        $(#[$meta:meta])*
+        pub struct $name:ident for ($id:ident, $new:ident) {
+            $( $(#[$field_meta:meta])* pub $field:ident: Vec<$ty:ty> = $default:expr, )*
+        }
+        $( and { $( $(#[$extra_meta:meta])* $extra_vis:vis $extra:ident: $extra_ty:ty, )* } )?
+    ) => {
+        $(#[$meta])*
+        #[derive(Clone, Debug, Default)]
+        pub struct $name {
+            $( $(#[$field_meta])* pub $field: Vec<$ty>, )*
+            $( $( $(#[$extra_meta])* $extra_vis $extra: $extra_ty, )* )?
+        }
+
+        impl $crate::particles::Columns for $name {
+            #[allow(unused_variables)]
+            fn push_entry(&mut self, $id: u32, $new: &$crate::particles::NewParticle) {
+                $( self.$field.push($default); )*
+            }
+
+            fn select(&mut self, order: &[u32], scratch: &mut $crate::particles::PermuteScratch) {
+                $( $crate::particles::permute_field(
+                    &mut self.$field,
+                    order,
+                    $crate::particles::ScratchBuffer::<$ty>::buffer(scratch),
+                ); )*
+            }
+
+            fn has_len(&self, n: usize) -> bool {
+                true $( && self.$field.len() == n )*
+            }
+        }
+    };
+}
+#[allow(unused_imports)]
+pub(crate) use columns;
+
+/// A struct of per-particle columns ([`columns!`]): each particle has one
+/// entry in every column, kept in step through pushes, permutations and removals.
+pub trait Columns: Clone + std::fmt::Debug + Default + Send + Sync + 'static {
+    /// Appends the new particle's entry to every column.
+    fn push_entry(&mut self, id: u32, new: &NewParticle);
+    /// Keeps entries `order[k]`, in that order, in every column.
+    fn select(&mut self, order: &[u32], scratch: &mut PermuteScratch);
+    /// Whether every column has `n` entries.
+    fn has_len(&self, n: usize) -> bool;
+}
+
+/// A method's own block of columns with its type erased (a temperature, a weight):
+/// allocated only when a scene uses the method, reached by type ([`Particles::block`]).
+pub trait MethodColumns: std::any::Any + Send + Sync + std::fmt::Debug {
+    fn push_dyn(&mut self, id: u32, new: &NewParticle);
+    fn select_dyn(&mut self, order: &[u32], scratch: &mut PermuteScratch);
+    fn clone_box(&self) -> Box<dyn MethodColumns>;
+    fn as_any(&self) -> &dyn std::any::Any;
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
+}
+
+impl<T: Columns> MethodColumns for T {
+    fn push_dyn(&mut self, id: u32, new: &NewParticle) {
+        Columns::push_entry(self, id, new)
+    }
+
+    fn select_dyn(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        Columns::select(self, order, scratch)
+    }
+
+    fn clone_box(&self) -> Box<dyn MethodColumns> {
+        Box::new(self.clone())
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
+    }
+
+    fn as_any_mut(&mut self) -> &mut dyn std::any::Any {
+        self
+    }
+}
+
+impl Clone for Box<dyn MethodColumns> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
 /// Fields allocated only when a scene needs them. `None` costs nothing.
 #[derive(Clone, Debug, Default)]
 pub struct OptionalFields {
     /// Per-particle colour override (0xRRGGBBAA), used by scenes that tint bodies.
-    pub tint: Option<Vec<u32>>,
+    pub tint: Option<TintFields>,
     /// Solid bodies (ch. 4); absent in fluid-only scenes.
     pub solid: Option<SolidFields>,
     /// Porous particles (thesis 6.3); absent in scenes without porous materials.
     pub porous: Option<PorousFields>,
-    /// The divergence-free solve's last stiffness per particle (its warm start,
-    /// [`crate::solvers::dfsph_bender2017`]); absent with other pressure solvers.
-    pub divergence_stiffness: Option<Vec<Real>>,
+    /// The divergence-free solve's warm start ([`crate::solvers`]); absent with other pressure solvers.
+    pub divergence: Option<DivergenceFields>,
+    /// Blocks the scene's methods bring, one per type.
+    pub method_blocks: Vec<Box<dyn MethodColumns>>,
 }
 
-/// What porous particles carry (thesis 6.3). Particles of non-porous materials
-/// have zero porosity and hold nothing.
-#[derive(Clone, Debug, Default)]
-pub struct PorousFields {
-    /// Porosity φ (void volume fraction), in [0, 1).
-    pub porosity: Vec<Real>,
-    /// Permeability K (m²), isotropic.
-    pub permeability_m2: Vec<Real>,
-    /// Absorbed fluid mass m_p (kg), in [0, ρ_fluid φ V].
-    pub absorbed_mass_kg: Vec<Real>,
-    /// Volume V the particle stands for (m³): its solid mass over its material's rest density.
-    pub volume_m3: Vec<Real>,
-    /// The particle's own (dry) mass; `Particles::mass` is the bulk mass, this
-    /// plus the absorbed mass (thesis 6.6: "the solid mass and absorbed fluid
-    /// mass should be used in all computations").
-    pub solid_mass_kg: Vec<Real>,
-    /// SPH density of the solid matrix at rest ρ^s_0 (Eq 6.4), of deformable
-    /// porous particles; 0 until the porous model has measured it.
-    pub rest_solid_density: Vec<Real>,
-    /// Water owed to empty space by emission, not yet made into a particle (kg;
-    /// a count, the water is still in `absorbed_mass_kg`).
-    pub emission_due_kg: Vec<Real>,
+/// Runs `$body` on every optional block present (the one list of blocks), and
+/// `$dyn_body` on every method block.
+macro_rules! each_optional_block {
+    ($optional:expr, |$block:ident| $body:expr, |$dyn_block:ident| $dyn_body:expr) => {{
+        let o = $optional;
+        if let Some($block) = &mut o.tint {
+            $body;
+        }
+        if let Some($block) = &mut o.solid {
+            $body;
+        }
+        if let Some($block) = &mut o.porous {
+            $body;
+        }
+        if let Some($block) = &mut o.divergence {
+            $body;
+        }
+        for $dyn_block in &mut o.method_blocks {
+            $dyn_body;
+        }
+    }};
+}
+
+columns! {
+    /// A per-particle colour override (0xRRGGBBAA).
+    pub struct TintFields for (id, new) {
+        pub rgba: Vec<u32> = 0,
+    }
+}
+
+columns! {
+    /// The divergence-free solve's last stiffness per particle (its warm start).
+    pub struct DivergenceFields for (id, new) {
+        pub stiffness: Vec<Real> = 0.0,
+    }
+}
+
+columns! {
+    /// What porous particles carry (thesis 6.3). Particles of non-porous materials
+    /// have zero porosity and hold nothing.
+    pub struct PorousFields for (id, new) {
+        /// Porosity φ (void volume fraction), in [0, 1).
+        pub porosity: Vec<Real> = 0.0,
+        /// Permeability K (m²), isotropic.
+        pub permeability_m2: Vec<Real> = 0.0,
+        /// Absorbed fluid mass m_p (kg), in [0, ρ_fluid φ V].
+        pub absorbed_mass_kg: Vec<Real> = 0.0,
+        /// Volume V the particle stands for (m³): its solid mass over its material's rest density.
+        pub volume_m3: Vec<Real> = 0.0,
+        /// The particle's own (dry) mass; `Particles::mass` is the bulk mass, this
+        /// plus the absorbed mass (thesis 6.6: "the solid mass and absorbed fluid
+        /// mass should be used in all computations").
+        pub solid_mass_kg: Vec<Real> = new.mass,
+        /// SPH density of the solid matrix at rest ρ^s_0 (Eq 6.4), of deformable
+        /// porous particles; 0 until the porous model has measured it.
+        pub rest_solid_density: Vec<Real> = 0.0,
+        /// Water owed to empty space by emission, not yet made into a particle (kg;
+        /// a count, the water is still in `absorbed_mass_kg`).
+        pub emission_due_kg: Vec<Real> = 0.0,
+    }
 }
 
 impl PorousFields {
@@ -67,44 +197,49 @@ impl PorousFields {
     }
 }
 
-/// What solid particles carry beside the common fields.
-#[derive(Clone, Debug, Default)]
-pub struct SolidFields {
-    /// Index of the particle's body, [`NO_BODY`] for fluid particles.
-    pub body: Vec<u32>,
-    /// Position in the body's frame (rigid bodies: x = x_cm + R · rest_offset).
-    pub rest_offset: Vec<Vec3>,
-    /// Volume the particle stands for as a boundary to fluid (Akinci et al. 2012's V_b).
-    pub volume_m3: Vec<Real>,
+columns! {
+    /// What solid particles carry beside the common fields.
+    pub struct SolidFields for (id, new) {
+        /// Index of the particle's body, [`NO_BODY`] for fluid particles.
+        pub body: Vec<u32> = NO_BODY,
+        /// Position in the body's frame (rigid bodies: x = x_cm + R · rest_offset).
+        pub rest_offset: Vec<Vec3> = Vec3::zeros(),
+        /// Volume the particle stands for as a boundary to fluid (Akinci et al. 2012's V_b).
+        pub volume_m3: Vec<Real> = 0.0,
+    }
 }
 
 /// `SolidFields::body` of a particle that belongs to no body.
 pub const NO_BODY: u32 = u32::MAX;
 
-/// All dynamic particles of a simulation (boundary particles live in
-/// [`crate::boundary::BoundaryParticles`]).
-#[derive(Clone, Debug, Default)]
-pub struct Particles {
-    pub id: Vec<u32>,
-    pub x: Vec<Vec3>,
-    pub v: Vec<Vec3>,
-    /// Acceleration accumulated by the force stages of the current step.
-    pub a: Vec<Vec3>,
-    pub mass: Vec<Real>,
-    /// Support radius h of the particle's kernels (Eq 3.19).
-    pub h: Vec<Real>,
-    /// CNSPH-normalised density ρ' (Eq 3.5).
-    pub density: Vec<Real>,
-    pub pressure: Vec<Real>,
-    /// Index into the scene's material table.
-    pub material: Vec<u16>,
-    pub phase: Vec<Phase>,
-    pub optional: OptionalFields,
-    next_id: u32,
-    /// Counts pushes and removals, so that index-based caches (neighbour lists) know to rebuild.
-    version: u64,
-    /// The indices the last change kept, if it was a removal (see [`Particles::kept_by_last_change`]).
-    kept_by_last_removal: Option<Vec<u32>>,
+columns! {
+    /// All dynamic particles of a simulation (boundary particles live in
+    /// [`crate::boundary::BoundaryParticles`]): the fields every particle has,
+    /// and the optional blocks.
+    pub struct Particles for (id, new) {
+        pub id: Vec<u32> = id,
+        pub x: Vec<Vec3> = new.x,
+        pub v: Vec<Vec3> = new.v,
+        /// Acceleration accumulated by the force stages of the current step.
+        pub a: Vec<Vec3> = Vec3::zeros(),
+        pub mass: Vec<Real> = new.mass,
+        /// Support radius h of the particle's kernels (Eq 3.19).
+        pub h: Vec<Real> = new.h,
+        /// CNSPH-normalised density ρ' (Eq 3.5).
+        pub density: Vec<Real> = new.rest_density,
+        pub pressure: Vec<Real> = 0.0,
+        /// Index into the scene's material table.
+        pub material: Vec<u16> = new.material,
+        pub phase: Vec<Phase> = new.phase,
+    }
+    and {
+        pub optional: OptionalFields,
+        next_id: u32,
+        /// Counts pushes and removals, so that index-based caches (neighbour lists) know to rebuild.
+        version: u64,
+        /// The indices the last change kept, if it was a removal (see [`Particles::kept_by_last_change`]).
+        kept_by_last_removal: Option<Vec<u32>>,
+    }
 }
 
 /// What a new particle starts with.
@@ -134,44 +269,32 @@ impl Particles {
         self.next_id += 1;
         self.version += 1;
         self.kept_by_last_removal = None;
-        self.id.push(id);
-        self.x.push(p.x);
-        self.v.push(p.v);
-        self.a.push(Vec3::zeros());
-        self.mass.push(p.mass);
-        self.h.push(p.h);
-        self.density.push(p.rest_density);
-        self.pressure.push(0.0);
-        self.material.push(p.material);
-        self.phase.push(p.phase);
-        if let Some(tint) = &mut self.optional.tint {
-            tint.push(0);
-        }
-        if let Some(solid) = &mut self.optional.solid {
-            solid.body.push(NO_BODY);
-            solid.rest_offset.push(Vec3::zeros());
-            solid.volume_m3.push(0.0);
-        }
-        if let Some(porous) = &mut self.optional.porous {
-            porous.porosity.push(0.0);
-            porous.permeability_m2.push(0.0);
-            porous.absorbed_mass_kg.push(0.0);
-            porous.volume_m3.push(0.0);
-            porous.solid_mass_kg.push(p.mass);
-            porous.rest_solid_density.push(0.0);
-            porous.emission_due_kg.push(0.0);
-        }
-        if let Some(stiffness) = &mut self.optional.divergence_stiffness {
-            stiffness.push(0.0);
-        }
+        Columns::push_entry(self, id, &p);
+        each_optional_block!(&mut self.optional, |block| Columns::push_entry(block, id, &p), |block| block
+            .push_dyn(id, &p));
         id
+    }
+
+    /// The particle `i` as it would be pushed now (what an optional block
+    /// added later fills its entry from).
+    fn as_new(&self, i: usize) -> NewParticle {
+        let c = self;
+        NewParticle {
+            x: c.x[i],
+            v: c.v[i],
+            mass: c.mass[i],
+            h: c.h[i],
+            rest_density: c.density[i],
+            material: c.material[i],
+            phase: c.phase[i],
+        }
     }
 
     /// Reorders every field so that new index `k` holds old index `order[k]`.
     /// `order` must be a permutation of `0..len()`; `scratch` avoids allocation.
     pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
         debug_assert_eq!(order.len(), self.len());
-        self.select(order, scratch);
+        self.keep(order, scratch);
     }
 
     /// Removes every particle `i` with `doomed[i]`; the others keep their ids and order.
@@ -179,7 +302,7 @@ impl Particles {
         debug_assert_eq!(doomed.len(), self.len());
         let keep: Vec<u32> = (0..self.len() as u32).filter(|&i| !doomed[i as usize]).collect();
         if keep.len() != self.len() {
-            self.select(&keep, scratch);
+            self.keep(&keep, scratch);
             self.version += 1;
             self.kept_by_last_removal = Some(keep);
         }
@@ -198,68 +321,63 @@ impl Particles {
     }
 
     /// Keeps the particles `order[k]`, in that order.
-    fn select(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
-        permute_field(&mut self.id, order, &mut scratch.u32s);
-        permute_field(&mut self.x, order, &mut scratch.vecs);
-        permute_field(&mut self.v, order, &mut scratch.vecs);
-        permute_field(&mut self.a, order, &mut scratch.vecs);
-        permute_field(&mut self.mass, order, &mut scratch.reals);
-        permute_field(&mut self.h, order, &mut scratch.reals);
-        permute_field(&mut self.density, order, &mut scratch.reals);
-        permute_field(&mut self.pressure, order, &mut scratch.reals);
-        permute_field(&mut self.material, order, &mut scratch.u16s);
-        permute_field(&mut self.phase, order, &mut scratch.phases);
-        if let Some(tint) = &mut self.optional.tint {
-            permute_field(tint, order, &mut scratch.u32s);
-        }
-        if let Some(solid) = &mut self.optional.solid {
-            permute_field(&mut solid.body, order, &mut scratch.u32s);
-            permute_field(&mut solid.rest_offset, order, &mut scratch.vecs);
-            permute_field(&mut solid.volume_m3, order, &mut scratch.reals);
-        }
-        if let Some(porous) = &mut self.optional.porous {
-            permute_field(&mut porous.porosity, order, &mut scratch.reals);
-            permute_field(&mut porous.permeability_m2, order, &mut scratch.reals);
-            permute_field(&mut porous.absorbed_mass_kg, order, &mut scratch.reals);
-            permute_field(&mut porous.volume_m3, order, &mut scratch.reals);
-            permute_field(&mut porous.solid_mass_kg, order, &mut scratch.reals);
-            permute_field(&mut porous.rest_solid_density, order, &mut scratch.reals);
-            permute_field(&mut porous.emission_due_kg, order, &mut scratch.reals);
-        }
-        if let Some(stiffness) = &mut self.optional.divergence_stiffness {
-            permute_field(stiffness, order, &mut scratch.reals);
-        }
+    fn keep(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        Columns::select(self, order, scratch);
+        each_optional_block!(&mut self.optional, |block| Columns::select(block, order, scratch), |block| block
+            .select_dyn(order, scratch));
+        debug_assert!(self.has_len(order.len()));
     }
 
-    /// Adds the porous fields (every particle starts non-porous) if absent.
+    /// A new optional block with every present particle's entry, as if each had been pushed now.
+    fn block_for_existing<B: Default>(&self, push: impl Fn(&mut B, u32, &NewParticle)) -> B {
+        let mut block = B::default();
+        for i in 0..self.len() {
+            push(&mut block, self.id[i], &self.as_new(i));
+        }
+        block
+    }
+
+    /// Adds the porous fields (every particle starts non-porous, its mass its own) if absent.
     pub fn porous_mut(&mut self) -> &mut PorousFields {
-        let n = self.len();
-        let mass = &self.mass;
-        self.optional.porous.get_or_insert_with(|| PorousFields {
-            porosity: vec![0.0; n],
-            permeability_m2: vec![0.0; n],
-            absorbed_mass_kg: vec![0.0; n],
-            volume_m3: vec![0.0; n],
-            solid_mass_kg: mass.clone(),
-            rest_solid_density: vec![0.0; n],
-            emission_due_kg: vec![0.0; n],
-        })
+        if self.optional.porous.is_none() {
+            self.optional.porous = Some(self.block_for_existing(<PorousFields as Columns>::push_entry));
+        }
+        self.optional.porous.as_mut().expect("just added")
     }
 
     /// Adds the divergence-free solve's stiffness (0 for every particle) if absent.
     pub fn divergence_stiffness_mut(&mut self) -> &mut Vec<Real> {
-        let n = self.len();
-        self.optional.divergence_stiffness.get_or_insert_with(|| vec![0.0; n])
+        if self.optional.divergence.is_none() {
+            self.optional.divergence = Some(self.block_for_existing(<DivergenceFields as Columns>::push_entry));
+        }
+        &mut self.optional.divergence.as_mut().expect("just added").stiffness
+    }
+
+    /// The method block of type `B`, if a method added it.
+    pub fn block<B: Columns>(&self) -> Option<&B> {
+        self.optional.method_blocks.iter().find_map(|b| (**b).as_any().downcast_ref::<B>())
+    }
+
+    /// The method block of type `B`, if a method added it.
+    pub fn block_mut<B: Columns>(&mut self) -> Option<&mut B> {
+        self.optional.method_blocks.iter_mut().find_map(|b| (**b).as_any_mut().downcast_mut::<B>())
+    }
+
+    /// The method block of type `B`, added (every particle's entry as if pushed now) if absent.
+    pub fn block_or_insert<B: Columns>(&mut self) -> &mut B {
+        if self.block::<B>().is_none() {
+            let block: B = self.block_for_existing(|b: &mut B, id, new| Columns::push_entry(b, id, new));
+            self.optional.method_blocks.push(Box::new(block));
+        }
+        self.block_mut::<B>().expect("just added")
     }
 
     /// Adds the solid fields (fluid particles get [`NO_BODY`]) if absent.
     pub fn solid_mut(&mut self) -> &mut SolidFields {
-        let n = self.len();
-        self.optional.solid.get_or_insert_with(|| SolidFields {
-            body: vec![NO_BODY; n],
-            rest_offset: vec![Vec3::zeros(); n],
-            volume_m3: vec![0.0; n],
-        })
+        if self.optional.solid.is_none() {
+            self.optional.solid = Some(self.block_for_existing(<SolidFields as Columns>::push_entry));
+        }
+        self.optional.solid.as_mut().expect("just added")
     }
 
     /// Whether any particle is not fluid (the solvers then take their mixed path).
@@ -303,7 +421,7 @@ impl Particles {
     }
 }
 
-/// Reusable buffers for [`Particles::permute`].
+/// Reusable buffers for [`Particles::permute`], one per column type.
 #[derive(Default, Debug)]
 pub struct PermuteScratch {
     u32s: Vec<u32>,
@@ -313,7 +431,24 @@ pub struct PermuteScratch {
     phases: Vec<Phase>,
 }
 
-fn permute_field<T: Copy>(field: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
+/// The scratch buffer of a column type.
+pub trait ScratchBuffer<T> {
+    fn buffer(&mut self) -> &mut Vec<T>;
+}
+
+macro_rules! scratch_buffers {
+    ($($ty:ty => $field:ident),*) => {
+        $(impl ScratchBuffer<$ty> for PermuteScratch {
+            fn buffer(&mut self) -> &mut Vec<$ty> {
+                &mut self.$field
+            }
+        })*
+    };
+}
+
+scratch_buffers!(u32 => u32s, u16 => u16s, Real => reals, Vec3 => vecs, Phase => phases);
+
+pub(crate) fn permute_field<T: Copy>(field: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
     scratch.clear();
     scratch.extend(order.iter().map(|&k| field[k as usize]));
     std::mem::swap(field, scratch);

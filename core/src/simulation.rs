@@ -1,10 +1,6 @@
 //! The simulation and its step. [`Simulation::step`] reads like the stage list
 //! of DESIGN.md; each stage is a short method below it.
 
-use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
-use crate::behaviours::elastic_becker2009::ElasticBecker2009;
-use crate::behaviours::rigid_bodies_baraff1997::RigidBodiesBaraff1997;
-use crate::behaviours::{self, Behaviour, Stage, StepContext};
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
 use crate::control::{ControlParticles, ControlPath};
@@ -14,11 +10,11 @@ use crate::emitters::Jet;
 use crate::materials::Material;
 use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, NeighbourSearch, PairLists, PointSet};
 use crate::particles::{Particles, PermuteScratch, Phase};
+use crate::pipeline::{Behaviour, Stage, StageClock, StepContext};
 use crate::solvers::PressureSolver;
 use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
-use std::time::Instant;
 
 /// Global solver settings (scene `[solver]`).
 #[derive(Clone, Debug)]
@@ -81,13 +77,8 @@ pub struct Simulation {
     control_paths: Vec<ControlPath>,
     external_control: ControlParticles,
     solver: Box<dyn PressureSolver>,
+    /// The methods some material uses, in registry order.
     behaviours: Vec<Box<dyn Behaviour>>,
-    /// Rigid bodies, when the scene has any (their state outlives behaviour rebuilds).
-    pub rigid: Option<RigidBodiesBaraff1997>,
-    /// Elastic bodies with their reference neighbourhoods, when the scene has any.
-    pub elastic: Option<ElasticBecker2009>,
-    /// Cloth with its rest distances, when the scene has any.
-    pub cloth: Option<ClothLenaerts2009>,
     neighbours: Neighbours,
     /// This step's Δt once chosen (before the pressure solve of an implicit solver).
     step_dt_s: Option<Real>,
@@ -99,6 +90,8 @@ pub struct Simulation {
 }
 
 impl Simulation {
+    /// A simulation of `particles` with the `behaviours` built for `materials`.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         particles: Particles,
         boundary: BoundaryParticles,
@@ -106,9 +99,9 @@ impl Simulation {
         colliders: Vec<Collider>,
         emitters: Vec<Jet>,
         solver: Box<dyn PressureSolver>,
+        behaviours: Vec<Box<dyn Behaviour>>,
         settings: SolverSettings,
     ) -> Self {
-        let behaviours = behaviours::build(&materials, settings.particle_spacing_m);
         let mut sim = Self {
             particles,
             boundary,
@@ -121,9 +114,6 @@ impl Simulation {
             external_control: ControlParticles::default(),
             solver,
             behaviours,
-            rigid: None,
-            elastic: None,
-            cloth: None,
             neighbours: Neighbours::default(),
             step_dt_s: None,
             time_s: 0.0,
@@ -160,34 +150,21 @@ impl Simulation {
         self.domain
     }
 
-    /// Adds the scene's rigid bodies, elastic bodies and cloth.
-    pub fn with_bodies(
-        mut self,
-        rigid: Option<RigidBodiesBaraff1997>,
-        elastic: Option<ElasticBecker2009>,
-        cloth: Option<ClothLenaerts2009>,
-    ) -> Self {
-        self.rigid = rigid;
-        self.elastic = elastic;
-        self.cloth = cloth;
-        self
+    /// The behaviour of type `B`, if the scene uses its method.
+    pub fn behaviour<B: Behaviour + 'static>(&self) -> Option<&B> {
+        self.behaviours.iter().find_map(|b| (**b).as_any().downcast_ref::<B>())
     }
 
-    /// The body models (they keep state across behaviour rebuilds), taken out
-    /// of the simulation so that they can borrow it; [`Self::put_body_models`] returns them.
-    fn take_body_models(&mut self) -> BodyModels {
-        BodyModels { rigid: self.rigid.take(), elastic: self.elastic.take(), cloth: self.cloth.take() }
+    /// The per-particle fields the scene's methods publish (a temperature), in registry order.
+    pub fn published_fields(&self) -> Vec<(&'static str, &[Real])> {
+        self.behaviours.iter().flat_map(|b| b.published(&self.particles)).collect()
     }
 
-    fn put_body_models(&mut self, models: BodyModels) {
-        self.rigid = models.rigid;
-        self.elastic = models.elastic;
-        self.cloth = models.cloth;
-    }
-
-    /// Replaces the behaviours (after a material parameter changed).
-    pub(crate) fn replace_behaviours(&mut self, behaviours: Vec<Box<dyn Behaviour>>) {
-        self.behaviours = behaviours;
+    /// Every behaviour takes the materials' changed parameters (keeping its state).
+    pub(crate) fn update_parameters(&mut self) {
+        for b in &mut self.behaviours {
+            b.update_parameters(&self.materials);
+        }
     }
 
     /// Replaces the control particles that come from outside (applied from the next step on).
@@ -217,8 +194,8 @@ impl Simulation {
         clock.lap(Stage::Clusters);
         self.run_behaviours(Stage::MassExchange);
         clock.lap(Stage::MassExchange);
-        let corrections = self.integrate()?;
-        clock.lap(Stage::Integrate);
+        // Books the integration and the particle changes of mass exchange apart.
+        let corrections = self.integrate(&mut clock)?;
         self.update_diagnostics(clock.seconds, corrections);
         Ok(&self.diagnostics)
     }
@@ -380,24 +357,17 @@ impl Simulation {
         Ok(dt)
     }
 
-    /// Stages 5, 7, 8: behaviours only (none of the fluid models joins them).
+    /// Stages 5, 7, 8: behaviours only (the pressure solver joins none of them).
     fn run_behaviours(&mut self, stage: Stage) {
-        let mut models = self.take_body_models();
-        {
-            let (mut ctx, _, behaviours) = self.split();
-            for b in behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
-                b.run(stage, &mut ctx);
-            }
-            for b in models.iter_mut().filter(|b| b.stages().contains(&stage)) {
-                b.run(stage, &mut ctx);
-            }
+        let (mut ctx, _, behaviours) = self.split();
+        for b in behaviours.iter_mut().filter(|b| b.stages().contains(&stage)) {
+            b.run(stage, &mut ctx);
         }
-        self.put_body_models(models);
     }
 
     /// Stage 9: choose Δt (Eq 3.15) unless the pressure solve did, symplectic
     /// Euler, analytic colliders.
-    fn integrate(&mut self) -> Result<usize, StepError> {
+    fn integrate(&mut self, clock: &mut StageClock) -> Result<usize, StepError> {
         let dt = match self.step_dt_s {
             Some(dt) => dt,
             None => self.checked_dt()?,
@@ -427,18 +397,18 @@ impl Simulation {
             let field = if p.v[first_bad].iter().all(|c| c.is_finite()) { "position" } else { "velocity" };
             (p.id[first_bad], field)
         });
-        let mut models = self.take_body_models();
         let version = self.particles.version();
         {
             let (mut ctx, _, behaviours) = self.split();
-            for b in behaviours.iter_mut().map(|b| b.as_mut() as &mut dyn Behaviour).chain(models.iter_mut()) {
+            for b in behaviours.iter_mut() {
                 b.after_integrate(dt, &mut ctx);
             }
+            clock.lap(Stage::Integrate);
             for b in behaviours.iter_mut() {
                 b.change_particles(dt, &mut ctx);
             }
+            clock.lap(Stage::MassExchange);
         }
-        self.put_body_models(models);
         // Mass exchange may have removed or created particles: the lists follow
         // a removal alone, anything else rebuilds them.
         if self.particles.version() != version {
@@ -462,6 +432,25 @@ impl Simulation {
                 time_s: self.time_s,
             });
         }
+        if self.particles.version() != version || self.particles.optional.porous.is_some() {
+            // Masses moved, particles made or merged by mass exchange: named as its own.
+            check_finite_scalars(
+                &self.particles,
+                &self.particles.mass,
+                "mass",
+                Stage::MassExchange,
+                self.step,
+                self.time_s,
+            )?;
+            check_finite_vectors(
+                &self.particles,
+                &self.particles.x,
+                "position",
+                Stage::MassExchange,
+                self.step,
+                self.time_s,
+            )?;
+        }
         Ok(corrections)
     }
 
@@ -469,16 +458,12 @@ impl Simulation {
     fn next_dt_s(&mut self) -> Real {
         let limits = FlowLimits::of(&self.particles, &self.neighbours.fluid_pairs);
         let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
-        let mut models = self.take_body_models();
-        {
-            let (ctx, _, behaviours) = self.split();
-            for b in behaviours.iter_mut().map(|b| b.as_mut() as &mut dyn Behaviour).chain(models.iter_mut()) {
-                if let Some(limit) = b.max_dt_s(&ctx) {
-                    dt = dt.min(limit);
-                }
+        let (ctx, _, behaviours) = self.split();
+        for b in behaviours.iter() {
+            if let Some(limit) = b.max_dt_s(&ctx) {
+                dt = dt.min(limit);
             }
         }
-        self.put_body_models(models);
         (self.settings.cfl_factor * dt).min(self.settings.max_dt_s)
     }
 
@@ -546,7 +531,7 @@ impl Simulation {
     }
 
     /// The pressure solver's live parameters.
-    pub(crate) fn solver_parameters(&self) -> Vec<crate::parameters::ParameterSpec> {
+    pub(crate) fn solver_parameters(&self) -> Vec<crate::live::ParameterSpec> {
         self.solver.parameters()
     }
 
@@ -557,32 +542,7 @@ impl Simulation {
 
     /// Names of the behaviours in the pipeline (the pressure solver first).
     pub fn pipeline(&self) -> Vec<&'static str> {
-        let bodies = [
-            self.elastic.as_ref().map(|e| e.name()),
-            self.cloth.as_ref().map(|c| c.name()),
-            self.rigid.as_ref().map(|r| r.name()),
-        ];
-        std::iter::once(self.solver.name())
-            .chain(self.behaviours.iter().map(|b| b.name()))
-            .chain(bodies.into_iter().flatten())
-            .collect()
-    }
-}
-
-/// The stateful body models, while a stage has them out of the simulation.
-struct BodyModels {
-    rigid: Option<RigidBodiesBaraff1997>,
-    elastic: Option<ElasticBecker2009>,
-    cloth: Option<ClothLenaerts2009>,
-}
-
-impl BodyModels {
-    /// Elastic stresses before rigid bodies sum their forces (DESIGN.md's stage order).
-    fn iter_mut(&mut self) -> impl Iterator<Item = &mut dyn Behaviour> {
-        let elastic = self.elastic.as_mut().map(|e| e as &mut dyn Behaviour);
-        let cloth = self.cloth.as_mut().map(|c| c as &mut dyn Behaviour);
-        let rigid = self.rigid.as_mut().map(|r| r as &mut dyn Behaviour);
-        elastic.into_iter().chain(cloth).chain(rigid)
+        std::iter::once(self.solver.name()).chain(self.behaviours.iter().map(|b| b.name())).collect()
     }
 }
 
@@ -608,25 +568,6 @@ impl Sums {
             max_compression: a.max_compression.max(b.max_compression),
             max_speed2: a.max_speed2.max(b.max_speed2),
         }
-    }
-}
-
-/// Wall time per stage.
-struct StageClock {
-    last: Instant,
-    seconds: [f64; Stage::COUNT],
-}
-
-impl StageClock {
-    fn start() -> Self {
-        Self { last: Instant::now(), seconds: [0.0; Stage::COUNT] }
-    }
-
-    fn lap(&mut self, stage: Stage) {
-        let now = Instant::now();
-        let k = Stage::ALL.iter().position(|&s| s == stage).unwrap_or(0);
-        self.seconds[k] += (now - self.last).as_secs_f64();
-        self.last = now;
     }
 }
 

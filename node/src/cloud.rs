@@ -190,9 +190,10 @@ pub fn live_cloud(sim: &Simulation) -> PointCloud2 {
 
 /// A material's colour as shown: darkened by the particle's wetness (Eq 6.13).
 fn shown_colour(material: &soak_core::materials::Material, wetness: soak_core::Real) -> [u8; 3] {
-    match &material.porous {
-        Some(params) if wetness > 0.0 => porous::wet_colour(material.colour_rgb, wetness, params.wet_darkening.get()),
-        _ => material.colour_rgb,
+    // Only a wet particle looks up its material's porous table.
+    match (wetness > 0.0).then(|| material.params::<porous::PorousParams>()).flatten() {
+        Some(params) => porous::wet_colour(material.colour_rgb, wetness, params.wet_darkening.get()),
+        None => material.colour_rgb,
     }
 }
 

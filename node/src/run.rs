@@ -123,7 +123,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     );
     let start = Instant::now();
     let mut next_log = 0.0;
-    let mut stage_totals = [0.0f64; soak_core::behaviours::Stage::COUNT];
+    let mut stage_totals = [0.0f64; soak_core::pipeline::Stage::COUNT];
     let mut interrupted = false;
     while soak_core::real_to_f64(sim.time_s()) < until {
         if INTERRUPTED.load(Ordering::SeqCst) {
@@ -201,7 +201,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         d.max_speed_m_s,
         100.0 * d.mean_density_error
     );
-    let stages: Vec<String> = soak_core::behaviours::Stage::ALL
+    let stages: Vec<String> = soak_core::pipeline::Stage::ALL
         .iter()
         .zip(stage_totals)
         .filter(|(_, t)| *t > 0.0005 * wall_s)

@@ -1,7 +1,7 @@
 //! `/soak/stats`: the per-step diagnostics as a diagnostic_msgs/DiagnosticArray.
 
 use crate::refusal::{Input, Kind, RefusalCounts};
-use soak_core::behaviours::Stage;
+use soak_core::pipeline::Stage;
 use soak_core::{real_to_f64, Simulation};
 use soak_msgs::diagnostic_msgs::{DiagnosticArray, DiagnosticStatus, KeyValue};
 

@@ -32,7 +32,7 @@ fn light_boxes_float_and_a_heavy_one_sinks() {
     while sim.time_s() < 2.0 {
         sim.step().unwrap();
     }
-    let rigid = sim.rigid.as_ref().unwrap();
+    let rigid = sim.behaviour::<soak_core::behaviours::rigid_bodies_baraff1997::RigidBodiesBaraff1997>().unwrap();
     // Bodies in scene order: pine (300), oak (700), brick.
     let height = |k: usize| rigid.bodies[k].x_cm.y;
     let surface = soak_core::validation::hydrostatic::surface_height_where(&sim, |x| x.x > 0.36 && x.x < 0.46);

@@ -31,10 +31,13 @@
 //! bounded by 0.4 / ω, ω = √(Σ k / m) over a particle's bonds.
 
 use super::holds::Holds;
-use super::{rest_neighbourhoods, Behaviour, Stage, StepContext};
+use super::porous_lenaerts2009::PorousParams;
+use super::{rest_neighbourhoods, BuildContext, Method, Use};
+use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, Phase};
-use crate::scene::ranges::{Fraction, NonNegative, Positive, Ranged};
+use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::ranges::{Fraction, NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -107,6 +110,9 @@ pub struct ClothLenaerts2009 {
     index_of_id: Vec<u32>,
     spacing: Real,
     min_dt: Real,
+    /// Per cloth particle: its material and m / Σ_bonds 1/r⁰, for the step bound
+    /// after a stiffness change.
+    dt_terms: Vec<(u16, Real)>,
 }
 
 impl ClothLenaerts2009 {
@@ -114,26 +120,13 @@ impl ClothLenaerts2009 {
     /// rest (as the particles are now).
     pub fn from_rest_state(
         particles: &Particles,
-        params: &[Option<ClothParams>],
-        porous: &[bool],
+        materials: &[Material],
         body: &[u32],
         holds: Holds,
         spacing: Real,
     ) -> Option<Self> {
         let p = particles;
-        let table: Vec<Option<(Real, Real)>> = params
-            .iter()
-            .map(|c| c.as_ref().map(|c| (c.stretch_stiffness_n_m.get() * spacing, c.damping_ratio.get())))
-            .collect();
-        let wet: Vec<Option<WetContact>> = params
-            .iter()
-            .zip(porous)
-            .map(|(c, &porous)| {
-                c.as_ref()
-                    .filter(|_| porous)
-                    .map(|c| WetContact { friction: c.wet_friction.get(), adhesion: c.wet_adhesion_m_s2.get() })
-            })
-            .collect();
+        let (table, wet) = Self::coefficients(materials, spacing);
         let cloth = |i: usize| p.phase[i] == Phase::Shell && table[p.material[i] as usize].is_some();
         if !(0..p.len()).any(cloth) {
             return None;
@@ -142,17 +135,42 @@ impl ClothLenaerts2009 {
         let members: Vec<usize> = (0..p.len()).filter(|&i| cloth(i)).collect();
         let mut bonds = vec![Vec::new(); ids];
         let mut min_dt = Real::INFINITY;
+        let mut dt_terms = Vec::with_capacity(members.len());
         for (&i, neighbours) in members.iter().zip(rest_neighbourhoods(p, &members, body)) {
             let own: Vec<Bond> =
                 neighbours.into_iter().map(|(j, _, r)| Bond { neighbour_id: p.id[j], rest_length: r }).collect();
             let (k, _) = table[p.material[i] as usize].expect("cloth");
             let stiffness: Real = own.iter().map(|b| k / b.rest_length).sum();
             if stiffness > 0.0 {
-                min_dt = min_dt.min(0.4 * (p.mass[i] / stiffness).sqrt());
+                min_dt = min_dt.min(0.4 * (p.own_mass_kg(i) / stiffness).sqrt());
+                let compliance: Real = own.iter().map(|b| 1.0 / b.rest_length).sum();
+                dt_terms.push((p.material[i], p.own_mass_kg(i) / compliance));
             }
             bonds[p.id[i] as usize] = own;
         }
-        Some(Self { table, wet, bonds, holds, index_of_id: Vec::new(), spacing, min_dt })
+        Some(Self { table, wet, bonds, holds, index_of_id: Vec::new(), spacing, min_dt, dt_terms })
+    }
+
+    /// Bond stiffness k = S dx and damping ratio per cloth material, and the
+    /// wet contact of porous ones.
+    #[allow(clippy::type_complexity)]
+    fn coefficients(materials: &[Material], spacing: Real) -> (Vec<Option<(Real, Real)>>, Vec<Option<WetContact>>) {
+        fn params(m: &Material) -> Option<&ClothParams> {
+            m.params::<ClothParams>().filter(|_| m.kind == MaterialKind::Cloth)
+        }
+        let table = materials
+            .iter()
+            .map(|m| params(m).map(|c| (c.stretch_stiffness_n_m.get() * spacing, c.damping_ratio.get())))
+            .collect();
+        let wet = materials
+            .iter()
+            .map(|m| {
+                params(m)
+                    .filter(|_| m.params::<PorousParams>().is_some())
+                    .map(|c| WetContact { friction: c.wet_friction.get(), adhesion: c.wet_adhesion_m_s2.get() })
+            })
+            .collect();
+        (table, wet)
     }
 
     /// Largest relative stretch |x_ij|/r⁰ − 1 over all bonds now.
@@ -244,9 +262,39 @@ impl ClothLenaerts2009 {
     }
 }
 
+impl Method for ClothLenaerts2009 {
+    const NAME: &'static str = "cloth_lenaerts2009";
+    type Params = ClothParams;
+    const USE: Use =
+        Use { kinds: &[MaterialKind::Cloth], implied_for: &[MaterialKind::Cloth], required_for: &[], has_table: true };
+
+    fn implied_params() -> Option<ClothParams> {
+        Some(ClothParams::default())
+    }
+
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        let p = &*ctx.particles;
+        let body = &p.optional.solid.as_ref()?.body;
+        Self::from_rest_state(p, ctx.materials, body, ctx.holds.clone(), ctx.spacing_m)
+            .map(|b| Box::new(b) as Box<dyn Behaviour>)
+    }
+}
+
 impl Behaviour for ClothLenaerts2009 {
     fn name(&self) -> &'static str {
-        "cloth_lenaerts2009"
+        Self::NAME
+    }
+
+    /// The stiffness, damping and wet contact are read again (and the step
+    /// bound with them); the bonds stay.
+    fn update_parameters(&mut self, materials: &[Material]) {
+        (self.table, self.wet) = Self::coefficients(materials, self.spacing);
+        let table = &self.table;
+        self.min_dt = self
+            .dt_terms
+            .iter()
+            .filter_map(|&(m, term)| table[m as usize].map(|(k, _)| 0.4 * (term / k).sqrt()))
+            .fold(Real::INFINITY, Real::min);
     }
 
     fn stages(&self) -> &'static [Stage] {

@@ -7,10 +7,11 @@
 //! volume (no density, no pressure), as in Thürey et al. The velocity term is
 //! explicit, so the time step keeps k_v Δt ≤ ½.
 
-use super::{per_material, Behaviour, Stage, StepContext};
+use super::{per_material, BuildContext, Method};
 use crate::materials::Material;
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
-use crate::scene::ranges::{NonNegative, Positive, Ranged};
+use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::ranges::{NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -56,12 +57,10 @@ pub struct ControlThuerey2006 {
 
 impl ControlThuerey2006 {
     pub fn for_materials(materials: &[Material]) -> Option<Self> {
-        per_material(materials, |m| {
-            m.control.as_ref().map(|p| Coefficients {
-                strength: p.strength_m_s2.get(),
-                velocity_rate: p.velocity_rate_1_s.get(),
-                radius: p.radius_m.get(),
-            })
+        per_material(materials, |_, p: &ControlParams| Coefficients {
+            strength: p.strength_m_s2.get(),
+            velocity_rate: p.velocity_rate_1_s.get(),
+            radius: p.radius_m.get(),
         })
         .map(|table| Self {
             table,
@@ -76,9 +75,25 @@ impl ControlThuerey2006 {
     }
 }
 
+impl Method for ControlThuerey2006 {
+    const NAME: &'static str = "control_thuerey2006";
+    type Params = ControlParams;
+
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        Self::for_materials(ctx.materials).map(|b| Box::new(b) as Box<dyn Behaviour>)
+    }
+}
+
 impl Behaviour for ControlThuerey2006 {
     fn name(&self) -> &'static str {
-        "control_thuerey2006"
+        Self::NAME
+    }
+
+    /// The coefficients are read again; the search buffers stay.
+    fn update_parameters(&mut self, materials: &[Material]) {
+        if let Some(fresh) = Self::for_materials(materials) {
+            self.table = fresh.table;
+        }
     }
 
     fn stages(&self) -> &'static [Stage] {

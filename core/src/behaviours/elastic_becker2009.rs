@@ -31,10 +31,13 @@
 //! pressure waves in the solid.
 
 use super::holds::Holds;
-use super::{rest_neighbourhoods, Behaviour, Stage, StepContext};
+use super::porous_lenaerts2009::PorousParams;
+use super::{rest_neighbourhoods, BuildContext, Method, Use};
 use crate::kernels::{Kernel, Spiky};
+use crate::materials::{Material, MaterialKind};
 use crate::particles::{Particles, Phase};
-use crate::scene::ranges::{NonNegative, PoissonRatio, Positive, Ranged};
+use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::ranges::{NonNegative, PoissonRatio, Positive, Ranged};
 use crate::{Real, Vec3};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
@@ -97,6 +100,8 @@ struct Lame {
 pub struct ElasticBecker2009 {
     /// Per material; `None` for non-elastic ones.
     table: Vec<Option<Lame>>,
+    /// Per material: whether it has elastic particles (their waves bound the step).
+    sampled: Vec<bool>,
     /// Reference neighbourhoods by particle id.
     bonds: Vec<Vec<Bond>>,
     volume: Vec<Real>,
@@ -112,23 +117,15 @@ pub struct ElasticBecker2009 {
 }
 
 impl ElasticBecker2009 {
-    /// Builds the reference neighbourhoods of every particle whose material is
-    /// elastic, from the particles as they are now (the rest state). `body`
-    /// gives each particle's body (bonds never join two bodies); `pinned_ids`
-    /// lists particles held in place.
-    pub fn from_rest_state(
-        particles: &Particles,
-        params: &[Option<ElasticParams>],
-        wet_stress: &[Option<(Real, Real)>],
-        rest_densities: &[Real],
-        body: &[u32],
-        holds: Holds,
-    ) -> Option<Self> {
-        let table: Vec<Option<Lame>> = params
+    /// Lamé constants of every elastic material, with the wet stress of porous ones.
+    fn lame_table(materials: &[Material]) -> Vec<Option<Lame>> {
+        materials
             .iter()
-            .zip(wet_stress)
-            .map(|(p, &wet)| {
-                p.as_ref().map(|p| {
+            .map(|m| {
+                let wet = m
+                    .params::<PorousParams>()
+                    .map(|q| (q.effective_stress_factor.get() * q.pore_pressure_pa.get(), q.fluid_density_kg_m3.get()));
+                m.params::<ElasticParams>().map(|p| {
                     let (e, nu) = (p.youngs_modulus_pa.get(), p.poisson_ratio.get());
                     Lame {
                         lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
@@ -139,7 +136,26 @@ impl ElasticBecker2009 {
                     }
                 })
             })
-            .collect();
+            .collect()
+    }
+
+    /// Fastest pressure wave c = √((λ + 2μ)/ρ) over the sampled elastic materials.
+    fn max_wave_speed(table: &[Option<Lame>], sampled: &[bool], materials: &[Material]) -> Real {
+        table
+            .iter()
+            .zip(sampled)
+            .zip(materials)
+            .filter_map(|((l, &sampled), m)| l.filter(|_| sampled).map(|l| (l, m.rest_density_kg_m3)))
+            .map(|(l, rho)| ((l.lambda + 2.0 * l.mu) / rho).sqrt())
+            .fold(0.0, Real::max)
+    }
+
+    /// Builds the reference neighbourhoods of every particle whose material is
+    /// elastic, from the particles as they are now (the rest state; the
+    /// volumes from their dry masses). `body` gives each particle's body
+    /// (bonds never join two bodies); `holds` has the particles held in place.
+    pub fn from_rest_state(particles: &Particles, materials: &[Material], body: &[u32], holds: Holds) -> Option<Self> {
+        let table = Self::lame_table(materials);
         let p = particles;
         let elastic = |i: usize| p.phase[i] == Phase::Elastic && table[p.material[i] as usize].is_some();
         if !(0..p.len()).any(elastic) {
@@ -148,7 +164,7 @@ impl ElasticBecker2009 {
         let ids = p.id.iter().copied().max().unwrap_or(0) as usize + 1;
         let mut volume = vec![0.0; ids];
         for i in 0..p.len() {
-            volume[p.id[i] as usize] = p.mass[i] / rest_densities[p.material[i] as usize];
+            volume[p.id[i] as usize] = p.own_mass_kg(i) / materials[p.material[i] as usize].rest_density_kg_m3;
         }
         let members: Vec<usize> = (0..p.len()).filter(|&i| elastic(i)).collect();
         let mut bonds = vec![Vec::new(); ids];
@@ -170,16 +186,15 @@ impl ElasticBecker2009 {
                 .collect();
         }
         link_back(&mut bonds);
-        let max_wave_speed = (0..p.len())
-            .filter(|&i| elastic(i))
-            .map(|i| {
-                let l = table[p.material[i] as usize].expect("elastic");
-                ((l.lambda + 2.0 * l.mu) / rest_densities[p.material[i] as usize]).sqrt()
-            })
-            .fold(0.0, Real::max);
+        let mut sampled = vec![false; materials.len()];
+        for &i in &members {
+            sampled[p.material[i] as usize] = true;
+        }
+        let max_wave_speed = Self::max_wave_speed(&table, &sampled, materials);
         let min_h = (0..p.len()).filter(|&i| elastic(i)).map(|i| p.h[i]).fold(Real::INFINITY, Real::min);
         Some(Self {
             table,
+            sampled,
             bonds,
             volume,
             plastic_strain: vec![Matrix3::zeros(); ids],
@@ -324,9 +339,33 @@ fn polar_rotation(f: &Matrix3<Real>) -> Matrix3<Real> {
     r
 }
 
+impl Method for ElasticBecker2009 {
+    const NAME: &'static str = "elastic_becker2009";
+    type Params = ElasticParams;
+    const USE: Use = Use {
+        kinds: &[MaterialKind::Elastic],
+        implied_for: &[],
+        required_for: &[MaterialKind::Elastic],
+        has_table: true,
+    };
+
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        let p = &*ctx.particles;
+        let body = &p.optional.solid.as_ref()?.body;
+        Self::from_rest_state(p, ctx.materials, body, ctx.holds.clone()).map(|b| Box::new(b) as Box<dyn Behaviour>)
+    }
+}
+
 impl Behaviour for ElasticBecker2009 {
     fn name(&self) -> &'static str {
-        "elastic_becker2009"
+        Self::NAME
+    }
+
+    /// The Lamé constants and limits are read again; the reference
+    /// neighbourhoods, plastic strains and broken bonds stay.
+    fn update_parameters(&mut self, materials: &[Material]) {
+        self.table = Self::lame_table(materials);
+        self.max_wave_speed = Self::max_wave_speed(&self.table, &self.sampled, materials);
     }
 
     fn stages(&self) -> &'static [Stage] {

@@ -20,9 +20,11 @@
 //! Runs in the last hook of the step, on the steps no other behaviour changed
 //! the particles (the neighbour lists are then still this step's).
 
-use super::{Behaviour, Stage, StepContext};
+use super::porous_lenaerts2009::PorousLenaerts2009;
+use super::{BuildContext, Method, NoTable, Use};
 use crate::materials::Material;
 use crate::particles::{Particles, PermuteScratch, Phase};
+use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::{Real, Vec3};
 
 /// Fluid particles below this share of a sampled particle's mass merge; h is
@@ -37,11 +39,6 @@ pub struct MergingWinchenbach2017 {
 }
 
 impl MergingWinchenbach2017 {
-    /// Present in scenes where something makes particles small (porous materials).
-    pub fn for_materials(materials: &[Material]) -> Option<Self> {
-        materials.iter().any(|m| m.porous.is_some()).then(Self::default)
-    }
-
     /// Marks donors and merges each into its receiver; returns whether any merged.
     fn merge(&mut self, ctx: &mut StepContext) -> bool {
         let lists = ctx.neighbours;
@@ -91,10 +88,26 @@ impl MergingWinchenbach2017 {
     }
 }
 
+impl Method for MergingWinchenbach2017 {
+    const NAME: &'static str = "merging_winchenbach2017";
+    /// No table: it comes with what makes particles small.
+    type Params = NoTable;
+    const USE: Use = Use { has_table: false, ..Use::ANY };
+
+    /// Present in scenes where something makes particles small (porous materials).
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        let needed = ctx.materials.iter().any(|m| m.uses(<PorousLenaerts2009 as Method>::NAME));
+        needed.then(|| Box::new(Self::default()) as Box<dyn Behaviour>)
+    }
+}
+
 impl Behaviour for MergingWinchenbach2017 {
     fn name(&self) -> &'static str {
-        "merging_winchenbach2017"
+        Self::NAME
     }
+
+    /// No parameters (the particle mass it compares with is the material's, read each step).
+    fn update_parameters(&mut self, _materials: &[Material]) {}
 
     fn stages(&self) -> &'static [Stage] {
         &[Stage::MassExchange]

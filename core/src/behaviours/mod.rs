@@ -1,153 +1,149 @@
-//! Behaviours (thesis ch. 7, "forces"): each physical model is one behaviour in
-//! its own file, named after its method, with its own parameter struct.
+//! Behaviours (thesis ch. 7, "forces"): each physical model is one method in
+//! its own file, named after its method, declaring everything about itself
+//! once through [`Method`]: its name, its per-material Params (serde, units,
+//! defaults and ranges in the types; the live parameters follow from them,
+//! [`crate::live`]), the material kinds it applies to, the stages it joins
+//! ([`Behaviour::stages`]) and how it keeps its state across a parameter change
+//! ([`Behaviour::update_parameters`]). [`crate::registry`] lists the methods.
 //!
-//! A behaviour declares the [`Stage`]s of the step it joins. The scene decides per
-//! material which behaviours are active (a material's table in the scene file
-//! names them, `[materials.water.viscosity_monaghan1992]`); [`build`] creates only
-//! behaviours some material uses, so an unused model costs nothing: it is not in
-//! the pipeline at all.
+//! The scene decides per material which methods are active (a material's table
+//! in the scene file names them, `[materials.water.viscosity_monaghan1992]`);
+//! only methods some material uses are built, so an unused model costs
+//! nothing: it is not in the pipeline at all.
 
-pub mod cloth_lenaerts2009;
-pub mod control_thuerey2006;
-pub mod elastic_becker2009;
 pub mod holds;
-pub mod merging_winchenbach2017;
-pub mod porous_lenaerts2009;
-pub mod rigid_bodies_baraff1997;
-pub mod surface_tension_becker2007;
-pub mod thin_boundary_lenaerts2009;
-pub mod viscosity_monaghan1992;
 
-use crate::boundary::BoundaryParticles;
-use crate::control::ControlParticles;
-use crate::materials::Material;
-use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PairLists, PointSet};
-use crate::particles::Particles;
-use crate::{Real, Vec3};
+/// Declares each method's module and lists it in the registry, one line each:
+/// `module::Type`. The order is the order they run in within a stage (and so
+/// the order their forces are summed in): fluid models first, then the body
+/// models (elastic stresses before rigid bodies sum their forces), merging
+/// last among the particle changes.
+macro_rules! material_methods {
+    ($($module:ident::$method:ident),* $(,)?) => {
+        $(pub mod $module;)*
 
-/// The stages of one step, in order (DESIGN.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Stage {
-    /// Evaluate the timeline: keyframes, emitters, behaviour weights.
-    Timeline,
-    /// One neighbour search shared by every behaviour.
-    Neighbours,
-    /// Density (Eq 3.5), capillary potential, pore pressure.
-    Density,
-    /// Pressure, viscosity, surface tension, boundary forces, displacement gradients.
-    PairForces,
-    /// Elastic and frictional forces from the gradients of the pair pass.
-    Stress,
-    /// Implicit pressure solvers: the step's Δt is chosen, then the pressure
-    /// that keeps the density at rest under every other force (DFSPH).
-    PressureSolve,
-    /// Rigid bodies and rigid sand clusters (Eq 4.7–4.10).
-    Clusters,
-    /// Porous diffusion, absorption, emission (ch. 6).
-    MassExchange,
-    /// Integrate, collide, choose the next time step (Eq 3.15).
-    Integrate,
+        /// The per-material methods, in pipeline order.
+        pub static MATERIAL_METHODS: &[&dyn RegisteredMethod] = &[$(&MethodEntry::<$module::$method>(PhantomData)),*];
+
+        /// Reads the table of the method `name` from a material's map, keeping
+        /// the file positions of its errors; `None`: no method of that name has a table.
+        pub(crate) fn next_method_table<'de, A: serde::de::MapAccess<'de>>(
+            name: &str,
+            map: &mut A,
+        ) -> Option<Result<MethodTable, A::Error>> {
+            $(
+                if name == <$module::$method as Method>::NAME && <$module::$method as Method>::USE.has_table {
+                    let table = map.next_value::<<$module::$method as Method>::Params>();
+                    return Some(table.map(|p| MethodTable::new(<$module::$method as Method>::NAME, p)));
+                }
+            )*
+            None
+        }
+    };
 }
 
-impl Stage {
-    pub const COUNT: usize = 9;
-    pub const ALL: [Stage; Stage::COUNT] = [
-        Stage::Timeline,
-        Stage::Neighbours,
-        Stage::Density,
-        Stage::PairForces,
-        Stage::Stress,
-        Stage::PressureSolve,
-        Stage::Clusters,
-        Stage::MassExchange,
-        Stage::Integrate,
-    ];
+material_methods! {
+    viscosity_monaghan1992::ViscosityMonaghan1992,
+    surface_tension_becker2007::SurfaceTensionBecker2007,
+    control_thuerey2006::ControlThuerey2006,
+    porous_lenaerts2009::PorousLenaerts2009,
+    thin_boundary_lenaerts2009::ThinBoundaryLenaerts2009,
+    merging_winchenbach2017::MergingWinchenbach2017,
+    elastic_becker2009::ElasticBecker2009,
+    cloth_lenaerts2009::ClothLenaerts2009,
+    rigid_bodies_baraff1997::RigidBodiesBaraff1997,
+}
 
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Timeline => "timeline",
-            Stage::Neighbours => "neighbours",
-            Stage::Density => "density",
-            Stage::PairForces => "pair_forces",
-            Stage::Stress => "stress",
-            Stage::PressureSolve => "pressure_solve",
-            Stage::Clusters => "clusters",
-            Stage::MassExchange => "mass_exchange",
-            Stage::Integrate => "integrate",
-        }
+/// A registered per-material method, with its type erased.
+pub trait RegisteredMethod: Sync {
+    fn name(&self) -> &'static str;
+    fn usage(&self) -> Use;
+    /// The table a material of an implied kind gets when its scene gives none.
+    fn implied_table(&self) -> Option<MethodTable>;
+    fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>>;
+}
+
+struct MethodEntry<M>(PhantomData<fn() -> M>);
+
+impl<M: Method> RegisteredMethod for MethodEntry<M> {
+    fn name(&self) -> &'static str {
+        M::NAME
+    }
+
+    fn usage(&self) -> Use {
+        M::USE
+    }
+
+    fn implied_table(&self) -> Option<MethodTable> {
+        M::implied_params().map(|p| MethodTable::new(M::NAME, p))
+    }
+
+    fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        M::build(ctx)
     }
 }
 
-/// What a behaviour sees of the simulation during a stage.
-pub struct StepContext<'a> {
-    pub particles: &'a mut Particles,
-    /// Particle–particle pairs (|xij| < max(hi, hj)) with their distances.
-    pub neighbours: &'a PairLists,
-    pub boundary: &'a BoundaryParticles,
-    /// Particle–boundary pairs, indices into `boundary`.
-    pub boundary_neighbours: &'a PairLists,
-    pub materials: &'a [Material],
-    /// This step's control particles (thesis 7.2.3).
-    pub control: &'a ControlParticles,
-    pub time_s: Real,
-    pub step: u64,
-    pub gravity_m_s2: Vec3,
-    /// The scene's analytic colliders.
-    pub colliders: &'a [crate::colliders::Collider],
-    /// This step's Δt once it is chosen (before the pressure solve with an
-    /// implicit solver, at integration otherwise).
-    pub dt_s: Option<Real>,
-    /// `particles.version()` for which `neighbours` were found: a behaviour in
-    /// the last hook may use them only while the particles still have it.
-    pub particles_version_at_lists: u64,
-}
+use crate::colliders::Collider;
+use crate::materials::{Material, MaterialKind, MethodTable};
+use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
+use crate::particles::Particles;
+use crate::pipeline::Behaviour;
+use crate::{Real, Vec3};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::marker::PhantomData;
 
-/// One physical model that joins some stages of the step.
-pub trait Behaviour: Send + Sync {
-    /// Method name, as in the scene file.
-    fn name(&self) -> &'static str;
-    /// Stages this behaviour runs in.
-    fn stages(&self) -> &'static [Stage];
-    /// Runs the behaviour's part of `stage`: adds to accelerations, or updates fields.
-    fn run(&mut self, stage: Stage, ctx: &mut StepContext);
-    /// Bound on the time step this behaviour needs (s), if any.
-    fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
+/// Everything a method declares about itself, once, in its own file.
+pub trait Method: 'static {
+    /// The method's name: its file, its scene table, its parameters' prefix.
+    const NAME: &'static str;
+    /// The per-material table `[materials.NAME.<method>]` ([`NoTable`] for a
+    /// method that has none and is implied by others).
+    type Params: Serialize + DeserializeOwned + Clone + std::fmt::Debug + Send + Sync + 'static;
+    /// Which materials may use it.
+    const USE: Use = Use::ANY;
+    /// The table a material of a kind in [`Use::implied_for`] gets when its scene gives none.
+    fn implied_params() -> Option<Self::Params> {
         None
     }
-    /// Runs after the particles were integrated by `dt` (bodies that place
-    /// their particles themselves, collision handling). The neighbour lists are
-    /// this step's, from before the move.
-    fn after_integrate(&mut self, _dt: Real, _ctx: &mut StepContext) {}
-    /// Runs last in the step, after every `after_integrate`: the one place a
-    /// behaviour may remove or create particles (the neighbour lists in `ctx`
-    /// are this step's and must not be used after it has).
-    fn change_particles(&mut self, _dt: Real, _ctx: &mut StepContext) {}
+    /// The method's behaviour if some material uses it, `None` otherwise.
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>>;
 }
 
-/// Creates every behaviour some material uses, in a fixed order (`spacing_m`:
-/// the scene's particle spacing dx).
-pub fn build(materials: &[Material], spacing_m: Real) -> Vec<Box<dyn Behaviour>> {
-    let mut out: Vec<Box<dyn Behaviour>> = Vec::new();
-    if let Some(b) = viscosity_monaghan1992::ViscosityMonaghan1992::for_materials(materials) {
-        out.push(Box::new(b));
-    }
-    if let Some(b) = surface_tension_becker2007::SurfaceTensionBecker2007::for_materials(materials) {
-        out.push(Box::new(b));
-    }
-    if let Some(b) = control_thuerey2006::ControlThuerey2006::for_materials(materials) {
-        out.push(Box::new(b));
-    }
-    if let Some(b) = porous_lenaerts2009::PorousLenaerts2009::for_materials(materials, spacing_m) {
-        out.push(Box::new(b));
-    }
-    if let Some(b) = thin_boundary_lenaerts2009::ThinBoundaryLenaerts2009::for_materials(materials, spacing_m) {
-        out.push(Box::new(b));
-    }
-    // Last: it merges on the steps the others left the particles as they were.
-    if let Some(b) = merging_winchenbach2017::MergingWinchenbach2017::for_materials(materials) {
-        out.push(Box::new(b));
-    }
-    out
+/// Which materials a method applies to.
+#[derive(Clone, Copy, Debug)]
+pub struct Use {
+    /// Kinds whose scene table may name the method.
+    pub kinds: &'static [MaterialKind],
+    /// Kinds that use it even when their scene gives no table ([`Method::implied_params`]).
+    pub implied_for: &'static [MaterialKind],
+    /// Kinds that must give its table.
+    pub required_for: &'static [MaterialKind],
+    /// Whether scene files name it (false: implied by other methods, no table).
+    pub has_table: bool,
+}
+
+impl Use {
+    pub const ANY: Use = Use { kinds: MaterialKind::ALL, implied_for: &[], required_for: &[], has_table: true };
+}
+
+/// The table of a method that has none.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NoTable {}
+
+/// What a method is built from: the scene's materials and its sampled particles.
+pub struct BuildContext<'a> {
+    pub materials: &'a [Material],
+    /// The particles as sampled, with every field set (a body model may set its own).
+    pub particles: &'a mut Particles,
+    /// The scene's particle spacing dx (m).
+    pub spacing_m: Real,
+    /// Pins and grips of the elastic and cloth bodies.
+    pub holds: &'a holds::Holds,
+    /// How each rigid body starts, indexed by body.
+    pub rigid_bodies: &'a [rigid_bodies_baraff1997::BodyStart],
+    pub colliders: &'a [Collider],
 }
 
 /// The rest neighbourhood of every member particle (elastic bodies, cloth): the
@@ -177,11 +173,13 @@ pub(crate) fn rest_neighbourhoods(p: &Particles, members: &[usize], body: &[u32]
         .collect()
 }
 
-/// Per-material parameters of one behaviour, indexed by material; `None` where inactive.
-pub(crate) fn per_material<P: Clone>(
+/// Per-material coefficients of one method from its Params `P`, indexed by
+/// material; `None` where the material does not use it, and `None` overall
+/// when no material does.
+pub(crate) fn per_material<P: 'static, C>(
     materials: &[Material],
-    pick: impl Fn(&Material) -> Option<P>,
-) -> Option<Vec<Option<P>>> {
-    let table: Vec<Option<P>> = materials.iter().map(pick).collect();
+    coefficients: impl Fn(&Material, &P) -> C,
+) -> Option<Vec<Option<C>>> {
+    let table: Vec<Option<C>> = materials.iter().map(|m| m.params::<P>().map(|p| coefficients(m, p))).collect();
     table.iter().any(Option::is_some).then_some(table)
 }

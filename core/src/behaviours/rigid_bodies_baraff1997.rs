@@ -22,10 +22,12 @@
 //! Sums run sequentially over the particles in index order, so a step gives the
 //! same bits whatever the thread count (replays are bitwise).
 
-use super::{Behaviour, Stage, StepContext};
+use super::{BuildContext, Method, NoTable, Use};
 use crate::colliders::Collider;
+use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, Phase, NO_BODY};
+use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::{Real, Vec3};
 use nalgebra::{Matrix3, UnitQuaternion};
 use rayon::prelude::*;
@@ -287,9 +289,34 @@ impl RigidBodiesBaraff1997 {
     }
 }
 
+/// Contact stiffness rate ω_c: the fastest speed of sound over h, as the fluid's pressure waves.
+fn contact_rate(materials: &[Material]) -> Real {
+    let fastest_sound = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
+    let h = materials.iter().map(|m| m.smoothing_length_m).fold(0.0, Real::max);
+    fastest_sound / h
+}
+
+impl Method for RigidBodiesBaraff1997 {
+    const NAME: &'static str = "rigid_bodies_baraff1997";
+    /// No table: every rigid material has it; a body's motion comes with the body.
+    type Params = NoTable;
+    const USE: Use = Use { kinds: &[MaterialKind::Rigid], implied_for: &[], required_for: &[], has_table: false };
+
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        let rate = contact_rate(ctx.materials);
+        Self::from_particles(ctx.particles, ctx.rigid_bodies, ctx.colliders.to_vec(), ctx.spacing_m, rate)
+            .map(|b| Box::new(b) as Box<dyn Behaviour>)
+    }
+}
+
 impl Behaviour for RigidBodiesBaraff1997 {
     fn name(&self) -> &'static str {
-        "rigid_bodies_baraff1997"
+        Self::NAME
+    }
+
+    /// The contact rate follows the speed of sound; the bodies keep their state.
+    fn update_parameters(&mut self, materials: &[Material]) {
+        self.contact_rate = contact_rate(materials);
     }
 
     fn stages(&self) -> &'static [Stage] {

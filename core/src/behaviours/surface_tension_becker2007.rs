@@ -6,11 +6,12 @@
 //! the pair forces are equal and opposite and momentum is conserved.
 //! Kernel: Poly6 (Eq 2.4), averaged for mixed sizes (Eq 3.20). κ in m³/s².
 
-use super::{per_material, Behaviour, Stage, StepContext};
+use super::{per_material, BuildContext, Method};
 use crate::kernels::{averaged_w, Kernel, Poly6};
 use crate::materials::Material;
 use crate::neighbours::for_each_neighbour;
-use crate::scene::ranges::{NonNegative, Ranged};
+use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -29,13 +30,27 @@ pub struct SurfaceTensionBecker2007 {
 
 impl SurfaceTensionBecker2007 {
     pub fn for_materials(materials: &[Material]) -> Option<Self> {
-        per_material(materials, |m| m.surface_tension.as_ref().map(|p| p.kappa.get())).map(|kappa| Self { kappa })
+        per_material(materials, |_, p: &SurfaceTensionParams| p.kappa.get()).map(|kappa| Self { kappa })
+    }
+}
+
+impl Method for SurfaceTensionBecker2007 {
+    const NAME: &'static str = "surface_tension_becker2007";
+    type Params = SurfaceTensionParams;
+
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        Self::for_materials(ctx.materials).map(|b| Box::new(b) as Box<dyn Behaviour>)
     }
 }
 
 impl Behaviour for SurfaceTensionBecker2007 {
     fn name(&self) -> &'static str {
-        "surface_tension_becker2007"
+        Self::NAME
+    }
+
+    /// No state: κ is read again.
+    fn update_parameters(&mut self, materials: &[Material]) {
+        self.kappa = Self::for_materials(materials).map_or_else(Vec::new, |b| b.kappa);
     }
 
     fn stages(&self) -> &'static [Stage] {

@@ -30,11 +30,12 @@
 //! `[materials.NAME.thin_boundary_lenaerts2009]` is given); elastic materials
 //! when they have the table.
 
-use super::{per_material, Behaviour, Stage, StepContext};
-use crate::materials::Material;
+use super::{per_material, BuildContext, Method, Use};
+use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::Phase;
-use crate::scene::ranges::{Fraction, NonNegative, Ranged};
+use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::ranges::{Fraction, NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -57,7 +58,7 @@ impl Default for ThinBoundaryParams {
     }
 }
 
-fn zero<B: crate::scene::ranges::Bound>() -> Ranged<B> {
+fn zero<B: crate::ranges::Bound>() -> Ranged<B> {
     Ranged::new(0.0)
 }
 
@@ -98,11 +99,9 @@ pub struct ThinBoundaryLenaerts2009 {
 
 impl ThinBoundaryLenaerts2009 {
     pub fn for_materials(materials: &[Material], spacing_m: Real) -> Option<Self> {
-        let table = per_material(materials, |m| {
-            m.thin_boundary.as_ref().map(|p| Coefficients {
-                stiffness: p.boundary_stiffness_n_m.get(),
-                keep_tangential: 1.0 - p.friction.get(),
-            })
+        let table = per_material(materials, |_, p: &ThinBoundaryParams| Coefficients {
+            stiffness: p.boundary_stiffness_n_m.get(),
+            keep_tangential: 1.0 - p.friction.get(),
         })?;
         let any_force = table.iter().flatten().any(|c| c.stiffness > 0.0);
         Some(Self { table, contact_m: spacing_m, any_force })
@@ -207,9 +206,35 @@ impl ThinBoundaryLenaerts2009 {
     }
 }
 
+impl Method for ThinBoundaryLenaerts2009 {
+    const NAME: &'static str = "thin_boundary_lenaerts2009";
+    type Params = ThinBoundaryParams;
+    const USE: Use = Use {
+        kinds: &[MaterialKind::Elastic, MaterialKind::Cloth],
+        implied_for: &[MaterialKind::Cloth],
+        required_for: &[],
+        has_table: true,
+    };
+
+    fn implied_params() -> Option<ThinBoundaryParams> {
+        Some(ThinBoundaryParams::default())
+    }
+
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        Self::for_materials(ctx.materials, ctx.spacing_m).map(|b| Box::new(b) as Box<dyn Behaviour>)
+    }
+}
+
 impl Behaviour for ThinBoundaryLenaerts2009 {
     fn name(&self) -> &'static str {
-        "thin_boundary_lenaerts2009"
+        Self::NAME
+    }
+
+    /// No state: the coefficients are read again.
+    fn update_parameters(&mut self, materials: &[Material]) {
+        if let Some(fresh) = Self::for_materials(materials, self.contact_m) {
+            *self = fresh;
+        }
     }
 
     fn stages(&self) -> &'static [Stage] {

@@ -6,11 +6,12 @@
 //! Π_ij is symmetric and ∇W antisymmetric, so fluid pairs conserve momentum exactly.
 //! Kernel: Spiky gradient (Eq 3.16), averaged for mixed sizes (Eq 3.20).
 
-use super::{per_material, Behaviour, Stage, StepContext};
+use super::{per_material, BuildContext, Method};
 use crate::kernels::{averaged_gradient, Kernel, Spiky};
 use crate::materials::Material;
 use crate::neighbours::{for_each_neighbour, PointSet};
-use crate::scene::ranges::{NonNegative, Ranged};
+use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -57,21 +58,33 @@ pub struct ViscosityMonaghan1992 {
 
 impl ViscosityMonaghan1992 {
     pub fn for_materials(materials: &[Material]) -> Option<Self> {
-        per_material(materials, |m| {
-            m.viscosity.as_ref().map(|p| Coefficients {
-                alpha: p.alpha.get(),
-                wall_alpha: p.wall_alpha.get(),
-                speed_of_sound: m.speed_of_sound_m_s,
-                rest_density: m.rest_density_kg_m3,
-            })
+        per_material(materials, |m, p: &ViscosityParams| Coefficients {
+            alpha: p.alpha.get(),
+            wall_alpha: p.wall_alpha.get(),
+            speed_of_sound: m.speed_of_sound_m_s,
+            rest_density: m.rest_density_kg_m3,
         })
         .map(|table| Self { table })
     }
 }
 
+impl Method for ViscosityMonaghan1992 {
+    const NAME: &'static str = "viscosity_monaghan1992";
+    type Params = ViscosityParams;
+
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        Self::for_materials(ctx.materials).map(|b| Box::new(b) as Box<dyn Behaviour>)
+    }
+}
+
 impl Behaviour for ViscosityMonaghan1992 {
     fn name(&self) -> &'static str {
-        "viscosity_monaghan1992"
+        Self::NAME
+    }
+
+    /// No state: the coefficients are read again.
+    fn update_parameters(&mut self, materials: &[Material]) {
+        self.table = Self::for_materials(materials).map_or_else(Vec::new, |b| b.table);
     }
 
     fn stages(&self) -> &'static [Stage] {

@@ -8,35 +8,27 @@
 //! - Walls are one layer of boundary particles dx/2 outside the wall surface
 //!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
 
-use super::{InitialState, MaterialKind, PressureSolverKind, Scene, SceneError, Shape, WallSpec};
-use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
-use crate::behaviours::elastic_becker2009::ElasticBecker2009;
+use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
 use crate::behaviours::holds::{GripMotion, Holds};
-use crate::behaviours::rigid_bodies_baraff1997::{BodyStart, Motion, RigidBodiesBaraff1997};
+use crate::behaviours::porous_lenaerts2009::PorousParams;
+use crate::behaviours::rigid_bodies_baraff1997::{BodyStart, Motion};
+use crate::behaviours::BuildContext;
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
 use crate::emitters::{fluid_template, Jet};
-use crate::kernels::{Poly6, Spiky};
-use crate::lattice::{
-    box_shell, fill_box, lattice_gradient_normalisation, lattice_gradient_square_sum, lattice_kernel_sum,
-    lattice_neighbour_count,
-};
-use crate::materials::Material;
+use crate::kernels::Poly6;
+use crate::lattice::{box_shell, fill_box, lattice_kernel_sum};
+use crate::materials::{Material, MethodTable};
 use crate::neighbours::{GridSearch, NeighbourLists, PointSet};
 use crate::particles::{NewParticle, Particles, Phase};
+use crate::registry::{self, MATERIAL_METHODS};
 use crate::simulation::{Simulation, SolverSettings};
-use crate::solvers::dfsph_bender2017::DfsphBender2017;
-use crate::solvers::wcsph_becker2007::WcsphBecker2007;
-use crate::solvers::PressureSolver;
+use crate::solvers::SolverBuild;
 use crate::{Real, Vec3};
 
 /// Scenes larger than this are refused rather than exhausting memory.
 pub const MAX_PARTICLES: usize = 20_000_000;
 
-const FLUID_COLOUR: [u8; 3] = [40, 110, 230];
-const RIGID_COLOUR: [u8; 3] = [190, 130, 60];
-const ELASTIC_COLOUR: [u8; 3] = [220, 80, 140];
-const CLOTH_COLOUR: [u8; 3] = [240, 240, 230];
 /// Elastic bodies are numbered after this in `SolidFields::body`, apart from the
 /// rigid bodies' indices (contacts tell bodies apart by it).
 const ELASTIC_BODY_BASE: u32 = 1 << 30;
@@ -47,43 +39,15 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
         return Err(SceneError::at(&scene.source.file, &scene.source.text, 0, "the scene has no [materials]".into()));
     }
     for (name, m) in &scene.materials {
-        if m.thin_boundary_lenaerts2009.is_some() && !matches!(m.kind, MaterialKind::Elastic | MaterialKind::Cloth) {
-            let table = format!("materials.{name}.thin_boundary_lenaerts2009");
-            let at = scene.source.text.find(&table).unwrap_or(0);
-            return Err(SceneError::at(
-                &scene.source.file,
-                &scene.source.text,
-                at,
-                format!("[{table}] applies to elastic and cloth materials; \"{name}\" is {:?}", m.kind),
-            ));
-        }
-        if m.porous_lenaerts2009.is_some() && m.kind == MaterialKind::Fluid {
-            let table = format!("materials.{name}.porous_lenaerts2009");
-            let at = scene.source.text.find(&table).unwrap_or(0);
-            return Err(SceneError::at(
-                &scene.source.file,
-                &scene.source.text,
-                at,
-                format!("[{table}] applies to rigid, elastic and cloth materials; \"{name}\" is a fluid"),
-            ));
-        }
+        check_methods(scene, name, m)?;
     }
     let mut estimate: Real = 0.0;
     for body in &scene.bodies {
         let span = body.span();
         let b = body.get_ref();
         check_material(scene, &b.material, span.clone())?;
-        let kind = scene.materials[&b.material].kind;
-        if kind == MaterialKind::Elastic && scene.materials[&b.material].elastic_becker2009.is_none() {
-            return Err(scene.error_at(
-                span.clone(),
-                format!(
-                    "\"{}\" is elastic but has no [materials.{}.elastic_becker2009] (youngs_modulus_pa, poisson_ratio)",
-                    b.material, b.material
-                ),
-            ));
-        }
-        if !b.porous_regions.is_empty() && scene.materials[&b.material].porous_lenaerts2009.is_none() {
+        let kind = scene.materials[&b.material].kind();
+        if !b.porous_regions.is_empty() && !scene.materials[&b.material].has(POROUS) {
             return Err(scene.error_at(
                 span.clone(),
                 format!(
@@ -188,7 +152,7 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     for emitter in &scene.emitters {
         let e = emitter.get_ref();
         check_material(scene, &e.material, emitter.span())?;
-        if scene.materials[&e.material].kind != MaterialKind::Fluid {
+        if scene.materials[&e.material].kind() != MaterialKind::Fluid {
             return Err(
                 scene.error_at(emitter.span(), format!("emitters emit fluid; \"{}\" is not a fluid", e.material))
             );
@@ -248,6 +212,41 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     Ok(())
 }
 
+const POROUS: &str = "porous_lenaerts2009";
+
+/// The material's method tables against what each method says it applies to.
+fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(), SceneError> {
+    let kind = m.kind();
+    let kinds = |ks: &[MaterialKind]| {
+        let names: Vec<&str> = ks.iter().map(|k| k.name()).collect();
+        match names.split_last() {
+            Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+            _ => names.join(""),
+        }
+    };
+    for method in MATERIAL_METHODS {
+        let usage = method.usage();
+        let table = format!("materials.{name}.{}", method.name());
+        let error = |message: String| {
+            let at = scene.source.text.find(&table).or_else(|| scene.source.text.find(&format!("materials.{name}")));
+            SceneError::at(&scene.source.file, &scene.source.text, at.unwrap_or(0), message)
+        };
+        let given = m.has(method.name());
+        if given && !usage.kinds.contains(&kind) {
+            return Err(error(format!(
+                "[{table}] applies to {} materials; \"{name}\" is {} {} material",
+                kinds(usage.kinds),
+                if kind == MaterialKind::Elastic { "an" } else { "a" },
+                kind.name()
+            )));
+        }
+        if !given && usage.required_for.contains(&kind) {
+            return Err(error(format!("\"{name}\" is {} and needs its [{table}] table", kind.name())));
+        }
+    }
+    Ok(())
+}
+
 fn check_material(scene: &Scene, name: &str, span: std::ops::Range<usize>) -> Result<(), SceneError> {
     if scene.materials.contains_key(name) {
         return Ok(());
@@ -286,39 +285,7 @@ impl Scene {
         let dx = self.spacing_m();
         let h = self.solver.smoothing_ratio.get() * dx;
         let names: Vec<&String> = self.materials.keys().collect();
-        let mut materials: Vec<Material> = self
-            .materials
-            .iter()
-            .map(|(name, m)| Material {
-                name: name.clone(),
-                phase: match m.kind {
-                    MaterialKind::Fluid => Phase::Fluid,
-                    MaterialKind::Rigid => Phase::Rigid,
-                    MaterialKind::Elastic => Phase::Elastic,
-                    MaterialKind::Cloth => Phase::Shell,
-                },
-                rest_density_kg_m3: m.rest_density_kg_m3.get(),
-                speed_of_sound_m_s: m.speed_of_sound_m_s.get(),
-                particle_mass_kg: 0.0,
-                smoothing_length_m: h,
-                colour_rgb: m.colour_rgb.unwrap_or(match m.kind {
-                    MaterialKind::Fluid => FLUID_COLOUR,
-                    MaterialKind::Rigid => RIGID_COLOUR,
-                    MaterialKind::Elastic => ELASTIC_COLOUR,
-                    MaterialKind::Cloth => CLOTH_COLOUR,
-                }),
-                viscosity: m.viscosity_monaghan1992.clone(),
-                surface_tension: m.surface_tension_becker2007.clone(),
-                control: m.control_thuerey2006.clone(),
-                elastic: m.elastic_becker2009.clone(),
-                cloth: (m.kind == MaterialKind::Cloth).then(|| m.cloth_lenaerts2009.clone().unwrap_or_default()),
-                thin_boundary: match m.kind {
-                    MaterialKind::Cloth => Some(m.thin_boundary_lenaerts2009.clone().unwrap_or_default()),
-                    _ => m.thin_boundary_lenaerts2009.clone(),
-                },
-                porous: m.porous_lenaerts2009.clone(),
-            })
-            .collect();
+        let mut materials: Vec<Material> = self.materials.iter().map(|(name, m)| material(name, m, h)).collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;
         let lattice_sum = lattice_kernel_sum::<Poly6>(dx, h);
         for m in &mut materials {
@@ -341,8 +308,7 @@ impl Scene {
             let points = match &b.shape {
                 // An incompressible solver holds a resting column at rest density.
                 Shape::Box { min, max }
-                    if b.initial_state == InitialState::Hydrostatic
-                        && self.solver.pressure == PressureSolverKind::WcsphBecker2007 =>
+                    if b.initial_state == InitialState::Hydrostatic && self.solver.pressure.0.compressible() =>
                 {
                     let g = -self.solver.gravity_m_s2.0[1];
                     hydrostatic_column(fill_box(min.vec(), max.vec(), dx), min.0[1], max.0[1], m, g)
@@ -439,53 +405,52 @@ impl Scene {
             neighbour_skin_ratio: self.neighbour_skin_ratio(),
         };
         let control_paths = self.control_particles.iter().map(|c| c.get_ref().clone()).collect();
-        let fastest_sound = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
         let holds = Holds::new(&held, grip_motions(grips, &held));
-        let elastic = particles.optional.solid.as_ref().and_then(|solid| {
-            let params: Vec<_> = materials.iter().map(|m| m.elastic.clone()).collect();
-            let wet: Vec<_> = materials
-                .iter()
-                .map(|m| {
-                    m.porous.as_ref().map(|q| {
-                        (q.effective_stress_factor.get() * q.pore_pressure_pa.get(), q.fluid_density_kg_m3.get())
-                    })
-                })
-                .collect();
-            let rest: Vec<Real> = materials.iter().map(|m| m.rest_density_kg_m3).collect();
-            ElasticBecker2009::from_rest_state(&particles, &params, &wet, &rest, &solid.body, holds.clone())
-        });
-        let cloth = particles.optional.solid.as_ref().and_then(|solid| {
-            let params: Vec<_> = materials.iter().map(|m| m.cloth.clone()).collect();
-            let porous: Vec<bool> = materials.iter().map(|m| m.porous.is_some()).collect();
-            ClothLenaerts2009::from_rest_state(&particles, &params, &porous, &solid.body, holds, dx)
-        });
         calibrate_sheet_volumes(&mut particles, dx);
-        // After the elastic reference volumes (from dry masses), before the rigid bodies' mass properties.
+        // Before the rigid bodies' mass properties (bulk masses); elastic
+        // reference volumes come from the dry masses.
         set_porous_fields(&mut particles, &materials, &regions_of_body);
-        let rigid = RigidBodiesBaraff1997::from_particles(
-            &mut particles,
-            &body_starts,
-            colliders.clone(),
-            dx,
-            fastest_sound / h,
-        );
-        // Each solver's pressure gradient, against the true gradient on the sampling lattice.
-        let normalisation = |spiky: bool| match spiky {
-            true => lattice_gradient_normalisation::<Spiky>(dx, h, 1.0 / lattice_sum),
-            false => lattice_gradient_normalisation::<Poly6>(dx, h, 1.0 / lattice_sum),
-        };
-        let solver: Box<dyn PressureSolver> = match self.solver.pressure {
-            PressureSolverKind::WcsphBecker2007 => Box::new(WcsphBecker2007::new(1.0 / normalisation(true))),
-            PressureSolverKind::DfsphBender2017 => Box::new(DfsphBender2017::new(
-                self.solver.dfsph.clone(),
-                1.0 / normalisation(false),
-                lattice_neighbour_count(dx, h),
-                lattice_gradient_square_sum::<Poly6>(dx, h),
-            )),
-        };
-        Ok(Simulation::new(particles, boundary, materials, colliders, emitters, solver, settings)
-            .with_control_paths(control_paths)
-            .with_bodies(rigid, elastic, cloth))
+        let behaviours = registry::build_methods(&mut BuildContext {
+            materials: &materials,
+            particles: &mut particles,
+            spacing_m: dx,
+            holds: &holds,
+            rigid_bodies: &body_starts,
+            colliders: &colliders,
+        });
+        let solver = self.solver.pressure.0.build(&SolverBuild {
+            spacing_m: dx,
+            smoothing_length_m: h,
+            lattice_volume_m3: 1.0 / lattice_sum,
+            dfsph: &self.solver.dfsph,
+        });
+        Ok(Simulation::new(particles, boundary, materials, colliders, emitters, solver, behaviours, settings)
+            .with_control_paths(control_paths))
+    }
+}
+
+/// A scene material resolved: its constants and every method table it uses,
+/// the scene's and those its kind implies, in registry order.
+fn material(name: &str, m: &super::MaterialSpec, h: Real) -> Material {
+    let kind = m.kind();
+    let methods: Vec<MethodTable> = MATERIAL_METHODS
+        .iter()
+        .filter_map(|method| {
+            let given = m.methods.iter().find(|t| t.method == method.name()).cloned();
+            let implied = || method.usage().implied_for.contains(&kind).then(|| method.implied_table()).flatten();
+            given.or_else(implied)
+        })
+        .collect();
+    Material {
+        name: name.to_string(),
+        kind,
+        phase: kind.phase(),
+        rest_density_kg_m3: m.base.rest_density_kg_m3.get(),
+        speed_of_sound_m_s: m.base.speed_of_sound_m_s.get(),
+        particle_mass_kg: 0.0,
+        smoothing_length_m: h,
+        colour_rgb: m.base.colour_rgb.unwrap_or(kind.default_colour()),
+        methods,
     }
 }
 
@@ -603,7 +568,7 @@ fn set_porous_fields(
     materials: &[Material],
     regions_of_body: &[(u32, &[super::PorousRegion])],
 ) {
-    if materials.iter().all(|m| m.porous.is_none()) {
+    if materials.iter().all(|m| m.params::<PorousParams>().is_none()) {
         return;
     }
     let (mass, material, x) = (particles.mass.clone(), particles.material.clone(), particles.x.clone());
@@ -611,7 +576,7 @@ fn set_porous_fields(
     let porous = particles.porous_mut();
     for (i, (m, k)) in mass.iter().zip(&material).enumerate() {
         let mat = &materials[*k as usize];
-        let Some(params) = &mat.porous else { continue };
+        let Some(params) = mat.params::<PorousParams>() else { continue };
         let volume = m / mat.rest_density_kg_m3;
         let (mut porosity, mut permeability) = (params.porosity.get(), params.permeability_m2.get());
         let regions = regions_of_body.iter().filter(|(b, _)| body.get(i) == Some(b)).flat_map(|(_, r)| r.iter());

@@ -9,24 +9,24 @@
 mod build;
 mod builtin;
 mod error;
-pub mod ranges;
 
 pub use builtin::{builtin, builtin_names, builtin_text, BUILTIN_SCENES};
 pub use error::SceneError;
 
-use crate::behaviours::control_thuerey2006::ControlParams;
-use crate::behaviours::surface_tension_becker2007::SurfaceTensionParams;
-use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
-use crate::colliders::{funnel_nearest, Collider};
+use crate::colliders::Collider;
 use crate::emitters::JetSpec;
+pub use crate::materials::MaterialKind;
+use crate::materials::MethodTable;
+pub use crate::ranges;
+use crate::ranges::{Finite3, Positive, Ranged, SmoothingRatio, UnitInterval};
+pub use crate::shapes::Shape;
 use crate::Real;
-use ranges::{Finite3, Positive, Ranged, SmoothingRatio, UnitInterval};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use toml::Spanned;
 
 /// A parsed scene, with the text it came from (kept for error positions and recordings).
-#[derive(Clone, Debug, Deserialize, Serialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
     pub name: String,
@@ -58,13 +58,14 @@ struct Source {
 }
 
 /// `[solver]`
-#[derive(Clone, Debug, Deserialize, Serialize)]
+#[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SolverSpec {
-    /// Pressure solver: `wcsph_becker2007` (default, the thesis' Tait WCSPH) or
-    /// `dfsph_bender2017` (implicit, divergence-free; time step from the flow's speed).
+    /// Pressure solver, one of the registry's: `wcsph_becker2007` (default,
+    /// the thesis' Tait WCSPH) or `dfsph_bender2017` (implicit, divergence-free;
+    /// time step from the flow's speed).
     #[serde(default)]
-    pub pressure: PressureSolverKind,
+    pub pressure: PressureSolverName,
     /// `[solver.dfsph]`: tolerances of `dfsph_bender2017` (ignored by WCSPH).
     #[serde(default)]
     pub dfsph: crate::solvers::dfsph_bender2017::DfsphParams,
@@ -93,18 +94,61 @@ pub struct SolverSpec {
     pub end_time_s: Ranged<Positive>,
 }
 
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PressureSolverKind {
-    #[default]
-    WcsphBecker2007,
-    DfsphBender2017,
+/// The name of a registered pressure solver ([`crate::registry::PRESSURE_SOLVERS`]).
+#[derive(Clone, Copy)]
+pub struct PressureSolverName(pub &'static dyn crate::registry::RegisteredSolver);
+
+impl PressureSolverName {
+    pub fn name(&self) -> &'static str {
+        self.0.name()
+    }
 }
 
-/// `[materials.NAME]`: a material and the behaviours it uses.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+impl Default for PressureSolverName {
+    fn default() -> Self {
+        Self(crate::registry::PRESSURE_SOLVERS[0])
+    }
+}
+
+impl std::fmt::Debug for PressureSolverName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl PartialEq for PressureSolverName {
+    fn eq(&self, other: &Self) -> bool {
+        self.name() == other.name()
+    }
+}
+
+impl<'de> Deserialize<'de> for PressureSolverName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        crate::registry::pressure_solver(&name).map(Self).ok_or_else(|| {
+            let known: Vec<&str> = crate::registry::PRESSURE_SOLVERS.iter().map(|s| s.name()).collect();
+            serde::de::Error::custom(format!(
+                "unknown pressure solver \"{name}\", expected one of {}",
+                known.join(", ")
+            ))
+        })
+    }
+}
+
+/// `[materials.NAME]`: a material and the methods it uses. Besides the keys
+/// below, each key names a method of the registry with its table
+/// (`[materials.water.viscosity_monaghan1992]`).
+#[derive(Clone, Debug)]
 pub struct MaterialSpec {
+    pub base: MaterialBase,
+    /// The tables the scene gives, in the file's order.
+    pub methods: Vec<MethodTable>,
+}
+
+/// The keys of `[materials.NAME]` that are not method tables.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialBase {
     pub kind: MaterialKind,
     /// ρ0 (kg/m³), > 0. Default 1000.
     #[serde(default = "default_rest_density")]
@@ -116,37 +160,98 @@ pub struct MaterialSpec {
     /// Display colour. Default per kind.
     #[serde(default)]
     pub colour_rgb: Option<[u8; 3]>,
-    #[serde(default)]
-    pub viscosity_monaghan1992: Option<ViscosityParams>,
-    #[serde(default)]
-    pub surface_tension_becker2007: Option<SurfaceTensionParams>,
-    #[serde(default)]
-    pub control_thuerey2006: Option<ControlParams>,
-    /// Required for `kind = "elastic"`.
-    #[serde(default)]
-    pub elastic_becker2009: Option<crate::behaviours::elastic_becker2009::ElasticParams>,
-    /// Parameters of `kind = "cloth"` (defaults apply when absent).
-    #[serde(default)]
-    pub cloth_lenaerts2009: Option<crate::behaviours::cloth_lenaerts2009::ClothParams>,
-    /// Thin boundary against fluid (Eq 4.11–4.14) for elastic and cloth materials;
-    /// cloth has it with defaults when absent.
-    #[serde(default)]
-    pub thin_boundary_lenaerts2009: Option<crate::behaviours::thin_boundary_lenaerts2009::ThinBoundaryParams>,
-    /// Porous flow (thesis ch. 6) for rigid, elastic and cloth materials.
-    #[serde(default)]
-    pub porous_lenaerts2009: Option<crate::behaviours::porous_lenaerts2009::PorousParams>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum MaterialKind {
-    Fluid,
-    /// Rigid bodies (thesis 4.3); ρ0 is the body's density.
-    Rigid,
-    /// Elastic bodies (thesis 4.2) with `[materials.NAME.elastic_becker2009]`.
-    Elastic,
-    /// Cloth (thesis 4.4.2), sampled as one layer (`sheet` shapes).
-    Cloth,
+impl MaterialSpec {
+    pub fn kind(&self) -> MaterialKind {
+        self.base.kind
+    }
+
+    /// Whether the scene gives the table of `method`.
+    pub fn has(&self, method: &str) -> bool {
+        self.methods.iter().any(|t| t.method == method)
+    }
+}
+
+impl<'de> Deserialize<'de> for MaterialSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_map(MaterialVisitor)
+    }
+}
+
+/// Reads `[materials.NAME]`: the keys that name a method become its table,
+/// read with its own Params type; the others are [`MaterialBase`]'s. Both are
+/// read from the file's own map, so every error keeps its line and column.
+struct MaterialVisitor;
+
+impl<'de> serde::de::Visitor<'de> for MaterialVisitor {
+    type Value = MaterialSpec;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a material table")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<MaterialSpec, A::Error> {
+        let mut methods = Vec::new();
+        let fields = BaseFields { map, methods: &mut methods };
+        let base = MaterialBase::deserialize(serde::de::value::MapAccessDeserializer::new(fields))?;
+        Ok(MaterialSpec { base, methods })
+    }
+}
+
+/// A material's map with its method tables taken out as they pass.
+struct BaseFields<'m, A> {
+    map: A,
+    methods: &'m mut Vec<MethodTable>,
+}
+
+impl<'de, A: serde::de::MapAccess<'de>> serde::de::MapAccess<'de> for BaseFields<'_, A> {
+    type Error = A::Error;
+
+    fn next_key_seed<K: serde::de::DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, A::Error> {
+        let mut seed = Some(seed);
+        loop {
+            match self.map.next_key_seed(KeySeed(&mut seed))? {
+                None => return Ok(None),
+                Some(Key::Field(field)) => return Ok(Some(field)),
+                Some(Key::Method(name)) => {
+                    let table = crate::registry::next_method_table(&name, &mut self.map);
+                    self.methods.push(table.expect("KeySeed checked the name")?);
+                }
+            }
+        }
+    }
+
+    fn next_value_seed<V: serde::de::DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, A::Error> {
+        self.map.next_value_seed(seed)
+    }
+}
+
+enum Key<F> {
+    Field(F),
+    Method(String),
+}
+
+/// Reads a key: a method's name, or else one of the base fields (the field seed
+/// is used only then, so it is kept for the next key until a field comes).
+struct KeySeed<'s, K>(&'s mut Option<K>);
+
+impl<'de, K: serde::de::DeserializeSeed<'de>> serde::de::DeserializeSeed<'de> for KeySeed<'_, K> {
+    type Value = Key<K::Value>;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
+        let name = String::deserialize(d)?;
+        let method = crate::registry::material_method(&name).filter(|m| m.usage().has_table);
+        if method.is_some() {
+            return Ok(Key::Method(name));
+        }
+        let seed = self.0.take().ok_or_else(|| serde::de::Error::custom("a key was read twice"))?;
+        seed.deserialize(serde::de::value::StringDeserializer::<D::Error>::new(name)).map(Key::Field).map_err(|e| {
+            let methods: Vec<&str> =
+                crate::registry::MATERIAL_METHODS.iter().filter(|m| m.usage().has_table).map(|m| m.name()).collect();
+            serde::de::Error::custom(format!("{e}, or a method table: {}", methods.join(", ")))
+        })
+    }
 }
 
 /// `[[bodies]]`: a shape filled with particles of one material.
@@ -222,71 +327,6 @@ pub enum InitialState {
     #[default]
     Rest,
     Hydrostatic,
-}
-
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(rename_all = "snake_case", deny_unknown_fields)]
-pub enum Shape {
-    /// Axis-aligned box [min, max] (m).
-    Box { min: Finite3, max: Finite3 },
-    /// Ball (m).
-    Sphere { centre: Finite3, radius_m: Ranged<Positive> },
-    /// A flat sheet of one particle layer: the parallelogram corner + s·edge_u + t·edge_v (m).
-    Sheet { corner: Finite3, edge_u: Finite3, edge_v: Finite3 },
-    /// The lower half of a spherical shell, open at the top: outer radius and wall thickness (m).
-    Bowl { centre: Finite3, radius_m: Ranged<Positive>, thickness_m: Ranged<Positive> },
-    /// A funnel's wall (the collider `funnel` filled): a conical shell about the
-    /// vertical axis through `outlet`, from the outlet circle up to the rim circle
-    /// `height_m` higher, `thickness_m` thick about that surface (m).
-    Funnel {
-        outlet: Finite3,
-        outlet_radius_m: Ranged<Positive>,
-        rim_radius_m: Ranged<Positive>,
-        height_m: Ranged<Positive>,
-        thickness_m: Ranged<Positive>,
-    },
-}
-
-impl Shape {
-    /// Corners of an axis-aligned box around the shape: the lattice a filled shape is cut from.
-    pub fn bounding_box(&self) -> (crate::Vec3, crate::Vec3) {
-        use crate::Vec3;
-        match self {
-            Shape::Box { min, max } => (min.vec(), max.vec()),
-            Shape::Sphere { centre, radius_m: r } | Shape::Bowl { centre, radius_m: r, .. } => {
-                (centre.vec() - Vec3::repeat(r.get()), centre.vec() + Vec3::repeat(r.get()))
-            }
-            Shape::Sheet { corner, edge_u, edge_v } => {
-                let corners =
-                    [Vec3::zeros(), edge_u.vec(), edge_v.vec(), edge_u.vec() + edge_v.vec()].map(|d| corner.vec() + d);
-                let min = corners.iter().fold(corners[0], |m, c| m.inf(c));
-                let max = corners.iter().fold(corners[0], |m, c| m.sup(c));
-                (min, max)
-            }
-            Shape::Funnel { outlet, outlet_radius_m, rim_radius_m, height_m, thickness_m } => {
-                let t = thickness_m.get();
-                let reach = outlet_radius_m.get().max(rim_radius_m.get()) + t;
-                (outlet.vec() - Vec3::new(reach, t, reach), outlet.vec() + Vec3::new(reach, height_m.get() + t, reach))
-            }
-        }
-    }
-
-    pub fn contains(&self, x: &crate::Vec3) -> bool {
-        match self {
-            Shape::Box { min, max } => (0..3).all(|a| x[a] >= min.0[a] && x[a] <= max.0[a]),
-            Shape::Sphere { centre, radius_m } => (x - centre.vec()).norm() <= radius_m.get(),
-            Shape::Sheet { .. } => false,
-            Shape::Bowl { centre, radius_m, thickness_m } => {
-                let d = (x - centre.vec()).norm();
-                x.y <= centre.0[1] && d <= radius_m.get() && d >= radius_m.get() - thickness_m.get()
-            }
-            Shape::Funnel { outlet, outlet_radius_m, rim_radius_m, height_m, thickness_m } => {
-                let (_, _, distance) =
-                    funnel_nearest(x, &outlet.0, outlet_radius_m.get(), rim_radius_m.get(), height_m.get());
-                distance <= 0.5 * thickness_m.get()
-            }
-        }
-    }
 }
 
 /// `[[walls]]`: static geometry sampled into boundary particles.
@@ -392,10 +432,7 @@ impl Scene {
 
     /// The neighbour lists' skin ratio, the scene's or the solver's default.
     pub fn neighbour_skin_ratio(&self) -> Real {
-        self.solver.neighbour_skin_ratio.map(|r| r.get()).unwrap_or(match self.solver.pressure {
-            PressureSolverKind::WcsphBecker2007 => 0.25,
-            PressureSolverKind::DfsphBender2017 => 0.0,
-        })
+        self.solver.neighbour_skin_ratio.map_or_else(|| self.solver.pressure.0.default_skin_ratio(), |r| r.get())
     }
 
     /// Spacing dx (m).

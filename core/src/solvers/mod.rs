@@ -3,14 +3,82 @@
 //! divergence-free DFSPH ([`dfsph_bender2017`]). A solver owns the density pass
 //! and the pressure forces.
 
-pub mod dfsph_bender2017;
-pub mod wcsph_becker2007;
+/// Declares each solver's module and lists it in the registry, one line each;
+/// the first is the default.
+macro_rules! pressure_solvers {
+    ($($module:ident::$solver:ident),* $(,)?) => {
+        $(pub mod $module;)*
 
-use crate::behaviours::StepContext;
+        /// The pressure solvers (`[solver] pressure = "<name>"`); the first is the default.
+        pub static PRESSURE_SOLVERS: &[&dyn RegisteredSolver] = &[$(&SolverEntry::<$module::$solver>(PhantomData)),*];
+    };
+}
+
+pressure_solvers! {
+    wcsph_becker2007::WcsphBecker2007,
+    dfsph_bender2017::DfsphBender2017,
+}
+
+/// A registered pressure solver, with its type erased.
+pub trait RegisteredSolver: Sync {
+    fn name(&self) -> &'static str;
+    /// [`PressureMethod::DEFAULT_SKIN_RATIO`].
+    fn default_skin_ratio(&self) -> Real;
+    /// [`PressureMethod::COMPRESSIBLE`].
+    fn compressible(&self) -> bool;
+    fn build(&self, ctx: &SolverBuild) -> Box<dyn PressureSolver>;
+}
+
+struct SolverEntry<S>(PhantomData<fn() -> S>);
+
+impl<S: PressureMethod> RegisteredSolver for SolverEntry<S> {
+    fn name(&self) -> &'static str {
+        S::NAME
+    }
+
+    fn default_skin_ratio(&self) -> Real {
+        S::DEFAULT_SKIN_RATIO
+    }
+
+    fn compressible(&self) -> bool {
+        S::COMPRESSIBLE
+    }
+
+    fn build(&self, ctx: &SolverBuild) -> Box<dyn PressureSolver> {
+        S::build(ctx)
+    }
+}
+
+pub use crate::diagnostics::SolverReport;
+use crate::live::ParameterSpec;
 use crate::materials::Material;
-use crate::parameters::ParameterSpec;
+use crate::pipeline::StepContext;
 use crate::timestep::FlowLimits;
 use crate::Real;
+use std::marker::PhantomData;
+
+/// What a pressure solver declares about itself (its registry entry, [`crate::registry`]).
+pub trait PressureMethod: 'static {
+    /// `[solver] pressure = "<NAME>"`.
+    const NAME: &'static str;
+    /// Verlet skin of the neighbour lists as a fraction of h when the scene gives none.
+    const DEFAULT_SKIN_RATIO: Real;
+    /// Whether the fluid compresses under its own weight (a resting column then
+    /// starts compressed, `initial_state = "hydrostatic"`); an incompressible
+    /// solver holds it at rest density.
+    const COMPRESSIBLE: bool;
+    fn build(ctx: &SolverBuild) -> Box<dyn PressureSolver>;
+}
+
+/// What a pressure solver is built from.
+pub struct SolverBuild<'a> {
+    pub spacing_m: Real,
+    pub smoothing_length_m: Real,
+    /// Volume of a particle on the sampling lattice, 1/Σ W (m³).
+    pub lattice_volume_m3: Real,
+    /// `[solver.dfsph]`.
+    pub dfsph: &'a dfsph_bender2017::DfsphParams,
+}
 
 pub trait PressureSolver: Send + Sync {
     fn name(&self) -> &'static str;
@@ -42,17 +110,4 @@ pub trait PressureSolver: Send + Sync {
     fn report(&self) -> Option<SolverReport> {
         None
     }
-}
-
-/// Iterations and errors of an implicit solver's last step (diagnostics, `/soak/stats`).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SolverReport {
-    /// Iterations of the constant-density solve.
-    pub density_iterations: u32,
-    /// Iterations of the divergence-free solve.
-    pub divergence_iterations: u32,
-    /// Mean predicted compression max(0, ρ/ρ0 − 1) when the density solve stopped.
-    pub density_error: Real,
-    /// Mean predicted compression rate max(0, Dρ/Dt)/ρ0 times Δt when the divergence solve stopped.
-    pub divergence_error: Real,
 }

@@ -28,12 +28,14 @@
 //! - Time step: 0.4 h / (c_s (1 + 0.6 α) + |v|max) (Eq 3.15; the |v| term is
 //!   soak's guard for flows that approach the speed of sound).
 
-use super::PressureSolver;
-use crate::behaviours::StepContext;
+use super::{PressureMethod, PressureSolver, SolverBuild};
+use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
 use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
+use crate::lattice::lattice_gradient_normalisation;
 use crate::materials::{Material, TAIT_GAMMA};
 use crate::neighbours::{for_each_neighbour, PointSet};
 use crate::particles::Phase;
+use crate::pipeline::StepContext;
 use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -54,6 +56,18 @@ pub struct WcsphBecker2007 {
 impl WcsphBecker2007 {
     pub fn new(gradient_scale: Real) -> Self {
         Self { gradient_scale, ..Default::default() }
+    }
+}
+
+impl PressureMethod for WcsphBecker2007 {
+    const NAME: &'static str = "wcsph_becker2007";
+    /// Lists last several of its short acoustic steps.
+    const DEFAULT_SKIN_RATIO: Real = 0.25;
+    const COMPRESSIBLE: bool = true;
+
+    fn build(ctx: &SolverBuild) -> Box<dyn PressureSolver> {
+        let (dx, h) = (ctx.spacing_m, ctx.smoothing_length_m);
+        Box::new(Self::new(1.0 / lattice_gradient_normalisation::<Spiky>(dx, h, ctx.lattice_volume_m3)))
     }
 }
 
@@ -186,7 +200,7 @@ impl WcsphBecker2007 {
 
 impl PressureSolver for WcsphBecker2007 {
     fn name(&self) -> &'static str {
-        "wcsph_becker2007"
+        <Self as PressureMethod>::NAME
     }
 
     fn density(&mut self, ctx: &mut StepContext) {
@@ -209,7 +223,8 @@ impl PressureSolver for WcsphBecker2007 {
         let cs = materials.iter().map(|m| m.speed_of_sound_m_s).fold(0.0, Real::max);
         // The largest viscosity α of any material (Eq 3.15), read each step so that a
         // changed parameter takes effect at once.
-        let alpha = materials.iter().filter_map(|m| m.viscosity.as_ref().map(|v| v.alpha.get())).fold(0.0, Real::max);
+        let alpha =
+            materials.iter().filter_map(|m| m.params::<ViscosityParams>().map(|v| v.alpha.get())).fold(0.0, Real::max);
         0.4 * limits.min_h_m / (cs * (1.0 + 0.6 * alpha) + limits.max_speed_m_s)
     }
 }

@@ -48,7 +48,7 @@ pub fn run() -> Result<CaseReport, String> {
     };
     while sim.time_s() < DURATION_S {
         sim.step().map_err(|e| e.to_string())?;
-        if let Some(cloth) = &sim.cloth {
+        if let Some(cloth) = sim.behaviour::<crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009>() {
             worst = worst.max(cloth.max_stretch(&sim.particles));
         }
         if let Some(i) = sim.particles.index_of(centre_id) {

@@ -68,8 +68,8 @@ pub struct DamBreakRun {
     /// Iterations of an implicit solver's density and divergence solves, summed over the run.
     pub density_iterations: u64,
     pub divergence_iterations: u64,
-    /// Wall time per stage over the run (s), in [`crate::behaviours::Stage::ALL`] order.
-    pub stage_seconds: [f64; crate::behaviours::Stage::COUNT],
+    /// Wall time per stage over the run (s), in [`crate::pipeline::Stage::ALL`] order.
+    pub stage_seconds: [f64; crate::pipeline::Stage::COUNT],
 }
 
 impl DamBreakRun {
@@ -107,7 +107,7 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
     let mut front = vec![(0.0, front_z(&sim) / COLUMN_WIDTH_M)];
     let start = Instant::now();
     let (mut density_iterations, mut divergence_iterations) = (0u64, 0u64);
-    let mut stage_seconds = [0.0; crate::behaviours::Stage::COUNT];
+    let mut stage_seconds = [0.0; crate::pipeline::Stage::COUNT];
     while sim.time_s() < until_s {
         sim.step().map_err(|e| e.to_string())?;
         for (t, s) in stage_seconds.iter_mut().zip(sim.diagnostics().stage_seconds) {

@@ -262,6 +262,7 @@ pub fn run_with(steps: u64) -> Result<CaseReport, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
 
     #[test]
     fn every_hard_case_builds_and_takes_a_few_steps() {
@@ -278,7 +279,7 @@ mod tests {
         let p = &sim.particles;
         assert!((p.mass[0] / p.mass[1] - 0.01).abs() < 1e-9);
         let cloth = build("cloth_stretched_3x").unwrap();
-        let stretch = cloth.cloth.as_ref().unwrap().max_stretch(&cloth.particles);
+        let stretch = cloth.behaviour::<ClothLenaerts2009>().unwrap().max_stretch(&cloth.particles);
         assert!((stretch - 2.0).abs() < 0.05, "3 × the rest length is a stretch of 2: {stretch}");
     }
 }

@@ -82,6 +82,8 @@ pub enum Group {
     Fluid,
     Solids,
     Porous,
+    /// Behaviours (ch. 7): heat, weights, transitions.
+    Behaviours,
     Hard,
 }
 

@@ -67,7 +67,7 @@ fn scenes() -> Result<(Scene, Scene), String> {
         Scene::parse_with_overrides(text, "four_sponges", &[SPACING_M.to_string()]).map_err(|e| e.to_string())?;
     let mut plain = porous.clone();
     for material in plain.materials.values_mut() {
-        material.porous_lenaerts2009 = None;
+        material.methods.retain(|t| t.method != "porous_lenaerts2009");
     }
     Ok((porous, plain))
 }

@@ -88,6 +88,8 @@ pub enum BenchPart {
     Solids,
     /// The porous-flow validation cases (error and wall time).
     Porous,
+    /// The behaviour-architecture validation cases (ch. 7: heat, weights, transitions).
+    Behaviours,
 }
 
 pub fn bench(args: BenchArgs) -> Result<ExitCode> {
@@ -170,10 +172,11 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
         cases.push(node_overhead::case(args.node_steps, &args.out)?);
     }
 
-    // 8–9. Solids and porous flow: their validation cases, with error and wall time.
+    // 8–10. Solids, porous flow and behaviours: their validation cases, with error and wall time.
     let timed = |c: &&Case| match c.group {
         Group::Solids => wants(BenchPart::Solids),
         Group::Porous => wants(BenchPart::Porous),
+        Group::Behaviours => wants(BenchPart::Behaviours),
         Group::Fluid | Group::Hard => false,
     };
     for name in CASES.iter().filter(timed).map(|c| c.name) {

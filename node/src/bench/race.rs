@@ -6,7 +6,7 @@ use super::{dam_break_sim, BenchArgs};
 use crate::report::CaseJson;
 use anyhow::{anyhow, Context, Result};
 use serde::Deserialize;
-use soak_core::behaviours::Stage;
+use soak_core::pipeline::Stage;
 use soak_core::validation::dam_break::{self, DamBreakRun, FRONT_RMS_BOUND, KOSHIZUKA_OKA, MARTIN_MOYCE};
 use soak_core::{real_to_f64, Real};
 use std::collections::BTreeMap;

@@ -20,9 +20,10 @@
 //! the one emitted.
 
 use super::{Flow, Participant};
-use crate::behaviours::StepContext;
+use crate::behaviours::thin_boundary_lenaerts2009::ThinBoundaryParams;
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{NewParticle, Phase};
+use crate::pipeline::StepContext;
 use crate::{Real, Vec3};
 
 /// A new particle is made once this share of a full fluid particle is due.
@@ -118,7 +119,7 @@ pub(super) fn emit_into_void(
 /// saturated body resting on the floor made its drops inside the floor.
 fn is_free(ctx: &StepContext, i: usize, created: &[NewParticle], at: &Vec3, min_distance: Real) -> bool {
     let (x, material) = (&ctx.particles.x, &ctx.particles.material);
-    let thin = |j: usize| ctx.materials[material[j] as usize].thin_boundary.is_some();
+    let thin = |j: usize| ctx.materials[material[j] as usize].params::<ThinBoundaryParams>().is_some();
     let keep = |j: usize| if thin(j) { SOLID_DISTANCE_SHARE * min_distance } else { min_distance };
     let inside_a_collider = ctx.colliders.iter().any(|c| c.enforce(&mut at.clone(), &mut Vec3::zeros()));
     let (walls, _) = ctx.boundary_neighbours.of(i);

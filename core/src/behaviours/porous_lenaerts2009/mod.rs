@@ -67,13 +67,13 @@ mod emission;
 mod schedule;
 pub mod wetness;
 
-use super::{per_material, Behaviour, Stage, StepContext};
+use super::{per_material, BuildContext, Method, Use};
 use crate::kernels::{averaged_gradient, averaged_laplacian, averaged_w, Kernel, Poly6, Spiky, ViscosityKernel};
-use crate::materials::Material;
-use crate::materials::TAIT_GAMMA;
+use crate::materials::{Material, MaterialKind, TAIT_GAMMA};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::Phase;
-use crate::scene::ranges::{Fraction, NonNegative, Positive, Ranged, UnitInterval};
+use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::ranges::{Fraction, Initial, NonNegative, Positive, Ranged, UnitInterval};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -84,10 +84,10 @@ use serde::{Deserialize, Serialize};
 pub struct PorousParams {
     /// Rest porosity φ0, in (0, 1]. Default 0.7 (the thesis' sponge).
     #[serde(default = "default_porosity")]
-    pub porosity: Ranged<UnitInterval>,
+    pub porosity: Initial<UnitInterval>,
     /// Permeability K (m²), > 0. Default 1e-12.
     #[serde(default = "default_permeability")]
-    pub permeability_m2: Ranged<Positive>,
+    pub permeability_m2: Initial<Positive>,
     /// k_c of Eq 6.3 (Pa), ≥ 0. Default 15 000.
     #[serde(default = "default_capillary_pressure")]
     pub capillary_pressure_pa: Ranged<NonNegative>,
@@ -102,18 +102,18 @@ pub struct PorousParams {
     pub fluid_viscosity_pa_s: Ranged<Positive>,
     /// Density ρ_f of the absorbed fluid (kg/m³), > 0. Default 1000.
     #[serde(default = "default_fluid_density")]
-    pub fluid_density_kg_m3: Ranged<Positive>,
+    pub fluid_density_kg_m3: Initial<Positive>,
     /// Saturation the particles start with, in [0, 1]. Default 0 (dry).
     #[serde(default = "default_initial_saturation")]
-    pub initial_saturation: Ranged<Fraction>,
+    pub initial_saturation: Initial<Fraction>,
     /// k_p of Eq 6.5 (Pa), ≥ 0: pore pressure of squeezed pores in deformable
     /// (elastic, cloth) porous bodies. Default 5e4 (the thesis' sponge).
     #[serde(default = "default_pore_pressure")]
-    pub pore_pressure_pa: Ranged<NonNegative>,
+    pub pore_pressure_pa: Initial<NonNegative>,
     /// η of Eq 6.11, ≥ 0: how much of the pore pressure k_p S offsets the stress
     /// of a wet elastic body (it swells and weakens). Default 1.
     #[serde(default = "default_effective_stress")]
-    pub effective_stress_factor: Ranged<NonNegative>,
+    pub effective_stress_factor: Initial<NonNegative>,
     /// Darkening factor δ of Eq 6.13: a fully wet particle shows δ × its dry
     /// colour, in (0, 1]. Default 0.4.
     #[serde(default = "default_wet_darkening")]
@@ -138,11 +138,11 @@ impl Default for PorousParams {
     }
 }
 
-fn default_porosity() -> Ranged<UnitInterval> {
-    Ranged::new(0.7)
+fn default_porosity() -> Initial<UnitInterval> {
+    Initial::new(0.7)
 }
-fn default_permeability() -> Ranged<Positive> {
-    Ranged::new(1e-12)
+fn default_permeability() -> Initial<Positive> {
+    Initial::new(1e-12)
 }
 fn default_capillary_pressure() -> Ranged<NonNegative> {
     Ranged::new(15_000.0)
@@ -156,20 +156,20 @@ fn default_saturation_exponent() -> Ranged<Positive> {
 fn default_viscosity() -> Ranged<Positive> {
     Ranged::new(1e-3)
 }
-fn default_fluid_density() -> Ranged<Positive> {
-    Ranged::new(1000.0)
+fn default_fluid_density() -> Initial<Positive> {
+    Initial::new(1000.0)
 }
-fn default_initial_saturation() -> Ranged<Fraction> {
-    Ranged::new(0.0)
+fn default_initial_saturation() -> Initial<Fraction> {
+    Initial::new(0.0)
 }
 fn default_wet_darkening() -> Ranged<UnitInterval> {
     Ranged::new(0.4)
 }
-fn default_pore_pressure() -> Ranged<NonNegative> {
-    Ranged::new(5e4)
+fn default_pore_pressure() -> Initial<NonNegative> {
+    Initial::new(5e4)
 }
-fn default_effective_stress() -> Ranged<NonNegative> {
-    Ranged::new(1.0)
+fn default_effective_stress() -> Initial<NonNegative> {
+    Initial::new(1.0)
 }
 
 /// Saturation S (Eq 6.1) and wetness S·φ (Eq 6.13) of particle `i`; 0 for
@@ -183,10 +183,10 @@ pub fn saturation_and_wetness(p: &crate::particles::Particles, materials: &[Mate
 
 /// Fluid mass the rest pores of particle `i` hold when full, ρ_f φ0 V (kg); 0 if not porous.
 pub fn pore_capacity_kg(p: &crate::particles::Particles, materials: &[Material], i: usize) -> Real {
-    match (p.optional.porous.as_ref(), materials[p.material[i] as usize].porous.as_ref()) {
-        (Some(porous), Some(params)) => params.fluid_density_kg_m3.get() * porous.pore_volume_m3(i),
-        _ => 0.0,
-    }
+    let Some(porous) = p.optional.porous.as_ref().filter(|q| q.porosity[i] > 0.0) else { return 0.0 };
+    materials[p.material[i] as usize]
+        .params::<PorousParams>()
+        .map_or(0.0, |params| params.fluid_density_kg_m3.get() * porous.pore_volume_m3(i))
 }
 
 /// The wet look of Eq 6.13 applied to a colour: w δ c + (1 − w) c for wetness w.
@@ -300,15 +300,13 @@ pub struct PorousLenaerts2009 {
 
 impl PorousLenaerts2009 {
     pub fn for_materials(materials: &[Material], spacing_m: Real) -> Option<Self> {
-        per_material(materials, |m| {
-            m.porous.as_ref().map(|p| Coefficients {
-                pore_pressure: p.pore_pressure_pa.get(),
-                capillary_pressure: p.capillary_pressure_pa.get(),
-                capillary_exponent: p.capillary_exponent.get(),
-                saturation_exponent: p.saturation_exponent.get(),
-                viscosity: p.fluid_viscosity_pa_s.get(),
-                fluid_density: p.fluid_density_kg_m3.get(),
-            })
+        per_material(materials, |_, p: &PorousParams| Coefficients {
+            pore_pressure: p.pore_pressure_pa.get(),
+            capillary_pressure: p.capillary_pressure_pa.get(),
+            capillary_exponent: p.capillary_exponent.get(),
+            saturation_exponent: p.saturation_exponent.get(),
+            viscosity: p.fluid_viscosity_pa_s.get(),
+            fluid_density: p.fluid_density_kg_m3.get(),
         })
         .map(|table| Self {
             table,
@@ -703,9 +701,31 @@ impl Flow<'_> {
     }
 }
 
+impl Method for PorousLenaerts2009 {
+    const NAME: &'static str = "porous_lenaerts2009";
+    type Params = PorousParams;
+    const USE: Use = Use {
+        kinds: &[MaterialKind::Rigid, MaterialKind::Elastic, MaterialKind::Cloth],
+        implied_for: &[],
+        required_for: &[],
+        has_table: true,
+    };
+
+    fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        Self::for_materials(ctx.materials, ctx.spacing_m).map(|b| Box::new(b) as Box<dyn Behaviour>)
+    }
+}
+
 impl Behaviour for PorousLenaerts2009 {
     fn name(&self) -> &'static str {
-        "porous_lenaerts2009"
+        Self::NAME
+    }
+
+    /// The coefficients are read again; the exchange schedule keeps the time it gathered.
+    fn update_parameters(&mut self, materials: &[Material]) {
+        if let Some(fresh) = Self::for_materials(materials, self.spacing_m) {
+            self.table = fresh.table;
+        }
     }
 
     fn stages(&self) -> &'static [Stage] {

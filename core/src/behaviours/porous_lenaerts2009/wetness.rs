@@ -36,9 +36,9 @@ pub struct WetnessSample {
 /// Samples of the wetness field at the surfaces of every porous body.
 pub fn surface_wetness(p: &Particles, materials: &[Material]) -> Vec<WetnessSample> {
     let Some(porous) = p.optional.porous.as_ref() else { return Vec::new() };
-    let members: Vec<usize> = (0..p.len())
-        .filter(|&i| porous.porosity[i] > 0.0 && materials[p.material[i] as usize].porous.is_some())
-        .collect();
+    let porous_material: Vec<bool> = materials.iter().map(|m| m.params::<super::PorousParams>().is_some()).collect();
+    let members: Vec<usize> =
+        (0..p.len()).filter(|&i| porous.porosity[i] > 0.0 && porous_material[p.material[i] as usize]).collect();
     if members.is_empty() {
         return Vec::new();
     }

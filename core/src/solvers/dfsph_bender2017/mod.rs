@@ -49,13 +49,15 @@
 
 mod system;
 
-use super::{PressureSolver, SolverReport};
-use crate::behaviours::StepContext;
+use super::{PressureMethod, PressureSolver, SolverBuild, SolverReport};
 use crate::kernels::{averaged_gradient_factor, averaged_w, Kernel, Poly6};
+use crate::lattice::{lattice_gradient_normalisation, lattice_gradient_square_sum, lattice_neighbour_count};
+use crate::live::ParameterSpec;
 use crate::materials::Material;
-use crate::parameters::{ParameterBound, ParameterSpec, ParameterValue};
 use crate::particles::Phase;
-use crate::scene::ranges::{IterationCount, Percent, Ranged};
+use crate::pipeline::StepContext;
+use crate::ranges::{IterationCount, Percent, Ranged};
+
 use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -511,9 +513,30 @@ fn double(g: &Gradient) -> Vec3 {
     Vec3::new(g[0] as Real, g[1] as Real, g[2] as Real)
 }
 
+/// The live parameters are `solver.dfsph.<field>` of [`DfsphParams`].
+const PARAMETER_PREFIX: &str = "solver.dfsph.";
+
+impl PressureMethod for DfsphBender2017 {
+    const NAME: &'static str = "dfsph_bender2017";
+    /// Its velocity CFL moves the fastest particle 0.4 h per step, so lists are
+    /// rebuilt every step and a skin only adds candidates.
+    const DEFAULT_SKIN_RATIO: Real = 0.0;
+    const COMPRESSIBLE: bool = false;
+
+    fn build(ctx: &SolverBuild) -> Box<dyn PressureSolver> {
+        let (dx, h) = (ctx.spacing_m, ctx.smoothing_length_m);
+        Box::new(Self::new(
+            ctx.dfsph.clone(),
+            1.0 / lattice_gradient_normalisation::<Poly6>(dx, h, ctx.lattice_volume_m3),
+            lattice_neighbour_count(dx, h),
+            lattice_gradient_square_sum::<Poly6>(dx, h),
+        ))
+    }
+}
+
 impl PressureSolver for DfsphBender2017 {
     fn name(&self) -> &'static str {
-        "dfsph_bender2017"
+        <Self as PressureMethod>::NAME
     }
 
     fn density(&mut self, ctx: &mut StepContext) {
@@ -544,27 +567,19 @@ impl PressureSolver for DfsphBender2017 {
     }
 
     fn parameters(&self) -> Vec<ParameterSpec> {
-        let spec = |name: &str, v: Real, bound| ParameterSpec {
-            name: format!("solver.dfsph.{name}"),
-            value: ParameterValue::Double(v),
-            bound,
-        };
-        vec![
-            spec("max_density_error", self.params.max_density_error.get(), ParameterBound::Percent),
-            spec("max_divergence_error", self.params.max_divergence_error.get(), ParameterBound::Percent),
-            spec("max_iterations", self.params.max_iterations.get(), ParameterBound::IterationCount),
-        ]
+        crate::live::specs(&self.params, PARAMETER_PREFIX)
     }
 
     fn set_parameter(&mut self, name: &str, value: Real) -> Option<Result<(), String>> {
-        let refused = |e: String| format!("{name}: {e}");
-        let result = match name.strip_prefix("solver.dfsph.")? {
-            "max_density_error" => Ranged::checked(value).map(|v| self.params.max_density_error = v),
-            "max_divergence_error" => Ranged::checked(value).map(|v| self.params.max_divergence_error = v),
-            "max_iterations" => Ranged::checked(value).map(|v| self.params.max_iterations = v),
-            _ => return None,
-        };
-        Some(result.map_err(refused))
+        let field = name.strip_prefix(PARAMETER_PREFIX)?;
+        match crate::live::with_value(&self.params, field, value) {
+            Ok(Some(params)) => {
+                self.params = params;
+                Some(Ok(()))
+            }
+            Ok(None) => None,
+            Err(e) => Some(Err(format!("{PARAMETER_PREFIX}{e}"))),
+        }
     }
 
     fn report(&self) -> Option<SolverReport> {

@@ -111,7 +111,7 @@ fn water_striking_a_rigid_body_keeps_the_total_momentum() {
     run_until(&mut s, 0.2);
     let (p1, _) = momentum(&s);
     assert!((p1 - p0).norm() < 1e-10 * scale, "momentum changed by {:e}", (p1 - p0).norm());
-    let body = &s.rigid.as_ref().unwrap().bodies[0];
+    let body = &s.behaviour::<crate::behaviours::rigid_bodies_baraff1997::RigidBodiesBaraff1997>().unwrap().bodies[0];
     assert!(body.v_cm.x > 0.2, "the struck body moves on at {:?}", body.v_cm);
 }
 

@@ -1,0 +1,154 @@
+//! The step's pipeline types: the [`Stage`]s in order, what a behaviour sees
+//! during one ([`StepContext`]), the [`Behaviour`] trait every method
+//! implements, and the clock that books wall time to stages.
+
+use crate::boundary::BoundaryParticles;
+use crate::colliders::Collider;
+use crate::control::ControlParticles;
+use crate::materials::Material;
+use crate::neighbours::PairLists;
+use crate::particles::Particles;
+use crate::{Real, Vec3};
+use std::any::Any;
+use std::time::Instant;
+
+/// The stages of one step, in order (DESIGN.md).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stage {
+    /// Evaluate the timeline: keyframes, emitters, behaviour weights.
+    Timeline,
+    /// One neighbour search shared by every behaviour.
+    Neighbours,
+    /// Density (Eq 3.5), capillary potential, pore pressure.
+    Density,
+    /// Pressure, viscosity, surface tension, boundary forces, displacement gradients.
+    PairForces,
+    /// Elastic and frictional forces from the gradients of the pair pass.
+    Stress,
+    /// Implicit pressure solvers: the step's Δt is chosen, then the pressure
+    /// that keeps the density at rest under every other force (DFSPH).
+    PressureSolve,
+    /// Rigid bodies and rigid sand clusters (Eq 4.7–4.10).
+    Clusters,
+    /// Porous diffusion, absorption, emission (ch. 6).
+    MassExchange,
+    /// Integrate, collide, choose the next time step (Eq 3.15).
+    Integrate,
+}
+
+impl Stage {
+    pub const COUNT: usize = 9;
+    pub const ALL: [Stage; Stage::COUNT] = [
+        Stage::Timeline,
+        Stage::Neighbours,
+        Stage::Density,
+        Stage::PairForces,
+        Stage::Stress,
+        Stage::PressureSolve,
+        Stage::Clusters,
+        Stage::MassExchange,
+        Stage::Integrate,
+    ];
+
+    /// Position in [`Stage::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Timeline => "timeline",
+            Stage::Neighbours => "neighbours",
+            Stage::Density => "density",
+            Stage::PairForces => "pair_forces",
+            Stage::Stress => "stress",
+            Stage::PressureSolve => "pressure_solve",
+            Stage::Clusters => "clusters",
+            Stage::MassExchange => "mass_exchange",
+            Stage::Integrate => "integrate",
+        }
+    }
+}
+
+/// What a behaviour sees of the simulation during a stage.
+pub struct StepContext<'a> {
+    pub particles: &'a mut Particles,
+    /// Particle–particle pairs (|xij| < max(hi, hj)) with their distances.
+    pub neighbours: &'a PairLists,
+    pub boundary: &'a BoundaryParticles,
+    /// Particle–boundary pairs, indices into `boundary`.
+    pub boundary_neighbours: &'a PairLists,
+    pub materials: &'a [Material],
+    /// This step's control particles (thesis 7.2.3).
+    pub control: &'a ControlParticles,
+    pub time_s: Real,
+    pub step: u64,
+    pub gravity_m_s2: Vec3,
+    /// The scene's analytic colliders.
+    pub colliders: &'a [Collider],
+    /// This step's Δt once it is chosen (before the pressure solve with an
+    /// implicit solver, at integration otherwise).
+    pub dt_s: Option<Real>,
+    /// `particles.version()` for which `neighbours` were found: a behaviour in
+    /// the last hook may use them only while the particles still have it.
+    pub particles_version_at_lists: u64,
+}
+
+/// One physical model that joins some stages of the step.
+pub trait Behaviour: Send + Sync + AsAny {
+    /// Method name, as in the scene file.
+    fn name(&self) -> &'static str;
+    /// Stages this behaviour runs in.
+    fn stages(&self) -> &'static [Stage];
+    /// Runs the behaviour's part of `stage`: adds to accelerations, or updates fields.
+    fn run(&mut self, stage: Stage, ctx: &mut StepContext);
+    /// Bound on the time step this behaviour needs (s), if any.
+    fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
+        None
+    }
+    /// Runs after the particles were integrated by `dt` (bodies that place
+    /// their particles themselves, collision handling). The neighbour lists are
+    /// this step's, from before the move.
+    fn after_integrate(&mut self, _dt: Real, _ctx: &mut StepContext) {}
+    /// Runs last in the step, after every `after_integrate`: the one place a
+    /// behaviour may remove or create particles (the neighbour lists in `ctx`
+    /// are this step's and must not be used after it has).
+    fn change_particles(&mut self, _dt: Real, _ctx: &mut StepContext) {}
+    /// A material parameter changed: take the new values from `materials`,
+    /// keeping the state gathered so far (reference shapes, bodies, schedules).
+    fn update_parameters(&mut self, materials: &[Material]);
+    /// Per-particle fields the method publishes with the particles (name, one value per particle).
+    fn published<'p>(&self, _p: &'p Particles) -> Vec<(&'static str, &'p [Real])> {
+        Vec::new()
+    }
+}
+
+/// Wall time per stage.
+pub struct StageClock {
+    last: Instant,
+    pub seconds: [f64; Stage::COUNT],
+}
+
+impl StageClock {
+    pub fn start() -> Self {
+        Self { last: Instant::now(), seconds: [0.0; Stage::COUNT] }
+    }
+
+    /// Books the time since the last lap to `stage`.
+    pub fn lap(&mut self, stage: Stage) {
+        let now = Instant::now();
+        self.seconds[stage.index()] += (now - self.last).as_secs_f64();
+        self.last = now;
+    }
+}
+
+/// `as_any` for every behaviour (a blanket impl: nothing to write per method).
+pub trait AsAny {
+    fn as_any(&self) -> &dyn Any;
+}
+
+impl<T: Any> AsAny for T {
+    fn as_any(&self) -> &dyn Any {
+        self
+    }
+}
