@@ -48,6 +48,7 @@ material_methods! {
     control_thuerey2006::ControlThuerey2006,
     porous_lenaerts2009::PorousLenaerts2009,
     thin_boundary_lenaerts2009::ThinBoundaryLenaerts2009,
+    heat_diffusion_cleary1999::HeatDiffusionCleary1999,
     merging_winchenbach2017::MergingWinchenbach2017,
     elastic_becker2009::ElasticBecker2009,
     cloth_lenaerts2009::ClothLenaerts2009,

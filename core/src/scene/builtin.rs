@@ -23,6 +23,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("wet_cloth_on_sphere", include_str!("../../scenes/wet_cloth_on_sphere.toml")),
     ("wrung_cloth", include_str!("../../scenes/wrung_cloth.toml")),
     ("funnel_blob", include_str!("../../scenes/funnel_blob.toml")),
+    ("heat_slab", include_str!("../../scenes/heat_slab.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

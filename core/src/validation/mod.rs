@@ -9,6 +9,7 @@ pub mod dam_break;
 pub mod floating;
 pub mod funnel_sag;
 pub mod hard_cases;
+pub mod heat_diffusion;
 pub mod heterogeneous_tank;
 pub mod hydrostatic;
 pub mod kernels;
@@ -121,6 +122,7 @@ pub const CASES: &[Case] = &[
     case("cloth_wringing", Group::Porous, cloth_wringing::run),
     case("funnel_sag", Group::Porous, funnel_sag::run),
     case("porous_cost", Group::Porous, porous_cost::run),
+    case("heat_diffusion", Group::Behaviours, heat_diffusion::run),
     case("hard_cases", Group::Hard, hard_cases::run),
 ];
 

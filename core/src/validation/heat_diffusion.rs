@@ -1,0 +1,109 @@
+//! `heat_diffusion` case (issue 14): conduction (`heat_diffusion_cleary1999`)
+//! in the built-in `heat_slab`, a static slab whose first layer is held at
+//! T1 = 400 K while the rest starts at T0 = 300 K. Reference: the semi-infinite
+//! body with a face held at T1, T(x, t) = T0 + (T1 − T0) erfc((x − x_face)/(2√(αt))),
+//! α = k/(ρ c) (Carslaw & Jaeger 1959, §2.4), at 0.5, 1 and 2 s. The profile is
+//! taken over the particles at least two spacings inside the slab's sides (its
+//! sides are insulating surfaces, where SPH sees fewer neighbours); the error
+//! is ‖T − T_ref‖₂ / ‖T_ref − T0‖₂, bounded at 2 % (a solid that does not
+//! conduct scores 1, one conducting at twice the rate about 0.3).
+//!
+//! Then the same slab with no source, its first half starting at 400 K
+//! (insulated everywhere): the total heat Σ m c T must stay constant to 1e-12
+//! over the run, while the halves even out (reported: the temperature spread).
+
+use super::{CaseReport, Check};
+use crate::behaviours::heat_diffusion_cleary1999::{HeatDiffusionCleary1999, HeatParams, ThermalFields};
+use crate::scene::{builtin_text, Scene};
+use crate::simulation::Simulation;
+use crate::{real_to_f64, Real};
+use std::time::Instant;
+
+pub const MAX_PROFILE_ERROR: Real = 0.02;
+pub const MAX_ENERGY_DRIFT: Real = 1e-12;
+const TIMES_S: [Real; 3] = [0.5, 1.0, 2.0];
+const T0: Real = 300.0;
+const T1: Real = 400.0;
+
+fn slab(overrides: &[String]) -> Result<Simulation, String> {
+    let text = builtin_text("heat_slab").ok_or("missing built-in scene heat_slab")?;
+    let scene = Scene::parse_with_overrides(text, "heat_slab", overrides).map_err(|e| e.to_string())?;
+    scene.instantiate().map_err(|e| e.to_string())
+}
+
+/// α = k/(ρ c) of the slab's material.
+fn diffusivity(sim: &Simulation) -> Real {
+    let m = &sim.materials[0];
+    let p = m.params::<HeatParams>().expect("the slab conducts");
+    p.conductivity_w_m_k.get() / (m.rest_density_kg_m3 * p.heat_capacity_j_kg_k.get())
+}
+
+/// The relative L2 error of the interior profile against erfc at the current time.
+fn profile_error(sim: &Simulation, face_x: Real, interior: &[usize]) -> Real {
+    let thermal = sim.particles.block::<ThermalFields>().expect("temperatures");
+    let spread = 2.0 * (diffusivity(sim) * sim.time_s()).sqrt();
+    let (mut error, mut norm) = (0.0, 0.0);
+    for &i in interior {
+        let x = sim.particles.x[i].x;
+        let reference = T0 + (T1 - T0) * libm::erfc(real_to_f64((x - face_x) / spread)) as Real;
+        error += (thermal.temperature_k[i] - reference).powi(2);
+        norm += (reference - T0).powi(2);
+    }
+    (error / norm).sqrt()
+}
+
+pub fn run() -> Result<CaseReport, String> {
+    let start = Instant::now();
+    let mut sim = slab(&[])?;
+    let dx = sim.settings.particle_spacing_m;
+    let p = &sim.particles;
+    let (lo, hi) = p.x.iter().fold((p.x[0], p.x[0]), |(lo, hi), x| (lo.inf(x), hi.sup(x)));
+    let inside = |v: Real, a: Real, b: Real| v > a + 1.5 * dx && v < b - 1.5 * dx;
+    let interior: Vec<usize> = (0..p.len())
+        .filter(|&i| p.x[i].x > lo.x + 0.5 * dx && inside(p.x[i].y, lo.y, hi.y) && inside(p.x[i].z, lo.z, hi.z))
+        .collect();
+    let mut errors = Vec::new();
+    for t in TIMES_S {
+        while sim.time_s() < t - 1e-9 {
+            sim.step().map_err(|e| e.to_string())?;
+        }
+        errors.push(profile_error(&sim, lo.x, &interior));
+    }
+    let mut steps = sim.step_count();
+
+    // Insulated: the hot first half evens out with the rest, the total heat stays.
+    let mut sim = slab(&[
+        "materials.slab.heat_diffusion_cleary1999.sources=[]".into(),
+        "bodies=[{ material = \"slab\", motion = \"static\", shape = { box = { min = [0.0, 0.0, 0.0], max = [0.15, 0.09, 0.09] } } }, { material = \"hot\", motion = \"static\", shape = { box = { min = [0.15, 0.0, 0.0], max = [0.3, 0.09, 0.09] } } }]".into(),
+        "materials.hot={ kind = \"rigid\", rest_density_kg_m3 = 1000.0, heat_diffusion_cleary1999 = { conductivity_w_m_k = 1000.0, heat_capacity_j_kg_k = 1000.0, initial_temperature_k = 400.0 } }".into(),
+    ])?;
+    let heat =
+        |sim: &Simulation| sim.behaviour::<HeatDiffusionCleary1999>().expect("conduction").total_heat_j(&sim.particles);
+    let spread = |sim: &Simulation| {
+        let t = &sim.particles.block::<ThermalFields>().expect("temperatures").temperature_k;
+        t.iter().copied().fold(Real::NEG_INFINITY, Real::max) - t.iter().copied().fold(Real::INFINITY, Real::min)
+    };
+    let (q0, spread0) = (heat(&sim), spread(&sim));
+    let mut drift: Real = 0.0;
+    while sim.time_s() < TIMES_S[2] {
+        sim.step().map_err(|e| e.to_string())?;
+        drift = drift.max((heat(&sim) - q0).abs() / q0);
+    }
+    steps += sim.step_count();
+    let worst = errors.iter().copied().fold(0.0, Real::max);
+    let mut checks = vec![Check::bounded("profile_rel_l2", worst, MAX_PROFILE_ERROR)];
+    checks.extend(TIMES_S.iter().zip(&errors).map(|(t, e)| Check::reported(format!("profile_rel_l2_at_{t}s"), *e)));
+    checks.push(Check::bounded("energy_drift_rel", drift, MAX_ENERGY_DRIFT));
+    checks.push(Check::reported("insulated_spread_start_k", spread0));
+    checks.push(Check::reported("insulated_spread_end_k", spread(&sim)));
+    Ok(CaseReport::from_checks(
+        "heat_diffusion",
+        sim.particles.len(),
+        steps,
+        start.elapsed().as_secs_f64(),
+        format!(
+            "slab with its face held at {T1} K from {T0} K against T0 + (T1 − T0) erfc(x/2√(αt)) at {TIMES_S:?} s: L2 ≤ {MAX_PROFILE_ERROR}; insulated, total heat to {MAX_ENERGY_DRIFT:e}"
+        ),
+        checks,
+    ))
+}
