@@ -81,12 +81,8 @@ pub enum Command {
         /// Do not publish to ROS 2.
         #[arg(long)]
         no_ros: bool,
-        /// Stream to a Rerun viewer (default URL rerun+http://127.0.0.1:9876/proxy).
-        #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = crate::rerun_view::DEFAULT_URL)]
-        rerun: Option<String>,
-        /// Save the Rerun stream to this file.
-        #[arg(long, value_name = "FILE.rrd")]
-        rrd: Option<std::path::PathBuf>,
+        #[command(flatten)]
+        rerun: crate::rerun_view::RerunTargets,
     },
 }
 
@@ -134,9 +130,8 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
             report::validate(&cases, json.as_deref())
         }
         Command::Bench(args) => bench::bench(args),
-        Command::Play { file, speed, repeat, no_ros, rerun, rrd } => {
-            let targets =
-                play::PlayTargets { ros: !no_ros, rerun: crate::rerun_view::RerunTargets { url: rerun, rrd } };
+        Command::Play { file, speed, repeat, no_ros, rerun } => {
+            let targets = play::PlayTargets { ros: !no_ros, rerun };
             let frames = play::play(&file, speed, repeat, targets)?;
             eprintln!("soak: played {frames} frames");
             Ok(ExitCode::SUCCESS)

@@ -141,8 +141,43 @@ fn fill_rows<const STEP: usize>(
     w.finish(header(sim))
 }
 
-/// The full cloud of `/soak/particles` and the recording ([`PARTICLE_FIELDS`]).
+/// The full cloud of `/soak/particles` and the recording: [`PARTICLE_FIELDS`],
+/// then a float32 field for each per-particle value the scene's methods
+/// publish ([`Simulation::published_fields`], e.g. `temperature`).
 pub fn particle_cloud(sim: &Simulation) -> PointCloud2 {
+    let cloud = standard_particle_cloud(sim);
+    let published = sim.published_fields();
+    if published.is_empty() {
+        cloud
+    } else {
+        with_published_fields(cloud, &published, sim)
+    }
+}
+
+/// The cloud with the published fields appended to every row.
+fn with_published_fields(
+    cloud: PointCloud2,
+    published: &[(&'static str, &[soak_core::Real])],
+    sim: &Simulation,
+) -> PointCloud2 {
+    let mut fields: Vec<(&str, FieldType)> = PARTICLE_FIELDS.to_vec();
+    fields.extend(published.iter().map(|(name, _)| (*name, FieldType::F32)));
+    let mut w = CloudWriter::new(&fields, sim.particles.len());
+    let step = w.point_step();
+    w.data_mut().par_chunks_mut(step).zip(cloud.data.par_chunks(PARTICLE_STEP)).enumerate().for_each(
+        |(i, (out, standard))| {
+            out[..PARTICLE_STEP].copy_from_slice(standard);
+            for (k, (_, values)) in published.iter().enumerate() {
+                let v = real_to_f64(values[i]) as f32;
+                out[PARTICLE_STEP + 4 * k..PARTICLE_STEP + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
+            }
+        },
+    );
+    w.finish(cloud.header)
+}
+
+/// The cloud of [`PARTICLE_FIELDS`].
+fn standard_particle_cloud(sim: &Simulation) -> PointCloud2 {
     let p = &sim.particles;
     let f = |v: soak_core::Real| real_to_f64(v) as f32;
     fill_rows::<PARTICLE_STEP>(sim, PARTICLE_FIELDS, |i, look, row| {
@@ -250,6 +285,29 @@ mod tests {
         assert_eq!(cloud.header.frame_id, "world");
         let live = particle_cloud_and_live_agree(&sim, &cloud);
         assert_eq!(live.point_step, 22, "about 20 bytes a point");
+    }
+
+    /// A scene with heat conduction publishes its temperatures after the standard fields.
+    #[test]
+    fn published_method_fields_follow_the_standard_ones() {
+        let scene = soak_core::Scene::parse_with_overrides(
+            crate::scene_arg::builtin_text("heat_slab").unwrap(),
+            "t",
+            &["solver.particle_spacing_m=0.02".into()],
+        )
+        .unwrap();
+        let mut sim = scene.instantiate().unwrap();
+        sim.step().unwrap();
+        let cloud = particle_cloud(&sim);
+        assert_eq!(cloud.fields.last().map(|f| f.name.as_str()), Some("temperature"));
+        assert_eq!(cloud.point_step as usize, PARTICLE_STEP + 4);
+        let r = CloudReader::new(&cloud, 1 << 20).unwrap();
+        let t = r.required_f32("temperature").unwrap();
+        let (_, values) = sim.published_fields()[0];
+        assert!(t.iter().zip(values).all(|(a, b)| *a == *b as f32));
+        let (lo, hi) = t.iter().fold((f32::MAX, f32::MIN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        assert!(lo == 300.0 && hi == 400.0, "held face and cold body: {lo} to {hi} K");
+        assert_eq!(r.required_f32("x").unwrap()[2], sim.particles.x[2].x as f32, "standard fields unchanged");
     }
 
     /// The live cloud carries the same positions, colours, radii and materials as the full one.

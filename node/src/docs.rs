@@ -98,6 +98,11 @@ fn topics_page() -> Result<String> {
         );
     }
     let _ = writeln!(out, "\n## `{}`\n\n{}", record::PARTICLES_TOPIC, fields_table(cloud::PARTICLE_FIELDS));
+    out.push_str(
+        "After these, one float32 field for each per-particle value the scene's methods publish, \
+         in registry order (`temperature` in K with `heat_diffusion_cleary1999`; NaN for particles \
+         that have none); the header's `fields` lists them.\n\n",
+    );
     let _ = writeln!(out, "## `{}`\n\n{}", topics::LIVE.name, fields_table(cloud::LIVE_FIELDS));
     let _ = writeln!(out, "## `{}`\n\n{}", record::WETNESS_TOPIC, fields_table(cloud::WETNESS_FIELDS));
     out.push_str(

@@ -2,7 +2,7 @@
 //! through [`crate::outputs`] (PLY, MCAP, ROS 2, Rerun).
 
 use crate::outputs::{OnRecordError, OutputOptions, Outputs};
-use crate::rerun_view::{self, RerunTargets};
+use crate::rerun_view::RerunTargets;
 use crate::ros::RosEnvironment;
 use crate::scene_arg;
 use anyhow::{anyhow, Result};
@@ -42,12 +42,8 @@ pub struct RunArgs {
     /// per second of wall time, while some node subscribes to it (0: never).
     #[arg(long, value_name = "HZ", default_value_t = 30.0)]
     pub publish_hz: f64,
-    /// Stream live to a Rerun viewer (`rerun` starts one; default URL rerun+http://127.0.0.1:9876/proxy).
-    #[arg(long, value_name = "URL", num_args = 0..=1, default_missing_value = rerun_view::DEFAULT_URL)]
-    pub rerun: Option<String>,
-    /// Save the Rerun stream to this file (together with --rerun, both get it).
-    #[arg(long, value_name = "FILE.rrd")]
-    pub rrd: Option<PathBuf>,
+    #[command(flatten)]
+    pub rerun: RerunTargets,
     /// Print a diagnostics line every this many simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     pub log_interval: Option<f64>,
@@ -102,7 +98,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         record,
         on_record_error: args.on_record_error,
         ros,
-        rerun: RerunTargets { url: args.rerun.clone(), rrd: args.rrd.clone() },
+        rerun: args.rerun.clone(),
         frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
         live_hz: args.publish_hz,
     };

@@ -13,13 +13,21 @@ pub use stream::{control_positions, RerunView};
 /// Where `--rerun` connects when given without a URL.
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
 
-/// Where a run's Rerun stream goes.
-#[derive(Clone, Debug, Default)]
+/// Where a run's Rerun stream goes, and how it colours the particles
+/// (the options of `soak run` and `soak play`).
+#[derive(Clone, Debug, Default, clap::Args)]
 pub struct RerunTargets {
-    /// A viewer's gRPC proxy URL.
+    /// Stream to a Rerun viewer (`rerun` starts one; default URL rerun+http://127.0.0.1:9876/proxy).
+    #[arg(long = "rerun", value_name = "URL", num_args = 0..=1, default_missing_value = DEFAULT_URL)]
     pub url: Option<String>,
-    /// An `.rrd` file.
+    /// Save the Rerun stream to this file (together with --rerun, both get it).
+    #[arg(long, value_name = "FILE.rrd")]
     pub rrd: Option<PathBuf>,
+    /// Colour the particles by this float field of /soak/particles (temperature,
+    /// pressure, saturation, …) from blue at the frame's lowest value to red at
+    /// its highest, instead of their material's colour.
+    #[arg(long, value_name = "FIELD")]
+    pub colour_by: Option<String>,
 }
 
 impl RerunTargets {

@@ -27,6 +27,8 @@ pub struct RerunView {
     stream: RecordingStream,
     /// Entity path of each material, by material index.
     material_paths: Vec<String>,
+    /// The float field the particles are coloured by, if asked (`--colour-by`).
+    colour_by: Option<String>,
 }
 
 impl RerunView {
@@ -51,7 +53,7 @@ impl RerunView {
             .send(&stream, BlueprintActivation { make_active: true, make_default: true })
             .context("sending the Rerun blueprint")?;
         let material_paths = material_names.iter().map(|m| format!("world/particles/{}", entity_part(m))).collect();
-        Ok(Self { stream, material_paths })
+        Ok(Self { stream, material_paths, colour_by: targets.colour_by.clone() })
     }
 
     /// The colliders and the wall particles, logged once as static data.
@@ -108,7 +110,10 @@ impl RerunView {
         }
         let cloud = CloudReader::new(particles, MAX_POINTS).context("reading the particle cloud")?;
         let (x, y, z) = (cloud.required_f32("x")?, cloud.required_f32("y")?, cloud.required_f32("z")?);
-        let colours = cloud.u32_column("colors")?.unwrap_or_else(|| vec![0x4080ffff; x.len()]);
+        let colours = match self.coloured_by(&cloud)? {
+            Some(colours) => colours,
+            None => cloud.u32_column("colors")?.unwrap_or_else(|| vec![0x4080ffff; x.len()]),
+        };
         let radii = cloud.f32_column("radii")?.unwrap_or_else(|| vec![0.01; x.len()]);
         let material = cloud.u16_column("material")?.unwrap_or_else(|| vec![0; x.len()]);
         let mut by_material: Vec<Points> = vec![Points::default(); self.material_paths.len().max(1)];
@@ -129,6 +134,20 @@ impl RerunView {
         Ok(())
     }
 
+    /// Colours from the `--colour-by` field, blue at its lowest finite value in
+    /// the frame to red at its highest (grey where it is not finite); `None`
+    /// when not asked for or when this cloud has no such field.
+    fn coloured_by(&self, cloud: &CloudReader) -> Result<Option<Vec<u32>>> {
+        let Some(name) = &self.colour_by else { return Ok(None) };
+        let Some(values) = cloud.f32_column(name)? else { return Ok(None) };
+        let finite = values.iter().copied().filter(|v| v.is_finite());
+        let (lo, hi) = finite.fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let span = if hi > lo { hi - lo } else { 1.0 };
+        Ok(Some(
+            values.iter().map(|&v| if v.is_finite() { blue_to_red((v - lo) / span) } else { 0x808080ff }).collect(),
+        ))
+    }
+
     /// The control particles now acting (an empty set clears them), drawn `radius` large.
     pub fn log_control(&self, positions: &[[f32; 3]], radius: f32) -> Result<()> {
         let points = rerun::Points3D::new(positions.iter().copied())
@@ -144,6 +163,14 @@ impl RerunView {
             eprintln!("soak: the Rerun stream did not flush: {e}");
         }
     }
+}
+
+/// 0xRRGGBBAA along blue → white → red for s in [0, 1].
+fn blue_to_red(s: f32) -> u32 {
+    let s = s.clamp(0.0, 1.0);
+    let (r, g, b) = if s < 0.5 { (2.0 * s, 2.0 * s, 1.0) } else { (1.0, 2.0 * (1.0 - s), 2.0 * (1.0 - s)) };
+    let byte = |c: f32| (c * 255.0).round() as u32;
+    byte(r) << 24 | byte(g) << 16 | byte(b) << 8 | 0xff
 }
 
 /// The positions of a simulation's control particles, as `log_control` takes them.
