@@ -27,8 +27,10 @@ pub mod scene;
 pub mod shapes;
 pub mod simulation;
 pub mod solvers;
+pub mod timeline;
 pub mod timestep;
 pub mod validation;
+pub mod weights;
 
 /// Floating-point type of every simulated quantity.
 #[cfg(not(feature = "f32"))]

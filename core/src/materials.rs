@@ -4,6 +4,8 @@
 
 use crate::live::{LiveParams, ParameterSpec};
 use crate::particles::Phase;
+use crate::ranges::ParameterBound;
+use crate::timeline::Track;
 use crate::Real;
 use serde::{Deserialize, Serialize};
 
@@ -57,6 +59,9 @@ impl MaterialKind {
     }
 }
 
+const SPEED_OF_SOUND: &str = "speed_of_sound_m_s";
+const REST_DENSITY: &str = "rest_density_kg_m3";
+
 /// One method's table on a material: `[materials.NAME.<method>]`.
 #[derive(Clone, Debug)]
 pub struct MethodTable {
@@ -87,6 +92,12 @@ pub struct Material {
     pub colour_rgb: [u8; 3],
     /// The tables of the methods this material uses, in registry order.
     pub methods: Vec<MethodTable>,
+    /// Keyframed behaviour weights, by method (thesis 7.2.1); a method without one weighs 1.
+    pub weights: Vec<(&'static str, Track)>,
+    /// Keyframed properties on the time line, by live parameter name (below `materials.NAME.`).
+    pub properties: Vec<(String, Track)>,
+    /// The time the timeline was last evaluated at (s).
+    pub timeline_time_s: Real,
 }
 
 impl Material {
@@ -105,27 +116,61 @@ impl Material {
         self.methods.iter().any(|t| t.method == method)
     }
 
-    /// The material's live parameters: `materials.NAME.speed_of_sound_m_s` and
-    /// `materials.NAME.<method>.<field>` for every ranged field of its tables.
+    /// The weight track of `method`, if the material's timeline has one.
+    pub fn weight_track(&self, method: &str) -> Option<&Track> {
+        self.weights.iter().find(|(m, _)| *m == method).map(|(_, t)| t)
+    }
+
+    /// The material's live parameters: `materials.NAME.speed_of_sound_m_s`,
+    /// `rest_density_kg_m3` of a fluid (its particles' masses follow),
+    /// `materials.NAME.<method>.<field>` for every ranged field of its tables,
+    /// and `materials.NAME.weights.<method>` for every weight on the time line
+    /// (setting one holds it at that value from then on).
     pub fn parameters(&self) -> Vec<ParameterSpec> {
-        let mut out = vec![ParameterSpec::double(
-            format!("materials.{}.speed_of_sound_m_s", self.name),
-            self.speed_of_sound_m_s,
-            crate::ranges::ParameterBound::Positive,
-        )];
+        let name = |p: &str| format!("materials.{}.{p}", self.name);
+        let mut out =
+            vec![ParameterSpec::double(name(SPEED_OF_SOUND), self.speed_of_sound_m_s, ParameterBound::Positive)];
+        if self.kind == MaterialKind::Fluid {
+            out.push(ParameterSpec::double(name(REST_DENSITY), self.rest_density_kg_m3, ParameterBound::Positive));
+        }
         for t in &self.methods {
             out.extend(t.params.specs(&format!("materials.{}.{}.", self.name, t.method)));
+        }
+        for (method, track) in self.weights.iter().filter(|(_, t)| t.on == crate::timeline::Dimension::TimeS) {
+            out.push(ParameterSpec::double(
+                name(&format!("weights.{method}")),
+                track.at(self.timeline_time_s),
+                ParameterBound::Fraction,
+            ));
         }
         out
     }
 
     /// Sets `parameter` (the name below `materials.NAME.`); `Ok(false)`: no such parameter.
+    /// A fluid's rest density changes its sampled particle mass with it; the
+    /// caller scales the particles' masses by [`Material::rest_density_kg_m3`]'s ratio.
     pub fn set_parameter(&mut self, parameter: &str, v: Real) -> Result<bool, String> {
         let full = format!("materials.{}.{parameter}", self.name);
-        if parameter == "speed_of_sound_m_s" {
-            let spec = ParameterSpec::double(full, v, crate::ranges::ParameterBound::Positive);
-            crate::live::checked(&spec, v)?;
+        let positive = |v: Real| crate::live::checked(&ParameterSpec::double(&full, v, ParameterBound::Positive), v);
+        if parameter == SPEED_OF_SOUND {
+            positive(v)?;
             self.speed_of_sound_m_s = v;
+            return Ok(true);
+        }
+        if parameter == REST_DENSITY && self.kind == MaterialKind::Fluid {
+            positive(v)?;
+            self.particle_mass_kg *= v / self.rest_density_kg_m3;
+            self.rest_density_kg_m3 = v;
+            return Ok(true);
+        }
+        if let Some(method) = parameter.strip_prefix("weights.") {
+            let Some(slot) =
+                self.weights.iter_mut().find(|(m, t)| *m == method && t.on == crate::timeline::Dimension::TimeS)
+            else {
+                return Ok(false);
+            };
+            crate::live::checked(&ParameterSpec::double(&full, v, ParameterBound::Fraction), v)?;
+            slot.1 = Track::constant(v);
             return Ok(true);
         }
         let Some((method, field)) = parameter.split_once('.') else { return Ok(false) };

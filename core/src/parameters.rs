@@ -9,6 +9,7 @@
 pub use crate::live::{check_parameter, ParameterSpec, ParameterValue};
 pub use crate::ranges::ParameterBound;
 use crate::simulation::Simulation;
+use crate::Real;
 
 const CFL_FACTOR: &str = "solver.cfl_factor";
 const GRAVITY_Y: &str = "gravity.y_m_s2";
@@ -44,13 +45,32 @@ impl Simulation {
                     .and_then(|rest| rest.split_once('.'))
                     .ok_or_else(|| self.unknown(name))?;
                 let index = self.materials.iter().position(|m| m.name == material).ok_or_else(|| self.unknown(name))?;
-                if !self.materials[index].set_parameter(parameter, v)? {
+                if !self.set_material_parameter(index, parameter, v)? {
                     return Err(self.unknown(name));
                 }
                 self.update_parameters();
             }
         }
         Ok(())
+    }
+
+    /// Sets a material's parameter (`Ok(false)`: it has none of that name); a
+    /// fluid's new rest density scales its particles' masses with it, so the
+    /// fluid gets heavier or lighter at the same volume. The behaviours take
+    /// the change at [`Simulation::update_parameters`].
+    pub(crate) fn set_material_parameter(&mut self, index: usize, parameter: &str, v: Real) -> Result<bool, String> {
+        let before = self.materials[index].rest_density_kg_m3;
+        if !self.materials[index].set_parameter(parameter, v)? {
+            return Ok(false);
+        }
+        let ratio = self.materials[index].rest_density_kg_m3 / before;
+        if ratio != 1.0 {
+            let p = &mut self.particles;
+            for i in (0..p.len()).filter(|&i| p.material[i] as usize == index) {
+                p.mass[i] *= ratio;
+            }
+        }
+        Ok(true)
     }
 
     fn unknown(&self, name: &str) -> String {
@@ -61,7 +81,6 @@ impl Simulation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Real;
 
     fn sim() -> Simulation {
         let scene = crate::Scene::parse_with_overrides(

@@ -128,6 +128,14 @@ pub struct OptionalFields {
     pub method_blocks: Vec<Box<dyn MethodColumns>>,
 }
 
+impl OptionalFields {
+    /// The method block of type `B`, if a method added it (borrows only the
+    /// optional fields, so a method may write `a` while reading it).
+    pub fn block<B: Columns>(&self) -> Option<&B> {
+        self.method_blocks.iter().find_map(|b| (**b).as_any().downcast_ref::<B>())
+    }
+}
+
 /// Runs `$body` on every optional block present (the one list of blocks), and
 /// `$dyn_body` on every method block.
 macro_rules! each_optional_block {
@@ -355,7 +363,7 @@ impl Particles {
 
     /// The method block of type `B`, if a method added it.
     pub fn block<B: Columns>(&self) -> Option<&B> {
-        self.optional.method_blocks.iter().find_map(|b| (**b).as_any().downcast_ref::<B>())
+        self.optional.block::<B>()
     }
 
     /// The method block of type `B`, if a method added it.

@@ -11,6 +11,7 @@ use super::{per_material, BuildContext, Method};
 use crate::materials::Material;
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::weights::BehaviourWeights;
 use crate::ranges::{NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -113,8 +114,11 @@ impl Behaviour for ControlThuerey2006 {
         self.search.search(PointSet { x: &p.x, h: &p.h }, targets, false, 0.0, &mut self.lists);
         let (x, v, material) = (&p.x, &p.v, &p.material);
         let (table, lists, radii) = (&self.table, &self.lists, &self.radii);
+        // The weight fades a particle's following in and out (thesis 7.2.3).
+        let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let Some(ci) = table[material[i] as usize] else { return };
+            let own_weight = weights.map_or(1.0, |w| w[i]);
             for &c in lists.of(i) {
                 let c = c as usize;
                 let radius = control.radius_m[c].unwrap_or(ci.radius).min(radii[c]);
@@ -128,7 +132,7 @@ impl Behaviour for ControlThuerey2006 {
                 let r = r2.sqrt();
                 let strength = control.strength_m_s2[c].unwrap_or(ci.strength);
                 let pull = if r > 1e-9 * radius { d * (strength / r) } else { Vec3::zeros() };
-                *ai += (pull + (control.v[c] - v[i]) * ci.velocity_rate) * w;
+                *ai += (pull + (control.v[c] - v[i]) * ci.velocity_rate) * (w * own_weight);
             }
         });
     }

@@ -37,6 +37,7 @@ use crate::kernels::{Kernel, Spiky};
 use crate::materials::{Material, MaterialKind};
 use crate::particles::{Particles, Phase};
 use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::weights::BehaviourWeights;
 use crate::ranges::{NonNegative, PoissonRatio, Positive, Ranged};
 use crate::{Real, Vec3};
 use nalgebra::Matrix3;
@@ -250,6 +251,7 @@ impl ElasticBecker2009 {
         let (bonds, volume) = (&self.bonds, &self.volume);
         let porous = p.optional.porous.as_ref();
         let plastic = &mut self.plastic_strain;
+        let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
         let terms: Vec<(Matrix3<Real>, Option<Matrix3<Real>>)> = (0..p.len())
             .into_par_iter()
             .map(|i| {
@@ -287,7 +289,8 @@ impl ElasticBecker2009 {
                             Matrix3::identity() * (pore_stress * (q.absorbed_mass_kg[i] / capacity).clamp(0.0, 1.0));
                     }
                 }
-                (rotation * stress * volume[id[i] as usize], new_plastic)
+                // The weight scales the particle's strain energy, so its pair forces stay equal and opposite.
+                (rotation * stress * volume[id[i] as usize] * weights.map_or(1.0, |w| w[i]), new_plastic)
             })
             .collect();
         for (i, (term, new_plastic)) in terms.into_iter().enumerate() {

@@ -11,6 +11,7 @@ use crate::kernels::{averaged_w, Kernel, Poly6};
 use crate::materials::Material;
 use crate::neighbours::for_each_neighbour;
 use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::weights::{pair_weight, BehaviourWeights};
 use crate::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -62,6 +63,7 @@ impl Behaviour for SurfaceTensionBecker2007 {
         let (x, h, mass, material) = (&p.x, &p.h, &p.mass, &p.material);
         let kappa = &self.kappa;
         let lists = ctx.neighbours;
+        let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let Some(ki) = kappa[material[i] as usize] else { return };
             let kernel = Poly6::new(h[i]);
@@ -69,7 +71,7 @@ impl Behaviour for SurfaceTensionBecker2007 {
             for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
                 let Some(kj) = kappa[material[j] as usize] else { return };
                 let pair_mass = 2.0 * mass[i] * mass[j] / (mass[i] + mass[j]);
-                acc -= xij * (0.5 * (ki + kj) * pair_mass * averaged_w(&kernel, h[j], r));
+                acc -= xij * (0.5 * (ki + kj) * pair_mass * averaged_w(&kernel, h[j], r) * pair_weight(weights, i, j));
             });
             *ai += acc / mass[i];
         });

@@ -11,6 +11,7 @@ use crate::kernels::{averaged_gradient, Kernel, Spiky};
 use crate::materials::Material;
 use crate::neighbours::{for_each_neighbour, PointSet};
 use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::weights::{pair_weight, BehaviourWeights};
 use crate::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -98,6 +99,7 @@ impl Behaviour for ViscosityMonaghan1992 {
         let (wall_v, wall_volume) = (&ctx.boundary.v, &ctx.boundary.volume_m3);
         let table = &self.table;
         let (lists, wall_lists) = (ctx.neighbours, ctx.boundary_neighbours);
+        let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let Some(ci) = table[material[i] as usize] else { return };
             let (xi, vi, hi, rhoi) = (x[i], v[i], h[i], rho[i]);
@@ -118,8 +120,9 @@ impl Behaviour for ViscosityMonaghan1992 {
                 let cs = 0.5 * (ci.speed_of_sound + cj.speed_of_sound);
                 let nu = 2.0 * alpha * hij * cs / (rhoi + rho[j]);
                 let pi_ij = -nu * vx / (r * r + EPSILON * hij * hij);
-                acc -= averaged_gradient(&kernel, h[j], xij, r) * (mass[j] * pi_ij);
+                acc -= averaged_gradient(&kernel, h[j], xij, r) * (mass[j] * pi_ij * pair_weight(weights, i, j));
             });
+            let own_weight = weights.map_or(1.0, |w| w[i]);
             if ci.wall_alpha > 0.0 {
                 for_each_neighbour(wall_lists, i, &xi, walls.x, |b, xib, r| {
                     let vx = (vi - wall_v[b]).dot(xib);
@@ -129,7 +132,7 @@ impl Behaviour for ViscosityMonaghan1992 {
                     let nu = 2.0 * ci.wall_alpha * hi * ci.speed_of_sound / (rhoi + ci.rest_density);
                     let pi_ib = -nu * vx / (r * r + EPSILON * hi * hi);
                     let psi = ci.rest_density * wall_volume[b];
-                    acc -= averaged_gradient(&kernel, walls.h[b], xib, r) * (psi * pi_ib);
+                    acc -= averaged_gradient(&kernel, walls.h[b], xib, r) * (psi * pi_ib * own_weight);
                 });
             }
             *ai += acc;

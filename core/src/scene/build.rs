@@ -217,6 +217,54 @@ const POROUS: &str = "porous_lenaerts2009";
 /// The material's method tables against what each method says it applies to.
 fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(), SceneError> {
     let kind = m.kind();
+    let at_material = |message: String| {
+        let at = scene.source.text.find(&format!("materials.{name}")).unwrap_or(0);
+        SceneError::at(&scene.source.file, &scene.source.text, at, message)
+    };
+    let material = material(name, m, 1.0);
+    for (method, track) in &m.base.weights {
+        if !material.uses(method) {
+            let used: Vec<&str> = material.methods.iter().map(|t| t.method).collect();
+            return Err(at_material(format!(
+                "weights.{method}: \"{name}\" does not use {method}; it uses: {}",
+                used.join(", ")
+            )));
+        }
+        let (lo, hi) = track.range();
+        if lo < 0.0 || hi > 1.0 {
+            return Err(at_material(format!("weights.{method}: weights are in [0, 1], the keys reach [{lo}, {hi}]")));
+        }
+        let conducts = material.uses("heat_diffusion_cleary1999");
+        if track.on == crate::timeline::Dimension::TemperatureK && !conducts {
+            return Err(at_material(format!(
+                "weights.{method} is keyed on temperature_k, but \"{name}\" has no heat_diffusion_cleary1999 table"
+            )));
+        }
+    }
+    let live: Vec<String> = material.parameters().into_iter().map(|p| p.name).collect();
+    for (property, track) in &m.base.properties {
+        let full = format!("materials.{name}.{property}");
+        if !live.contains(&full) || property.starts_with("weights.") {
+            return Err(at_material(format!(
+                "properties.{property} is not a live parameter of \"{name}\"; it has: {}",
+                live.iter()
+                    .filter(|p| !p.contains(".weights."))
+                    .map(|p| &p[format!("materials.{name}.").len()..])
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        if track.on != crate::timeline::Dimension::TimeS {
+            return Err(at_material(format!(
+                "properties.{property}: properties are keyed on the time line (on = \"time_s\")"
+            )));
+        }
+        // Every key must be a value the parameter accepts.
+        let mut probe = material.clone();
+        for &(_, v) in &track.keys {
+            probe.set_parameter(property, v).map_err(at_material)?;
+        }
+    }
     let kinds = |ks: &[MaterialKind]| {
         let names: Vec<&str> = ks.iter().map(|k| k.name()).collect();
         match names.split_last() {
@@ -441,6 +489,11 @@ fn material(name: &str, m: &super::MaterialSpec, h: Real) -> Material {
             given.or_else(implied)
         })
         .collect();
+    // Weights by method in registry order (names checked against the methods used).
+    let weights = MATERIAL_METHODS
+        .iter()
+        .filter_map(|method| m.base.weights.get(method.name()).map(|t| (method.name(), t.clone())))
+        .collect();
     Material {
         name: name.to_string(),
         kind,
@@ -451,6 +504,9 @@ fn material(name: &str, m: &super::MaterialSpec, h: Real) -> Material {
         smoothing_length_m: h,
         colour_rgb: m.base.colour_rgb.unwrap_or(kind.default_colour()),
         methods,
+        weights,
+        properties: m.base.properties.iter().map(|(k, t)| (k.clone(), t.clone())).collect(),
+        timeline_time_s: 0.0,
     }
 }
 

@@ -160,6 +160,15 @@ pub struct MaterialBase {
     /// Display colour. Default per kind.
     #[serde(default)]
     pub colour_rgb: Option<[u8; 3]>,
+    /// `[materials.NAME.weights]`: a keyframed weight in [0, 1] per method the
+    /// material uses (thesis 7.2.1), on the time line or on the particle's
+    /// temperature: `viscosity_monaghan1992 = { keys = [[0.0, 0.0], [1.0, 1.0]] }`.
+    #[serde(default)]
+    pub weights: BTreeMap<String, crate::timeline::Track>,
+    /// `[materials.NAME.properties]`: keyframed live parameters of the material
+    /// on the time line: `"viscosity_monaghan1992.alpha" = { keys = [[0.0, 0.02], [2.0, 0.5]] }`.
+    #[serde(default)]
+    pub properties: BTreeMap<String, crate::timeline::Track>,
 }
 
 impl MaterialSpec {

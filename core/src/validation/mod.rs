@@ -13,6 +13,7 @@ pub mod heat_diffusion;
 pub mod heterogeneous_tank;
 pub mod hydrostatic;
 pub mod kernels;
+pub mod keyframe_weights;
 pub mod leaks;
 pub mod momentum;
 pub mod plate;
@@ -123,6 +124,7 @@ pub const CASES: &[Case] = &[
     case("funnel_sag", Group::Porous, funnel_sag::run),
     case("porous_cost", Group::Porous, porous_cost::run),
     case("heat_diffusion", Group::Behaviours, heat_diffusion::run),
+    case("keyframe_weights", Group::Behaviours, keyframe_weights::run),
     case("hard_cases", Group::Hard, hard_cases::run),
 ];
 

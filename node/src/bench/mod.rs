@@ -145,26 +145,40 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
         });
     }
 
-    // 6. What a fluid-only scene pays for behaviours it does not use.
+    // 6. What a fluid-only scene pays for behaviours it does not use, and for
+    // keyframed weights that are all 1 and constant.
     if wants(BenchPart::UnusedBehaviours) {
-        eprintln!("soak bench: unused-behaviour overhead …");
-        let (base, with_unused) = overhead(args.overhead_steps)?;
-        let mut metrics = BTreeMap::new();
-        metrics.insert("fluid_only_wall_s".into(), base);
-        metrics.insert("with_unused_behaviours_wall_s".into(), with_unused);
-        metrics.insert("overhead_rel".into(), with_unused / base - 1.0);
-        eprintln!("  {base:.3} s against {with_unused:.3} s: {:+.2} %", 100.0 * (with_unused / base - 1.0));
-        cases.push(CaseJson {
-            name: "unused_behaviour_overhead".into(),
-            particles: 16000,
-            steps: args.overhead_steps,
-            wall_s: base + with_unused,
-            metrics,
-            reference:
-                "dam break with an extra material whose behaviours no particle uses, against the plain dam break: ≤ 3 %"
-                    .into(),
-            passed: with_unused / base - 1.0 <= 0.03,
-        });
+        eprintln!("soak bench: unused-behaviour and keyframe overhead …");
+        let [base, with_unused, with_weights] = overhead(args.overhead_steps)?;
+        for (name, label, wall, reference) in [
+            (
+                "unused_behaviour_overhead",
+                "with_unused_behaviours_wall_s",
+                with_unused,
+                "dam break with an extra material whose behaviours no particle uses, against the plain dam break: ≤ 3 %",
+            ),
+            (
+                "keyframe_overhead",
+                "with_constant_weights_wall_s",
+                with_weights,
+                "dam break with its viscosity weighted by a keyframe track held at 1, against the plain dam break: ≤ 3 %",
+            ),
+        ] {
+            let mut metrics = BTreeMap::new();
+            metrics.insert("fluid_only_wall_s".into(), base);
+            metrics.insert(label.into(), wall);
+            metrics.insert("overhead_rel".into(), wall / base - 1.0);
+            eprintln!("  {name}: {base:.3} s against {wall:.3} s: {:+.2} %", 100.0 * (wall / base - 1.0));
+            cases.push(CaseJson {
+                name: name.into(),
+                particles: 16000,
+                steps: args.overhead_steps,
+                wall_s: base + wall,
+                metrics,
+                reference: reference.into(),
+                passed: wall / base - 1.0 <= 0.03,
+            });
+        }
     }
 
     // 7. What recording and publishing 100k-particle clouds at 30 Hz cost the simulation.
@@ -274,12 +288,19 @@ fn speedup(dx: f64, steps: u64) -> Result<(f64, f64, usize)> {
 
 /// Wall time of `steps` dam-break steps, plain and with an extra material whose
 /// behaviours no particle uses (best of three alternating rounds each).
-fn overhead(steps: u64) -> Result<(f64, f64)> {
-    let unused = [
-        "materials.unused.kind=\"fluid\"".to_string(),
-        "materials.unused.surface_tension_becker2007.kappa=0.1".to_string(),
-        "materials.unused.viscosity_monaghan1992.alpha=0.1".to_string(),
-        "materials.unused_solid.kind=\"rigid\"".to_string(),
+/// Wall time of `steps` dam-break steps: plain, with an unused material, with
+/// a constant weight track on the water's viscosity (the best of three
+/// alternating rounds each).
+fn overhead(steps: u64) -> Result<[f64; 3]> {
+    let variants: [Vec<String>; 3] = [
+        Vec::new(),
+        vec![
+            "materials.unused.kind=\"fluid\"".to_string(),
+            "materials.unused.surface_tension_becker2007.kappa=0.1".to_string(),
+            "materials.unused.viscosity_monaghan1992.alpha=0.1".to_string(),
+            "materials.unused_solid.kind=\"rigid\"".to_string(),
+        ],
+        vec!["materials.water.weights.viscosity_monaghan1992={ keys = [[0.0, 1.0]] }".to_string()],
     ];
     let time = |extra: &[String]| -> Result<f64> {
         let mut sim = dam_break_sim(0.025, extra)?;
@@ -289,12 +310,13 @@ fn overhead(steps: u64) -> Result<(f64, f64)> {
         }
         Ok(start.elapsed().as_secs_f64())
     };
-    let (mut base, mut with_unused) = (f64::INFINITY, f64::INFINITY);
+    let mut best = [f64::INFINITY; 3];
     for _ in 0..3 {
-        base = base.min(time(&[])?);
-        with_unused = with_unused.min(time(&unused)?);
+        for (b, extra) in best.iter_mut().zip(&variants) {
+            *b = b.min(time(extra)?);
+        }
     }
-    Ok((base, with_unused))
+    Ok(best)
 }
 
 fn write_checks(md: &mut String, cases: &[CaseJson]) {

@@ -16,6 +16,8 @@ use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 
+mod keyframes;
+
 /// Global solver settings (scene `[solver]`).
 #[derive(Clone, Debug)]
 pub struct SolverSettings {
@@ -87,6 +89,10 @@ pub struct Simulation {
     diagnostics: StepDiagnostics,
     /// Where the scene starts, with a margin (fixed at construction).
     domain: Domain,
+    /// The keyframed properties' last applied values, per material and track.
+    applied_properties: Vec<Vec<Real>>,
+    /// One weight column's values while they are computed (reused every step).
+    weight_scratch: Vec<Real>,
 }
 
 impl Simulation {
@@ -120,7 +126,10 @@ impl Simulation {
             step: 0,
             diagnostics: StepDiagnostics::default(),
             domain: Domain::around([]),
+            applied_properties: Vec::new(),
+            weight_scratch: Vec::new(),
         };
+        sim.start_keyframes();
         sim.domain = Domain::around(sim.scene_points());
         sim.update_diagnostics([0.0; Stage::COUNT], 0);
         sim
@@ -200,7 +209,7 @@ impl Simulation {
         Ok(&self.diagnostics)
     }
 
-    /// Stage 1: emitters and control particles (behaviour weights join here later).
+    /// Stage 1: control particles, emitters, then keyframed properties and behaviour weights.
     fn evaluate_timeline(&mut self) {
         self.control.clear();
         for path in &self.control_paths {
@@ -215,6 +224,7 @@ impl Simulation {
         if self.particles.version() != before {
             self.neighbours.valid = false;
         }
+        self.evaluate_keyframes();
     }
 
     /// Stage 2: rebuilds the candidate lists (and reorders the particles in

@@ -1,0 +1,143 @@
+//! `keyframe_weights` case (issue 14, thesis 7.2.1–7.2.3): a water box whose
+//! viscosity weight is keyframed 0 → 1 → 0 on the time line (smoothstep) and
+//! whose viscosity α is keyframed 0.02 → 0.3 → 0.02 (linear), beside a warm
+//! block of another fluid whose viscosity weight follows each particle's own
+//! temperature, w(T) = 1 below 310 K falling linearly to 0 at 330 K (its
+//! bottom layer held at 340 K, so the temperatures spread through it).
+//! At five times every particle's weight and the material's α must equal the
+//! keyframes' values, worked out here from the keys (not by the simulator's
+//! interpolation), to 1e-12: a weight held at a key, a missing smoothstep or a
+//! temperature read from the wrong particle all fail.
+
+use super::{CaseReport, Check};
+use crate::live::ParameterValue;
+use crate::scene::Scene;
+use crate::simulation::Simulation;
+use crate::weights::BehaviourWeights;
+use crate::Real;
+use std::time::Instant;
+
+pub const MAX_ERROR: Real = 1e-12;
+const TIMES_S: [Real; 5] = [0.2, 0.6, 1.0, 1.4, 1.8];
+const METHOD: &str = "viscosity_monaghan1992";
+
+const SCENE: &str = r#"
+name = "keyframe_weights"
+[solver]
+particle_spacing_m = 0.02
+pressure = "dfsph_bender2017"
+
+[materials.water]
+kind = "fluid"
+viscosity_monaghan1992 = { alpha = 0.02 }
+weights.viscosity_monaghan1992 = { interpolation = "smoothstep", keys = [[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]] }
+properties."viscosity_monaghan1992.alpha" = { keys = [[0.0, 0.02], [1.0, 0.3], [2.0, 0.02]] }
+
+[materials.wax]
+kind = "fluid"
+rest_density_kg_m3 = 900.0
+viscosity_monaghan1992 = { alpha = 0.5 }
+weights.viscosity_monaghan1992 = { on = "temperature_k", keys = [[310.0, 1.0], [330.0, 0.0]] }
+[materials.wax.heat_diffusion_cleary1999]
+conductivity_w_m_k = 2000.0
+heat_capacity_j_kg_k = 1000.0
+initial_temperature_k = 300.0
+sources = [{ shape = { box = { min = [0.3, 0.0, 0.0], max = [0.5, 0.025, 0.2] } }, temperature_k = 340.0 }]
+
+[[walls]]
+container = { min = [0.0, 0.0, 0.0], max = [0.5, 0.4, 0.2] }
+
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.2, 0.2] } }
+
+[[bodies]]
+material = "wax"
+shape = { box = { min = [0.3, 0.0, 0.0], max = [0.5, 0.2, 0.2] } }
+"#;
+
+/// The time-line weight: smoothstep between (0, 0), (1, 1), (2, 0).
+fn water_weight(t: Real) -> Real {
+    let (s, rising) = if t < 1.0 { (t.max(0.0), true) } else { ((t - 1.0).min(1.0), false) };
+    let smooth = s * s * (3.0 - 2.0 * s);
+    if rising {
+        smooth
+    } else {
+        1.0 - smooth
+    }
+}
+
+/// α: linear between (0, 0.02), (1, 0.3), (2, 0.02).
+fn water_alpha(t: Real) -> Real {
+    let t = t.clamp(0.0, 2.0);
+    if t < 1.0 {
+        0.02 + 0.28 * t
+    } else {
+        0.3 - 0.28 * (t - 1.0)
+    }
+}
+
+/// w(T): 1 up to 310 K, 0 from 330 K, linear between.
+fn wax_weight(temperature: Real) -> Real {
+    ((330.0 - temperature) / 20.0).clamp(0.0, 1.0)
+}
+
+fn alpha_of(sim: &Simulation) -> Real {
+    let name = format!("materials.water.{METHOD}.alpha");
+    match sim.parameters().into_iter().find(|p| p.name == name).map(|p| p.value) {
+        Some(ParameterValue::Double(v)) => v,
+        _ => Real::NAN,
+    }
+}
+
+pub fn run() -> Result<CaseReport, String> {
+    let start = Instant::now();
+    let mut sim =
+        Scene::parse(SCENE, "keyframe_weights").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
+    let water = sim.materials.iter().position(|m| m.name == "water").ok_or("no water")? as u16;
+    let (mut weight_error, mut alpha_error, mut warm_share): (Real, Real, Real) = (0.0, 0.0, 0.0);
+    let mut checks = Vec::new();
+    for target in TIMES_S {
+        while sim.time_s() < target {
+            sim.step().map_err(|e| e.to_string())?;
+        }
+        // The next step evaluates its keyframes at its start time, from the temperatures then.
+        let t = sim.time_s();
+        // By id: the step may reorder the particles.
+        let (_, values) =
+            sim.published_fields().into_iter().find(|(n, _)| *n == "temperature").ok_or("no temperatures")?;
+        let mut temperature = vec![Real::NAN; sim.particles.id.iter().map(|&id| id as usize + 1).max().unwrap_or(0)];
+        for (&id, &v) in sim.particles.id.iter().zip(values) {
+            temperature[id as usize] = v;
+        }
+        sim.step().map_err(|e| e.to_string())?;
+        let p = &sim.particles;
+        let weights = p.block::<BehaviourWeights>().and_then(|w| w.of(METHOD)).ok_or("no viscosity weights")?;
+        let mut warm = 0usize;
+        for i in 0..p.len() {
+            let expected =
+                if p.material[i] == water { water_weight(t) } else { wax_weight(temperature[p.id[i] as usize]) };
+            warm += (p.material[i] != water && expected < 1.0) as usize;
+            weight_error = weight_error.max((weights[i] - expected).abs());
+        }
+        alpha_error = alpha_error.max((alpha_of(&sim) - water_alpha(t)).abs());
+        warm_share = warm_share.max(warm as Real / p.len() as Real);
+        checks.push(Check::reported(format!("water_weight_at_{t:.3}s"), water_weight(t)));
+    }
+    let mut all = vec![
+        Check::bounded("max_weight_error", weight_error, MAX_ERROR),
+        Check::bounded("max_property_error", alpha_error, MAX_ERROR),
+        // The temperature track must act on some particles, or it was not tested.
+        Check::bounded("warm_particles_missing", if warm_share > 0.0 { 0.0 } else { 1.0 }, 0.0),
+        Check::reported("warm_particle_share", warm_share),
+    ];
+    all.extend(checks);
+    Ok(CaseReport::from_checks(
+        "keyframe_weights",
+        sim.particles.len(),
+        sim.step_count(),
+        start.elapsed().as_secs_f64(),
+        format!("keyframed weights (time line, smoothstep; temperature, linear) and a keyframed property at {TIMES_S:?} s against the keys: exact to {MAX_ERROR:e}"),
+        all,
+    ))
+}
