@@ -105,6 +105,9 @@ pub struct ElasticBecker2009 {
     sampled: Vec<bool>,
     /// Reference neighbourhoods by particle id.
     bonds: Vec<Vec<Bond>>,
+    /// By id: whether a particle of a weighted (non-elastic) material has taken
+    /// its reference neighbourhood (thesis 7.2.3).
+    joined: Vec<bool>,
     volume: Vec<Real>,
     plastic_strain: Vec<Matrix3<Real>>,
     holds: Holds,
@@ -159,7 +162,9 @@ impl ElasticBecker2009 {
         let table = Self::lame_table(materials);
         let p = particles;
         let elastic = |i: usize| p.phase[i] == Phase::Elastic && table[p.material[i] as usize].is_some();
-        if !(0..p.len()).any(elastic) {
+        // Particles of other materials with the table become elastic when their weight rises.
+        let capable = |i: usize| table[p.material[i] as usize].is_some();
+        if !(0..p.len()).any(capable) {
             return None;
         }
         let ids = p.id.iter().copied().max().unwrap_or(0) as usize + 1;
@@ -169,34 +174,21 @@ impl ElasticBecker2009 {
         }
         let members: Vec<usize> = (0..p.len()).filter(|&i| elastic(i)).collect();
         let mut bonds = vec![Vec::new(); ids];
-        for (&i, neighbours) in members.iter().zip(rest_neighbourhoods(p, &members, body)) {
-            let kernel = Spiky::new(p.h[i]);
-            let raw: Vec<(usize, Vec3, Vec3)> =
-                neighbours.into_iter().map(|(j, r, dist)| (j, r, kernel.gradient(&r, dist))).collect();
-            // M_i = Σ V̄_j x⁰_ij ∇Wᵀ; g_ij = M_i⁻ᵀ ∇W_ij (identity when M is singular: too few neighbours).
-            let m: Matrix3<Real> = raw.iter().map(|(j, r, g)| r * g.transpose() * volume[p.id[*j] as usize]).sum();
-            let correction = m.try_inverse().map(|inv| inv.transpose()).unwrap_or_else(Matrix3::identity);
-            bonds[p.id[i] as usize] = raw
-                .iter()
-                .map(|&(j, r, g)| Bond {
-                    neighbour_id: p.id[j],
-                    rest_offset: r,
-                    weighted_gradient: correction * g * volume[p.id[j] as usize],
-                    back: u32::MAX,
-                })
-                .collect();
+        for (id, own) in reference_bonds(p, &members, body, &volume) {
+            bonds[id as usize] = own;
         }
         link_back(&mut bonds);
         let mut sampled = vec![false; materials.len()];
-        for &i in &members {
+        for i in (0..p.len()).filter(|&i| capable(i)) {
             sampled[p.material[i] as usize] = true;
         }
         let max_wave_speed = Self::max_wave_speed(&table, &sampled, materials);
-        let min_h = (0..p.len()).filter(|&i| elastic(i)).map(|i| p.h[i]).fold(Real::INFINITY, Real::min);
+        let min_h = (0..p.len()).filter(|&i| capable(i)).map(|i| p.h[i]).fold(Real::INFINITY, Real::min);
         Some(Self {
             table,
             sampled,
             bonds,
+            joined: vec![false; ids],
             volume,
             plastic_strain: vec![Matrix3::zeros(); ids],
             holds,
@@ -213,7 +205,58 @@ impl ElasticBecker2009 {
         self.broken_bonds
     }
 
+    /// Transitions (thesis 7.2.3): a particle of a weighted material whose
+    /// elastic weight has risen from 0 takes its reference neighbourhood as the
+    /// particles are now, among the particles of its material joining with it;
+    /// one whose weight fell to 0 drops its bonds, and its neighbours their
+    /// bonds to it. Elastic bodies (kind `elastic`) keep the rest shape they
+    /// were built with.
+    fn follow_weights(&mut self, p: &Particles, materials: &[Material]) {
+        let Some(weights) = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME)) else { return };
+        let ids = p.id.iter().copied().max().map_or(0, |m| m as usize + 1);
+        if self.bonds.len() < ids {
+            self.bonds.resize(ids, Vec::new());
+            self.joined.resize(ids, false);
+            self.volume.resize(ids, 0.0);
+            self.plastic_strain.resize(ids, Matrix3::zeros());
+        }
+        let table = &self.table;
+        let weighted = |i: usize| p.phase[i] != Phase::Elastic && table[p.material[i] as usize].is_some();
+        let joined = &self.joined;
+        let leaving: Vec<u32> =
+            (0..p.len()).filter(|&i| weighted(i) && weights[i] == 0.0 && joined[p.id[i] as usize]).map(|i| p.id[i]).collect();
+        let joining: Vec<usize> =
+            (0..p.len()).filter(|&i| weighted(i) && weights[i] > 0.0 && !joined[p.id[i] as usize]).collect();
+        if leaving.is_empty() && joining.is_empty() {
+            return;
+        }
+        for &id in &leaving {
+            self.bonds[id as usize].clear();
+            self.joined[id as usize] = false;
+            self.plastic_strain[id as usize] = Matrix3::zeros();
+        }
+        if !leaving.is_empty() {
+            let mut gone = vec![false; ids];
+            for &id in &leaving {
+                gone[id as usize] = true;
+            }
+            self.bonds.par_iter_mut().for_each(|own| own.retain(|b| !gone[b.neighbour_id as usize]));
+        }
+        for &i in &joining {
+            let id = p.id[i] as usize;
+            self.volume[id] = p.own_mass_kg(i) / materials[p.material[i] as usize].rest_density_kg_m3;
+            self.joined[id] = true;
+        }
+        // Bonds never join two materials.
+        let body: Vec<u32> = p.material.iter().map(|&m| m as u32).collect();
+        for (id, own) in reference_bonds(p, &joining, &body, &self.volume) {
+            self.bonds[id as usize] = own;
+        }
+        link_back(&mut self.bonds);
+    }
+
     fn stress(&mut self, ctx: &mut StepContext) {
+        self.follow_weights(ctx.particles, ctx.materials);
         let p = &mut *ctx.particles;
         p.index_by_id(&mut self.index_of_id);
         // Fracture first: bonds past their stretch limit go for good.
@@ -256,7 +299,7 @@ impl ElasticBecker2009 {
             .into_par_iter()
             .map(|i| {
                 let Some(lame) = table[material[i] as usize] else { return (Matrix3::zeros(), None) };
-                let own = &bonds[id[i] as usize];
+                let Some(own) = bonds.get(id[i] as usize) else { return (Matrix3::zeros(), None) };
                 if own.is_empty() {
                     return (Matrix3::zeros(), None);
                 }
@@ -307,7 +350,8 @@ impl ElasticBecker2009 {
         // Bonds are symmetric at rest (same body, within h of both when h is uniform),
         // so each particle gathers its own term and its neighbours' terms.
         p.a.par_iter_mut().enumerate().for_each(|(k, ak)| {
-            if phase[k] != Phase::Elastic {
+            // Particles made after the build (emitted fluid) have no bonds.
+            if phase[k] != Phase::Elastic && bonds.get(id[k] as usize).is_none_or(Vec::is_empty) {
                 return;
             }
             if holds.holds(id[k]) {
@@ -329,6 +373,34 @@ impl ElasticBecker2009 {
     }
 }
 
+/// The reference bonds of `members` (particle indices) with their kernel-corrected
+/// gradients (Eq 4.2 with the correction M_i⁻ᵀ), by particle id; `body` keeps
+/// bonds within a body, `volume` is by id.
+fn reference_bonds(p: &Particles, members: &[usize], body: &[u32], volume: &[Real]) -> Vec<(u32, Vec<Bond>)> {
+    members
+        .iter()
+        .zip(rest_neighbourhoods(p, members, body))
+        .map(|(&i, neighbours)| {
+            let kernel = Spiky::new(p.h[i]);
+            let raw: Vec<(usize, Vec3, Vec3)> =
+                neighbours.into_iter().map(|(j, r, dist)| (j, r, kernel.gradient(&r, dist))).collect();
+            // M_i = Σ V̄_j x⁰_ij ∇Wᵀ; g_ij = M_i⁻ᵀ ∇W_ij (identity when M is singular: too few neighbours).
+            let m: Matrix3<Real> = raw.iter().map(|(j, r, g)| r * g.transpose() * volume[p.id[*j] as usize]).sum();
+            let correction = m.try_inverse().map(|inv| inv.transpose()).unwrap_or_else(Matrix3::identity);
+            let own = raw
+                .iter()
+                .map(|&(j, r, g)| Bond {
+                    neighbour_id: p.id[j],
+                    rest_offset: r,
+                    weighted_gradient: correction * g * volume[p.id[j] as usize],
+                    back: u32::MAX,
+                })
+                .collect();
+            (p.id[i], own)
+        })
+        .collect()
+}
+
 /// The rotation of the polar decomposition F = R S (SVD, with a reflection removed).
 fn polar_rotation(f: &Matrix3<Real>) -> Matrix3<Real> {
     let svd = f.svd(true, true);
@@ -345,8 +417,9 @@ fn polar_rotation(f: &Matrix3<Real>) -> Matrix3<Real> {
 impl Method for ElasticBecker2009 {
     const NAME: &'static str = "elastic_becker2009";
     type Params = ElasticParams;
+    /// A fluid with the table turns elastic while its weight is above 0 (transitions).
     const USE: Use = Use {
-        kinds: &[MaterialKind::Elastic],
+        kinds: &[MaterialKind::Elastic, MaterialKind::Fluid],
         implied_for: &[],
         required_for: &[MaterialKind::Elastic],
         has_table: true,
@@ -354,8 +427,9 @@ impl Method for ElasticBecker2009 {
 
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
         let p = &*ctx.particles;
-        let body = &p.optional.solid.as_ref()?.body;
-        Self::from_rest_state(p, ctx.materials, body, ctx.holds.clone()).map(|b| Box::new(b) as Box<dyn Behaviour>)
+        // A scene of fluids that turn elastic has no bodies.
+        let body = p.optional.solid.as_ref().map_or_else(|| vec![crate::particles::NO_BODY; p.len()], |s| s.body.clone());
+        Self::from_rest_state(p, ctx.materials, &body, ctx.holds.clone()).map(|b| Box::new(b) as Box<dyn Behaviour>)
     }
 }
 

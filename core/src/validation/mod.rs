@@ -7,6 +7,7 @@ pub mod cloth_stretch;
 pub mod cloth_wringing;
 pub mod dam_break;
 pub mod floating;
+pub mod fluid_elastic_transition;
 pub mod funnel_sag;
 pub mod hard_cases;
 pub mod heat_diffusion;
@@ -125,6 +126,7 @@ pub const CASES: &[Case] = &[
     case("porous_cost", Group::Porous, porous_cost::run),
     case("heat_diffusion", Group::Behaviours, heat_diffusion::run),
     case("keyframe_weights", Group::Behaviours, keyframe_weights::run),
+    case("fluid_elastic_transition", Group::Behaviours, fluid_elastic_transition::run),
     case("hard_cases", Group::Hard, hard_cases::run),
 ];
 
