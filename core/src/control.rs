@@ -1,9 +1,13 @@
 //! Control particles (thesis 7.2.3, Thürey et al. 2006): points that attract
 //! nearby fluid and carry it along. They take up no volume. They come from the
-//! scene (keyframed paths) or from outside (the node's `/soak/control_particles`),
-//! and are gathered anew at the start of every step.
+//! scene (keyframed paths, or animations: a point set per keyframe, each point
+//! moving linearly to its namesake in the next set, as samples of an animated
+//! shape) or from outside (the node's `/soak/control_particles`), and are
+//! gathered anew at the start of every step. A scene's control particles may
+//! fade in and out with a keyframed weight that scales their pull.
 
 use crate::ranges::{Finite3, NonNegative, Positive, Ranged};
+use crate::timeline::Track;
 use crate::{Real, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -16,6 +20,8 @@ pub struct ControlParticles {
     pub strength_m_s2: Vec<Option<Real>>,
     /// Radius of influence (m); `None` takes the material's value.
     pub radius_m: Vec<Option<Real>>,
+    /// Weight in [0, 1] scaling the particle's pull (1 from outside).
+    pub weight: Vec<Real>,
 }
 
 impl ControlParticles {
@@ -32,13 +38,26 @@ impl ControlParticles {
         self.v.clear();
         self.strength_m_s2.clear();
         self.radius_m.clear();
+        self.weight.clear();
     }
 
     pub fn push(&mut self, x: Vec3, v: Vec3, strength_m_s2: Option<Real>, radius_m: Option<Real>) {
+        self.push_weighted(x, v, strength_m_s2, radius_m, 1.0);
+    }
+
+    pub fn push_weighted(
+        &mut self,
+        x: Vec3,
+        v: Vec3,
+        strength_m_s2: Option<Real>,
+        radius_m: Option<Real>,
+        weight: Real,
+    ) {
         self.x.push(x);
         self.v.push(v);
         self.strength_m_s2.push(strength_m_s2);
         self.radius_m.push(radius_m);
+        self.weight.push(weight);
     }
 
     pub fn extend_from(&mut self, other: &ControlParticles) {
@@ -46,6 +65,7 @@ impl ControlParticles {
         self.v.extend_from_slice(&other.v);
         self.strength_m_s2.extend_from_slice(&other.strength_m_s2);
         self.radius_m.extend_from_slice(&other.radius_m);
+        self.weight.extend_from_slice(&other.weight);
     }
 }
 
@@ -61,6 +81,67 @@ pub struct ControlPath {
     /// Overrides the material's radius of influence (m), > 0.
     #[serde(default)]
     pub radius_m: Option<Ranged<Positive>>,
+    /// Keyframed weight in [0, 1] on the time line: the particle fades in and out. Default 1.
+    #[serde(default)]
+    pub weight: Option<Track>,
+}
+
+/// `[[control_animations]]`: control particles sampled from an animation, a
+/// point set per keyframe (every set with the same number of points); point k
+/// moves linearly from its place in one set to its place in the next.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlAnimation {
+    pub keyframes: Vec<PointSet>,
+    #[serde(default)]
+    pub strength_m_s2: Option<Ranged<NonNegative>>,
+    #[serde(default)]
+    pub radius_m: Option<Ranged<Positive>>,
+    #[serde(default)]
+    pub weight: Option<Track>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointSet {
+    pub time_s: Ranged<NonNegative>,
+    pub points: Vec<Finite3>,
+}
+
+impl ControlAnimation {
+    /// Why the animation cannot run, if it cannot.
+    pub fn problem(&self) -> Option<String> {
+        let count = self.keyframes.first().map_or(0, |k| k.points.len());
+        if count == 0 {
+            return Some("a control animation needs keyframes with at least one point".into());
+        }
+        if self.keyframes.iter().any(|k| k.points.len() != count) {
+            return Some(format!(
+                "every keyframe of a control animation needs the same number of points ({count} in the first)"
+            ));
+        }
+        if self.keyframes.windows(2).any(|w| w[0].time_s.get() >= w[1].time_s.get()) {
+            return Some("control animation keyframes need strictly increasing time_s".into());
+        }
+        None
+    }
+
+    /// One path per point.
+    pub fn paths(&self) -> Vec<ControlPath> {
+        let count = self.keyframes.first().map_or(0, |k| k.points.len());
+        (0..count)
+            .map(|k| ControlPath {
+                keyframes: self
+                    .keyframes
+                    .iter()
+                    .map(|f| Keyframe { time_s: f.time_s, position: f.points[k] })
+                    .collect(),
+                strength_m_s2: self.strength_m_s2,
+                radius_m: self.radius_m,
+                weight: self.weight.clone(),
+            })
+            .collect()
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]

@@ -132,7 +132,7 @@ impl Behaviour for ControlThuerey2006 {
                 let r = r2.sqrt();
                 let strength = control.strength_m_s2[c].unwrap_or(ci.strength);
                 let pull = if r > 1e-9 * radius { d * (strength / r) } else { Vec3::zeros() };
-                *ai += (pull + (control.v[c] - v[i]) * ci.velocity_rate) * (w * own_weight);
+                *ai += (pull + (control.v[c] - v[i]) * ci.velocity_rate) * (w * own_weight * control.weight[c]);
             }
         });
     }

@@ -161,6 +161,25 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
             return Err(scene.error_at(emitter.span(), "jet direction is zero; give a non-zero vector".into()));
         }
     }
+    let weight_out_of_range =
+        |w: &Option<crate::timeline::Track>| w.as_ref().map(|t| t.range()).filter(|&(lo, hi)| lo < 0.0 || hi > 1.0);
+    for animation in &scene.control_animations {
+        if let Some(problem) = animation.get_ref().problem() {
+            return Err(scene.error_at(animation.span(), problem));
+        }
+        if let Some((lo, hi)) = weight_out_of_range(&animation.get_ref().weight) {
+            return Err(
+                scene.error_at(animation.span(), format!("a control weight is in [0, 1]; the keys reach [{lo}, {hi}]"))
+            );
+        }
+    }
+    for control in &scene.control_particles {
+        if let Some((lo, hi)) = weight_out_of_range(&control.get_ref().weight) {
+            return Err(
+                scene.error_at(control.span(), format!("a control weight is in [0, 1]; the keys reach [{lo}, {hi}]"))
+            );
+        }
+    }
     for control in &scene.control_particles {
         let keys = &control.get_ref().keyframes;
         let increasing = keys.windows(2).all(|w| w[0].time_s.get() < w[1].time_s.get());
@@ -452,7 +471,12 @@ impl Scene {
             particle_spacing_m: dx,
             neighbour_skin_ratio: self.neighbour_skin_ratio(),
         };
-        let control_paths = self.control_particles.iter().map(|c| c.get_ref().clone()).collect();
+        let control_paths = self
+            .control_particles
+            .iter()
+            .map(|c| c.get_ref().clone())
+            .chain(self.control_animations.iter().flat_map(|a| a.get_ref().paths()))
+            .collect();
         let holds = Holds::new(&held, grip_motions(grips, &held));
         calibrate_sheet_volumes(&mut particles, dx);
         // Before the rigid bodies' mass properties (bulk masses); elastic

@@ -45,6 +45,8 @@ pub struct Scene {
     #[serde(default)]
     pub control_particles: Vec<Spanned<crate::control::ControlPath>>,
     #[serde(default)]
+    pub control_animations: Vec<Spanned<crate::control::ControlAnimation>>,
+    #[serde(default)]
     pub output: OutputSpec,
     #[serde(skip)]
     source: Source,

@@ -214,7 +214,14 @@ impl Simulation {
         self.control.clear();
         for path in &self.control_paths {
             let (x, v) = path.at(self.time_s);
-            self.control.push(x, v, path.strength_m_s2.map(|s| s.get()), path.radius_m.map(|r| r.get()));
+            let weight = path.weight.as_ref().map_or(1.0, |w| w.at(self.time_s));
+            self.control.push_weighted(
+                x,
+                v,
+                path.strength_m_s2.map(|s| s.get()),
+                path.radius_m.map(|r| r.get()),
+                weight,
+            );
         }
         self.control.extend_from(&self.external_control);
         let before = self.particles.version();

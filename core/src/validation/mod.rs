@@ -5,6 +5,7 @@
 pub mod absorption_sqrt_t;
 pub mod cloth_stretch;
 pub mod cloth_wringing;
+pub mod control_tracking;
 pub mod dam_break;
 pub mod floating;
 pub mod fluid_elastic_transition;
@@ -127,6 +128,7 @@ pub const CASES: &[Case] = &[
     case("heat_diffusion", Group::Behaviours, heat_diffusion::run),
     case("keyframe_weights", Group::Behaviours, keyframe_weights::run),
     case("fluid_elastic_transition", Group::Behaviours, fluid_elastic_transition::run),
+    case("control_tracking", Group::Behaviours, control_tracking::run),
     case("hard_cases", Group::Hard, hard_cases::run),
 ];
 
