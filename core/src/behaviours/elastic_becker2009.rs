@@ -162,9 +162,9 @@ impl ElasticBecker2009 {
         let table = Self::lame_table(materials);
         let p = particles;
         let elastic = |i: usize| p.phase[i] == Phase::Elastic && table[p.material[i] as usize].is_some();
-        // Particles of other materials with the table become elastic when their weight rises.
-        let capable = |i: usize| table[p.material[i] as usize].is_some();
-        if !(0..p.len()).any(capable) {
+        // Particles of other materials with the table (sampled now or emitted
+        // later) become elastic when their weight rises.
+        if table.iter().all(Option::is_none) {
             return None;
         }
         let ids = p.id.iter().copied().max().unwrap_or(0) as usize + 1;
@@ -178,12 +178,14 @@ impl ElasticBecker2009 {
             bonds[id as usize] = own;
         }
         link_back(&mut bonds);
-        let mut sampled = vec![false; materials.len()];
-        for i in (0..p.len()).filter(|&i| capable(i)) {
-            sampled[p.material[i] as usize] = true;
-        }
+        // Every material with the table bounds the step (an emitted one has no particles yet).
+        let sampled: Vec<bool> = table.iter().map(Option::is_some).collect();
         let max_wave_speed = Self::max_wave_speed(&table, &sampled, materials);
-        let min_h = (0..p.len()).filter(|&i| capable(i)).map(|i| p.h[i]).fold(Real::INFINITY, Real::min);
+        let min_h = (0..p.len())
+            .filter(|&i| table[p.material[i] as usize].is_some())
+            .map(|i| p.h[i])
+            .chain(materials.iter().zip(&table).filter(|(_, l)| l.is_some()).map(|(m, _)| m.smoothing_length_m))
+            .fold(Real::INFINITY, Real::min);
         Some(Self {
             table,
             sampled,
@@ -373,6 +375,10 @@ impl ElasticBecker2009 {
     }
 }
 
+/// Largest entry of a kernel correction M⁻ᵀ accepted (M ≈ I inside a body,
+/// entries up to about 3 at its surface).
+const MAX_CORRECTION: Real = 1e3;
+
 /// The reference bonds of `members` (particle indices) with their kernel-corrected
 /// gradients (Eq 4.2 with the correction M_i⁻ᵀ), by particle id; `body` keeps
 /// bonds within a body, `volume` is by id.
@@ -384,9 +390,15 @@ fn reference_bonds(p: &Particles, members: &[usize], body: &[u32], volume: &[Rea
             let kernel = Spiky::new(p.h[i]);
             let raw: Vec<(usize, Vec3, Vec3)> =
                 neighbours.into_iter().map(|(j, r, dist)| (j, r, kernel.gradient(&r, dist))).collect();
-            // M_i = Σ V̄_j x⁰_ij ∇Wᵀ; g_ij = M_i⁻ᵀ ∇W_ij (identity when M is singular: too few neighbours).
+            // M_i = Σ V̄_j x⁰_ij ∇Wᵀ; g_ij = M_i⁻ᵀ ∇W_ij (identity when M is singular or
+            // nearly so: too few neighbours, or neighbours in a plane or a line, where
+            // the inverse's rounding alone would read as a strain of order 1).
             let m: Matrix3<Real> = raw.iter().map(|(j, r, g)| r * g.transpose() * volume[p.id[*j] as usize]).sum();
-            let correction = m.try_inverse().map(|inv| inv.transpose()).unwrap_or_else(Matrix3::identity);
+            let correction = m
+                .try_inverse()
+                .map(|inv| inv.transpose())
+                .filter(|c| c.amax() <= MAX_CORRECTION)
+                .unwrap_or_else(Matrix3::identity);
             let own = raw
                 .iter()
                 .map(|&(j, r, g)| Bond {

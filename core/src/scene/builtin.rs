@@ -24,6 +24,10 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("wrung_cloth", include_str!("../../scenes/wrung_cloth.toml")),
     ("funnel_blob", include_str!("../../scenes/funnel_blob.toml")),
     ("heat_slab", include_str!("../../scenes/heat_slab.toml")),
+    ("candle", include_str!("../../scenes/candle.toml")),
+    ("layered_densities", include_str!("../../scenes/layered_densities.toml")),
+    ("fluid_to_elastic", include_str!("../../scenes/fluid_to_elastic.toml")),
+    ("fading_materials", include_str!("../../scenes/fading_materials.toml")),
 ];
 
 pub fn builtin_names() -> impl Iterator<Item = &'static str> {

@@ -3,6 +3,7 @@
 //! them; `soak bench` reuses the runners at several resolutions.
 
 pub mod absorption_sqrt_t;
+pub mod candle;
 pub mod cloth_stretch;
 pub mod cloth_wringing;
 pub mod control_tracking;
@@ -129,6 +130,7 @@ pub const CASES: &[Case] = &[
     case("keyframe_weights", Group::Behaviours, keyframe_weights::run),
     case("fluid_elastic_transition", Group::Behaviours, fluid_elastic_transition::run),
     case("control_tracking", Group::Behaviours, control_tracking::run),
+    case("candle", Group::Behaviours, candle::run),
     case("hard_cases", Group::Hard, hard_cases::run),
 ];
 

@@ -1,0 +1,84 @@
+//! `candle` case (issue 14, thesis Fig 7.8): the built-in `candle`, wax whose
+//! elastic weight follows its temperature, under a flame (a heat source of
+//! 600 W) that goes out at 1.5 s. Checked:
+//! - the melted mass (wax at or above 330 K, where it is wholly fluid) grows
+//!   while the flame burns (`melt_growth_missing` 0 when it grew by at least a
+//!   tenth of the wax under the flame);
+//! - it stops growing within 0.5 s after the flame is out: after 2.0 s it
+//!   never exceeds its value at 2.0 s by more than one particle (`melt_stopped` 1);
+//! - energy: the heat the wax gained by the end, Σ m c T then minus at the
+//!   start, equals what the flame put in, to 1e-9 of it (`energy_balance_rel`).
+
+use super::{CaseReport, Check};
+use crate::behaviours::heat_diffusion_cleary1999::{HeatDiffusionCleary1999, ThermalFields};
+use crate::scene::{builtin_text, Scene};
+use crate::simulation::Simulation;
+use crate::Real;
+use std::time::Instant;
+
+pub const MAX_ENERGY_IMBALANCE: Real = 1e-9;
+const MELT_K: Real = 330.0;
+const FLAME_OUT_S: Real = 1.5;
+const SETTLE_S: Real = 0.5;
+const END_S: Real = 3.0;
+
+fn melted_kg(sim: &Simulation) -> Real {
+    let p = &sim.particles;
+    let t = &p.block::<ThermalFields>().expect("temperatures").temperature_k;
+    (0..p.len()).filter(|&i| t[i] >= MELT_K).map(|i| p.mass[i]).sum()
+}
+
+pub fn run() -> Result<CaseReport, String> {
+    let start = Instant::now();
+    let text = builtin_text("candle").ok_or("missing built-in scene candle")?;
+    let mut sim = Scene::parse(text, "candle").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
+    let heat = |sim: &Simulation| -> Result<(Real, Real), String> {
+        let h = sim.behaviour::<HeatDiffusionCleary1999>().ok_or("no heat conduction")?;
+        Ok((h.total_heat_j(&sim.particles), h.energy_in_j()))
+    };
+    let (q0, _) = heat(&sim)?;
+    let particle_kg = sim.materials[0].particle_mass_kg;
+    let (mut at_out, mut at_settled, mut after_settled) = (0.0, 0.0, Real::NEG_INFINITY);
+    // The largest |ΔQ − E_in| over the run (J): Q sums 10⁴-J terms, so each reading carries ~1e-9 J of rounding.
+    let mut largest_imbalance_j: Real = 0.0;
+    while sim.time_s() < END_S {
+        sim.step().map_err(|e| e.to_string())?;
+        let (q, energy_in) = heat(&sim)?;
+        largest_imbalance_j = largest_imbalance_j.max(((q - q0) - energy_in).abs());
+        let t = sim.time_s();
+        let melted = melted_kg(&sim);
+        if t <= FLAME_OUT_S {
+            at_out = melted;
+        } else if t <= FLAME_OUT_S + SETTLE_S {
+            at_settled = melted;
+        } else {
+            after_settled = after_settled.max(melted);
+        }
+    }
+    let (q, energy_in) = heat(&sim)?;
+    let imbalance = ((q - q0) - energy_in).abs() / energy_in.abs();
+    // The wax under the flame: 6 × 2 layers of 6 × 6 at 0.01 m (the source box).
+    let under_flame_kg = 72.0 * particle_kg;
+    let grew = at_out >= 0.1 * under_flame_kg;
+    let stopped = after_settled <= at_settled + particle_kg;
+    Ok(CaseReport::from_checks(
+        "candle",
+        sim.particles.len(),
+        sim.step_count(),
+        start.elapsed().as_secs_f64(),
+        format!(
+            "wax melting under a flame that goes out at {FLAME_OUT_S} s: the melted mass grows, stops growing within {SETTLE_S} s, heat gained = heat put in to {MAX_ENERGY_IMBALANCE:e}"
+        ),
+        vec![
+            Check::bounded("melt_growth_missing", if grew { 0.0 } else { 1.0 }, 0.0),
+            Check::bounded("melt_not_stopped", if stopped { 0.0 } else { 1.0 }, 0.0),
+            Check::reported("melt_stopped", if stopped { 1.0 } else { 0.0 }),
+            Check::bounded("energy_balance_rel", imbalance, MAX_ENERGY_IMBALANCE),
+            Check::reported("largest_imbalance_j", largest_imbalance_j),
+            Check::reported("energy_in_j", energy_in),
+            Check::reported("melted_at_flame_out_kg", at_out),
+            Check::reported("melted_settled_kg", at_settled),
+            Check::reported("melted_later_max_kg", after_settled),
+        ],
+    ))
+}
