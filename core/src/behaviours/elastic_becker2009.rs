@@ -115,6 +115,8 @@ pub struct ElasticBecker2009 {
     index_of_id: Vec<u32>,
     /// V̄_i R_i σ_i of every particle (by index), this step.
     stress_term: Vec<Matrix3<Real>>,
+    /// The plastic strain each particle reaches this step, if it yields (by index).
+    new_plastic: Vec<Option<Matrix3<Real>>>,
     max_wave_speed: Real,
     min_h: Real,
     broken_bonds: u64,
@@ -196,6 +198,7 @@ impl ElasticBecker2009 {
             holds,
             index_of_id: Vec::new(),
             stress_term: Vec::new(),
+            new_plastic: Vec::new(),
             max_wave_speed,
             min_h,
             broken_bonds: 0,
@@ -291,19 +294,22 @@ impl ElasticBecker2009 {
             link_back(&mut self.bonds);
         }
 
-        // F, R, ε, σ, and the stress term V̄ R σ of every elastic particle.
+        // F, R, ε, σ, and the stress term V̄ R σ of every elastic particle, with
+        // its new plastic strain (into buffers kept from step to step).
         self.stress_term.resize(p.len(), Matrix3::zeros());
+        self.new_plastic.resize(p.len(), None);
         let (bonds, volume) = (&self.bonds, &self.volume);
         let porous = p.optional.porous.as_ref();
-        let plastic = &mut self.plastic_strain;
+        let plastic = &self.plastic_strain;
         let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
-        let terms: Vec<(Matrix3<Real>, Option<Matrix3<Real>>)> = (0..p.len())
-            .into_par_iter()
-            .map(|i| {
-                let Some(lame) = table[material[i] as usize] else { return (Matrix3::zeros(), None) };
-                let Some(own) = bonds.get(id[i] as usize) else { return (Matrix3::zeros(), None) };
+        self.stress_term.par_iter_mut().zip(self.new_plastic.par_iter_mut()).enumerate().for_each(
+            |(i, (term, new_plastic))| {
+                *new_plastic = None;
+                *term = Matrix3::zeros();
+                let Some(lame) = table[material[i] as usize] else { return };
+                let Some(own) = bonds.get(id[i] as usize) else { return };
                 if own.is_empty() {
-                    return (Matrix3::zeros(), None);
+                    return;
                 }
                 let mut f = Matrix3::zeros();
                 for b in own {
@@ -313,14 +319,13 @@ impl ElasticBecker2009 {
                 let rotation = polar_rotation(&f);
                 let grad_u = rotation.transpose() * f - Matrix3::identity();
                 let mut strain = 0.5 * (grad_u + grad_u.transpose());
-                let mut new_plastic = None;
                 if let Some(limit) = lame.yield_strain {
                     let mut elastic_strain = strain - plastic[id[i] as usize];
                     let deviator = elastic_strain - Matrix3::identity() * (elastic_strain.trace() / 3.0);
                     let norm = deviator.norm();
                     if norm > limit {
                         let excess = deviator * ((norm - limit) / norm);
-                        new_plastic = Some(plastic[id[i] as usize] + excess);
+                        *new_plastic = Some(plastic[id[i] as usize] + excess);
                         elastic_strain -= excess;
                     }
                     strain = elastic_strain;
@@ -335,13 +340,12 @@ impl ElasticBecker2009 {
                     }
                 }
                 // The weight scales the particle's strain energy, so its pair forces stay equal and opposite.
-                (rotation * stress * volume[id[i] as usize] * weights.map_or(1.0, |w| w[i]), new_plastic)
-            })
-            .collect();
-        for (i, (term, new_plastic)) in terms.into_iter().enumerate() {
-            self.stress_term[i] = term;
+                *term = rotation * stress * volume[id[i] as usize] * weights.map_or(1.0, |w| w[i]);
+            },
+        );
+        for (i, new_plastic) in self.new_plastic.iter().enumerate() {
             if let Some(eps_p) = new_plastic {
-                plastic[id[i] as usize] = eps_p;
+                self.plastic_strain[id[i] as usize] = *eps_p;
             }
         }
 
