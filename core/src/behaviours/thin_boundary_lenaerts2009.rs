@@ -95,6 +95,10 @@ pub struct ThinBoundaryLenaerts2009 {
     /// Contact distance R_i + R_j = dx.
     contact_m: Real,
     any_force: bool,
+    /// Per slot of the fluid pairs: the impulse a contact gives the thin particle (reused every step).
+    slot_impulse: Vec<Option<Vec3>>,
+    /// Per particle: its corrected position and velocity, if it touched a thin particle.
+    corrected: Vec<Option<(Vec3, Vec3)>>,
 }
 
 impl ThinBoundaryLenaerts2009 {
@@ -104,7 +108,7 @@ impl ThinBoundaryLenaerts2009 {
             keep_tangential: 1.0 - p.friction.get(),
         })?;
         let any_force = table.iter().flatten().any(|c| c.stiffness > 0.0);
-        Some(Self { table, contact_m: spacing_m, any_force })
+        Some(Self { table, contact_m: spacing_m, any_force, slot_impulse: Vec::new(), corrected: Vec::new() })
     }
 
     /// Eq 4.11: boundary force on fluid particles near thin particles, and its reaction.
@@ -150,29 +154,33 @@ impl ThinBoundaryLenaerts2009 {
     /// correction, which carries no momentum). Contacts are found in parallel and
     /// the thin particles' impulses summed in fluid-particle order, so runs stay
     /// bitwise reproducible.
-    fn collide(&self, ctx: &mut StepContext) {
+    fn collide(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
         let (x, v, mass, phase, material) = (&p.x, &p.v, &p.mass, &p.phase, &p.material);
         let lists = ctx.neighbours;
         let (table, contact) = (&self.table, self.contact_m);
-        type Contact = (Vec3, Vec3, Vec<(usize, Vec3)>);
-        let corrected: Vec<Option<Contact>> = (0..p.len())
-            .into_par_iter()
-            .map(|i| {
-                if phase[i] != Phase::Fluid {
-                    return None;
-                }
-                let (mut xi, mut vi) = (x[i], v[i]);
-                let mut impulses: Vec<(usize, Vec3)> = Vec::new();
-                for_each_neighbour(lists, i, &x[i], x, |j, _, _| {
+        self.slot_impulse.resize(lists.slot_count(), None);
+        self.corrected.resize(p.len(), None);
+        lists.par_fill_per_slot_and_point(&mut self.slot_impulse, &mut self.corrected, |i, slots, corrected| {
+            *corrected = None;
+            slots.iter_mut().for_each(|s| *s = None);
+            if phase[i] != Phase::Fluid {
+                return;
+            }
+            let (mut xi, mut vi) = (x[i], v[i]);
+            let mut touched = false;
+            let (js, _) = lists.of(i);
+            for (&j, slot) in js.iter().zip(slots.iter_mut()) {
+                let j = j as usize;
+                {
                     if phase[j] == Phase::Fluid {
-                        return;
+                        continue;
                     }
-                    let Some(c) = table[material[j] as usize] else { return };
+                    let Some(c) = table[material[j] as usize] else { continue };
                     let d = xi - x[j];
                     let r = d.norm();
                     if r >= contact || r == 0.0 {
-                        return;
+                        continue;
                     }
                     let n = d / r;
                     xi = x[j] + n * contact;
@@ -189,17 +197,23 @@ impl ThinBoundaryLenaerts2009 {
                     // The pair's relative velocity changes by dv_relative: J = μ dv_relative.
                     let impulse = dv_relative * reduced;
                     vi += impulse / mass[i];
-                    impulses.push((j, -impulse));
-                });
-                (!impulses.is_empty()).then_some((xi, vi, impulses))
-            })
-            .collect();
-        for (i, c) in corrected.into_iter().enumerate() {
-            if let Some((xi, vi, impulses)) = c {
-                p.x[i] = xi;
-                p.v[i] = vi;
-                for (j, impulse) in impulses {
-                    p.v[j] += impulse / p.mass[j];
+                    *slot = Some(-impulse);
+                    touched = true;
+                }
+            }
+            if touched {
+                *corrected = Some((xi, vi));
+            }
+        });
+        // In fluid-particle order, each thin particle's impulses in neighbour order.
+        for i in 0..p.len() {
+            let Some((xi, vi)) = self.corrected[i] else { continue };
+            p.x[i] = xi;
+            p.v[i] = vi;
+            let (js, _) = lists.of(i);
+            for (&j, impulse) in js.iter().zip(lists.per_slot(&self.slot_impulse, i)) {
+                if let Some(impulse) = impulse {
+                    p.v[j as usize] += impulse / p.mass[j as usize];
                 }
             }
         }
