@@ -293,6 +293,12 @@ pub struct PorousLenaerts2009 {
     /// bound of the step and of the exchange interval.
     max_fill_rate: Real,
     scratch: crate::particles::PermuteScratch,
+    /// Per particle: the SPH density of the solid matrix this exchange (reused).
+    solid_density: Vec<Real>,
+    /// Per particle: its net mass change this exchange (reused).
+    change: Vec<Real>,
+    /// Per particle: whether it goes at the end of this exchange (reused).
+    doomed: Vec<bool>,
     /// dx: how far downstream emitted particles are placed.
     spacing_m: Real,
     schedule: schedule::ExchangeSchedule,
@@ -321,6 +327,9 @@ impl PorousLenaerts2009 {
             max_interval_outflow_rate: 0.0,
             max_fill_rate: 0.0,
             scratch: Default::default(),
+            solid_density: Vec::new(),
+            change: Vec::new(),
+            doomed: Vec::new(),
             spacing_m,
             schedule: Default::default(),
         })
@@ -328,43 +337,42 @@ impl PorousLenaerts2009 {
 
     /// ρ^s of Eq 6.4 for deformable (elastic, cloth) porous particles: SPH over
     /// their deformable porous neighbours' solid masses; 0 for the others.
-    fn solid_densities(&self, ctx: &StepContext) -> Vec<Real> {
+    fn solid_densities(table: &[Option<Coefficients>], ctx: &StepContext, out: &mut Vec<Real>) {
+        out.clear();
         let p = &*ctx.particles;
-        let Some(porous) = p.optional.porous.as_ref() else { return Vec::new() };
+        let Some(porous) = p.optional.porous.as_ref() else { return };
         let (x, h, material, phase) = (&p.x, &p.h, &p.material, &p.phase);
         let lists = ctx.neighbours;
-        let table = &self.table;
         let deformable = |i: usize| {
             matches!(phase[i], Phase::Elastic | Phase::Shell)
                 && porous.porosity[i] > 0.0
                 && table[material[i] as usize].is_some()
         };
-        (0..p.len())
-            .into_par_iter()
-            .map(|i| {
-                if !deformable(i) {
-                    return 0.0;
+        out.resize(p.len(), 0.0);
+        out.par_iter_mut().enumerate().for_each(|(i, rho)| {
+            *rho = 0.0;
+            if !deformable(i) {
+                return;
+            }
+            let kernel = Poly6::new(h[i]);
+            *rho = porous.solid_mass_kg[i] * kernel.w(0.0);
+            for_each_neighbour(lists, i, &x[i], x, |j, _, r| {
+                if j != i && deformable(j) {
+                    *rho += porous.solid_mass_kg[j] * averaged_w(&kernel, h[j], r);
                 }
-                let kernel = Poly6::new(h[i]);
-                let mut rho = porous.solid_mass_kg[i] * kernel.w(0.0);
-                for_each_neighbour(lists, i, &x[i], x, |j, _, r| {
-                    if j != i && deformable(j) {
-                        rho += porous.solid_mass_kg[j] * averaged_w(&kernel, h[j], r);
-                    }
-                });
-                rho
-            })
-            .collect()
+            });
+        });
     }
 
     /// Eq 6.1–6.6: who takes part (porous particles, and fluid particles touching
     /// them as saturated pores, 6.5), capillary potential, pore velocity, and the
     /// fastest outflow (for the time step).
     fn prepare(&mut self, ctx: &mut StepContext) {
-        let solid_density = self.solid_densities(ctx);
+        Self::solid_densities(&self.table, ctx, &mut self.solid_density);
+        let solid_density = &self.solid_density;
         // The first density a particle shows is its rest density ρ^s_0.
         if let Some(porous) = ctx.particles.optional.porous.as_mut() {
-            for (rest, &d) in porous.rest_solid_density.iter_mut().zip(&solid_density) {
+            for (rest, &d) in porous.rest_solid_density.iter_mut().zip(solid_density) {
                 if *rest == 0.0 {
                     *rest = d;
                 }
@@ -518,10 +526,13 @@ impl PorousLenaerts2009 {
         if self.participants.len() != n || ctx.particles.optional.porous.is_none() {
             return;
         }
-        let change = self.transfers(dt, ctx);
+        let mut change = std::mem::take(&mut self.change);
+        self.transfers(dt, ctx, &mut change);
         let p = &mut *ctx.particles;
         let porous = p.optional.porous.as_mut().expect("checked above");
-        let mut doomed = vec![false; n];
+        let mut doomed = std::mem::take(&mut self.doomed);
+        doomed.clear();
+        doomed.resize(n, false);
         let mut any_doomed = false;
         for i in 0..n {
             let part = self.participants[i];
@@ -572,11 +583,12 @@ impl PorousLenaerts2009 {
         if any_doomed {
             p.remove(&doomed, &mut self.scratch);
         }
+        (self.change, self.doomed) = (change, doomed);
     }
 
     /// The net mass change of every particle this step (kg), from the pair
     /// rates of [`Self::prepare`].
-    fn transfers(&mut self, dt: Real, ctx: &StepContext) -> Vec<Real> {
+    fn transfers(&mut self, dt: Real, ctx: &StepContext, change: &mut Vec<Real>) {
         let lists = ctx.neighbours;
         let n = ctx.particles.len();
         let (parts, rates) = (&self.participants, &self.pair_rates);
@@ -606,19 +618,19 @@ impl PorousLenaerts2009 {
         // particles of a pair evaluate the same product of the same numbers.
         let receiver_scale = &self.receiver_scale;
         let transfer = |from: usize, to: usize, rate: Real| source_scale[from] * receiver_scale[to] * rate * dt;
-        (0..n)
-            .into_par_iter()
-            .map(|i| {
-                if parts[i].mobility == 0.0 {
-                    return 0.0;
-                }
-                let (js, _) = lists.of(i);
-                js.iter()
-                    .zip(lists.per_slot(rates, i))
-                    .map(|(&j, r)| transfer(j as usize, i, r.inflow) - transfer(i, j as usize, r.out))
-                    .sum()
-            })
-            .collect()
+        change.clear();
+        change.resize(n, 0.0);
+        change.par_iter_mut().enumerate().for_each(|(i, c)| {
+            if parts[i].mobility == 0.0 {
+                return;
+            }
+            let (js, _) = lists.of(i);
+            *c = js
+                .iter()
+                .zip(lists.per_slot(rates, i))
+                .map(|(&j, r)| transfer(j as usize, i, r.inflow) - transfer(i, j as usize, r.out))
+                .sum();
+        });
     }
 
     /// A fluid particle at its floor gives what it has left to the porous
