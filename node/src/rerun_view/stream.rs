@@ -254,7 +254,11 @@ fn default_blueprint() -> Blueprint {
         .into(),
         series("stage times", &["/stats/stage_s/**"]).into(),
     ]);
-    let world = Spatial3DView::new("world").with_origin("/world");
+    // The wall particles stay in the recording but out of the first view: drawn,
+    // they hide what is inside the container (its outline shows where the walls are).
+    let world = Spatial3DView::new("world")
+        .with_origin("/world")
+        .with_contents(["+ /world/**", "- /world/colliders/boundary_particles"]);
     Blueprint::new(Horizontal::new([world.into(), panels.into()]).with_column_shares([3.0, 2.0]))
 }
 
