@@ -1,5 +1,6 @@
 //! Control particles from other nodes (`/soak/control_particles`, PointCloud2):
-//! `x y z` required, `vx vy vz strength radius` optional, all float32. A cloud
+//! `x y z` required, `vx vy vz strength radius weight` optional, all float32
+//! (`weight` in [0, 1] fades a point's pull in and out, thesis 7.2.3). A cloud
 //! that breaks any rule is refused whole with the reason, and the simulation
 //! keeps the control particles it had. Points outside the scene's domain are
 //! refused, not clamped: a clamped point would pull the water somewhere its
@@ -21,7 +22,7 @@ pub fn parse(cloud: &PointCloud2, max_points: usize, domain: Option<&Domain>) ->
     let (x, y, z) = (r.required_f32("x")?, r.required_f32("y")?, r.required_f32("z")?);
     let optional = |name: &str| r.f32_column(name);
     let (vx, vy, vz) = (optional("vx")?, optional("vy")?, optional("vz")?);
-    let (strength, radius) = (optional("strength")?, optional("radius")?);
+    let (strength, radius, weight) = (optional("strength")?, optional("radius")?, optional("weight")?);
     let mut out = ControlParticles::default();
     for k in 0..r.len() {
         let at = |c: &Option<Vec<f32>>| c.as_ref().map(|v| v[k] as Real);
@@ -53,7 +54,12 @@ pub fn parse(cloud: &PointCloud2, max_points: usize, domain: Option<&Domain>) ->
             let reason = format!("point {k}: radius {} is out of range, allowed (0, inf) m", rad.unwrap_or_default());
             return Err(Refusal::new(Kind::OutOfRange, reason));
         }
-        out.push(position, velocity, s, rad);
+        let w = at(&weight).unwrap_or(1.0);
+        if !(0.0..=1.0).contains(&w) {
+            let kind = if w.is_finite() { Kind::OutOfRange } else { Kind::NonFinite };
+            return Err(Refusal::new(kind, format!("point {k}: weight {w} is out of range, allowed [0, 1]")));
+        }
+        out.push_weighted(position, velocity, s, rad, w);
     }
     Ok(out)
 }
@@ -81,6 +87,13 @@ mod tests {
         assert_eq!((c.strength_m_s2[0], c.radius_m[0]), (None, None));
         let xyz_r = [("x", FieldType::F32), ("y", FieldType::F32), ("z", FieldType::F32), ("radius", FieldType::F32)];
         assert_eq!(parse(&cloud(&xyz_r, &[0.0, 0.0, 0.0, 0.2]), 10, None).unwrap().radius_m[0], Some(0.2f32 as Real));
+        assert_eq!(c.weight[0], 1.0, "no weight field: full pull");
+        let xyz_w = [("x", FieldType::F32), ("y", FieldType::F32), ("z", FieldType::F32), ("weight", FieldType::F32)];
+        assert_eq!(parse(&cloud(&xyz_w, &[0.0, 0.0, 0.0, 0.25]), 10, None).unwrap().weight[0], 0.25);
+        let e = parse(&cloud(&xyz_w, &[0.0, 0.0, 0.0, 1.5]), 10, None).unwrap_err();
+        assert!(e.reason.contains("[0, 1]") && e.kind == Kind::OutOfRange, "{e}");
+        let e = parse(&cloud(&xyz_w, &[0.0, 0.0, 0.0, f32::NAN]), 10, None).unwrap_err();
+        assert_eq!(e.kind, Kind::NonFinite);
     }
 
     #[test]

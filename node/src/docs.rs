@@ -106,7 +106,7 @@ fn topics_page() -> Result<String> {
     let _ = writeln!(out, "## `{}`\n\n{}", topics::LIVE.name, fields_table(cloud::LIVE_FIELDS));
     let _ = writeln!(out, "## `{}`\n\n{}", record::WETNESS_TOPIC, fields_table(cloud::WETNESS_FIELDS));
     out.push_str(
-        "## Control particles in\n\n`x y z` float32 required; `vx vy vz strength radius` float32 optional; \
+        "## Control particles in\n\n`x y z` float32 required; `vx vy vz strength radius weight` float32 optional (weight in [0, 1]); \
          at most 10 000 points, inside the scene's domain.\n\n",
     );
     // The keys of a porous scene with DFSPH (per-material keys follow the scene's materials).
