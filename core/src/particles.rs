@@ -134,6 +134,11 @@ impl OptionalFields {
     pub fn block<B: Columns>(&self) -> Option<&B> {
         self.method_blocks.iter().find_map(|b| (**b).as_any().downcast_ref::<B>())
     }
+
+    /// The method block of type `B`, if a method added it (borrows only the optional fields).
+    pub fn block_mut<B: Columns>(&mut self) -> Option<&mut B> {
+        self.method_blocks.iter_mut().find_map(|b| (**b).as_any_mut().downcast_mut::<B>())
+    }
 }
 
 /// Runs `$body` on every optional block present (the one list of blocks), and
@@ -368,7 +373,7 @@ impl Particles {
 
     /// The method block of type `B`, if a method added it.
     pub fn block_mut<B: Columns>(&mut self) -> Option<&mut B> {
-        self.optional.method_blocks.iter_mut().find_map(|b| (**b).as_any_mut().downcast_mut::<B>())
+        self.optional.block_mut::<B>()
     }
 
     /// The method block of type `B`, added (every particle's entry as if pushed now) if absent.

@@ -232,7 +232,7 @@ impl HeatDiffusionCleary1999 {
         let n = p.len();
         let (table, sources) = (&self.table, &self.sources);
         let (material, x, mass) = (&p.material, &p.x, &p.mass);
-        let thermal = p.optional.method_blocks.iter_mut().find_map(|b| (**b).as_any_mut().downcast_mut::<ThermalFields>());
+        let thermal = p.optional.block_mut::<ThermalFields>();
         let Some(thermal) = thermal else { return };
         for (i, t) in thermal.temperature_k.iter_mut().enumerate() {
             if t.is_nan() {
@@ -288,7 +288,7 @@ impl HeatDiffusionCleary1999 {
     fn advance(&mut self, dt: Real, p: &mut Particles) {
         let (table, rate, held, power) = (&self.table, &self.heat_rate, &self.held, &self.source_power);
         let (mass, material) = (&p.mass, &p.material);
-        let thermal = p.optional.method_blocks.iter_mut().find_map(|b| (**b).as_any_mut().downcast_mut::<ThermalFields>());
+        let thermal = p.optional.block_mut::<ThermalFields>();
         let Some(thermal) = thermal else { return };
         let mut energy_in = 0.0;
         for (i, t) in thermal.temperature_k.iter_mut().enumerate() {
@@ -345,10 +345,16 @@ impl Method for HeatDiffusionCleary1999 {
         let conducting = ctx.materials.iter().zip(&table).find(|(_, c)| c.is_some()).map(|(m, _)| m)?;
         let (h, volume) = (conducting.smoothing_length_m, conducting.particle_mass_kg / conducting.rest_density_kg_m3);
         let scale = 1.0 / lattice_operator_share(ctx.spacing_m, h, volume);
-        let thermal = ctx.particles.block_or_insert::<ThermalFields>();
-        thermal.temperature_k.iter_mut().for_each(|t| *t = Real::NAN);
+        // The starting temperatures, before any source acts.
+        let p = &mut *ctx.particles;
+        p.block_or_insert::<ThermalFields>();
+        if let Some(thermal) = p.optional.block_mut::<ThermalFields>() {
+            for (t, m) in thermal.temperature_k.iter_mut().zip(&p.material) {
+                *t = table[*m as usize].map_or(Real::NAN, |c| c.initial_temperature);
+            }
+        }
         let min_dt_s = Self::step_bound(&table, ctx.materials);
-        let mut heat = Self {
+        Some(Box::new(Self {
             table,
             sources,
             scale,
@@ -357,17 +363,7 @@ impl Method for HeatDiffusionCleary1999 {
             source_power: Vec::new(),
             energy_in_j: 0.0,
             min_dt_s,
-        };
-        // The starting temperatures, before any source acts.
-        let p = &mut *ctx.particles;
-        let material = p.material.clone();
-        if let Some(thermal) = p.block_mut::<ThermalFields>() {
-            for (t, m) in thermal.temperature_k.iter_mut().zip(&material) {
-                *t = heat.table[*m as usize].map_or(Real::NAN, |c| c.initial_temperature);
-            }
-        }
-        heat.heat_rate.clear();
-        Some(Box::new(heat))
+        }))
     }
 }
 

@@ -161,23 +161,16 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
             return Err(scene.error_at(emitter.span(), "jet direction is zero; give a non-zero vector".into()));
         }
     }
-    let weight_out_of_range =
-        |w: &Option<crate::timeline::Track>| w.as_ref().map(|t| t.range()).filter(|&(lo, hi)| lo < 0.0 || hi > 1.0);
     for animation in &scene.control_animations {
         if let Some(problem) = animation.get_ref().problem() {
             return Err(scene.error_at(animation.span(), problem));
         }
-        if let Some((lo, hi)) = weight_out_of_range(&animation.get_ref().weight) {
-            return Err(
-                scene.error_at(animation.span(), format!("a control weight is in [0, 1]; the keys reach [{lo}, {hi}]"))
-            );
-        }
     }
-    for control in &scene.control_particles {
-        if let Some((lo, hi)) = weight_out_of_range(&control.get_ref().weight) {
-            return Err(
-                scene.error_at(control.span(), format!("a control weight is in [0, 1]; the keys reach [{lo}, {hi}]"))
-            );
+    let weights = scene.control_animations.iter().map(|a| (a.span(), &a.get_ref().weight));
+    let weights = weights.chain(scene.control_particles.iter().map(|c| (c.span(), &c.get_ref().weight)));
+    for (span, weight) in weights {
+        if let Some((lo, hi)) = weight.as_ref().map(|t| t.range()).filter(|&(lo, hi)| lo < 0.0 || hi > 1.0) {
+            return Err(scene.error_at(span, format!("a control weight is in [0, 1]; the keys reach [{lo}, {hi}]")));
         }
     }
     for control in &scene.control_particles {
