@@ -1,5 +1,8 @@
 //! `probe SCENE T [name=value…]`: runs a built-in scene for T s and prints, every 0.1 s,
-//! the particles per material, the highest particle, the fastest speed and the water mass.
+//! the particles per material, the highest particle, the fastest speed, the
+//! mechanical energy and the water mass. `PROBE_FASTEST=1` prints the fastest
+//! particle and the highest sand; `PROBE_KICKS=DV` every particle whose velocity
+//! changes by more than DV m/s in a step.
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.first().expect("scene");
@@ -11,10 +14,19 @@ fn main() {
     let mut sim = scene.instantiate().expect("instantiate");
     let t = std::time::Instant::now();
     let mut next = 0.0;
+    // PROBE_KICKS=DV prints every particle whose speed changes by more than DV m/s in one step.
+    let kick: Option<f64> = std::env::var("PROBE_KICKS").ok().and_then(|v| v.parse().ok());
+    let mut before: std::collections::HashMap<u32, soak_core::Vec3> = Default::default();
     while sim.time_s() < end {
+        if kick.is_some() {
+            before = (0..sim.particles.len()).map(|i| (sim.particles.id[i], sim.particles.v[i])).collect();
+        }
         if let Err(e) = sim.step() {
             println!("error: {e}");
             break;
+        }
+        if let Some(limit) = kick {
+            print_kicks(&sim, &before, limit);
         }
         if sim.time_s() >= next {
             next += 0.1;
@@ -30,26 +42,68 @@ fn main() {
                 .unwrap_or(0);
             let p = &sim.particles;
             if std::env::var("PROBE_FASTEST").is_ok() {
-                println!(
-                    "  fastest: material {} mass {:.2e} x {:?} v {:?} rho {:.0} p {:.0}",
-                    p.material[fastest],
-                    p.mass[fastest],
-                    p.x[fastest].as_slice(),
-                    p.v[fastest].as_slice(),
-                    p.density[fastest],
-                    p.pressure[fastest]
-                );
+                let highest_sand = (0..p.len())
+                    .filter(|&i| p.phase[i] == soak_core::Phase::Granular)
+                    .max_by(|&a, &b| p.x[a].y.total_cmp(&p.x[b].y));
+                for (what, i) in [("fastest", Some(fastest)), ("highest sand", highest_sand)] {
+                    let Some(i) = i else { continue };
+                    println!(
+                        "  {what}: material {} mass {:.2e} h {:.2e} x {:.3?} v {:.2?} rho {:.0} p {:.0}",
+                        p.material[i],
+                        p.mass[i],
+                        p.h[i],
+                        p.x[i].as_slice(),
+                        p.v[i].as_slice(),
+                        p.density[i],
+                        p.pressure[i]
+                    );
+                }
             }
             println!(
-                "t={:.2} n={:?} top={:.3} sand_top={sand_top:.3} vmax={:.2} water={:.6e} dt={:.1e} wall={:.1}s",
+                "t={:.2} n={:?} top={:.3} sand_top={sand_top:.3} vmax={:.2} E={:.3}J water={:.6e} dt={:.1e} wall={:.1}s",
                 sim.time_s(),
                 d.particles_per_material,
                 top,
                 d.max_speed_m_s,
+                d.kinetic_energy_j + d.potential_energy_j,
                 d.fluid_mass_kg + d.absorbed_mass_kg,
                 d.dt_s,
                 t.elapsed().as_secs_f64()
             );
         }
+    }
+}
+
+/// Every particle whose velocity changed by more than `limit` this step, with its nearest neighbour.
+fn print_kicks(sim: &soak_core::Simulation, before: &std::collections::HashMap<u32, soak_core::Vec3>, limit: f64) {
+    let p = &sim.particles;
+    for i in 0..p.len() {
+        let Some(old) = before.get(&p.id[i]) else { continue };
+        let dv = (p.v[i] - old).norm();
+        if dv <= limit {
+            continue;
+        }
+        let nearest = (0..p.len())
+            .filter(|&j| j != i)
+            .min_by(|&a, &b| (p.x[a] - p.x[i]).norm().total_cmp(&(p.x[b] - p.x[i]).norm()))
+            .unwrap_or(i);
+        let count = (0..p.len()).filter(|&j| j != i && (p.x[j] - p.x[i]).norm() < p.h[i].max(p.h[j])).count();
+        println!(
+            "  kick t={:.5} dv={dv:.2} |v|={:.2} id {} {:?} m {:.2e} h {:.2e} rho {:.0} p {:.0} x {:.3?} n={count} nearest {:?} m {:.2e} at {:.2e} rho {:.0} p {:.0}",
+            sim.time_s(),
+            p.v[i].norm(),
+            p.id[i],
+            p.phase[i],
+            p.mass[i],
+            p.h[i],
+            p.density[i],
+            p.pressure[i],
+            p.x[i].as_slice(),
+            p.phase[nearest],
+            p.mass[nearest],
+            (p.x[nearest] - p.x[i]).norm(),
+            p.density[nearest],
+            p.pressure[nearest],
+        );
     }
 }

@@ -4,6 +4,15 @@
 //! Walls (boundary particles, Akinci et al. 2012) act the same way with their own
 //! coefficient `wall_alpha` and mass Ψ_b = ρ0 V_b; 0 gives free-slip walls.
 //! Π_ij is symmetric and ∇W antisymmetric, so fluid pairs conserve momentum exactly.
+//! Pair coefficients: the means of the two materials' α and c_s. Across an
+//! interface of two flowing materials (fluid, sand) where only one has this
+//! table, the pair takes that one's α, and both particles take the force.
+//! Without it, water striking sand (or a second fluid) had no dissipation at
+//! the interface and WCSPH's impact gained energy: two equal water columns,
+//! one with the table and one without, went from 4.53 J to 6.38 J at their
+//! collision and threw water 2.3 m up, against 4.53 J to 3.72 J and 0.83 m
+//! with the same table on both (soak's `moist_column` threw sand to 3 m).
+//! Solids and shells without the table still take no viscosity.
 //! Kernel: Spiky gradient (Eq 3.16), averaged for mixed sizes (Eq 3.20).
 
 use super::{per_material, BuildContext, Method};
@@ -55,6 +64,8 @@ struct Coefficients {
 
 pub struct ViscosityMonaghan1992 {
     table: Vec<Option<Coefficients>>,
+    /// c_s of every material, for a flowing neighbour without the table.
+    speed_of_sound: Vec<Real>,
 }
 
 impl ViscosityMonaghan1992 {
@@ -65,7 +76,22 @@ impl ViscosityMonaghan1992 {
             speed_of_sound: m.speed_of_sound_m_s,
             rest_density: m.rest_density_kg_m3,
         })
-        .map(|table| Self { table })
+        .map(|table| Self { table, speed_of_sound: materials.iter().map(|m| m.speed_of_sound_m_s).collect() })
+    }
+
+    /// α and c_s of a pair (see the module docs); `None` when the pair takes no viscosity.
+    fn pair_coefficients(
+        &self,
+        (mi, ci, flows_i): (u16, Option<Coefficients>, bool),
+        (mj, cj, flows_j): (u16, Option<Coefficients>, bool),
+    ) -> Option<(Real, Real)> {
+        match (ci, cj) {
+            (Some(ci), Some(cj)) => Some((0.5 * (ci.alpha + cj.alpha), 0.5 * (ci.speed_of_sound + cj.speed_of_sound))),
+            (Some(c), None) | (None, Some(c)) if flows_i && flows_j => {
+                Some((c.alpha, 0.5 * (self.speed_of_sound[mi as usize] + self.speed_of_sound[mj as usize])))
+            }
+            _ => None,
+        }
     }
 }
 
@@ -85,7 +111,9 @@ impl Behaviour for ViscosityMonaghan1992 {
 
     /// No state: the coefficients are read again.
     fn update_parameters(&mut self, materials: &[Material]) {
-        self.table = Self::for_materials(materials).map_or_else(Vec::new, |b| b.table);
+        if let Some(rebuilt) = Self::for_materials(materials) {
+            *self = rebuilt;
+        }
     }
 
     fn stages(&self) -> &'static [Stage] {
@@ -94,34 +122,38 @@ impl Behaviour for ViscosityMonaghan1992 {
 
     fn run(&mut self, _stage: Stage, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
-        let (x, v, h, mass, rho, material) = (&p.x, &p.v, &p.h, &p.mass, &p.density, &p.material);
+        let (x, v, h, mass, rho, material, phase) = (&p.x, &p.v, &p.h, &p.mass, &p.density, &p.material, &p.phase);
         let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
         let (wall_v, wall_volume) = (&ctx.boundary.v, &ctx.boundary.volume_m3);
         let table = &self.table;
         let (lists, wall_lists) = (ctx.neighbours, ctx.boundary_neighbours);
         let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
-            let Some(ci) = table[material[i] as usize] else { return };
+            let (mi, flows_i) = (material[i], phase[i].flows());
+            let own = table[mi as usize];
+            if own.is_none() && !flows_i {
+                return;
+            }
             let (xi, vi, hi, rhoi) = (x[i], v[i], h[i], rho[i]);
             let kernel = Spiky::new(hi);
             let mut acc = Vec3::zeros();
-            let mi = material[i];
             for_each_neighbour(lists, i, &xi, x, |j, xij, r| {
-                let cj = if material[j] == mi {
-                    ci
-                } else {
-                    let Some(cj) = table[material[j] as usize] else { return };
-                    cj
+                let mj = material[j];
+                let theirs = if mj == mi { own } else { table[mj as usize] };
+                let Some((alpha, cs)) = self.pair_coefficients((mi, own, flows_i), (mj, theirs, phase[j].flows())) else {
+                    return;
                 };
                 // Only approaching pairs (Eq 3.11); min() instead of a branch that mispredicts half the time.
                 let vx = (vi - v[j]).dot(xij).min(0.0);
                 let hij = 0.5 * (hi + h[j]);
-                let alpha = 0.5 * (ci.alpha + cj.alpha);
-                let cs = 0.5 * (ci.speed_of_sound + cj.speed_of_sound);
                 let nu = 2.0 * alpha * hij * cs / (rhoi + rho[j]);
                 let pi_ij = -nu * vx / (r * r + EPSILON * hij * hij);
                 acc -= averaged_gradient(&kernel, h[j], xij, r) * (mass[j] * pi_ij * pair_weight(weights, i, j));
             });
+            let Some(ci) = own else {
+                *ai += acc;
+                return;
+            };
             let own_weight = weights.map_or(1.0, |w| w[i]);
             if ci.wall_alpha > 0.0 {
                 for_each_neighbour(wall_lists, i, &xi, walls.x, |b, xib, r| {

@@ -27,11 +27,21 @@
 //!   without these checks (`MIXED = false`).
 //! - Water and sand (two flowing phases): a neighbour of the other phase counts
 //!   in the density as its rest volume m_j/ρ0_j filled with the particle's own
-//!   matter, as walls and solids do. With its mass instead, a small drop the
-//!   sand emits among mud twice its density measured twice its rest density
-//!   and was shot out at 20 m/s (`moist_column` saturated; 3 m/s with this
-//!   rule). Fluids of one phase with different densities (`layered_densities`)
-//!   sum masses as before.
+//!   matter, as walls and solids do, and in the Shepard sum of Eq 3.5 with its
+//!   own volume m_j/ρ*_j only. With its mass instead, a small drop the sand
+//!   emits among mud twice its density measured twice its rest density and
+//!   was shot out at 20 m/s (`moist_column` saturated; 3 m/s with this rule).
+//!   Sand neighbours of sand count the same way: wet sand particles differ in
+//!   mass by the water they hold, and a dry particle among wet ones summing
+//!   their masses measures itself compressed by their water. Measured on
+//!   `moist_column` at 0.01 m over 2 s: when such a neighbour also entered the
+//!   Shepard sum through the walls' share (counted twice), single water and
+//!   sand particles were thrown out of the interface at up to 13 m/s, sand to
+//!   1 m and water to 4 m (the walls are 0.5 m high); with it counted once
+//!   and sand counted by volume, no particle changed speed by more than 3 m/s
+//!   in a step, the sand stayed below 0.21 m and the water below 0.84 m (with
+//!   the Shepard fix alone, one kick of 10 m/s remained). Fluids of one phase
+//!   with different densities (`layered_densities`) sum masses as before.
 //! - Wet granular particles (porous sand, thesis 6.6.2) measure their
 //!   pressure against their bulk density (Eq 6.10): water they absorb makes
 //!   them heavier, not compressed.
@@ -44,7 +54,7 @@ use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
 use crate::lattice::lattice_gradient_normalisation;
 use crate::materials::{Material, TAIT_GAMMA};
 use crate::neighbours::{for_each_neighbour, PointSet};
-use crate::particles::bulk_rest_density;
+use crate::particles::{bulk_rest_density, Phase};
 use crate::pipeline::StepContext;
 use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
@@ -110,13 +120,15 @@ impl WcsphBecker2007 {
                 let (xi, hi) = (x[i], h[i]);
                 let kernel = Poly6::new(hi);
                 let mut sum = mass[i] * kernel.w(0.0);
-                let mut share = 0.0;
+                // Walls and solids (in the Shepard sum through `share`), and flowing
+                // neighbours counted by rest volume (in it through their own volumes).
+                let (mut share, mut by_volume) = (0.0, 0.0);
                 for_each_neighbour(lists, i, &xi, x, |j, _, r| {
                     let w = averaged_w(&kernel, h[j], r);
                     if is_solid(j) {
                         share += solid_volume[j] * w;
-                    } else if phase[j] != phase[i] {
-                        share += mass[j] / rest_of(j) * w;
+                    } else if phase[j] != phase[i] || phase[i] == Phase::Granular {
+                        by_volume += mass[j] / rest_of(j) * w;
                     } else {
                         sum += mass[j] * w;
                     }
@@ -124,7 +136,7 @@ impl WcsphBecker2007 {
                 for_each_neighbour(wall_lists, i, &xi, walls.x, |b, _, r| {
                     share += wall_volume[b] * averaged_w(&kernel, walls.h[b], r);
                 });
-                *raw = sum + rest * share;
+                *raw = sum + rest * (share + by_volume);
                 *wall_share = share;
             },
         );

@@ -1,10 +1,11 @@
 //! `granular_stability` case (issue 15): every built-in scene with granular
-//! matter, run for [`DURATION_S`] (the water and sand meet in that time in
-//! the scenes that pour water): no value may become non-finite
+//! matter, run for [`DURATION_S`] (the water and sand meet and splash in that
+//! time in the scenes that pour water): no value may become non-finite
 //! (`nonfinite_values`, the runs that stopped on one) and no sand particle may
 //! leave the scene's container, a spacing of slack allowed, through its floor,
-//! its sides or above its walls' top (`escaped_particles`: sand thrown out of
-//! an open-topped box counts).
+//! its sides or above its walls' top, at any step (`escaped_particles`, the
+//! sand particles that were ever outside: sand thrown out of an open-topped
+//! box and falling back counts).
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
@@ -13,10 +14,10 @@ use crate::simulation::Simulation;
 use crate::{Real, Vec3};
 use std::time::Instant;
 
-const DURATION_S: Real = 0.5;
+const DURATION_S: Real = 1.5;
 
-/// Sand particles outside every container's box.
-fn escaped(sim: &Simulation, scene: &Scene) -> usize {
+/// Marks, by particle id, the sand particles outside every container's box.
+fn mark_escaped(sim: &Simulation, scene: &Scene, ever_out: &mut Vec<bool>) {
     let dx = scene.spacing_m();
     let boxes: Vec<(Vec3, Vec3)> = scene
         .walls
@@ -26,9 +27,14 @@ fn escaped(sim: &Simulation, scene: &Scene) -> usize {
         })
         .collect();
     let p = &sim.particles;
-    let inside =
-        |x: &Vec3, (lo, hi): &(Vec3, Vec3)| x.x >= lo.x && x.x <= hi.x && x.z >= lo.z && x.z <= hi.z && x.y >= lo.y;
-    (0..p.len()).filter(|&i| p.phase[i] == Phase::Granular && !boxes.iter().any(|b| inside(&p.x[i], b))).count()
+    let inside = |x: &Vec3, (lo, hi): &(Vec3, Vec3)| (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]);
+    for i in (0..p.len()).filter(|&i| p.phase[i] == Phase::Granular && !boxes.iter().any(|b| inside(&p.x[i], b))) {
+        let id = p.id[i] as usize;
+        if id >= ever_out.len() {
+            ever_out.resize(id + 1, false);
+        }
+        ever_out[id] = true;
+    }
 }
 
 pub fn run() -> Result<CaseReport, String> {
@@ -38,7 +44,7 @@ pub fn run() -> Result<CaseReport, String> {
     for (name, text) in BUILTIN_SCENES.iter().filter(|(_, t)| t.contains("kind = \"granular\"")) {
         let scene = Scene::parse(text, name).map_err(|e| e.to_string())?;
         let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
-        let mut failed = false;
+        let (mut failed, mut ever_out) = (false, Vec::new());
         while sim.time_s() < DURATION_S {
             if let Err(e) = sim.step() {
                 checks.push(Check::reported(format!("{name}_failed_at_s"), sim.time_s()));
@@ -46,9 +52,10 @@ pub fn run() -> Result<CaseReport, String> {
                 failed = true;
                 break;
             }
+            mark_escaped(&sim, &scene, &mut ever_out);
         }
         nonfinite += failed as usize;
-        let out = escaped(&sim, &scene);
+        let out = ever_out.iter().filter(|&&o| o).count();
         escaped_total += out;
         particles = particles.max(sim.particles.len());
         steps += sim.step_count();
