@@ -46,6 +46,14 @@
 //! at least the particle's own weight where it touches the wall: a layer one
 //! or two particles thin has almost no pressure, yet rests on the floor.
 //!
+//! Solid bodies (soak's choice too): a sand particle beside a body's
+//! particles feels Coulomb friction µ_s N (the sand's `solid_friction`)
+//! against its velocity relative to them, N from the solver's solid term (the
+//! wall term with the body particles' volumes) and at least its own weight in
+//! contact, as on walls; the body's particles take the reaction, so momentum
+//! is kept and a dynamic body is dragged. It acts at the cluster stage, on
+//! the predicted velocity, before the rigid-body model sums its forces.
+//!
 //! Moist sand (thesis 6.6.2): a granular material with a `porous_lenaerts2009`
 //! table holds water in its pores, and its saturation S sets
 //! - the cohesion, c_dry → c_wet linearly up to the ideal saturation S′, then
@@ -100,6 +108,11 @@ pub struct SandParams {
     /// (S − S′)/(1 − S′) above S′, ≥ 0. Default 0.
     #[serde(default = "zero")]
     pub mud_viscosity_pa_s: Ranged<NonNegative>,
+    /// Coulomb friction coefficient µ_s of the sand on solid bodies (rigid,
+    /// elastic, shells), ≥ 0; scaled as µ_f is above S′. Default 0 (smooth,
+    /// as walls are by default).
+    #[serde(default = "zero")]
+    pub solid_friction: Ranged<NonNegative>,
 }
 
 fn default_ideal_saturation() -> Ranged<OpenUnit> {
@@ -141,6 +154,7 @@ struct Coefficients {
     ideal_saturation: Real,
     wet_cohesion: Real,
     mud_viscosity: Real,
+    solid_friction: Real,
 }
 
 impl Coefficients {
@@ -197,6 +211,8 @@ pub struct SandZhu2005 {
     stress_over_rho2: Vec<Matrix3<Real>>,
     /// The velocity change friction gave over this step's sub-steps.
     friction_dv: Vec<Vec3>,
+    /// The velocity change of the friction on solid bodies this step.
+    body_dv: Vec<Vec3>,
     /// Saturation S of every particle this step (0 where not porous).
     saturation: Vec<Real>,
     /// Union–find parents over the particles; rigid clusters as runs of `members`.
@@ -218,6 +234,7 @@ impl SandZhu2005 {
             ideal_saturation: p.ideal_saturation.get(),
             wet_cohesion: p.wet_cohesion_pa.get(),
             mud_viscosity: p.mud_viscosity_pa_s.get(),
+            solid_friction: p.solid_friction.get(),
         })
     }
 
@@ -259,7 +276,10 @@ impl SandZhu2005 {
         // (Their pair forces are not central, so inside a cluster they still
         // turn it a little; skipping them for the rigid particles beside a
         // shearing region too changed the 35° angle of repose from 33.2° to
-        // 30.8°, so only a pile entirely at rest skips them.)
+        // 30.8°, so only a pile entirely at rest skips them. Skipping only the
+        // particles whose sand neighbours are all rigid saved nothing
+        // measurable on a resting column at 0.0075 m, 3.1 against 3.0 s per
+        // 0.2 s simulated, and was dropped.)
         let all_rigid = state.iter().all(|&s| s != 0.0);
         let whole_clusters = self.table.iter().flatten().all(|c| c.cluster_ratio >= 1.0);
         if !(all_rigid && whole_clusters) {
@@ -270,6 +290,7 @@ impl SandZhu2005 {
                 self.friction_pass(ctx, sub_dt);
             }
         }
+        self.solid_friction(ctx, dt);
         let p = &mut *ctx.particles;
         p.a.par_iter_mut().zip(self.friction_dv.par_iter()).for_each(|(a, dv)| *a += dv / dt);
         self.find_clusters(ctx, &state);
@@ -365,6 +386,79 @@ impl SandZhu2005 {
             *v += change;
             *dv += change;
         });
+    }
+
+    /// Coulomb friction against solid bodies: µ_s N against the velocity
+    /// relative to the body's particles, added to the friction Δv; each body
+    /// particle takes its share (by kernel weight) of the reaction, so the
+    /// rigid-body model, which sums its particles' forces next, receives it.
+    fn solid_friction(&mut self, ctx: &mut StepContext, dt: Real) {
+        let p = &*ctx.particles;
+        let Some(solid) = p.optional.solid.as_ref() else { return };
+        if self.table.iter().flatten().all(|c| c.solid_friction == 0.0) {
+            return;
+        }
+        let g = ctx.gravity_m_s2;
+        let (x, h, mass, rho, pressure, material, phase) = (&p.x, &p.h, &p.mass, &p.density, &p.pressure, &p.material, &p.phase);
+        let (table, materials, lists, scale, saturation) =
+            (&self.table, ctx.materials, ctx.neighbours, self.gradient_scale, &self.saturation);
+        let is_body = |j: usize| !phase[j].flows();
+        let mut change = std::mem::take(&mut self.body_dv);
+        change.resize(p.len(), Vec3::zeros());
+        change.par_iter_mut().zip(self.predicted.par_iter()).enumerate().for_each(|(i, (dv, vi))| {
+            *dv = Vec3::zeros();
+            let Some(c) = table[material[i] as usize].filter(|c| c.solid_friction > 0.0) else { return };
+            let kernel = Spiky::new(h[i]);
+            let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pressure[i].max(0.0) / (rho[i] * rho[i]);
+            let contact_distance = CONTACT_SHARE * (mass[i] / rho[i]).cbrt();
+            let (mut away_sum, mut body_v, mut weight, mut contact) = (Vec3::zeros(), Vec3::zeros(), 0.0, false);
+            for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
+                if !is_body(j) {
+                    return;
+                }
+                let away = -averaged_gradient(&kernel, h[j], xij, r) * solid.volume_m3[j];
+                let w = away.norm();
+                away_sum += away;
+                body_v += p.v[j] * w;
+                weight += w;
+                contact |= r < contact_distance;
+            });
+            let length = away_sum.norm();
+            if length == 0.0 {
+                return;
+            }
+            let n = away_sum / length;
+            let own_weight = if contact { (-g.dot(&n)).max(0.0) } else { 0.0 };
+            let normal = (length * psi_scale * scale).max(own_weight);
+            let dry_share = if c.friction > 0.0 { c.at_saturation(saturation[i]).0 / c.friction } else { 1.0 };
+            let relative = vi - body_v / weight;
+            let tangential = relative - n * relative.dot(&n);
+            let speed = tangential.norm();
+            if speed > 0.0 {
+                *dv = -tangential * ((c.solid_friction * dry_share * normal * dt).min(speed) / speed);
+            }
+        });
+        // The reactions, shared over each particle's body neighbours by weight.
+        let p = &mut *ctx.particles;
+        for i in (0..p.len()).filter(|&i| change[i] != Vec3::zeros()) {
+            let kernel = Spiky::new(p.h[i]);
+            let (mut shares, mut weight) = (Vec::new(), 0.0);
+            let volume = &p.optional.solid.as_ref().expect("solids").volume_m3;
+            for_each_neighbour(ctx.neighbours, i, &p.x[i], &p.x, |j, xij, r| {
+                if !p.phase[j].flows() {
+                    let w = (averaged_gradient(&kernel, p.h[j], xij, r) * volume[j]).norm();
+                    shares.push((j, w));
+                    weight += w;
+                }
+            });
+            let impulse = change[i] * p.mass[i];
+            for (j, w) in shares {
+                p.a[j] -= impulse * (w / weight) / (p.mass[j] * dt);
+            }
+            self.predicted[i] += change[i];
+            self.friction_dv[i] += change[i];
+        }
+        self.body_dv = change;
     }
 
     /// Rigid particles within h′ of each other, joined (Fig 5.2).
@@ -545,6 +639,7 @@ impl Method for SandZhu2005 {
             gradient: Vec::new(),
             stress_over_rho2: Vec::new(),
             friction_dv: Vec::new(),
+            body_dv: Vec::new(),
             saturation: Vec::new(),
             parent: Vec::new(),
             members: Vec::new(),
@@ -600,6 +695,26 @@ mod tests {
 
     /// A sand block 0.1 × 0.04 × 0.06 m sliding at `speed` on a floor of friction `floor`.
     fn sliding_block(speed: Real, floor: Real) -> Simulation {
+        block_scene(speed, floor, "", "")
+    }
+
+    /// The same block on a static stone slab 0.02 m thick on a smooth floor,
+    /// with the sand's `solid_friction` µ_s.
+    fn block_on_slab(speed: Real, solid_friction: Real) -> Simulation {
+        let stone = r#"
+[materials.stone]
+kind = "rigid"
+rest_density_kg_m3 = 2500.0
+[[bodies]]
+material = "stone"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [1.0, 0.02, 0.06] } }
+motion = "static"
+"#;
+        block_scene(speed, 0.0, &format!(", solid_friction = {solid_friction}"), stone)
+    }
+
+    fn block_scene(speed: Real, floor: Real, sand_extra: &str, extra: &str) -> Simulation {
+        let lift = if extra.is_empty() { 0.0 } else { 0.02 };
         let text = format!(
             r#"
 name = "sliding_block"
@@ -609,16 +724,42 @@ particle_spacing_m = 0.01
 kind = "granular"
 rest_density_kg_m3 = 1600.0
 speed_of_sound_m_s = 15.0
-sand_zhu2005 = {{ friction_angle_deg = 30.0 }}
+sand_zhu2005 = {{ friction_angle_deg = 30.0{sand_extra} }}
 [[bodies]]
 material = "sand"
-shape = {{ box = {{ min = [0.02, 0.0, 0.0], max = [0.12, 0.04, 0.06] }} }}
+shape = {{ box = {{ min = [0.02, {lift}, 0.0], max = [0.12, {top}, 0.06] }} }}
 velocity_m_s = [{speed}, 0.0, 0.0]
 [[walls]]
 container = {{ min = [0.0, 0.0, 0.0], max = [1.0, 0.3, 0.06], floor_friction = {floor} }}
-"#
+{extra}"#,
+            top = lift + 0.04
         );
         crate::Scene::parse(&text, "sliding_block").unwrap().instantiate().unwrap()
+    }
+
+    fn sand_centre_x(sim: &Simulation) -> Real {
+        let p = &sim.particles;
+        let sand: Vec<usize> = (0..p.len()).filter(|&i| p.phase[i] == crate::particles::Phase::Granular).collect();
+        sand.iter().map(|&i| p.x[i].x).sum::<Real>() / sand.len() as Real
+    }
+
+    #[test]
+    fn a_block_on_a_rough_body_stops_where_coulomb_friction_stops_it() {
+        // µ_s g = 4.9 m/s² from 1 m/s: it stops after 0.2 s, 0.10 m on.
+        let mut sim = block_on_slab(1.0, 0.5);
+        let start = sand_centre_x(&sim);
+        run_until(&mut sim, 0.4);
+        let travelled = sand_centre_x(&sim) - start;
+        assert!((0.06..0.15).contains(&travelled), "travelled {travelled} m, Coulomb 0.10 m");
+    }
+
+    #[test]
+    fn a_block_on_a_smooth_body_slides_on() {
+        let mut sim = block_on_slab(1.0, 0.0);
+        let start = sand_centre_x(&sim);
+        run_until(&mut sim, 0.3);
+        let travelled = sand_centre_x(&sim) - start;
+        assert!(travelled > 0.25, "travelled {travelled} m of 0.3 m");
     }
 
     fn centre_x(sim: &Simulation) -> Real {
@@ -698,6 +839,7 @@ container = {{ min = [0.0, 0.0, 0.0], max = [1.0, 0.3, 0.06], floor_friction = {
             gradient: Vec::new(),
             stress_over_rho2: Vec::new(),
             friction_dv: Vec::new(),
+            body_dv: Vec::new(),
             saturation: Vec::new(),
             parent: Vec::new(),
             members: (0..12).collect(),
