@@ -150,6 +150,11 @@ impl CloudWriter {
         self.fill(at, values.into_iter().map(u32::to_le_bytes));
     }
 
+    pub fn column_u16(&mut self, name: &str, values: impl IntoIterator<Item = u16>) {
+        let at = self.column(name, FieldType::U16);
+        self.fill(at, values.into_iter().map(u16::to_le_bytes));
+    }
+
     pub fn column_u8(&mut self, name: &str, values: impl IntoIterator<Item = u8>) {
         let at = self.column(name, FieldType::U8);
         self.fill(at, values.into_iter().map(|v| [v]));

@@ -3,16 +3,65 @@
 //! (`--grains N`, off by default). Each grain sits at a hash of (id, k) in the
 //! particle's sphere, N^(−1/3) of its radius large, in the particle's colour
 //! (already darkened where wet, Eq 6.13) with ±15 % brightness per grain.
-//! Logged as `world/grains/<material>`.
+//! Made from a frame's `/soak/particles` cloud; logged to Rerun as
+//! `world/grains/<material>` and published on `/soak/grains` ([`grains_cloud`]).
 
+use anyhow::{Context, Result};
 use soak_core::Phase;
+use soak_msgs::sensor_msgs::PointCloud2;
+use soak_msgs::{CloudReader, CloudWriter, FieldType};
 
-/// Grain positions, colours and radii of one material.
+/// Fields of `/soak/grains`, in order: those of `/soak/particles/live`, one point per grain.
+pub const GRAIN_FIELDS: &[(&str, FieldType)] = crate::cloud::LIVE_FIELDS;
+
+/// Grain positions, colours (RGBA) and radii, with the material of the particle each is in.
 #[derive(Default)]
 pub struct Grains {
     pub positions: Vec<[f32; 3]>,
-    pub colours: Vec<rerun::Color>,
+    pub colours: Vec<u32>,
     pub radii: Vec<f32>,
+    pub material: Vec<u16>,
+}
+
+/// Largest particle cloud the grains are made from (a corrupt recording must not allocate without bound).
+const MAX_POINTS: usize = 50_000_000;
+
+impl Grains {
+    /// `per_particle` grains in every granular particle of a `/soak/particles`
+    /// cloud (none if it has no `phase` or `id` field).
+    pub fn of_cloud(particles: &PointCloud2, per_particle: u32) -> Result<Self> {
+        let cloud = CloudReader::new(particles, MAX_POINTS).context("reading the particle cloud")?;
+        let (x, y, z) = (cloud.required_f32("x")?, cloud.required_f32("y")?, cloud.required_f32("z")?);
+        let (Some(phase), Some(id)) = (cloud.u8_column("phase")?, cloud.u32_column("id")?) else {
+            return Ok(Self::default());
+        };
+        let colours = cloud.u32_column("colors")?.unwrap_or_else(|| vec![0xc8aa73ff; x.len()]);
+        let radius = cloud.f32_column("radius")?.unwrap_or_else(|| vec![0.005; x.len()]);
+        let material = cloud.u16_column("material")?.unwrap_or_else(|| vec![0; x.len()]);
+        let mut grains = Self::default();
+        for i in (0..phase.len()).filter(|&i| is_granular(phase[i])) {
+            add_grains(&mut grains, id[i], [x[i], y[i], z[i]], radius[i], colours[i], per_particle);
+            grains.material.resize(grains.positions.len(), material[i]);
+        }
+        Ok(grains)
+    }
+
+    /// The grains as a cloud of [`GRAIN_FIELDS`] with the particles' header.
+    pub fn to_cloud(&self, header: soak_msgs::std_msgs::Header) -> PointCloud2 {
+        let mut w = CloudWriter::new(GRAIN_FIELDS, self.positions.len());
+        for (k, axis) in ["x", "y", "z"].into_iter().enumerate() {
+            w.column_f32(axis, self.positions.iter().map(|p| p[k]));
+        }
+        w.column_u32("colors", self.colours.iter().copied());
+        w.column_f32("radii", self.radii.iter().copied());
+        w.column_u16("material", self.material.iter().copied());
+        w.finish(header)
+    }
+}
+
+/// The `/soak/grains` cloud of a frame's particle cloud.
+pub fn grains_cloud(particles: &PointCloud2, per_particle: u32) -> Result<PointCloud2> {
+    Ok(Grains::of_cloud(particles, per_particle)?.to_cloud(particles.header.clone()))
 }
 
 /// SplitMix64: a well-mixed 64-bit hash.
@@ -49,7 +98,7 @@ pub fn add_grains(out: &mut Grains, id: u32, centre: [f32; 3], radius: f32, rgba
         let shade = 1.0 + 0.15 * unit(mix(seed ^ 4));
         let [r, g, b, a] = rgba.to_be_bytes();
         let tint = |c: u8| (c as f32 * shade).round().clamp(0.0, 255.0) as u8;
-        out.colours.push(rerun::Color::from_unmultiplied_rgba(tint(r), tint(g), tint(b), a));
+        out.colours.push(u32::from_be_bytes([tint(r), tint(g), tint(b), a]));
         out.radii.push(grain_radius);
     }
 }

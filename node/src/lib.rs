@@ -8,6 +8,7 @@ pub mod cloud;
 pub mod control_input;
 pub mod docs;
 pub mod fuzz;
+pub mod grains;
 pub mod mcap_read;
 pub mod outputs;
 pub mod play;

@@ -9,7 +9,7 @@ use crate::refusal::{check_parameter_change, Input};
 use crate::rerun_view::{self, RerunTargets, RerunView};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
-use crate::{cdr, cloud, control_input, ply, stats};
+use crate::{cdr, cloud, control_input, grains, ply, stats};
 use anyhow::{Context, Result};
 use soak_core::parameters::{ParameterSpec, ParameterValue};
 use soak_core::{Scene, Simulation};
@@ -58,6 +58,8 @@ pub struct Outputs {
     next_frame_s: f64,
     live_period: Option<Duration>,
     next_live: Instant,
+    /// Grains per granular particle on `/soak/grains` (`--grains`), 0: none.
+    grains: u32,
     /// Control points beyond it are refused.
     domain: soak_core::domain::Domain,
 }
@@ -85,6 +87,7 @@ impl Outputs {
             None
         };
         let ros = options.ros.and_then(|env| start_ros(&env, &sim.parameters()));
+        let grains = options.rerun.grains;
         let live_period = (options.live_hz > 0.0).then(|| Duration::from_secs_f64(1.0 / options.live_hz));
         Ok(Self {
             export_dir: options.export_dir.map(Path::to_path_buf),
@@ -99,6 +102,7 @@ impl Outputs {
             next_frame_s: soak_core::real_to_f64(sim.time_s()),
             live_period,
             next_live: Instant::now(),
+            grains,
             domain: sim.domain(),
         })
     }
@@ -244,7 +248,10 @@ impl Outputs {
                 let dropped = node.dropped();
                 (self.counters.dropped_frames, self.counters.dropped_live_clouds) = (dropped.frames, dropped.live);
             }
-            let frame = build_frame(sim, &self.counters);
+            let mut frame = build_frame(sim, &self.counters);
+            if self.grains > 0 && self.ros.as_ref().is_some_and(RosOutputs::has_grain_listeners) {
+                frame.grains = Some(grains::grains_cloud(&frame.particles, self.grains)?);
+            }
             self.record(|r| record_frame(r, &frame))?;
             if let Some(view) = &self.rerun {
                 log_to_rerun(view, sim, &frame)?;
@@ -321,7 +328,7 @@ fn build_frame(sim: &Simulation, counters: &NodeCounters) -> Frame {
     let particles = Arc::new(cloud::particle_cloud(sim));
     let wetness = Arc::new(cloud::wetness_cloud(sim));
     let clock = Clock { clock: particles.header.stamp };
-    Frame { stats: stats::diagnostics(sim, counters), particles, wetness, clock }
+    Frame { stats: stats::diagnostics(sim, counters), particles, wetness, grains: None, clock }
 }
 
 fn record_frame(r: &mut Recorder, frame: &Frame) -> Result<()> {

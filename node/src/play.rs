@@ -74,7 +74,11 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
                     std::sync::Arc::new(PointCloud2 { header: particles.header.clone(), ..Default::default() })
                 });
                 let clock = f.clock.unwrap_or(Clock { clock: particles.header.stamp });
-                node.offer_frame(Frame { particles: particles.clone(), wetness, stats, clock });
+                let grains = match targets.rerun.grains {
+                    n if n > 0 && node.has_grain_listeners() => Some(crate::grains::grains_cloud(particles, n)?),
+                    _ => None,
+                };
+                node.offer_frame(Frame { particles: particles.clone(), wetness, grains, stats, clock });
             }
             played += 1;
         }

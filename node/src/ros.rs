@@ -1,6 +1,7 @@
 //! The ROS 2 side of `soak run` (ros2-client on RustDDS, no ROS install): node
 //! `/soak` publishing `/soak/particles`, `/soak/wetness`, `/soak/stats` and
-//! `/clock` at output frames, and the light `/soak/particles/live` between them.
+//! `/clock` at output frames (and `/soak/grains` with `--grains N`), and the
+//! light `/soak/particles/live` between them.
 //!
 //! Publishing never stalls the simulation: the simulation hands each message
 //! set to a publisher thread through a channel of two slots and drops it (and
@@ -40,6 +41,8 @@ use std::time::Duration;
 pub struct Frame {
     pub particles: Arc<PointCloud2>,
     pub wetness: Arc<PointCloud2>,
+    /// `/soak/grains`, when asked for and subscribed.
+    pub grains: Option<PointCloud2>,
     pub stats: DiagnosticArray,
     pub clock: Clock,
 }
@@ -108,6 +111,8 @@ pub struct RosOutputs {
     listeners: Arc<AtomicBool>,
     /// Whether any reader is matched on /soak/particles/live.
     live_listeners: Arc<AtomicBool>,
+    /// Whether any reader is matched on /soak/grains.
+    grain_listeners: Arc<AtomicBool>,
     dropped: Dropped,
 }
 
@@ -115,6 +120,7 @@ struct Publishers {
     particles: Publisher<SharedCloud>,
     wetness: Publisher<SharedCloud>,
     live: Publisher<PointCloud2>,
+    grains: Publisher<PointCloud2>,
     stats: Publisher<DiagnosticArray>,
     clock: Publisher<Clock>,
 }
@@ -165,6 +171,7 @@ impl RosOutputs {
             particles: publisher(&mut node, &topics::PARTICLES)?,
             wetness: publisher(&mut node, &topics::WETNESS)?,
             live: publisher(&mut node, &topics::LIVE)?,
+            grains: publisher(&mut node, &topics::GRAINS)?,
             stats: publisher(&mut node, &topics::STATS)?,
             clock: publisher(&mut node, &topics::CLOCK)?,
         };
@@ -175,7 +182,9 @@ impl RosOutputs {
         let queued = Arc::new(AtomicU64::new(0));
         let publishing = queued.clone();
         let (listeners, live_listeners) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
-        let (listened, live_listened) = (listeners.clone(), live_listeners.clone());
+        let grain_listeners = Arc::new(AtomicBool::new(false));
+        let (listened, live_listened, grains_listened) =
+            (listeners.clone(), live_listeners.clone(), grain_listeners.clone());
         let thread = std::thread::Builder::new()
             .name("soak-ros".into())
             .spawn(move || {
@@ -191,6 +200,9 @@ impl RosOutputs {
                             let _ = publishers.clock.publish(frame.clock);
                             let _ = publishers.particles.publish(SharedCloud(frame.particles));
                             let _ = publishers.wetness.publish(SharedCloud(frame.wetness));
+                            if let Some(grains) = frame.grains {
+                                let _ = publishers.grains.publish(grains);
+                            }
                             let _ = publishers.stats.publish(frame.stats);
                             publishing.fetch_sub(1, Ordering::AcqRel);
                         }
@@ -205,6 +217,7 @@ impl RosOutputs {
                         || publishers.wetness.get_subscription_count(&node) > 0;
                     listened.store(watched, Ordering::Release);
                     live_listened.store(publishers.live.get_subscription_count(&node) > 0, Ordering::Release);
+                    grains_listened.store(publishers.grains.get_subscription_count(&node) > 0, Ordering::Release);
                 }
             })
             .context("starting the ROS publisher thread")?;
@@ -217,6 +230,7 @@ impl RosOutputs {
             queued,
             listeners,
             live_listeners,
+            grain_listeners,
             dropped: Dropped::default(),
         })
     }
@@ -268,6 +282,11 @@ impl RosOutputs {
     /// nobody reads is not built).
     pub fn has_live_listeners(&self) -> bool {
         self.live_listeners.load(Ordering::Acquire)
+    }
+
+    /// Whether another node subscribes to `/soak/grains` (no grains are made to go unread).
+    pub fn has_grain_listeners(&self) -> bool {
+        self.grain_listeners.load(Ordering::Acquire)
     }
 
     /// Message sets dropped so far because the publisher was busy.

@@ -88,6 +88,13 @@ pub const WETNESS: Topic = Topic {
     qos: Qos::Clouds,
     when: "every output frame; recorded",
 };
+pub const GRAINS: Topic = Topic {
+    name: "/soak/grains",
+    message: CLOUD,
+    inbound: false,
+    qos: Qos::Clouds,
+    when: "with --grains N: every output frame, N grains per granular particle (thesis 5.3.2), only while some node subscribes; not recorded",
+};
 pub const STATS: Topic = Topic {
     name: "/soak/stats",
     message: ("diagnostic_msgs", "DiagnosticArray"),
@@ -118,7 +125,7 @@ pub const PARAMETER_UPDATES: Topic = Topic {
 };
 
 /// Every topic of the node.
-pub const ALL: [Topic; 7] = [PARTICLES, LIVE, WETNESS, STATS, CLOCK, CONTROL, PARAMETER_UPDATES];
+pub const ALL: [Topic; 8] = [PARTICLES, LIVE, WETNESS, GRAINS, STATS, CLOCK, CONTROL, PARAMETER_UPDATES];
 
 #[cfg(test)]
 mod tests {

@@ -36,6 +36,29 @@ fn cyclone_dds_receives_particles_on_loopback() {
     assert!(soak_out.status.success(), "soak should end cleanly on SIGTERM");
 }
 
+/// With `--grains N`, a subscriber of `/soak/grains` gets N grains per sand
+/// particle (thesis 5.3.2) with what a viewer draws.
+#[test]
+fn cyclone_dds_receives_the_grains_of_sand() {
+    common::ensure_python_package("cyclonedds", "cyclonedds");
+    let domain = common::private_domain(43);
+    let soak = common::spawn_node(
+        &["run", "sand_collapse", "--until", "60", "--set", "solver.particle_spacing_m=0.02", "--grains", "6", "--no-record"],
+        &domain,
+    );
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_listener.py");
+    let listener = Command::new("python3").args([script, &domain, "40", "/soak/grains"]).output().unwrap();
+    let soak_out = common::stop(soak);
+    let stdout = String::from_utf8_lossy(&listener.stdout);
+    assert!(listener.status.success(), "listener: {stdout}\nsoak: {}", String::from_utf8_lossy(&soak_out.stderr));
+    // sand_collapse at 0.02 m: a 0.1 × 0.2 × 0.05 m column of 5 × 10 × 2 or 3 particles.
+    let points: usize = stdout.split_whitespace().nth(1).and_then(|w| w.parse().ok()).unwrap();
+    assert!(points % 6 == 0 && (6 * 50..=6 * 200).contains(&points), "{stdout}");
+    assert!(stdout.contains("fields=x,y,z,colors,radii,material"), "{stdout}");
+    let y: f64 = stdout.split_whitespace().find_map(|w| w.strip_prefix("y=")).and_then(|v| v.parse().ok()).unwrap();
+    assert!((0.0..=0.25).contains(&y), "a grain outside the column: {stdout}");
+}
+
 /// Another node (Cyclone DDS) drives a control particle: the water responds,
 /// malformed clouds are refused and counted, and the inputs are recorded at the
 /// steps they were applied so that the recording replays bit for bit.

@@ -6,6 +6,7 @@
 use crate::report::CaseJson;
 use anyhow::{anyhow, Result};
 use soak_core::validation::granular_collapse::{self, collapse_scene};
+use soak_core::pipeline::Stage;
 use soak_core::{real_to_f64, Real};
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -34,31 +35,43 @@ pub fn cases(spacings: &[f64]) -> Result<Vec<CaseJson>> {
     Ok(out)
 }
 
-/// Wall time per step of the a = 2 column while it flows (0 – 0.3 s) and once at rest.
+/// Wall time per step of the a = 2 column while it flows (0 – 0.3 s) and once
+/// at rest, with the sand method's share (its cluster stage: velocity
+/// gradients, the Mohr–Coulomb test, the friction sub-steps, the clusters).
 fn resting_against_flowing(dx: f64) -> Result<CaseJson> {
     eprintln!("soak bench: resting against flowing sand at dx = {dx} m …");
     let scene = collapse_scene(2.0, dx as Real, false).map_err(|e| anyhow!(e))?;
     let mut sim = scene.instantiate().map_err(|e| anyhow!("{e}"))?;
-    let window = |sim: &mut soak_core::Simulation, from: Real, until: Real| -> Result<(f64, u64)> {
+    // Wall time per step, and the sand method's own (the cluster stage) per step.
+    let window = |sim: &mut soak_core::Simulation, from: Real, until: Real| -> Result<(f64, f64, u64)> {
         while sim.time_s() < from {
             sim.step().map_err(|e| anyhow!("{e}"))?;
         }
-        let (start, first) = (Instant::now(), sim.step_count());
+        let (start, first, mut clusters) = (Instant::now(), sim.step_count(), 0.0);
         while sim.time_s() < until {
             sim.step().map_err(|e| anyhow!("{e}"))?;
+            clusters += sim.diagnostics().stage_time(Stage::Clusters);
         }
         let steps = sim.step_count() - first;
-        Ok((start.elapsed().as_secs_f64() / steps.max(1) as f64, steps))
+        Ok((start.elapsed().as_secs_f64() / steps.max(1) as f64, clusters / steps.max(1) as f64, steps))
     };
     let started = Instant::now();
-    let (flowing, flowing_steps) = window(&mut sim, 0.0, FLOWING_UNTIL_S)?;
-    let (resting, resting_steps) = window(&mut sim, REST_FROM_S, REST_UNTIL_S)?;
+    let (flowing, flowing_sand, flowing_steps) = window(&mut sim, 0.0, FLOWING_UNTIL_S)?;
+    let (resting, resting_sand, resting_steps) = window(&mut sim, REST_FROM_S, REST_UNTIL_S)?;
     let max_speed = real_to_f64(sim.diagnostics().max_speed_m_s);
-    eprintln!("  {:.2} ms/step flowing, {:.2} ms/step at rest", 1e3 * flowing, 1e3 * resting);
+    eprintln!(
+        "  {:.2} ms/step flowing ({:.2} in the sand method), {:.2} ms/step at rest ({:.2})",
+        1e3 * flowing,
+        1e3 * flowing_sand,
+        1e3 * resting,
+        1e3 * resting_sand
+    );
     let metrics = BTreeMap::from([
         ("flowing_ms_per_step".to_string(), 1e3 * flowing),
         ("resting_ms_per_step".to_string(), 1e3 * resting),
         ("resting_over_flowing".to_string(), resting / flowing),
+        ("flowing_sand_method_ms_per_step".to_string(), 1e3 * flowing_sand),
+        ("resting_sand_method_ms_per_step".to_string(), 1e3 * resting_sand),
         ("resting_max_speed_m_s".to_string(), max_speed),
     ]);
     Ok(CaseJson {

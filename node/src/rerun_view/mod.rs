@@ -6,8 +6,6 @@
 use std::path::PathBuf;
 
 #[cfg(feature = "rerun")]
-mod grains;
-#[cfg(feature = "rerun")]
 mod stream;
 #[cfg(feature = "rerun")]
 pub use stream::{control_positions, RerunView};
@@ -31,7 +29,8 @@ pub struct RerunTargets {
     #[arg(long, value_name = "FIELD")]
     pub colour_by: Option<String>,
     /// Draw N pseudo-random grains in every granular particle (thesis 5.3.2;
-    /// fixed per particle id) as `world/grains/<material>`; 0: off.
+    /// fixed per particle id) as `world/grains/<material>` in Rerun, and
+    /// publish them on /soak/grains while some node subscribes; 0: off.
     #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=1000))]
     pub grains: u32,
 }

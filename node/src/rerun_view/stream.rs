@@ -9,7 +9,7 @@
 //! A frame is logged from the same PointCloud2 and DiagnosticArray that go to
 //! ROS and the recording, so `soak run` and `soak play` show the same thing.
 
-use super::grains::{add_grains, is_granular, Grains};
+use crate::grains::Grains;
 use super::{RerunTargets, DEFAULT_URL};
 use anyhow::{anyhow, Context, Result};
 use rerun::blueprint::{Blueprint, BlueprintActivation, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
@@ -129,7 +129,7 @@ impl RerunView {
             self.stream.log(path.as_str(), &points.into_archetype())?;
         }
         if self.grains > 0 {
-            self.log_grains(&cloud, [&x, &y, &z], &colours, &material)?;
+            self.log_grains(particles)?;
         }
         for status in &stats.status {
             for kv in &status.values {
@@ -142,19 +142,16 @@ impl RerunView {
     }
 
     /// The grains of every granular particle, by material (`world/grains/<material>`).
-    fn log_grains(&self, cloud: &CloudReader, xyz: [&[f32]; 3], colours: &[u32], material: &[u16]) -> Result<()> {
-        let (Some(phase), Some(id)) = (cloud.u8_column("phase")?, cloud.u32_column("id")?) else { return Ok(()) };
-        let radius = cloud.f32_column("radius")?.unwrap_or_else(|| vec![0.005; phase.len()]);
-        let mut by_material: Vec<Grains> = (0..self.material_paths.len().max(1)).map(|_| Grains::default()).collect();
-        for i in (0..phase.len()).filter(|&i| is_granular(phase[i])) {
-            let m = (material[i] as usize).min(by_material.len() - 1);
-            let centre = [xyz[0][i], xyz[1][i], xyz[2][i]];
-            add_grains(&mut by_material[m], id[i], centre, radius[i], colours[i], self.grains);
+    fn log_grains(&self, particles: &PointCloud2) -> Result<()> {
+        let grains = Grains::of_cloud(particles, self.grains)?;
+        let materials = self.material_paths.len().max(1);
+        let mut by_material: Vec<Points> = vec![Points::default(); materials];
+        for k in 0..grains.positions.len() {
+            let m = (grains.material[k] as usize).min(materials - 1);
+            by_material[m].push(grains.positions[k], grains.colours[k], grains.radii[k]);
         }
-        for (path, grains) in self.material_paths.iter().zip(by_material).filter(|(_, g)| !g.positions.is_empty()) {
-            let path = path.replacen("world/particles/", "world/grains/", 1);
-            let points = rerun::Points3D::new(grains.positions).with_colors(grains.colours).with_radii(grains.radii);
-            self.stream.log(path, &points)?;
+        for (path, points) in self.material_paths.iter().zip(by_material).filter(|(_, p)| !p.is_empty()) {
+            self.stream.log(path.replacen("world/particles/", "world/grains/", 1), &points.into_archetype())?;
         }
         Ok(())
     }
@@ -215,6 +212,10 @@ impl Points {
         self.positions.push(position);
         self.colours.push(rerun::Color::from_u32(rgba));
         self.radii.push(radius);
+    }
+
+    fn is_empty(&self) -> bool {
+        self.positions.is_empty()
     }
 
     fn into_archetype(self) -> rerun::Points3D {
