@@ -43,7 +43,17 @@ fn cyclone_dds_receives_the_grains_of_sand() {
     common::ensure_python_package("cyclonedds", "cyclonedds");
     let domain = common::private_domain(43);
     let soak = common::spawn_node(
-        &["run", "sand_collapse", "--until", "60", "--set", "solver.particle_spacing_m=0.02", "--grains", "6", "--no-record"],
+        &[
+            "run",
+            "sand_collapse",
+            "--until",
+            "60",
+            "--set",
+            "solver.particle_spacing_m=0.02",
+            "--grains",
+            "6",
+            "--no-record",
+        ],
         &domain,
     );
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_listener.py");
@@ -53,7 +63,7 @@ fn cyclone_dds_receives_the_grains_of_sand() {
     assert!(listener.status.success(), "listener: {stdout}\nsoak: {}", String::from_utf8_lossy(&soak_out.stderr));
     // sand_collapse at 0.02 m: a 0.1 × 0.2 × 0.05 m column of 5 × 10 × 2 or 3 particles.
     let points: usize = stdout.split_whitespace().nth(1).and_then(|w| w.parse().ok()).unwrap();
-    assert!(points % 6 == 0 && (6 * 50..=6 * 200).contains(&points), "{stdout}");
+    assert!(points.is_multiple_of(6) && (6 * 50..=6 * 200).contains(&points), "{stdout}");
     assert!(stdout.contains("fields=x,y,z,colors,radii,material"), "{stdout}");
     let y: f64 = stdout.split_whitespace().find_map(|w| w.strip_prefix("y=")).and_then(|v| v.parse().ok()).unwrap();
     assert!((0.0..=0.25).contains(&y), "a grain outside the column: {stdout}");

@@ -29,6 +29,7 @@ pub mod porous_cost;
 pub mod porous_mass;
 pub mod porous_sinking;
 pub mod porous_squeeze;
+pub mod rayleigh_taylor;
 pub mod rigid_free_flight;
 pub mod sand_mass;
 pub mod sinking_box;
@@ -140,6 +141,7 @@ pub const CASES: &[Case] = &[
     case("funnel_sag", Group::Porous, funnel_sag::run),
     case("porous_cost", Group::Porous, porous_cost::run),
     case("heat_diffusion", Group::Behaviours, heat_diffusion::run),
+    case("rayleigh_taylor", Group::Behaviours, rayleigh_taylor::run),
     case("keyframe_weights", Group::Behaviours, keyframe_weights::run),
     case("fluid_elastic_transition", Group::Behaviours, fluid_elastic_transition::run),
     case("control_tracking", Group::Behaviours, control_tracking::run),

@@ -9,8 +9,8 @@
 //! A frame is logged from the same PointCloud2 and DiagnosticArray that go to
 //! ROS and the recording, so `soak run` and `soak play` show the same thing.
 
-use crate::grains::Grains;
 use super::{RerunTargets, DEFAULT_URL};
+use crate::grains::Grains;
 use anyhow::{anyhow, Context, Result};
 use rerun::blueprint::{Blueprint, BlueprintActivation, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
 use rerun::sink::{FileSink, GrpcSink};

@@ -1,0 +1,200 @@
+//! `rayleigh_taylor` case (issue 14, thesis Fig 7.5's instability; VALIDATION.md):
+//! heavy fluid (2000 kg/m³) over light (1000 kg/m³), Atwood number A = 1/3,
+//! in a quasi-2D box L = 0.1 m wide between free-slip walls, so the single
+//! mode v_y ∝ cos(kx), k = π/L (wavelength 2L), fits it with its nodes of
+//! horizontal velocity on the walls. Each layer is 0.2 m deep (kH = 6.3: deep
+//! water). WCSPH, the thesis' solver.
+//!
+//! The layers first settle for [`SETTLE_S`] with their velocities damped at
+//! the rate 1/[`DAMPING_S`] (the lattice starts at rest density and would
+//! ring: undamped, the acoustic waves projected 50 times the mode's
+//! amplitude onto it; damped, the instability cannot grow either). Then the
+//! interface is flat and the mode starts as a small velocity field, the linear eigenmode's potential flow
+//! v = v0 (−sin kx, cos kx) e^(k(y − y0)) below and v0 (sin kx, cos kx)
+//! e^(−k(y − y0)) above. The case projects every particle's vertical
+//! displacement since then onto the mode every step, a(t) = Σ m Δy cos(kx0)
+//! e^(−k|y0 − y_i|) / Σ m cos²(kx0) e^(−2k|y0 − y_i|) (x0 the particle's
+//! start), and fits c sinh(σt) (the growing and decaying modes from zero
+//! displacement, c = v0/σ) while |a| < 0.1/k. The displacement integrates the interface
+//! particles' jitter, which in the velocity projection was ten times the
+//! mode.
+//!
+//! Reference: σ = √(A g k + ν² k⁴) − ν k² (Chandrasekhar 1961) with ν the
+//! kinematic viscosity of Monaghan's artificial viscosity, α h c_s / 10 in 3D
+//! (Monaghan 2005). Bound: |σ − σ_ref|/σ_ref ≤ 0.2 (`growth_rate_rel_error`).
+//! A frozen or equal-density flow (σ ≈ 0) or one that blows up fails.
+
+use super::{CaseReport, Check};
+use crate::scene::Scene;
+use crate::{Real, Simulation};
+use std::time::Instant;
+
+pub const MAX_REL_ERROR: Real = 0.2;
+const WIDTH_M: Real = 0.1;
+const INTERFACE_M: Real = 0.2;
+const HEAVY: Real = 2000.0;
+const LIGHT: Real = 1000.0;
+const ALPHA: Real = 0.02;
+const SPEED_OF_SOUND: Real = 20.0;
+/// Initial velocity amplitude of the mode (m/s): small enough that the
+/// displacement stays below 0.1/k for σt ≈ 3.
+const V0: Real = 0.002;
+const SETTLE_S: Real = 0.3;
+const DAMPING_S: Real = 0.01;
+/// The fit starts this long after the mode is imposed, once the pressure has adjusted to it.
+const FIT_FROM_S: Real = 0.03;
+const END_S: Real = 0.6;
+
+fn scene_text(spacing: Real) -> String {
+    format!(
+        r#"
+name = "rayleigh_taylor"
+[solver]
+particle_spacing_m = {spacing}
+pressure = "wcsph_becker2007"
+
+[materials.light]
+kind = "fluid"
+rest_density_kg_m3 = {LIGHT}
+speed_of_sound_m_s = {SPEED_OF_SOUND}
+viscosity_monaghan1992 = {{ alpha = {ALPHA} }}
+
+[materials.heavy]
+kind = "fluid"
+rest_density_kg_m3 = {HEAVY}
+speed_of_sound_m_s = {SPEED_OF_SOUND}
+viscosity_monaghan1992 = {{ alpha = {ALPHA} }}
+
+[[walls]]
+container = {{ min = [0.0, 0.0, 0.0], max = [{WIDTH_M}, 0.5, {depth}], open_top = true }}
+
+[[bodies]]
+material = "light"
+shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [{WIDTH_M}, {INTERFACE_M}, {depth}] }} }}
+
+[[bodies]]
+material = "heavy"
+shape = {{ box = {{ min = [0.0, {INTERFACE_M}, 0.0], max = [{WIDTH_M}, 0.4, {depth}] }} }}
+"#,
+        depth = 4.0 * spacing
+    )
+}
+
+/// The linear eigenmode's velocity field at amplitude `v0`.
+fn impose_mode(sim: &mut Simulation, k: Real, v0: Real) {
+    let p = &mut sim.particles;
+    for (x, v) in p.x.iter().zip(p.v.iter_mut()) {
+        let (s, c) = (k * x.x).sin_cos();
+        let below = x.y < INTERFACE_M;
+        let decay = (-k * (x.y - INTERFACE_M).abs()).exp();
+        v.x = if below { -v0 * s * decay } else { v0 * s * decay };
+        v.y = v0 * c * decay;
+        v.z = 0.0;
+    }
+}
+
+/// The projection on the mode of the vertical displacement since `start`
+/// (particles by index: none is added or removed).
+fn mode_amplitude(sim: &Simulation, k: Real, start: &[crate::Vec3]) -> Real {
+    let p = &sim.particles;
+    let (mut displacement, mut den) = (0.0, 0.0);
+    for ((x0, x), m) in start.iter().zip(&p.x).zip(&p.mass) {
+        let shape = (k * x0.x).cos() * (-k * (x0.y - INTERFACE_M).abs()).exp();
+        displacement += m * (x.y - x0.y) * shape;
+        den += m * shape * shape;
+    }
+    displacement / den
+}
+
+/// σ and c of c · shape(σt) fitted to (t, value) by least squares: c in
+/// closed form for each σ on a grid over (0, 100] s⁻¹, then the grid refined
+/// around the best σ.
+fn fit_growth(samples: &[(Real, Real)], shape: fn(Real) -> Real) -> (Real, Real) {
+    let residual = |sigma: Real| {
+        let (vs, ss) = samples.iter().fold((0.0, 0.0), |(vs, ss), &(t, v)| {
+            let f = shape(sigma * t);
+            (vs + v * f, ss + f * f)
+        });
+        let c = vs / ss;
+        (samples.iter().map(|&(t, v)| (v - c * shape(sigma * t)).powi(2)).sum::<Real>(), c)
+    };
+    let (mut best, mut step) = (0.0, 5.0);
+    for _ in 0..6 {
+        let centre = best;
+        best = (-20..=20)
+            .map(|k| (centre + k as Real * step).max(1e-3))
+            .min_by(|&a, &b| residual(a).0.total_cmp(&residual(b).0))
+            .unwrap_or(centre);
+        step /= 10.0;
+    }
+    (best, residual(best).1)
+}
+
+pub fn run() -> Result<CaseReport, String> {
+    run_at(0.005)
+}
+
+pub fn run_at(spacing: Real) -> Result<CaseReport, String> {
+    let scene = Scene::parse(&scene_text(spacing), "rayleigh_taylor").map_err(|e| e.to_string())?;
+    let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
+    let k = std::f64::consts::PI as Real / WIDTH_M;
+    let g = -scene.solver.gravity_m_s2.0[1];
+    let atwood = (HEAVY - LIGHT) / (HEAVY + LIGHT);
+    let h = sim.materials[0].smoothing_length_m;
+    let nu = ALPHA * h * SPEED_OF_SOUND / 10.0;
+    let reference = (atwood * g * k + nu * nu * k.powi(4)).sqrt() - nu * k * k;
+    let start = Instant::now();
+    while sim.time_s() < SETTLE_S {
+        let before = sim.time_s();
+        sim.step().map_err(|e| e.to_string())?;
+        let keep = (-(sim.time_s() - before) / DAMPING_S).exp();
+        sim.particles.v.iter_mut().for_each(|v| *v *= keep);
+    }
+    let t0 = sim.time_s();
+    impose_mode(&mut sim, k, V0);
+    let x0 = sim.particles.x.clone();
+    let (mut samples, mut displacement, mut window_end): (Vec<(Real, Real)>, Real, Real) = (Vec::new(), 0.0, 0.0);
+    while sim.time_s() - t0 < END_S && displacement.abs() < 0.1 / k {
+        sim.step().map_err(|e| e.to_string())?;
+        let t = sim.time_s() - t0;
+        let a = mode_amplitude(&sim, k, &x0);
+        (displacement, window_end) = (a, t);
+        if t >= FIT_FROM_S {
+            samples.push((t, a));
+        }
+    }
+    let (sigma, amplitude) = fit_growth(&samples, Real::sinh);
+    let error = (sigma - reference).abs() / reference;
+    Ok(CaseReport::from_checks(
+        "rayleigh_taylor",
+        sim.particles.len(),
+        sim.step_count(),
+        start.elapsed().as_secs_f64(),
+        format!(
+            "A = 1/3, k = π/{WIDTH_M} m⁻¹: σ = √(Agk + ν²k⁴) − νk² = {reference:.3} s⁻¹ (ν = αhc/10 = {nu:.2e} m²/s; inviscid {:.3}); settled {SETTLE_S} s, then the mode's displacement fitted to c sinh(σt) from {FIT_FROM_S} s until it reaches 0.1/k; |σ − σ_ref|/σ_ref ≤ {MAX_REL_ERROR}",
+            (atwood * g * k).sqrt()
+        ),
+        vec![
+            Check::bounded("growth_rate_rel_error", error, MAX_REL_ERROR),
+            Check::reported("growth_rate_s", sigma),
+            Check::reported("reference_growth_rate_s", reference),
+            // V0/σ of the eigenmode started at V0 (a check on the fit: V0 = {V0} m/s).
+            Check::reported("fitted_v0_m_s", amplitude * sigma),
+            Check::reported("fit_window_end_s", window_end),
+            Check::reported("final_displacement_m", displacement),
+        ],
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fit_recovers_a_known_growth_rate() {
+        let samples: Vec<(Real, Real)> =
+            (0..100).map(|k| (0.003 * k as Real, 0.002 * (7.3 * 0.003 * k as Real).sinh())).collect();
+        let (sigma, v0) = fit_growth(&samples, Real::sinh);
+        assert!((sigma - 7.3).abs() < 1e-4 && (v0 - 0.002).abs() < 1e-9, "σ {sigma}, V0 {v0}");
+    }
+}
