@@ -38,8 +38,9 @@
 //! angular momentum, ω = I⁻¹ L, so the forces on its particles are summed into
 //! a force and a torque exactly, and the cluster does not deform.
 //!
-//! Walls (soak's choice; the thesis is silent): a sand particle pressed on a
-//! wall feels Coulomb friction µ_b N, µ_b the wall particles' `friction` from
+//! Walls (soak's choice; the thesis is silent): a sand particle touching a
+//! wall (or a body) leaves it no faster than a fall through one spacing
+//! gives, so grains do not bounce ([`no_rebound`]); a sand particle pressed on a wall feels Coulomb friction µ_b N, µ_b the wall particles' `friction` from
 //! the scene, opposing the tangential velocity and never reversing it
 //! (applied after integration, before the clusters move). N is the wall's
 //! normal force in the pressure solver's wall term (Akinci et al. 2012), and
@@ -290,7 +291,7 @@ impl SandZhu2005 {
                 self.friction_pass(ctx, sub_dt);
             }
         }
-        self.solid_friction(ctx, dt);
+        self.solid_contact(ctx, dt);
         let p = &mut *ctx.particles;
         p.a.par_iter_mut().zip(self.friction_dv.par_iter()).for_each(|(a, dv)| *a += dv / dt);
         self.find_clusters(ctx, &state);
@@ -388,16 +389,14 @@ impl SandZhu2005 {
         });
     }
 
-    /// Coulomb friction against solid bodies: µ_s N against the velocity
-    /// relative to the body's particles, added to the friction Δv; each body
-    /// particle takes its share (by kernel weight) of the reaction, so the
-    /// rigid-body model, which sums its particles' forces next, receives it.
-    fn solid_friction(&mut self, ctx: &mut StepContext, dt: Real) {
+    /// Contact with solid bodies: no rebound, and Coulomb friction µ_s N
+    /// against the velocity relative to the body's particles, added to the
+    /// friction Δv; each body particle takes its share (by kernel weight) of
+    /// the reaction, so the rigid-body model, which sums its particles' forces
+    /// next, receives it.
+    fn solid_contact(&mut self, ctx: &mut StepContext, dt: Real) {
         let p = &*ctx.particles;
         let Some(solid) = p.optional.solid.as_ref() else { return };
-        if self.table.iter().flatten().all(|c| c.solid_friction == 0.0) {
-            return;
-        }
         let g = ctx.gravity_m_s2;
         let (x, h, mass, rho, pressure, material, phase) = (&p.x, &p.h, &p.mass, &p.density, &p.pressure, &p.material, &p.phase);
         let (table, materials, lists, scale, saturation) =
@@ -407,7 +406,7 @@ impl SandZhu2005 {
         change.resize(p.len(), Vec3::zeros());
         change.par_iter_mut().zip(self.predicted.par_iter()).enumerate().for_each(|(i, (dv, vi))| {
             *dv = Vec3::zeros();
-            let Some(c) = table[material[i] as usize].filter(|c| c.solid_friction > 0.0) else { return };
+            let Some(c) = table[material[i] as usize] else { return };
             let kernel = Spiky::new(h[i]);
             let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pressure[i].max(0.0) / (rho[i] * rho[i]);
             let contact_distance = CONTACT_SHARE * (mass[i] / rho[i]).cbrt();
@@ -428,14 +427,18 @@ impl SandZhu2005 {
                 return;
             }
             let n = away_sum / length;
+            let relative = vi - body_v / weight;
+            // A grain does not bounce off a body (see [`no_rebound`]).
+            if contact {
+                *dv = no_rebound(relative, n, (2.0 * g.norm() * contact_distance / CONTACT_SHARE).sqrt());
+            }
             let own_weight = if contact { (-g.dot(&n)).max(0.0) } else { 0.0 };
             let normal = (length * psi_scale * scale).max(own_weight);
             let dry_share = if c.friction > 0.0 { c.at_saturation(saturation[i]).0 / c.friction } else { 1.0 };
-            let relative = vi - body_v / weight;
             let tangential = relative - n * relative.dot(&n);
             let speed = tangential.norm();
-            if speed > 0.0 {
-                *dv = -tangential * ((c.solid_friction * dry_share * normal * dt).min(speed) / speed);
+            if speed > 0.0 && c.solid_friction > 0.0 {
+                *dv -= tangential * ((c.solid_friction * dry_share * normal * dt).min(speed) / speed);
             }
         });
         // The reactions, shared over each particle's body neighbours by weight.
@@ -510,10 +513,11 @@ impl SandZhu2005 {
         }
     }
 
-    /// Coulomb friction against the walls: µ_b N against the tangential velocity.
-    fn wall_friction(&self, dt: Real, ctx: &mut StepContext) {
+    /// Contact with the walls: no rebound off any wall, and Coulomb friction
+    /// µ_b N against the tangential velocity on the rough ones.
+    fn wall_contact(&self, dt: Real, ctx: &mut StepContext) {
         let walls = ctx.boundary;
-        if walls.friction.iter().all(|&f| f == 0.0) {
+        if walls.x.is_empty() {
             return;
         }
         let g = ctx.gravity_m_s2;
@@ -527,17 +531,24 @@ impl SandZhu2005 {
             let kernel = Spiky::new(h[i]);
             let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pressure[i].max(0.0) / (rho[i] * rho[i]);
             let contact_distance = CONTACT_SHARE * (mass[i] / rho[i]).cbrt();
+            // Over every wall particle in reach: the walls' normal and velocity (the
+            // whole support, whose tangential parts cancel; the few touching
+            // particles alone tilt the normal along the wall as a grain slides
+            // past them, and took a third of a smooth floor's sliding speed).
+            let (mut touched, mut touched_v, mut touched_weight, mut touching) = (Vec3::zeros(), Vec3::zeros(), 0.0, false);
             // Over the rough wall particles: the wall's normal (µ-weighted), its
             // pressure push, µ and the wall velocity weighted by kernel gradient.
             let (mut normal, mut push, mut wall_v) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
             let (mut mu, mut weight, mut contact) = (0.0, 0.0, false);
             for_each_neighbour(lists, i, &x[i], &walls.x, |b, xib, r| {
+                let away = -averaged_gradient(&kernel, walls.h[b], xib, r) * walls.volume_m3[b];
+                let w = away.norm();
+                (touched, touched_v, touched_weight) = (touched + away, touched_v + walls.v[b] * w, touched_weight + w);
+                touching |= r < contact_distance;
                 let friction = walls.friction[b];
                 if friction == 0.0 {
                     return;
                 }
-                let away = -averaged_gradient(&kernel, walls.h[b], xib, r) * walls.volume_m3[b];
-                let w = away.norm();
                 normal += away * friction;
                 push += away * (psi_scale * scale);
                 mu += friction * w;
@@ -545,6 +556,10 @@ impl SandZhu2005 {
                 weight += w;
                 contact |= r < contact_distance;
             });
+            if touching && touched.norm() > 0.0 {
+                let limit = (2.0 * g.norm() * contact_distance / CONTACT_SHARE).sqrt();
+                *v += no_rebound(*v - touched_v / touched_weight, touched.normalize(), limit);
+            }
             let length = normal.norm();
             if length == 0.0 {
                 return;
@@ -594,6 +609,25 @@ impl SandZhu2005 {
                 p.v[i] = rigid;
             }
         }
+    }
+}
+
+/// The velocity change that keeps a grain touching a surface from leaving it
+/// faster than `limit` (its velocity `relative` to the surface, along the
+/// surface's outward normal `n`): sand does not bounce. The limit is the
+/// speed of a fall through one spacing, √(2 |g| dx), so sliding over the
+/// bumps of a particle surface (whose normals tilt by a few degrees) is
+/// untouched: removing every separating velocity took a third of a smooth
+/// floor's sliding speed. Measured: a lone grain of `sand_on_body` fell
+/// 0.23 m onto the sphere at 2.3 m/s and rose back to 0.52 m, over the
+/// container's walls, on the pressure of the sphere's particles alone (the
+/// solver's contact is elastic).
+fn no_rebound(relative: Vec3, n: Vec3, limit: Real) -> Vec3 {
+    let separating = relative.dot(&n);
+    if separating > limit {
+        -n * (separating - limit)
+    } else {
+        Vec3::zeros()
     }
 }
 
@@ -675,7 +709,7 @@ impl Behaviour for SandZhu2005 {
         let p = &mut *ctx.particles;
         self.predicted.resize(p.len(), Vec3::zeros());
         self.predicted.copy_from_slice(&p.v);
-        self.wall_friction(dt, ctx);
+        self.wall_contact(dt, ctx);
         let p = &mut *ctx.particles;
         for ((x, v), old) in p.x.iter_mut().zip(&p.v).zip(&self.predicted) {
             *x += (v - old) * dt;
