@@ -67,6 +67,8 @@ pub struct WcsphBecker2007 {
     wall_shepard: Vec<Real>,
     /// m_i / ρ*_i, the volumes of Eq 3.5 (one division per particle, not per pair).
     raw_volume: Vec<Real>,
+    /// m_i / ρ0_i (bulk ρ0 for wet sand), for neighbours counted by rest volume.
+    rest_volume: Vec<Real>,
     /// P_i / ρ_i² of Eq 3.10.
     pressure_over_rho2: Vec<Real>,
     /// 1 / (lattice gradient normalisation of the Spiky kernel).
@@ -107,6 +109,10 @@ impl WcsphBecker2007 {
         let rest_of =
             |i: usize| bulk_rest_density(materials[material[i] as usize].rest_density_kg_m3, phase[i], mass[i], porous_solid_mass, i);
 
+        self.rest_volume.resize(n, 0.0);
+        self.rest_volume.par_iter_mut().enumerate().for_each(|(i, v)| *v = mass[i] / rest_of(i));
+        let rest_volume = &self.rest_volume;
+
         // Eq 3.4, walls and solids included; their Shepard share is kept for Eq 3.5.
         self.raw_density.resize(n, 0.0);
         self.wall_shepard.resize(n, 0.0);
@@ -128,7 +134,7 @@ impl WcsphBecker2007 {
                     if is_solid(j) {
                         share += solid_volume[j] * w;
                     } else if phase[j] != phase[i] || phase[i] == Phase::Granular {
-                        by_volume += mass[j] / rest_of(j) * w;
+                        by_volume += rest_volume[j] * w;
                     } else {
                         sum += mass[j] * w;
                     }
