@@ -38,17 +38,18 @@
 //! angular momentum, ω = I⁻¹ L, so the forces on its particles are summed into
 //! a force and a torque exactly, and the cluster does not deform.
 //!
-//! Walls (soak's choice; the thesis is silent): a sand particle touching a
-//! wall (or a body) leaves it no faster than a fall through one spacing
-//! gives, so grains do not bounce ([`no_rebound`]); a sand particle pressed on a wall feels Coulomb friction µ_b N, µ_b the wall particles' `friction` from
+//! Walls (soak's choice; the thesis is silent): a sand particle pressed on a
+//! wall feels Coulomb friction µ_b N, µ_b the wall particles' `friction` from
 //! the scene, opposing the tangential velocity and never reversing it
 //! (applied after integration, before the clusters move). N is the wall's
 //! normal force in the pressure solver's wall term (Akinci et al. 2012), and
 //! at least the particle's own weight where it touches the wall: a layer one
 //! or two particles thin has almost no pressure, yet rests on the floor.
 //!
-//! Solid bodies (soak's choice too): a sand particle beside a body's
-//! particles feels Coulomb friction µ_s N (the sand's `solid_friction`)
+//! Solid bodies (soak's choice too): a sand particle touching a body leaves
+//! it no faster than a fall through one spacing gives, so grains do not
+//! bounce off bodies ([`no_rebound`]); beside a body's particles it feels
+//! Coulomb friction µ_s N (the sand's `solid_friction`)
 //! against its velocity relative to them, N from the solver's solid term (the
 //! wall term with the body particles' volumes) and at least its own weight in
 //! contact, as on walls; the body's particles take the reaction, so momentum
@@ -513,11 +514,10 @@ impl SandZhu2005 {
         }
     }
 
-    /// Contact with the walls: no rebound off any wall, and Coulomb friction
-    /// µ_b N against the tangential velocity on the rough ones.
-    fn wall_contact(&self, dt: Real, ctx: &mut StepContext) {
+    /// Coulomb friction against the walls: µ_b N against the tangential velocity.
+    fn wall_friction(&self, dt: Real, ctx: &mut StepContext) {
         let walls = ctx.boundary;
-        if walls.x.is_empty() {
+        if walls.friction.iter().all(|&f| f == 0.0) {
             return;
         }
         let g = ctx.gravity_m_s2;
@@ -531,24 +531,17 @@ impl SandZhu2005 {
             let kernel = Spiky::new(h[i]);
             let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pressure[i].max(0.0) / (rho[i] * rho[i]);
             let contact_distance = CONTACT_SHARE * (mass[i] / rho[i]).cbrt();
-            // Over every wall particle in reach: the walls' normal and velocity (the
-            // whole support, whose tangential parts cancel; the few touching
-            // particles alone tilt the normal along the wall as a grain slides
-            // past them, and took a third of a smooth floor's sliding speed).
-            let (mut touched, mut touched_v, mut touched_weight, mut touching) = (Vec3::zeros(), Vec3::zeros(), 0.0, false);
             // Over the rough wall particles: the wall's normal (µ-weighted), its
             // pressure push, µ and the wall velocity weighted by kernel gradient.
             let (mut normal, mut push, mut wall_v) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
             let (mut mu, mut weight, mut contact) = (0.0, 0.0, false);
             for_each_neighbour(lists, i, &x[i], &walls.x, |b, xib, r| {
-                let away = -averaged_gradient(&kernel, walls.h[b], xib, r) * walls.volume_m3[b];
-                let w = away.norm();
-                (touched, touched_v, touched_weight) = (touched + away, touched_v + walls.v[b] * w, touched_weight + w);
-                touching |= r < contact_distance;
                 let friction = walls.friction[b];
                 if friction == 0.0 {
                     return;
                 }
+                let away = -averaged_gradient(&kernel, walls.h[b], xib, r) * walls.volume_m3[b];
+                let w = away.norm();
                 normal += away * friction;
                 push += away * (psi_scale * scale);
                 mu += friction * w;
@@ -556,10 +549,6 @@ impl SandZhu2005 {
                 weight += w;
                 contact |= r < contact_distance;
             });
-            if touching && touched.norm() > 0.0 {
-                let limit = (2.0 * g.norm() * contact_distance / CONTACT_SHARE).sqrt();
-                *v += no_rebound(*v - touched_v / touched_weight, touched.normalize(), limit);
-            }
             let length = normal.norm();
             if length == 0.0 {
                 return;
@@ -621,7 +610,9 @@ impl SandZhu2005 {
 /// floor's sliding speed. Measured: a lone grain of `sand_on_body` fell
 /// 0.23 m onto the sphere at 2.3 m/s and rose back to 0.52 m, over the
 /// container's walls, on the pressure of the sphere's particles alone (the
-/// solver's contact is elastic).
+/// solver's contact is elastic). Walls keep their elastic contact: applied
+/// against them too, it lowered the 35° pile of `angle_of_repose` from 33.3°
+/// to 31.8° (error 3.2° against the bound of 3°).
 fn no_rebound(relative: Vec3, n: Vec3, limit: Real) -> Vec3 {
     let separating = relative.dot(&n);
     if separating > limit {
@@ -709,7 +700,7 @@ impl Behaviour for SandZhu2005 {
         let p = &mut *ctx.particles;
         self.predicted.resize(p.len(), Vec3::zeros());
         self.predicted.copy_from_slice(&p.v);
-        self.wall_contact(dt, ctx);
+        self.wall_friction(dt, ctx);
         let p = &mut *ctx.particles;
         for ((x, v), old) in p.x.iter_mut().zip(&p.v).zip(&self.predicted) {
             *x += (v - old) * dt;
