@@ -213,8 +213,9 @@ pub struct SandZhu2005 {
     stress_over_rho2: Vec<Matrix3<Real>>,
     /// The velocity change friction gave over this step's sub-steps.
     friction_dv: Vec<Vec3>,
-    /// The velocity change of the friction on solid bodies this step.
-    body_dv: Vec<Vec3>,
+    /// The velocity change of the contact with solid bodies this step, and
+    /// the kernel weight of the body particles it is shared over.
+    body_dv: Vec<(Vec3, Real)>,
     /// Saturation S of every particle this step (0 where not porous).
     saturation: Vec<Real>,
     /// Union–find parents over the particles; rigid clusters as runs of `members`.
@@ -404,9 +405,9 @@ impl SandZhu2005 {
             (&self.table, ctx.materials, ctx.neighbours, self.gradient_scale, &self.saturation);
         let is_body = |j: usize| !phase[j].flows();
         let mut change = std::mem::take(&mut self.body_dv);
-        change.resize(p.len(), Vec3::zeros());
-        change.par_iter_mut().zip(self.predicted.par_iter()).enumerate().for_each(|(i, (dv, vi))| {
-            *dv = Vec3::zeros();
+        change.resize(p.len(), (Vec3::zeros(), 0.0));
+        change.par_iter_mut().zip(self.predicted.par_iter()).enumerate().for_each(|(i, ((dv, shared), vi))| {
+            (*dv, *shared) = (Vec3::zeros(), 0.0);
             let Some(c) = table[material[i] as usize] else { return };
             let kernel = Spiky::new(h[i]);
             let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pressure[i].max(0.0) / (rho[i] * rho[i]);
@@ -427,6 +428,7 @@ impl SandZhu2005 {
             if length == 0.0 {
                 return;
             }
+            *shared = weight;
             let n = away_sum / length;
             let relative = vi - body_v / weight;
             // A grain does not bounce off a body (see [`no_rebound`]).
@@ -444,23 +446,18 @@ impl SandZhu2005 {
         });
         // The reactions, shared over each particle's body neighbours by weight.
         let p = &mut *ctx.particles;
-        for i in (0..p.len()).filter(|&i| change[i] != Vec3::zeros()) {
+        let volume = &p.optional.solid.as_ref().expect("solids").volume_m3;
+        for (i, &(dv, weight)) in change.iter().enumerate().filter(|(_, (dv, _))| *dv != Vec3::zeros()) {
             let kernel = Spiky::new(p.h[i]);
-            let (mut shares, mut weight) = (Vec::new(), 0.0);
-            let volume = &p.optional.solid.as_ref().expect("solids").volume_m3;
+            let impulse = dv * p.mass[i];
             for_each_neighbour(ctx.neighbours, i, &p.x[i], &p.x, |j, xij, r| {
                 if !p.phase[j].flows() {
                     let w = (averaged_gradient(&kernel, p.h[j], xij, r) * volume[j]).norm();
-                    shares.push((j, w));
-                    weight += w;
+                    p.a[j] -= impulse * (w / weight) / (p.mass[j] * dt);
                 }
             });
-            let impulse = change[i] * p.mass[i];
-            for (j, w) in shares {
-                p.a[j] -= impulse * (w / weight) / (p.mass[j] * dt);
-            }
-            self.predicted[i] += change[i];
-            self.friction_dv[i] += change[i];
+            self.predicted[i] += dv;
+            self.friction_dv[i] += dv;
         }
         self.body_dv = change;
     }
