@@ -2,7 +2,7 @@
 //! the particles per material, the highest particle, the fastest speed, the
 //! mechanical energy and the water mass. `PROBE_FASTEST=1` prints the fastest
 //! particle and the highest sand; `PROBE_KICKS=DV` every particle whose velocity
-//! changes by more than DV m/s in a step.
+//! changes by more than DV m/s in a step; `PROBE_TRACK=ID` the particle ID every step.
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.first().expect("scene");
@@ -16,6 +16,8 @@ fn main() {
     let mut next = 0.0;
     // PROBE_KICKS=DV prints every particle whose speed changes by more than DV m/s in one step.
     let kick: Option<f64> = std::env::var("PROBE_KICKS").ok().and_then(|v| v.parse().ok());
+    // PROBE_TRACK=ID prints that particle every step.
+    let track: Option<u32> = std::env::var("PROBE_TRACK").ok().and_then(|v| v.parse().ok());
     let mut before: std::collections::HashMap<u32, soak_core::Vec3> = Default::default();
     while sim.time_s() < end {
         if kick.is_some() {
@@ -27,6 +29,9 @@ fn main() {
         }
         if let Some(limit) = kick {
             print_kicks(&sim, &before, limit);
+        }
+        if let Some(id) = track {
+            print_track(&sim, id);
         }
         if sim.time_s() >= next {
             next += 0.1;
@@ -48,7 +53,8 @@ fn main() {
                 for (what, i) in [("fastest", Some(fastest)), ("highest sand", highest_sand)] {
                     let Some(i) = i else { continue };
                     println!(
-                        "  {what}: material {} mass {:.2e} h {:.2e} x {:.3?} v {:.2?} rho {:.0} p {:.0}",
+                        "  {what}: id {} material {} mass {:.2e} h {:.2e} x {:.3?} v {:.2?} rho {:.0} p {:.0}",
+                        p.id[i],
                         p.material[i],
                         p.mass[i],
                         p.h[i],
@@ -105,5 +111,34 @@ fn print_kicks(sim: &soak_core::Simulation, before: &std::collections::HashMap<u
             p.density[nearest],
             p.pressure[nearest],
         );
+    }
+}
+
+/// The particle `id` this step: where it is, how fast, its density, pressure and neighbour count.
+fn print_track(sim: &soak_core::Simulation, id: u32) {
+    let p = &sim.particles;
+    let Some(i) = (0..p.len()).find(|&i| p.id[i] == id) else { return };
+    let count = (0..p.len()).filter(|&j| j != i && (p.x[j] - p.x[i]).norm() < p.h[i].max(p.h[j])).count();
+    println!(
+        "  track t={:.5} x {:.4?} v {:.3?} rho {:.0} p {:.0} a {:.1?} n={count}",
+        sim.time_s(),
+        p.x[i].as_slice(),
+        p.v[i].as_slice(),
+        p.density[i],
+        p.pressure[i],
+        p.a[i].as_slice()
+    );
+    if p.a[i].norm() > 100.0 {
+        for j in (0..p.len()).filter(|&j| j != i && (p.x[j] - p.x[i]).norm() < p.h[i].max(p.h[j])) {
+            println!(
+                "    neighbour id {} {:?} at {:.4?} v {:.3?} rho {:.0} p {:.0}",
+                p.id[j],
+                p.phase[j],
+                (p.x[j] - p.x[i]).as_slice(),
+                p.v[j].as_slice(),
+                p.density[j],
+                p.pressure[j]
+            );
+        }
     }
 }

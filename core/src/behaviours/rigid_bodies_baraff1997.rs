@@ -81,6 +81,52 @@ pub(crate) fn point_inertia(r: &Vec3, m: Real) -> Matrix3<Real> {
     (Matrix3::identity() * r.norm_squared() - r * r.transpose()) * m
 }
 
+/// Principal moments below this share of the inertia's trace count as zero
+/// in [`move_rigidly`].
+const INERTIA_CUTOFF: Real = 1e-3;
+
+/// Moves the particles `members` (their positions, velocities and masses)
+/// as one rigid body with their linear and
+/// angular momentum (Eq 4.7–4.10 with the forces already in the velocities):
+/// each takes v_cm + ω × r, ω = I⁻¹ L, blended by `weight(i)` in [0, 1] with
+/// its own velocity, and its position follows the change over `dt`. At weight
+/// 1 the momenta are kept exactly and the members do not deform. A line or a
+/// near-line of particles cannot turn about its own axis: the pseudo-inverse
+/// drops the directions its inertia barely has. Sums run in the order given.
+pub(crate) fn move_rigidly(
+    (x, v, mass): (&mut [Vec3], &mut [Vec3], &[Real]),
+    members: &[u32],
+    dt: Real,
+    weight: impl Fn(usize) -> Real,
+) {
+    let (mut total, mut centre, mut momentum) = (0.0, Vec3::zeros(), Vec3::zeros());
+    for &i in members {
+        let i = i as usize;
+        total += mass[i];
+        centre += x[i] * mass[i];
+        momentum += v[i] * mass[i];
+    }
+    centre /= total;
+    let (mut angular, mut inertia) = (Vec3::zeros(), Matrix3::zeros());
+    for &i in members {
+        let i = i as usize;
+        let r = x[i] - centre;
+        angular += r.cross(&v[i]) * mass[i];
+        inertia += point_inertia(&r, mass[i]);
+    }
+    let cutoff = INERTIA_CUTOFF * inertia.trace();
+    let omega = inertia.pseudo_inverse(cutoff).map_or(Vec3::zeros(), |inv| inv * angular);
+    let v_cm = momentum / total;
+    for &i in members {
+        let i = i as usize;
+        let rigid = v_cm + omega.cross(&(x[i] - centre));
+        let w = weight(i);
+        let target = if w == 1.0 { rigid } else { v[i] + (rigid - v[i]) * w };
+        x[i] += (target - v[i]) * dt;
+        v[i] = target;
+    }
+}
+
 /// What a body starts with (from the scene).
 #[derive(Clone, Copy, Debug)]
 pub struct BodyStart {

@@ -32,6 +32,7 @@ kind = "granular"
 rest_density_kg_m3 = 1600.0
 speed_of_sound_m_s = 20.0
 sand_zhu2005 = {{ friction_angle_deg = {angle} }}
+viscosity_monaghan1992 = {{ alpha = 0.1 }}
 [[emitters]]
 material = "sand"
 jet = {{ origin = [{CENTRE_X}, 0.3, 0.02], direction = [0.0, -1.0, 0.0], radius_m = 0.015, speed_m_s = 0.5, stop_s = {POUR_END_S} }}

@@ -5,6 +5,7 @@
 
 use crate::report::CaseJson;
 use anyhow::{anyhow, Result};
+use soak_core::behaviours::sand_zhu2005::GranularFields;
 use soak_core::pipeline::Stage;
 use soak_core::validation::granular_collapse::{self, collapse_scene};
 use soak_core::{real_to_f64, Real};
@@ -37,7 +38,8 @@ pub fn cases(spacings: &[f64]) -> Result<Vec<CaseJson>> {
 
 /// Wall time per step of the a = 2 column while it flows (0 – 0.3 s) and once
 /// at rest, with the sand method's share (its cluster stage: velocity
-/// gradients, the Mohr–Coulomb test, the friction sub-steps, the clusters).
+/// gradients, the Mohr–Coulomb test, the friction sub-steps, the clusters),
+/// and the share of particles asleep at the end.
 fn resting_against_flowing(dx: f64) -> Result<CaseJson> {
     eprintln!("soak bench: resting against flowing sand at dx = {dx} m …");
     let scene = collapse_scene(2.0, dx as Real, false).map_err(|e| anyhow!(e))?;
@@ -59,12 +61,15 @@ fn resting_against_flowing(dx: f64) -> Result<CaseJson> {
     let (flowing, flowing_sand, flowing_steps) = window(&mut sim, 0.0, FLOWING_UNTIL_S)?;
     let (resting, resting_sand, resting_steps) = window(&mut sim, REST_FROM_S, REST_UNTIL_S)?;
     let max_speed = real_to_f64(sim.diagnostics().max_speed_m_s);
+    let asleep = sim.particles.block::<GranularFields>().map_or(0, GranularFields::sleeping);
+    let asleep_share = asleep as f64 / sim.particles.len().max(1) as f64;
     eprintln!(
-        "  {:.2} ms/step flowing ({:.2} in the sand method), {:.2} ms/step at rest ({:.2})",
+        "  {:.2} ms/step flowing ({:.2} in the sand method), {:.2} ms/step at rest ({:.2}; {:.0} % asleep)",
         1e3 * flowing,
         1e3 * flowing_sand,
         1e3 * resting,
-        1e3 * resting_sand
+        1e3 * resting_sand,
+        1e2 * asleep_share
     );
     let metrics = BTreeMap::from([
         ("flowing_ms_per_step".to_string(), 1e3 * flowing),
@@ -73,6 +78,7 @@ fn resting_against_flowing(dx: f64) -> Result<CaseJson> {
         ("flowing_sand_method_ms_per_step".to_string(), 1e3 * flowing_sand),
         ("resting_sand_method_ms_per_step".to_string(), 1e3 * resting_sand),
         ("resting_max_speed_m_s".to_string(), max_speed),
+        ("resting_asleep_share".to_string(), asleep_share),
     ]);
     Ok(CaseJson {
         name: "granular_resting_cost".into(),

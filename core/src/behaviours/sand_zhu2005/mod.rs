@@ -69,9 +69,25 @@
 //!
 //! The behaviour weight (thesis 7.2.1) scales the friction and the cohesion: a
 //! particle at weight 0 flows as a fluid.
+//!
+//! Sand at rest sleeps ([`sleep`]): it keeps its place as ground for the
+//! rest of the scene and costs only a check for moving neighbours, until
+//! something stirs it. This is what makes a resting pile cheaper than a
+//! flowing one (the thesis' "a pile at rest is one rigid structure").
+//!
+//! Collisions between grains: the stress above acts on shear only (the
+//! pressure solver takes compression), so a grain striking another meets
+//! the pressure alone, which is elastic. The built-in sand scenes therefore
+//! give sand the artificial viscosity `viscosity_monaghan1992` (α = 0.1).
+//! Measured: without it, a grain of `sand_on_body` struck a grain pressed
+//! into the floor at 2 m/s and left at 3.6 m/s, up over the 0.5 m walls;
+//! with it, the 25° and 35° piles of `angle_of_repose` settle at 24.3° and
+//! 34.2° (without: 23.9° and 33.3°).
+
+mod sleep;
 
 use super::porous_lenaerts2009::saturation_and_wetness;
-use super::rigid_bodies_baraff1997::point_inertia;
+use super::rigid_bodies_baraff1997::move_rigidly;
 use super::{per_material, BuildContext, Method, Use};
 use crate::kernels::{averaged_gradient, Kernel, Spiky};
 use crate::lattice::lattice_gradient_normalisation;
@@ -145,6 +161,16 @@ columns! {
     /// sheared; NaN for particles of other materials.
     pub struct GranularFields for (id, new) {
         pub rigid: Vec<Real> = Real::NAN,
+        /// How long (s) the particle has moved slower than its sleep speed;
+        /// it sleeps from [`sleep::SLEEP_AFTER_S`] on.
+        pub still_s: Vec<Real> = 0.0,
+    }
+}
+
+impl GranularFields {
+    /// The particles asleep ([`sleep`]).
+    pub fn sleeping(&self) -> usize {
+        self.still_s.iter().filter(|&&s| s >= sleep::SLEEP_AFTER_S).count()
     }
 }
 
@@ -195,8 +221,6 @@ const FRICTION_ITERATIONS: usize = 4;
 /// A particle touches a wall whose particles are nearer than this many of its spacings.
 const CONTACT_SHARE: Real = 1.1;
 
-/// Principal moments below this share of the inertia's trace count as zero.
-const INERTIA_CUTOFF: Real = 1e-3;
 
 /// The Δt assumed before the first step has one (s).
 const FIRST_DT_S: Real = 1e-4;
@@ -224,6 +248,12 @@ pub struct SandZhu2005 {
     cluster_starts: Vec<usize>,
     /// Per root: its cluster's size, then its next member's place (reused each step).
     cluster_slot: Vec<usize>,
+    /// Particles asleep this step ([`sleep`]).
+    asleep: Vec<bool>,
+    /// Set by a parameter change: every particle wakes at the next step.
+    wake_all: bool,
+    /// The gravity of the last step (a change wakes every particle too).
+    gravity_m_s2: Vec3,
     last_dt_s: Real,
     rigid_particles: usize,
 }
@@ -241,9 +271,37 @@ impl SandZhu2005 {
         })
     }
 
+    /// The method for the per-material `table`, its buffers empty.
+    fn new(table: Vec<Option<Coefficients>>, gradient_scale: Real) -> Self {
+        Self {
+        table,
+        gradient_scale,
+        predicted: Vec::new(),
+        gradient: Vec::new(),
+        stress_over_rho2: Vec::new(),
+        friction_dv: Vec::new(),
+        body_dv: Vec::new(),
+        saturation: Vec::new(),
+        parent: Vec::new(),
+        members: Vec::new(),
+        cluster_starts: Vec::new(),
+        cluster_slot: Vec::new(),
+        asleep: Vec::new(),
+        wake_all: false,
+        gravity_m_s2: Vec3::zeros(),
+        last_dt_s: FIRST_DT_S,
+        rigid_particles: 0,
+        }
+    }
+
     /// Particles that moved rigidly in the last step.
     pub fn rigid_particles(&self) -> usize {
         self.rigid_particles
+    }
+
+    /// Particles asleep in the last step ([`sleep`]).
+    pub fn asleep_particles(&self) -> usize {
+        self.asleep.iter().filter(|&&a| a).count()
     }
 
     /// Rigid clusters of the last step (of two particles or more).
@@ -260,18 +318,42 @@ impl SandZhu2005 {
         let sub_dt = dt / FRICTION_ITERATIONS as Real;
         let p = &mut *ctx.particles;
         let n = p.len();
-        let mut state = p.block_mut::<GranularFields>().map(|g| std::mem::take(&mut g.rigid)).unwrap_or_default();
+        let fields = p.block_mut::<GranularFields>();
+        let (mut state, mut still_s) =
+            fields.map(|g| (std::mem::take(&mut g.rigid), std::mem::take(&mut g.still_s))).unwrap_or_default();
         state.resize(n, Real::NAN);
-        self.predicted.resize(n, Vec3::zeros());
-        self.predicted.par_iter_mut().enumerate().for_each(|(i, vp)| *vp = p.v[i] + p.a[i] * dt);
-        self.stress_over_rho2.resize(n, Matrix3::zeros());
-        self.friction_dv.clear();
-        self.friction_dv.resize(n, Vec3::zeros());
+        still_s.resize(n, 0.0);
+        // A parameter change or a new gravity wakes every particle.
+        if std::mem::take(&mut self.wake_all) || self.gravity_m_s2 != ctx.gravity_m_s2 {
+            still_s.fill(0.0);
+            self.gravity_m_s2 = ctx.gravity_m_s2;
+        }
         self.saturation.resize(n, 0.0);
         if p.optional.porous.is_some() {
             let (p, materials) = (&*p, ctx.materials);
             self.saturation.par_iter_mut().enumerate().for_each(|(i, s)| *s = saturation_and_wetness(p, materials, i).0);
         }
+        let around = sleep::Surroundings {
+            neighbours: ctx.neighbours,
+            walls: ctx.boundary,
+            wall_neighbours: ctx.boundary_neighbours,
+            gravity: ctx.gravity_m_s2.norm(),
+            saturation: &self.saturation,
+            weights: p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME)),
+        };
+        sleep::sleepers(p, &around, &mut still_s, &mut self.asleep);
+        // A sleeping particle keeps its place ([`sleep`]).
+        let asleep = &self.asleep;
+        p.a.par_iter_mut().zip(p.v.par_iter_mut()).zip(asleep.par_iter()).for_each(|((a, v), &sleeps)| {
+            if sleeps {
+                (*a, *v) = (Vec3::zeros(), Vec3::zeros());
+            }
+        });
+        self.predicted.resize(n, Vec3::zeros());
+        self.predicted.par_iter_mut().enumerate().for_each(|(i, vp)| *vp = p.v[i] + p.a[i] * dt);
+        self.stress_over_rho2.resize(n, Matrix3::zeros());
+        self.friction_dv.clear();
+        self.friction_dv.resize(n, Vec3::zeros());
         self.pair_gradients(ctx);
         self.stress_pass(ctx, dt, sub_dt, Some(&mut state));
         // With every particle rigid and every rigid neighbour in its cluster,
@@ -297,17 +379,22 @@ impl SandZhu2005 {
         let p = &mut *ctx.particles;
         p.a.par_iter_mut().zip(self.friction_dv.par_iter()).for_each(|(a, dv)| *a += dv / dt);
         self.find_clusters(ctx, &state);
-        ctx.particles.block_or_insert::<GranularFields>().rigid = state;
+        let fields = ctx.particles.block_or_insert::<GranularFields>();
+        (fields.rigid, fields.still_s) = (state, still_s);
     }
 
     /// The normalised kernel gradient ∇W_ij of every sand pair, once per step
-    /// (zero where either particle is not sand).
+    /// (zero where either particle is not sand; not found for sleeping ones).
     fn pair_gradients(&mut self, ctx: &StepContext) {
         let p = &*ctx.particles;
         let (table, lists, scale) = (&self.table, ctx.neighbours, self.gradient_scale);
         let sand = |i: usize| table[p.material[i] as usize].is_some();
+        let asleep = &self.asleep;
         self.gradient.resize(lists.slot_count(), Vec3::zeros());
         lists.par_fill_per_slot(&mut self.gradient, |i, slots| {
+            if asleep[i] {
+                return;
+            }
             let (js, rs) = lists.of(i);
             let kernel = Spiky::new(p.h[i]);
             for ((&j, &r), slot) in js.iter().zip(rs).zip(slots.iter_mut()) {
@@ -327,12 +414,16 @@ impl SandZhu2005 {
     fn stress_pass(&mut self, ctx: &StepContext, dt: Real, sub_dt: Real, state: Option<&mut Vec<Real>>) {
         let p = &*ctx.particles;
         let table = &self.table;
-                let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
+        let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
         let (mass, rho, pressure, material) = (&p.mass, &p.density, &p.pressure, &p.material);
         let gravity = ctx.gravity_m_s2.norm();
         let (predicted, lists, saturation, pair_gradient) = (&self.predicted, ctx.neighbours, &self.saturation, &self.gradient);
+        let asleep = &self.asleep;
         let stress_of = |i: usize| -> (Matrix3<Real>, Real) {
             let Some(c) = table[material[i] as usize] else { return (Matrix3::zeros(), Real::NAN) };
+            if asleep[i] {
+                return (Matrix3::zeros(), 1.0);
+            }
             let mut gradient = Matrix3::zeros();
             let (js, _) = lists.of(i);
             for (&j, grad) in js.iter().zip(lists.per_slot(pair_gradient, i)) {
@@ -374,16 +465,18 @@ impl SandZhu2005 {
         let table = &self.table;
         let sand = |i: usize| table[p.material[i] as usize].is_some();
         let mass = &p.mass;
-        let (stress, lists, pair_gradient) = (&self.stress_over_rho2, ctx.neighbours, &self.gradient);
+        let (stress, lists, pair_gradient, asleep) = (&self.stress_over_rho2, ctx.neighbours, &self.gradient, &self.asleep);
         self.predicted.par_iter_mut().zip(self.friction_dv.par_iter_mut()).enumerate().for_each(|(i, (v, dv))| {
-            if !sand(i) {
+            if !sand(i) || asleep[i] {
                 return;
             }
             let mut acc = Vec3::zeros();
             let (js, _) = lists.of(i);
             for (&j, grad) in js.iter().zip(lists.per_slot(pair_gradient, i)) {
                 let j = j as usize;
-                acc += (stress[i] + stress[j]) * grad * mass[j];
+                // A sleeping neighbour is ground: it holds with the particle's own stress.
+                let other = if asleep[j] { &stress[i] } else { &stress[j] };
+                acc += (stress[i] + other) * grad * mass[j];
             }
             let change = acc * dt;
             *v += change;
@@ -404,11 +497,15 @@ impl SandZhu2005 {
         let (table, materials, lists, scale, saturation) =
             (&self.table, ctx.materials, ctx.neighbours, self.gradient_scale, &self.saturation);
         let is_body = |j: usize| !phase[j].flows();
+        let asleep = &self.asleep;
         let mut change = std::mem::take(&mut self.body_dv);
         change.resize(p.len(), (Vec3::zeros(), 0.0));
         change.par_iter_mut().zip(self.predicted.par_iter()).enumerate().for_each(|(i, ((dv, shared), vi))| {
             (*dv, *shared) = (Vec3::zeros(), 0.0);
             let Some(c) = table[material[i] as usize] else { return };
+            if asleep[i] {
+                return;
+            }
             let kernel = Spiky::new(h[i]);
             let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pressure[i].max(0.0) / (rho[i] * rho[i]);
             let contact_distance = CONTACT_SHARE * (mass[i] / rho[i]).cbrt();
@@ -468,7 +565,9 @@ impl SandZhu2005 {
         let n = p.len();
         self.parent.clear();
         self.parent.extend(0..n as u32);
-        let is_rigid = |i: usize| rigid[i] == 1.0;
+        // Sleeping particles keep their place: they join no cluster.
+        let asleep = &self.asleep;
+        let is_rigid = |i: usize| rigid[i] == 1.0 && !asleep[i];
         for i in (0..n).filter(|&i| is_rigid(i)) {
             let ratio = self.table[p.material[i] as usize].map_or(0.0, |c| c.cluster_ratio);
             let (js, rs) = ctx.neighbours.of(i);
@@ -488,7 +587,7 @@ impl SandZhu2005 {
             let root = find(&mut self.parent, i);
             slot[root] += 1;
         }
-        self.rigid_particles = (0..n).filter(|&i| is_rigid(i)).count();
+        self.rigid_particles = rigid.iter().filter(|&&r| r == 1.0).count();
         self.cluster_starts.clear();
         let mut total = 0;
         for s in slot.iter_mut() {
@@ -567,33 +666,7 @@ impl SandZhu2005 {
     /// Each cluster moves as one rigid body with its particles' momenta.
     fn move_clusters(&self, dt: Real, p: &mut Particles) {
         for cluster in self.cluster_starts.windows(2) {
-            let members = &self.members[cluster[0]..cluster[1]];
-            let (mut mass, mut centre, mut momentum) = (0.0, Vec3::zeros(), Vec3::zeros());
-            for &i in members {
-                let i = i as usize;
-                mass += p.mass[i];
-                centre += p.x[i] * p.mass[i];
-                momentum += p.v[i] * p.mass[i];
-            }
-            centre /= mass;
-            let (mut angular, mut inertia) = (Vec3::zeros(), Matrix3::zeros());
-            for &i in members {
-                let i = i as usize;
-                let r = p.x[i] - centre;
-                angular += r.cross(&p.v[i]) * p.mass[i];
-                inertia += point_inertia(&r, p.mass[i]);
-            }
-            // A line or a near-line of particles cannot turn about its own axis:
-            // the pseudo-inverse drops the directions its inertia barely has.
-            let cutoff = INERTIA_CUTOFF * inertia.trace();
-            let omega = inertia.pseudo_inverse(cutoff).map_or(Vec3::zeros(), |inv| inv * angular);
-            let v_cm = momentum / mass;
-            for &i in members {
-                let i = i as usize;
-                let rigid = v_cm + omega.cross(&(p.x[i] - centre));
-                p.x[i] += (rigid - p.v[i]) * dt;
-                p.v[i] = rigid;
-            }
+            move_rigidly((&mut p.x, &mut p.v, &p.mass), &self.members[cluster[0]..cluster[1]], dt, |_| 1.0);
         }
     }
 }
@@ -654,22 +727,7 @@ impl Method for SandZhu2005 {
         let n = ctx.particles.len();
         let fields = ctx.particles.block_or_insert::<GranularFields>();
         debug_assert!(fields.has_len(n));
-        Some(Box::new(Self {
-            table,
-            gradient_scale: 1.0 / normalisation,
-            predicted: Vec::new(),
-            gradient: Vec::new(),
-            stress_over_rho2: Vec::new(),
-            friction_dv: Vec::new(),
-            body_dv: Vec::new(),
-            saturation: Vec::new(),
-            parent: Vec::new(),
-            members: Vec::new(),
-            cluster_starts: Vec::new(),
-            cluster_slot: Vec::new(),
-            last_dt_s: FIRST_DT_S,
-            rigid_particles: 0,
-        }))
+        Some(Box::new(Self::new(table, 1.0 / normalisation)))
     }
 }
 
@@ -678,9 +736,11 @@ impl Behaviour for SandZhu2005 {
         Self::NAME
     }
 
-    /// The coefficients are read again; the clusters are rebuilt every step anyway.
+    /// The coefficients are read again, and every sleeping particle wakes;
+    /// the clusters are rebuilt every step anyway.
     fn update_parameters(&mut self, materials: &[Material]) {
         self.table = Self::coefficients(materials).unwrap_or_default();
+        self.wake_all = true;
     }
 
     fn stages(&self) -> &'static [Stage] {
@@ -703,6 +763,14 @@ impl Behaviour for SandZhu2005 {
             *x += (v - old) * dt;
         }
         self.move_clusters(dt, p);
+        let Some(mut still_s) = p.block_mut::<GranularFields>().map(|g| std::mem::take(&mut g.still_s)) else { return };
+        let table = &self.table;
+        self.asleep.resize(p.len(), false);
+        let sand = |material: usize| table[material].is_some();
+        sleep::settle(p, &mut still_s, &self.asleep, sand, dt, ctx.gravity_m_s2.norm());
+        if let Some(g) = p.block_mut::<GranularFields>() {
+            g.still_s = still_s;
+        }
     }
 
     fn published<'p>(&self, p: &'p Particles) -> Vec<(&'static str, &'p [Real])> {
@@ -711,174 +779,4 @@ impl Behaviour for SandZhu2005 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::simulation::Simulation;
-
-    /// A sand block 0.1 × 0.04 × 0.06 m sliding at `speed` on a floor of friction `floor`.
-    fn sliding_block(speed: Real, floor: Real) -> Simulation {
-        block_scene(speed, floor, "", "")
-    }
-
-    /// The same block on a static stone slab 0.02 m thick on a smooth floor,
-    /// with the sand's `solid_friction` µ_s.
-    fn block_on_slab(speed: Real, solid_friction: Real) -> Simulation {
-        let stone = r#"
-[materials.stone]
-kind = "rigid"
-rest_density_kg_m3 = 2500.0
-[[bodies]]
-material = "stone"
-shape = { box = { min = [0.0, 0.0, 0.0], max = [1.0, 0.02, 0.06] } }
-motion = "static"
-"#;
-        block_scene(speed, 0.0, &format!(", solid_friction = {solid_friction}"), stone)
-    }
-
-    fn block_scene(speed: Real, floor: Real, sand_extra: &str, extra: &str) -> Simulation {
-        let lift = if extra.is_empty() { 0.0 } else { 0.02 };
-        let text = format!(
-            r#"
-name = "sliding_block"
-[solver]
-particle_spacing_m = 0.01
-[materials.sand]
-kind = "granular"
-rest_density_kg_m3 = 1600.0
-speed_of_sound_m_s = 15.0
-sand_zhu2005 = {{ friction_angle_deg = 30.0{sand_extra} }}
-[[bodies]]
-material = "sand"
-shape = {{ box = {{ min = [0.02, {lift}, 0.0], max = [0.12, {top}, 0.06] }} }}
-velocity_m_s = [{speed}, 0.0, 0.0]
-[[walls]]
-container = {{ min = [0.0, 0.0, 0.0], max = [1.0, 0.3, 0.06], floor_friction = {floor} }}
-{extra}"#,
-            top = lift + 0.04
-        );
-        crate::Scene::parse(&text, "sliding_block").unwrap().instantiate().unwrap()
-    }
-
-    fn sand_centre_x(sim: &Simulation) -> Real {
-        let p = &sim.particles;
-        let sand: Vec<usize> = (0..p.len()).filter(|&i| p.phase[i] == crate::particles::Phase::Granular).collect();
-        sand.iter().map(|&i| p.x[i].x).sum::<Real>() / sand.len() as Real
-    }
-
-    #[test]
-    fn a_block_on_a_rough_body_stops_where_coulomb_friction_stops_it() {
-        // µ_s g = 4.9 m/s² from 1 m/s: it stops after 0.2 s, 0.10 m on.
-        let mut sim = block_on_slab(1.0, 0.5);
-        let start = sand_centre_x(&sim);
-        run_until(&mut sim, 0.4);
-        let travelled = sand_centre_x(&sim) - start;
-        assert!((0.06..0.15).contains(&travelled), "travelled {travelled} m, Coulomb 0.10 m");
-    }
-
-    #[test]
-    fn a_block_on_a_smooth_body_slides_on() {
-        let mut sim = block_on_slab(1.0, 0.0);
-        let start = sand_centre_x(&sim);
-        run_until(&mut sim, 0.3);
-        let travelled = sand_centre_x(&sim) - start;
-        assert!(travelled > 0.25, "travelled {travelled} m of 0.3 m");
-    }
-
-    fn centre_x(sim: &Simulation) -> Real {
-        sim.particles.x.iter().map(|x| x.x).sum::<Real>() / sim.particles.len() as Real
-    }
-
-    fn run_until(sim: &mut Simulation, t: Real) {
-        while sim.time_s() < t {
-            sim.step().unwrap();
-        }
-    }
-
-    #[test]
-    fn a_block_on_a_rough_floor_stops_where_coulomb_friction_stops_it() {
-        // µ g = 4.9 m/s² from 1 m/s: it stops after 0.2 s, 0.10 m on.
-        let mut sim = sliding_block(1.0, 0.5);
-        let start = centre_x(&sim);
-        run_until(&mut sim, 0.4);
-        let travelled = centre_x(&sim) - start;
-        assert!((0.06..0.15).contains(&travelled), "travelled {travelled} m, Coulomb 0.10 m");
-        let mean_speed = sim.particles.v.iter().map(|v| v.norm()).sum::<Real>() / sim.particles.len() as Real;
-        assert!(mean_speed < 0.02, "still moving at {mean_speed} m/s on average");
-    }
-
-    #[test]
-    fn a_block_on_a_smooth_floor_slides_on() {
-        let mut sim = sliding_block(1.0, 0.0);
-        let start = centre_x(&sim);
-        run_until(&mut sim, 0.3);
-        let travelled = centre_x(&sim) - start;
-        assert!(travelled > 0.25, "travelled {travelled} m of 0.3 m");
-    }
-
-    #[test]
-    fn a_resting_column_stands_and_moves_rigidly() {
-        let mut sim = sliding_block(0.0, 0.5);
-        let top = |s: &Simulation| s.particles.x.iter().map(|x| x.y).fold(0.0, Real::max);
-        let before = top(&sim);
-        run_until(&mut sim, 0.3);
-        let sand = sim.behaviour::<SandZhu2005>().unwrap();
-        // The WCSPH pressure's noise makes the near-surface layer shear now and then.
-        let (rigid, n) = (sand.rigid_particles(), sim.particles.len());
-        assert!(rigid * 4 > n && sand.clusters() >= 1, "{rigid} rigid of {n} in {} clusters", sand.clusters());
-        assert!(top(&sim) > before - 0.005, "the block sank from {before} to {}", top(&sim));
-    }
-
-    #[test]
-    fn a_cluster_keeps_its_momenta_and_moves_rigidly() {
-        let mut p = Particles::default();
-        let mut rng = 1u64;
-        let mut random = move || {
-            rng = rng.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (rng >> 11) as Real / (1u64 << 53) as Real - 0.5
-        };
-        for k in 0..12 {
-            let x = Vec3::new(k as Real * 0.01, (k % 3) as Real * 0.01, (k % 4) as Real * 0.01);
-            p.push(crate::particles::NewParticle {
-                x,
-                v: Vec3::new(random(), random(), random()),
-                mass: 1e-3 * (1.0 + 0.1 * k as Real),
-                h: 0.0155,
-                rest_density: 1600.0,
-                material: 0,
-                phase: crate::particles::Phase::Granular,
-            });
-        }
-        let momenta = |p: &Particles| {
-            (0..p.len()).fold((Vec3::zeros(), Vec3::zeros()), |(m, l), i| {
-                (m + p.v[i] * p.mass[i], l + p.x[i].cross(&p.v[i]) * p.mass[i])
-            })
-        };
-        let (m0, l0) = momenta(&p);
-        let sand = SandZhu2005 {
-            table: Vec::new(),
-            gradient_scale: 1.0,
-            predicted: Vec::new(),
-            gradient: Vec::new(),
-            stress_over_rho2: Vec::new(),
-            friction_dv: Vec::new(),
-            body_dv: Vec::new(),
-            saturation: Vec::new(),
-            parent: Vec::new(),
-            members: (0..12).collect(),
-            cluster_starts: vec![0, 12],
-            cluster_slot: Vec::new(),
-            last_dt_s: FIRST_DT_S,
-            rigid_particles: 12,
-        };
-        // dt = 0: the velocities become rigid without moving the particles, so the momenta compare exactly.
-        sand.move_clusters(0.0, &mut p);
-        let (m1, l1) = momenta(&p);
-        assert!((m1 - m0).norm() < 1e-15 && (l1 - l0).norm() < 1e-15, "momentum {m0} → {m1}, angular {l0} → {l1}");
-        for i in 0..12 {
-            for j in 0..12 {
-                let (xij, vij) = (p.x[i] - p.x[j], p.v[i] - p.v[j]);
-                assert!(xij.dot(&vij).abs() < 1e-14, "particles {i} and {j} move apart at {}", xij.dot(&vij));
-            }
-        }
-    }
-}
+mod tests;
