@@ -51,6 +51,7 @@ material_methods! {
     heat_diffusion_cleary1999::HeatDiffusionCleary1999,
     merging_winchenbach2017::MergingWinchenbach2017,
     sand_zhu2005::SandZhu2005,
+    rigid_transition_lenaerts2009::RigidTransitionLenaerts2009,
     elastic_becker2009::ElasticBecker2009,
     cloth_lenaerts2009::ClothLenaerts2009,
     rigid_bodies_baraff1997::RigidBodiesBaraff1997,
@@ -62,6 +63,7 @@ pub trait RegisteredMethod: Sync {
     fn usage(&self) -> Use;
     /// The table a material of an implied kind gets when its scene gives none.
     fn implied_table(&self) -> Option<MethodTable>;
+    fn needs_compressible_solver(&self) -> bool;
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>>;
 }
 
@@ -78,6 +80,10 @@ impl<M: Method> RegisteredMethod for MethodEntry<M> {
 
     fn implied_table(&self) -> Option<MethodTable> {
         M::implied_params().map(|p| MethodTable::new(M::NAME, p))
+    }
+
+    fn needs_compressible_solver(&self) -> bool {
+        M::NEEDS_COMPRESSIBLE_SOLVER
     }
 
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
@@ -104,6 +110,10 @@ pub trait Method: 'static {
     type Params: Serialize + DeserializeOwned + Clone + std::fmt::Debug + Send + Sync + 'static;
     /// Which materials may use it.
     const USE: Use = Use::ANY;
+    /// Whether it works only with a compressible (force-based) pressure
+    /// solver, whose pressure is a force its particles sum; the scene reader
+    /// refuses it with an incompressible one.
+    const NEEDS_COMPRESSIBLE_SOLVER: bool = false;
     /// The table a material of a kind in [`Use::implied_for`] gets when its scene gives none.
     fn implied_params() -> Option<Self::Params> {
         None

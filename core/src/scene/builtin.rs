@@ -27,6 +27,7 @@ pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("candle", include_str!("../../scenes/candle.toml")),
     ("layered_densities", include_str!("../../scenes/layered_densities.toml")),
     ("fluid_to_elastic", include_str!("../../scenes/fluid_to_elastic.toml")),
+    ("fluid_to_rigid", include_str!("../../scenes/fluid_to_rigid.toml")),
     ("fading_materials", include_str!("../../scenes/fading_materials.toml")),
     ("sand_collapse", include_str!("../../scenes/sand_collapse.toml")),
     ("sand_pile_cohesion", include_str!("../../scenes/sand_pile_cohesion.toml")),

@@ -11,7 +11,7 @@ pub mod cohesion_ordering;
 pub mod control_tracking;
 pub mod dam_break;
 pub mod floating;
-pub mod fluid_elastic_transition;
+pub mod fluid_transitions;
 pub mod funnel_sag;
 pub mod granular_collapse;
 pub mod granular_stability;
@@ -143,7 +143,8 @@ pub const CASES: &[Case] = &[
     case("heat_diffusion", Group::Behaviours, heat_diffusion::run),
     case("rayleigh_taylor", Group::Behaviours, rayleigh_taylor::run),
     case("keyframe_weights", Group::Behaviours, keyframe_weights::run),
-    case("fluid_elastic_transition", Group::Behaviours, fluid_elastic_transition::run),
+    case("fluid_elastic_transition", Group::Behaviours, fluid_transitions::run),
+    case("fluid_rigid_transition", Group::Behaviours, fluid_transitions::run_rigid),
     case("control_tracking", Group::Behaviours, control_tracking::run),
     case("candle", Group::Behaviours, candle::run),
     case("granular_collapse", Group::Granular, granular_collapse::run),
