@@ -2,7 +2,7 @@
 //! the particles per material, the highest particle, the fastest speed, the
 //! mechanical energy and the water mass. `PROBE_FASTEST=1` prints the fastest
 //! particle and the highest sand; `PROBE_KICKS=DV` every particle whose velocity
-//! changes by more than DV m/s in a step; `PROBE_TRACK=ID` the particle ID every step.
+//! changes by more than DV m/s in a step; `PROBE_TRACK=ID` the particle ID every step; `PROBE_ESCAPES=1` sand leaving its container.
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.first().expect("scene");
@@ -16,6 +16,9 @@ fn main() {
     let mut next = 0.0;
     // PROBE_KICKS=DV prints every particle whose speed changes by more than DV m/s in one step.
     let kick: Option<f64> = std::env::var("PROBE_KICKS").ok().and_then(|v| v.parse().ok());
+    // PROBE_ESCAPES=1 prints sand as it leaves its container (granular_stability's test).
+    let escapes = std::env::var("PROBE_ESCAPES").is_ok();
+    let mut ever_out = Vec::new();
     // PROBE_TRACK=ID prints that particle every step.
     let track: Option<u32> = std::env::var("PROBE_TRACK").ok().and_then(|v| v.parse().ok());
     let mut before: std::collections::HashMap<u32, soak_core::Vec3> = Default::default();
@@ -32,6 +35,22 @@ fn main() {
         }
         if let Some(id) = track {
             print_track(&sim, id);
+        }
+        if escapes {
+            let before = ever_out.iter().filter(|&&o| o).count();
+            soak_core::validation::granular_stability::mark_escaped(&sim, &scene, &mut ever_out);
+            if ever_out.iter().filter(|&&o| o).count() > before {
+                let p = &sim.particles;
+                for i in (0..p.len()).filter(|&i| ever_out.get(p.id[i] as usize) == Some(&true)) {
+                    println!(
+                        "  escaped by t={:.4}: id {} x {:.3?} v {:.2?}",
+                        sim.time_s(),
+                        p.id[i],
+                        p.x[i].as_slice(),
+                        p.v[i].as_slice()
+                    );
+                }
+            }
         }
         if sim.time_s() >= next {
             next += 0.1;

@@ -6,6 +6,13 @@
 //! has travelled one spacing (the continuous jet, rate π r² v), or less often when
 //! a lower particle rate is asked for. Each layer is placed where it would be had it
 //! left exactly on time, so the spacing along the jet is exact whatever the step.
+//!
+//! A blocked nozzle skips its layer: where some particle is already less than
+//! [`BLOCKED_SHARE`] of a spacing from the new layer's plane inside the
+//! nozzle, the layer is not emitted (it is counted, [`Jet::blocked_layers`]).
+//! Measured: a cohesive sand stream that had come to rest on its pile held
+//! its top layer 0.7 spacings from the nozzle, and the next layer, emitted
+//! into it at 28 % compression, burst upward at 4 m/s out of the open box.
 
 use crate::particles::{NewParticle, Particles, Phase};
 use crate::ranges::{Finite3, NonNegative, Positive, Ranged};
@@ -47,8 +54,13 @@ pub struct Jet {
     direction: Vec3,
     layer_interval_s: Real,
     layers_emitted: u64,
+    blocked_layers: u64,
+    spacing_m: Real,
     template: NewParticle,
 }
+
+/// A layer is blocked by a particle nearer than this share of a spacing to its plane.
+const BLOCKED_SHARE: Real = 0.8;
 
 impl Jet {
     /// Centre of the nozzle (m).
@@ -82,12 +94,30 @@ impl Jet {
             Some(rate) => (layer.len() as Real / rate.get()).max(continuous),
             None => continuous,
         };
-        Self { spec, layer, direction, layer_interval_s, layers_emitted: 0, template }
+        Self { spec, layer, direction, layer_interval_s, layers_emitted: 0, blocked_layers: 0, spacing_m: dx, template }
     }
 
     /// Particles in one layer.
     pub fn layer_size(&self) -> usize {
         self.layer.len()
+    }
+
+    /// Layers skipped so far because the nozzle was blocked.
+    pub fn blocked_layers(&self) -> u64 {
+        self.blocked_layers
+    }
+
+    /// Whether some particle lies within [`BLOCKED_SHARE`] of a spacing of
+    /// the plane of a layer centred at `centre`, inside the nozzle's radius
+    /// plus half a spacing.
+    fn blocked(&self, centre: Vec3, particles: &Particles) -> bool {
+        let reach = self.spec.radius_m.get() + 0.5 * self.spacing_m;
+        let depth = BLOCKED_SHARE * self.spacing_m;
+        particles.x.iter().any(|x| {
+            let r = x - centre;
+            let along = r.dot(&self.direction);
+            along.abs() < depth && (r - self.direction * along).norm_squared() < reach * reach
+        })
     }
 
     /// Emits every layer due by time `t_s`; returns how many particles were added.
@@ -102,11 +132,15 @@ impl Jet {
             let speed = self.spec.speed_m_s.get();
             let centre = self.spec.origin.vec() + self.direction * ((t_s - due) * speed);
             let velocity = self.direction * speed;
+            self.layers_emitted += 1;
+            if self.blocked(centre, particles) {
+                self.blocked_layers += 1;
+                continue;
+            }
             for offset in &self.layer {
                 particles.push(NewParticle { x: centre + offset, v: velocity, ..self.template });
             }
             added += self.layer.len();
-            self.layers_emitted += 1;
         }
     }
 }
@@ -137,10 +171,14 @@ mod tests {
     fn continuous_jet_matches_its_flow_rate() {
         let mut j = jet(None);
         let mut p = Particles::default();
-        let mut t = 0.0;
+        let (mut t, dt) = (0.0, 1.3e-3);
         while t < 0.2 {
             j.emit(t, &mut p);
-            t += 1.3e-3;
+            // The emitted particles fly on (the nozzle would block otherwise).
+            for (x, v) in p.x.iter_mut().zip(&p.v) {
+                *x += v * dt;
+            }
+            t += dt;
         }
         // 0.1 s at 2 m/s through the disc: 20 layers of spacing 0.01 m.
         assert_eq!(p.len(), 20 * j.layer_size());
@@ -158,6 +196,27 @@ mod tests {
         for pair in ys.windows(2) {
             assert!((pair[1] - pair[0] - 0.01).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn a_blocked_nozzle_skips_its_layers() {
+        let mut j = jet(None);
+        let mut p = Particles::default();
+        j.emit(0.0, &mut p);
+        let first = p.len();
+        // The first layer has not moved: the next one would land 0.01 m
+        // ahead of the nozzle, but the first still sits at its plane's side.
+        for x in p.x.iter_mut() {
+            x.y -= 0.002;
+        }
+        j.emit(0.0051, &mut p);
+        assert_eq!((p.len(), j.blocked_layers()), (first, 1), "a layer was emitted into the first");
+        // Cleared, the nozzle emits again.
+        for x in p.x.iter_mut() {
+            x.y -= 0.02;
+        }
+        j.emit(0.0101, &mut p);
+        assert_eq!((p.len(), j.blocked_layers()), (2 * first, 1));
     }
 
     #[test]

@@ -17,7 +17,7 @@ use std::time::Instant;
 const DURATION_S: Real = 1.5;
 
 /// Marks, by particle id, the sand particles outside every container's box.
-fn mark_escaped(sim: &Simulation, scene: &Scene, ever_out: &mut Vec<bool>) {
+pub fn mark_escaped(sim: &Simulation, scene: &Scene, ever_out: &mut Vec<bool>) {
     let dx = scene.spacing_m();
     let boxes: Vec<(Vec3, Vec3)> = scene
         .walls
