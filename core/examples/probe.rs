@@ -2,7 +2,8 @@
 //! the particles per material, the highest particle, the fastest speed, the
 //! mechanical energy and the water mass. `PROBE_FASTEST=1` prints the fastest
 //! particle and the highest sand; `PROBE_KICKS=DV` every particle whose velocity
-//! changes by more than DV m/s in a step; `PROBE_TRACK=ID` the particle ID every step; `PROBE_ESCAPES=1` sand leaving its container.
+//! changes by more than DV m/s in a step; `PROBE_TRACK=ID` the particle ID every step; `PROBE_ESCAPES=1` sand leaving its container; `PROBE_BOXES=1` each material's
+//! bounding box and centre.
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let name = args.first().expect("scene");
@@ -65,6 +66,9 @@ fn main() {
                 .max_by(|&a, &b| sim.particles.v[a].norm().total_cmp(&sim.particles.v[b].norm()))
                 .unwrap_or(0);
             let p = &sim.particles;
+            if std::env::var("PROBE_BOXES").is_ok() {
+                print_boxes(&sim);
+            }
             if std::env::var("PROBE_FASTEST").is_ok() {
                 let highest_sand = (0..p.len())
                     .filter(|&i| p.phase[i] == soak_core::Phase::Granular)
@@ -159,5 +163,31 @@ fn print_track(sim: &soak_core::Simulation, id: u32) {
                 p.pressure[j]
             );
         }
+    }
+}
+
+/// Each material's bounding box and centre of mass.
+fn print_boxes(sim: &soak_core::Simulation) {
+    let p = &sim.particles;
+    for (m, material) in sim.materials.iter().enumerate() {
+        let members: Vec<usize> = (0..p.len()).filter(|&i| p.material[i] as usize == m).collect();
+        if members.is_empty() {
+            continue;
+        }
+        let (mut lo, mut hi) = (p.x[members[0]], p.x[members[0]]);
+        let mut centre = soak_core::Vec3::zeros();
+        for &i in &members {
+            lo = lo.inf(&p.x[i]);
+            hi = hi.sup(&p.x[i]);
+            centre += p.x[i] / members.len() as f64;
+        }
+        println!(
+            "  {}: {} particles, box {:.3?} – {:.3?}, centre {:.3?}",
+            material.name,
+            members.len(),
+            lo.as_slice(),
+            hi.as_slice(),
+            centre.as_slice()
+        );
     }
 }
