@@ -89,12 +89,12 @@ impl RigidTransitionLenaerts2009 {
         let ratio = |i: usize| self.table[p.material[i] as usize];
         // Marked first, so that every pair sees who joins in this step.
         let mut any = false;
-        for i in 0..n {
+        for (i, b) in body.iter_mut().enumerate() {
             if ratio(i).is_some() {
                 if weight(i) == 0.0 {
-                    body[i] = NO_BODY;
-                } else if body[i] == NO_BODY {
-                    body[i] = JOINING;
+                    *b = NO_BODY;
+                } else if *b == NO_BODY {
+                    *b = JOINING;
                     any = true;
                 }
             }
@@ -103,11 +103,12 @@ impl RigidTransitionLenaerts2009 {
             self.parent.clear();
             self.parent.extend(0..n as u32);
             for i in (0..n).filter(|&i| body[i] == JOINING) {
-                let within = ratio(i).unwrap_or(0.0) * p.h[i];
+                let share = ratio(i).unwrap_or(0.0);
                 let (js, rs) = ctx.neighbours.of(i);
                 for (&j, &r) in js.iter().zip(rs) {
                     let j = j as usize;
-                    if j > i && body[j] == JOINING && p.material[j] == p.material[i] && r < within.max(ratio(i).unwrap_or(0.0) * p.h[j]) {
+                    let joins = j > i && body[j] == JOINING && p.material[j] == p.material[i];
+                    if joins && r < share * p.h[i].max(p.h[j]) {
                         union(&mut self.parent, i, j);
                     }
                 }
@@ -116,16 +117,13 @@ impl RigidTransitionLenaerts2009 {
             let root_body = &mut self.root_body;
             root_body.clear();
             root_body.resize(n, NO_BODY);
-            for i in 0..n {
-                if body[i] != JOINING {
-                    continue;
-                }
+            for (i, b) in body.iter_mut().enumerate().filter(|(_, b)| **b == JOINING) {
                 let root = find(&mut self.parent, i);
                 if root_body[root] == NO_BODY {
                     root_body[root] = self.next_body;
                     self.next_body += 1;
                 }
-                body[i] = root_body[root];
+                *b = root_body[root];
             }
         }
         self.members.clear();
