@@ -29,6 +29,7 @@ pub mod simulation;
 pub mod solvers;
 pub mod timeline;
 pub mod timestep;
+pub mod union_find;
 pub mod validation;
 pub mod weights;
 

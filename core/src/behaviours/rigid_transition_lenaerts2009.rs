@@ -28,6 +28,7 @@ use super::{per_material, BuildContext, Method, Use};
 use crate::materials::{Material, MaterialKind};
 use crate::particles::{columns, Particles, NO_BODY};
 use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::union_find::{find, union};
 use crate::ranges::{Ranged, UnitInterval};
 use crate::weights::BehaviourWeights;
 use crate::Real;
@@ -142,22 +143,6 @@ impl RigidTransitionLenaerts2009 {
 
 /// A particle's body while it joins, before its body has a number.
 const JOINING: u32 = NO_BODY - 1;
-
-fn find(parent: &mut [u32], mut i: usize) -> usize {
-    while parent[i] as usize != i {
-        parent[i] = parent[parent[i] as usize];
-        i = parent[i] as usize;
-    }
-    i
-}
-
-fn union(parent: &mut [u32], i: usize, j: usize) {
-    let (a, b) = (find(parent, i), find(parent, j));
-    if a != b {
-        let (lo, hi) = (a.min(b), a.max(b));
-        parent[hi] = lo as u32;
-    }
-}
 
 impl Method for RigidTransitionLenaerts2009 {
     const NAME: &'static str = "rigid_transition_lenaerts2009";

@@ -95,6 +95,7 @@ use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{columns, Columns, Particles};
 use crate::pipeline::{Behaviour, Stage, StepContext};
+use crate::union_find::{find, union};
 use crate::ranges::{AcuteAngle, NonNegative, OpenUnit, Ranged, UnitInterval};
 use crate::weights::BehaviourWeights;
 use crate::{Real, Vec3};
@@ -689,23 +690,6 @@ fn no_rebound(relative: Vec3, n: Vec3, limit: Real) -> Vec3 {
         -n * (separating - limit)
     } else {
         Vec3::zeros()
-    }
-}
-
-fn find(parent: &mut [u32], mut i: usize) -> usize {
-    while parent[i] as usize != i {
-        parent[i] = parent[parent[i] as usize];
-        i = parent[i] as usize;
-    }
-    i
-}
-
-fn union(parent: &mut [u32], i: usize, j: usize) {
-    let (a, b) = (find(parent, i), find(parent, j));
-    // The smaller index is the root, so the clusters do not depend on the order of the pairs.
-    if a != b {
-        let (lo, hi) = (a.min(b), a.max(b));
-        parent[hi] = lo as u32;
     }
 }
 
