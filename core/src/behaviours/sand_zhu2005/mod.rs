@@ -82,7 +82,7 @@
 //! Measured: without it, a grain of `sand_on_body` struck a grain pressed
 //! into the floor at 2 m/s and left at 3.6 m/s, up over the 0.5 m walls;
 //! with it, the 25° and 35° piles of `angle_of_repose` settle at 24.3° and
-//! 34.2° (without: 23.9° and 33.3°).
+//! 34.2° (without: 23.9° and 33.3°), and at 25.7° and 34.5° with sleeping.
 
 mod sleep;
 

@@ -17,7 +17,9 @@
 //! Measured on the a = 2 column of `sand_collapse` at rest (dx 0.0075 m),
 //! before sleeping: median speed 1.0 mm/s, 90 % below 3.2 mm/s, 99 % below
 //! 7.2 mm/s, from the pressure solver's noise; √(|g| dx) = 0.27 m/s, so
-//! v_s = 5.4 mm/s and a neighbour wakes it above 11 mm/s.
+//! v_s = 13.5 mm/s and a neighbour wakes it above 27 mm/s. With a share of
+//! 0.02 (5.4 mm/s) only about two thirds of that pile fell asleep; with 0.05
+//! all of it, and a step at rest costs 1.29 ms against 2.66 ms flowing.
 
 use crate::boundary::BoundaryParticles;
 use crate::neighbours::{for_each_neighbour, PairLists};
