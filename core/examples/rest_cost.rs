@@ -1,6 +1,7 @@
 //! The a = 2 column of `sand_collapse` while it flows and once at rest, per
 //! stage: `cargo run --release -p soak-core --example rest_cost -- [DX]`.
 //! `REST_ONLY=1` runs to the resting window and then 2 s of it (for a profiler).
+use soak_core::behaviours::sand_zhu2005::SandZhu2005;
 use soak_core::pipeline::Stage;
 use soak_core::validation::granular_collapse::collapse_scene;
 use soak_core::Simulation;
@@ -33,9 +34,8 @@ fn main() {
     };
     for &(name, from, until) in windows {
         let (stages, total, steps) = window(&mut sim, from, until);
-        let fields = sim.particles.block::<soak_core::behaviours::sand_zhu2005::GranularFields>();
-        let rigid = fields.map_or(0, |g| g.rigid.iter().filter(|&&r| r == 1.0).count());
-        let still = fields.map_or(0, |g| g.sleeping());
+        let sand = sim.behaviour::<SandZhu2005>();
+        let (rigid, still) = sand.map_or((0, 0), |s| (s.rigid_particles(), s.asleep_particles()));
         println!(
             "{name}: {total:.3} ms/step over {steps} steps, {rigid}/{} rigid, {still} asleep, vmax {:.4}",
             sim.particles.len(),

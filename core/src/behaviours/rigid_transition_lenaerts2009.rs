@@ -129,7 +129,7 @@ impl RigidTransitionLenaerts2009 {
         }
         self.members.clear();
         self.members.extend((0..n as u32).filter(|&i| body[i as usize] != NO_BODY));
-        self.members.sort_by_key(|&i| (body[i as usize], i));
+        self.members.sort_unstable_by_key(|&i| (body[i as usize], i));
         self.body_starts.clear();
         for (k, &i) in self.members.iter().enumerate() {
             if k == 0 || body[self.members[k - 1] as usize] != body[i as usize] {

@@ -55,25 +55,24 @@ fn positions_by_id(sim: &Simulation) -> Vec<Vec3> {
 
 /// Made elastic (`elastic_becker2009`, E = 1 MPa), then fluid.
 pub fn run() -> Result<CaseReport, String> {
-    let elastic = "elastic_becker2009 = { youngs_modulus_pa = 1e6, poisson_ratio = 0.3 }";
-    run_with("fluid_elastic_transition", "elastic", elastic, "dfsph_bender2017")
+    let elastic = "{ youngs_modulus_pa = 1e6, poisson_ratio = 0.3 }";
+    run_with("fluid_elastic_transition", "elastic", ("elastic_becker2009", elastic), "dfsph_bender2017")
 }
 
 /// Made rigid (`rigid_transition_lenaerts2009`, which needs WCSPH), then fluid.
 pub fn run_rigid() -> Result<CaseReport, String> {
-    run_with("fluid_rigid_transition", "rigid", "rigid_transition_lenaerts2009 = {}", "wcsph_becker2007")
+    run_with("fluid_rigid_transition", "rigid", ("rigid_transition_lenaerts2009", "{}"), "wcsph_becker2007")
 }
 
-/// The case `name` for the solid state `state` of the method table `table`,
-/// on the pressure solver `solver`.
-fn run_with(name: &str, state: &str, table: &str, solver: &str) -> Result<CaseReport, String> {
+/// The case `name` for the solid state `state` of the method (name and
+/// inline table), on the pressure solver `solver`.
+fn run_with(name: &str, state: &str, (method, table): (&str, &str), solver: &str) -> Result<CaseReport, String> {
     let start = Instant::now();
-    let method = table.split(' ').next().unwrap_or_default();
     let weights = format!(
         "weights.{method} = {{ keys = [[0.0, 1.0], [{SOLID_UNTIL_S}, 1.0], [{}, 0.0]] }}",
         SOLID_UNTIL_S + 1e-4
     );
-    let text = SCENE.replace("{solid}", &format!("{table}\n{weights}")).replace("{solver}", solver);
+    let text = SCENE.replace("{solid}", &format!("{method} = {table}\n{weights}")).replace("{solver}", solver);
     let scene = Scene::parse(&text, name).map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let start_positions = positions_by_id(&sim);

@@ -5,7 +5,7 @@
 
 use crate::report::CaseJson;
 use anyhow::{anyhow, Result};
-use soak_core::behaviours::sand_zhu2005::GranularFields;
+use soak_core::behaviours::sand_zhu2005::SandZhu2005;
 use soak_core::pipeline::Stage;
 use soak_core::validation::granular_collapse::{self, collapse_scene};
 use soak_core::{real_to_f64, Real};
@@ -61,7 +61,7 @@ fn resting_against_flowing(dx: f64) -> Result<CaseJson> {
     let (flowing, flowing_sand, flowing_steps) = window(&mut sim, 0.0, FLOWING_UNTIL_S)?;
     let (resting, resting_sand, resting_steps) = window(&mut sim, REST_FROM_S, REST_UNTIL_S)?;
     let max_speed = real_to_f64(sim.diagnostics().max_speed_m_s);
-    let asleep = sim.particles.block::<GranularFields>().map_or(0, GranularFields::sleeping);
+    let asleep = sim.behaviour::<SandZhu2005>().map_or(0, SandZhu2005::asleep_particles);
     let asleep_share = asleep as f64 / sim.particles.len().max(1) as f64;
     eprintln!(
         "  {:.2} ms/step flowing ({:.2} in the sand method), {:.2} ms/step at rest ({:.2}; {:.0} % asleep)",

@@ -168,13 +168,6 @@ columns! {
     }
 }
 
-impl GranularFields {
-    /// The particles asleep ([`sleep`]).
-    pub fn sleeping(&self) -> usize {
-        self.still_s.iter().filter(|&&s| s >= sleep::SLEEP_AFTER_S).count()
-    }
-}
-
 #[derive(Clone, Copy, Debug)]
 struct Coefficients {
     friction: Real,
