@@ -36,6 +36,12 @@
 //! then mixes at the particle scale and the fit is noise; counting the other
 //! fluid by its rest volume with Hu & Adams's (2006) force froze the mode and
 //! `layered_densities` (no swap in 3 s); DFSPH grew it at 33 s⁻¹.
+//! Measured on 2026-12-17 (bench/results/rayleigh-taylor-2026-12-17, with the
+//! patch there): the elastic answer narrows with the kernel (ω ≈ 45 s⁻¹ at
+//! h = 1.55 dx, about 6 s⁻¹ at 3 dx 8 layers deep), and Hu & Adams's interface
+//! settles truly at rest. At h = 3 dx, 4 layers deep, a 0.01 m/s seed fits
+//! σ = 9.36 s⁻¹, but 0.005 and 0.002 m/s fit 0 and 3.8 s⁻¹ and deeper slabs
+//! 3–4 s⁻¹: the linear window (0.64 dx) lies below the lattice's pinning.
 //!
 //! Reference: σ = √(A g k + ν² k⁴) − ν k² (Chandrasekhar 1961) with ν the
 //! kinematic viscosity of Monaghan's artificial viscosity, α h c_s / 10 in 3D
