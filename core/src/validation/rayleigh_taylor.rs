@@ -42,6 +42,7 @@
 //! settles truly at rest. At h = 3 dx, 4 layers deep, a 0.01 m/s seed fits
 //! σ = 9.36 s⁻¹, but 0.005 and 0.002 m/s fit 0 and 3.8 s⁻¹ and deeper slabs
 //! 3–4 s⁻¹: the linear window (0.64 dx) lies below the lattice's pinning.
+//! Fickian particle shifting (Lind et al. 2012, D ≤ 0.01 m²/s) did not free it.
 //!
 //! Reference: σ = √(A g k + ν² k⁴) − ν k² (Chandrasekhar 1961) with ν the
 //! kinematic viscosity of Monaghan's artificial viscosity, α h c_s / 10 in 3D
