@@ -42,7 +42,11 @@
 //! settles truly at rest. At h = 3 dx, 4 layers deep, a 0.01 m/s seed fits
 //! σ = 9.36 s⁻¹, but 0.005 and 0.002 m/s fit 0 and 3.8 s⁻¹ and deeper slabs
 //! 3–4 s⁻¹: the linear window (0.64 dx) lies below the lattice's pinning.
-//! Fickian particle shifting (Lind et al. 2012, D ≤ 0.01 m²/s) did not free it.
+//! Walls sampled at dx pin the fluid sliding along them at half a spacing; at
+//! dx/2 the late growth is 8.0–8.4 s⁻¹ but the early response lags the
+//! eigenmode whatever the seed (σ fitted 8.0, 6.4, 3.3 s⁻¹ for v0 = 0.002,
+//! 0.005, 0.01 m/s), and a longer settle stiffens it. Fickian particle shifting
+//! (Lind et al. 2012, D ≤ 0.01 m²/s) did not free it.
 //!
 //! Reference: σ = √(A g k + ν² k⁴) − ν k² (Chandrasekhar 1961) with ν the
 //! kinematic viscosity of Monaghan's artificial viscosity, α h c_s / 10 in 3D
