@@ -32,21 +32,22 @@
 //! modulus of about 3 kPa, close to the pressure at the interface (4 kPa).
 //! Sum-form pressure forces on a particle lattice under pressure have that
 //! stiffness. Seeded at v0, the response at 0.1 s is 0.18 of the eigenmode's
-//! (`early_response_rel`; about 1 for a fluid). The standard interface (each fluid summing the other's masses)
-//! then mixes at the particle scale and the fit is noise; counting the other
-//! fluid by its rest volume with Hu & Adams's (2006) force froze the mode and
-//! `layered_densities` (no swap in 3 s); DFSPH grew it at 33 s⁻¹.
-//! Measured on 2026-12-17 (bench/results/rayleigh-taylor-2026-12-17, with the
-//! patch there): the elastic answer narrows with the kernel (ω ≈ 45 s⁻¹ at
-//! h = 1.55 dx, about 6 s⁻¹ at 3 dx 8 layers deep), and Hu & Adams's interface
-//! settles truly at rest. At h = 3 dx, 4 layers deep, a 0.01 m/s seed fits
-//! σ = 9.36 s⁻¹, but 0.005 and 0.002 m/s fit 0 and 3.8 s⁻¹ and deeper slabs
-//! 3–4 s⁻¹: the linear window (0.64 dx) lies below the lattice's pinning.
-//! Walls sampled at dx pin the fluid sliding along them at half a spacing; at
-//! dx/2 the late growth is 8.0–8.4 s⁻¹ but the early response lags the
-//! eigenmode whatever the seed (σ fitted 8.0, 6.4, 3.3 s⁻¹ for v0 = 0.002,
-//! 0.005, 0.01 m/s), and a longer settle stiffens it. Fickian particle shifting
-//! (Lind et al. 2012, D ≤ 0.01 m²/s) did not free it.
+//! (`early_response_rel`; about 1 for a fluid). The standard interface (each
+//! fluid summing the other's masses) then mixes at the particle scale and the
+//! fit is noise.
+//!
+//! Tried (bench/results/rayleigh-taylor-2026-12-17 has every run and a patch
+//! to repeat them): the elastic answer weakens with a wider kernel (about
+//! 6 s⁻¹ at h = 3 dx, 8 layers deep); Hu & Adams's (2006) interface (the other
+//! fluid counted by rest volume) lets the layers settle truly at rest, but at
+//! h = 1.55 dx it froze the mode and `layered_densities`. Together, at h = 3 dx
+//! and 4 layers deep, a 0.01 m/s seed fits σ = 9.36 s⁻¹, while 0.005 and 0.002
+//! m/s fit 0 and 3.8 s⁻¹ and deeper slabs 3–4 s⁻¹. Walls sampled at dx pin the
+//! fluid sliding along them at half a spacing; sampled at dx/2 the late growth
+//! is 8.0–8.4 s⁻¹, but the early response lags whatever the seed (σ fitted 8.0,
+//! 6.4, 3.3 s⁻¹ for v0 = 0.002, 0.005, 0.01 m/s), and a longer settle stiffens
+//! it. DFSPH and Fickian particle shifting (Lind et al. 2012) did not free it.
+//! The limit: the linear window (0.64 dx) lies below the lattice's pinning.
 //!
 //! Reference: σ = √(A g k + ν² k⁴) − ν k² (Chandrasekhar 1961) with ν the
 //! kinematic viscosity of Monaghan's artificial viscosity, α h c_s / 10 in 3D
