@@ -359,7 +359,7 @@ impl Scene {
     /// Samples the scene into particles and builds its simulation.
     pub fn instantiate(&self) -> Result<Simulation, SceneError> {
         let dx = self.spacing_m();
-        let h = self.solver.smoothing_ratio.get() * dx;
+        let h = self.smoothing_length_m();
         let names: Vec<&String> = self.materials.keys().collect();
         let mut materials: Vec<Material> = self.materials.iter().map(|(name, m)| material(name, m, h)).collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;

@@ -467,6 +467,11 @@ impl Scene {
         self.solver.particle_spacing_m.get()
     }
 
+    /// Smoothing length h = ε dx (Eq 3.19, m).
+    pub fn smoothing_length_m(&self) -> Real {
+        self.solver.smoothing_ratio.get() * self.spacing_m()
+    }
+
     /// Checks what the types alone cannot: shapes, names, sizes.
     fn check(&self) -> Result<(), SceneError> {
         build::check(self)

@@ -210,7 +210,7 @@ pub fn run_at(spacing: Real) -> Result<CaseReport, String> {
     let k = std::f64::consts::PI as Real / WIDTH_M;
     let g = -scene.solver.gravity_m_s2.0[1];
     let atwood = (HEAVY - LIGHT) / (HEAVY + LIGHT);
-    let h = scene.solver.smoothing_ratio.get() * spacing;
+    let h = scene.smoothing_length_m();
     let nu = ALPHA * h * SPEED_OF_SOUND / 10.0;
     let reference = (atwood * g * k + nu * nu * k.powi(4)).sqrt() - nu * k * k;
     let start = Instant::now();
