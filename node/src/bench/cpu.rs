@@ -11,20 +11,22 @@ const TICKS_PER_S: f64 = 100.0;
 /// CPU seconds used so far by each thread of this process, by thread id
 /// (empty where `/proc` is not there).
 pub fn per_thread() -> BTreeMap<u32, f64> {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return BTreeMap::new() };
-    tasks
-        .filter_map(|task| {
-            let task = task.ok()?;
-            let tid = task.file_name().to_str()?.parse().ok()?;
-            Some((tid, stat_cpu_s(&std::fs::read_to_string(task.path().join("stat")).ok()?)?))
-        })
+    tasks()
+        .filter_map(|(tid, path)| Some((tid, stat_cpu_s(&std::fs::read_to_string(path.join("stat")).ok()?)?)))
         .collect()
 }
 
 /// The ids of this process's threads now.
 pub fn thread_ids() -> BTreeSet<u32> {
-    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return BTreeSet::new() };
-    tasks.filter_map(|task| task.ok()?.file_name().to_str()?.parse().ok()).collect()
+    tasks().map(|(tid, _)| tid).collect()
+}
+
+/// This process's threads: id and `/proc` directory.
+fn tasks() -> impl Iterator<Item = (u32, std::path::PathBuf)> {
+    std::fs::read_dir("/proc/self/task").into_iter().flatten().filter_map(|task| {
+        let task = task.ok()?;
+        Some((task.file_name().to_str()?.parse().ok()?, task.path()))
+    })
 }
 
 /// CPU seconds used so far by process `pid` (all its threads), if it runs.
