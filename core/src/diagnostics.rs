@@ -54,12 +54,20 @@ pub enum StepError {
 /// Iterations and errors of an implicit solver's last step (diagnostics, `/soak/stats`).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SolverReport {
-    /// Iterations of the constant-density solve.
-    pub density_iterations: u32,
-    /// Iterations of the divergence-free solve.
-    pub divergence_iterations: u32,
-    /// Mean predicted compression max(0, ρ/ρ0 − 1) when the density solve stopped.
-    pub density_error: Real,
-    /// Mean predicted compression rate max(0, Dρ/Dt)/ρ0 times Δt when the divergence solve stopped.
-    pub divergence_error: Real,
+    /// The constant-density solve: errors are relative compressions.
+    pub density: SolveReport,
+    /// The divergence-free solve: errors are relative compression rates times Δt.
+    pub divergence: SolveReport,
+}
+
+/// One implicit solve of a step, when it stopped.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolveReport {
+    pub iterations: u32,
+    /// Mean predicted compression left; the solve stops on it plus `over_pressure`.
+    pub error: Real,
+    /// Mean predicted expansion beyond the source where a pressure acts (over-pressure).
+    pub over_pressure: Real,
+    /// The largest per-particle residual: compression anywhere, expansion where a pressure acts.
+    pub largest_residual: Real,
 }

@@ -1,8 +1,45 @@
 //! Regular lattice sampling of shapes into particle positions, and the lattice
 //! kernel sums used to calibrate particle mass and boundary volume.
 
-use crate::kernels::Kernel;
+use crate::kernels::{Kernel, KernelFn, SolverKernel};
 use crate::{Real, Vec3};
+
+/// The sampling lattice of a scene and what its density kernel sums to on it:
+/// the calibration of particle masses, wall and solid volumes, computed once
+/// per scene for the solver's kernel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LatticeCalibration {
+    pub kernel: SolverKernel,
+    pub spacing_m: Real,
+    /// h, the kernel's support (m).
+    pub support_m: Real,
+    /// 1 / Σ_lattice W: the volume of a sampled particle (m³); a material's
+    /// particle mass is ρ0 times it, so a sampled body starts at ρ0.
+    pub particle_volume_m3: Real,
+    /// Σ_plane W / Σ_lattice W: a flat layer of wall particles at spacing dx
+    /// gets this share over its own kernel sum as volume, the volume of a
+    /// fluid particle of the same lattice ([`crate::boundary`]).
+    pub planar_share: Real,
+}
+
+impl LatticeCalibration {
+    pub fn new(kernel: SolverKernel, spacing_m: Real, support_m: Real) -> Self {
+        struct Sums(Real, Real);
+        impl KernelFn for Sums {
+            type Output = (Real, Real);
+            fn call<K: Kernel>(self) -> (Real, Real) {
+                (lattice_kernel_sum::<K>(self.0, self.1), planar_kernel_sum::<K>(self.0, self.1))
+            }
+        }
+        let (lattice, planar) = kernel.dispatch(Sums(spacing_m, support_m));
+        Self { kernel, spacing_m, support_m, particle_volume_m3: 1.0 / lattice, planar_share: planar / lattice }
+    }
+
+    /// ε = h/dx.
+    pub fn smoothing_ratio(&self) -> Real {
+        self.support_m / self.spacing_m
+    }
+}
 
 /// Cell-centred lattice points of spacing `dx` filling the box [min, max]:
 /// the first layer sits dx/2 inside each face, so a filled box meets a wall
@@ -107,6 +144,65 @@ pub fn lattice_gradient_square_sum<K: Kernel>(dx: Real, h: Real) -> Real {
         .fold(0.0, |sum, term| sum + term)
 }
 
+/// The largest eigenvalue of D⁻¹M, the Jacobi-scaled DFSPH pressure system
+/// ([`crate::solvers::dfsph_bender2017`]), inside an infinite cubic lattice of
+/// spacing dx with equal masses. The system is a convolution there: a
+/// pressure wave β_j = e^(i k·x_j) is an eigenvector with eigenvalue
+/// |S(k)|² / Σ_r |∇W(r)|², S(k) = Σ_r ∇W(r) sin(k·r). The relaxed Jacobi
+/// iteration converges for ω λ_max < 2. Sampled over k ∈ [0, π/dx]³ (the
+/// lattice's symmetry covers the rest of the zone), then refined around the
+/// largest sample.
+pub fn lattice_jacobi_spectral_radius<K: Kernel>(dx: Real, h: Real) -> Real {
+    let kernel = K::new(h);
+    let points: Vec<(Vec3, Vec3)> = lattice_points(dx, h, false)
+        .filter(|p| p.norm() > 0.0)
+        .map(|p| (p, kernel.gradient(&(p * dx), p.norm() * dx)))
+        .filter(|(_, g)| g.norm_squared() > 0.0)
+        .collect();
+    let diagonal: Real = points.iter().map(|(_, g)| g.norm_squared()).sum();
+    if diagonal <= 0.0 {
+        return 0.0;
+    }
+    let eigenvalue = |k: Vec3| {
+        let s = points.iter().fold(Vec3::zeros(), |s, (p, g)| s + g * k.dot(p).sin());
+        s.norm_squared() / diagonal
+    };
+    let pi = std::f64::consts::PI as Real;
+    let n = 24;
+    let mut best = (Vec3::zeros(), 0.0);
+    for a in 0..=n {
+        for b in 0..=a {
+            for c in 0..=b {
+                let k = Vec3::new(a as Real, b as Real, c as Real) * (pi / n as Real);
+                let lambda = eigenvalue(k);
+                if lambda > best.1 {
+                    best = (k, lambda);
+                }
+            }
+        }
+    }
+    // Pattern search around the best sample, halving the step.
+    let mut step = pi / n as Real;
+    while step > 1e-4 {
+        let mut moved = false;
+        for axis in 0..3 {
+            for sign in [-1.0, 1.0] {
+                let mut k = best.0;
+                k[axis] = (k[axis] + sign * step).clamp(0.0, pi);
+                let lambda = eigenvalue(k);
+                if lambda > best.1 {
+                    best = (k, lambda);
+                    moved = true;
+                }
+            }
+        }
+        if !moved {
+            step *= 0.5;
+        }
+    }
+    best.1
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -123,6 +219,20 @@ mod tests {
         let wide =
             lattice_gradient_normalisation::<Spiky>(dx, 4.0 * dx, 1.0 / lattice_kernel_sum::<Poly6>(dx, 4.0 * dx));
         assert!((wide - 1.0).abs() < 0.02, "{wide}");
+    }
+
+    /// Relaxed Jacobi diverges on the dam break at ω = 0.9 with Poly6 at
+    /// 1.55 dx (measured): 2/λ_max = 0.93.
+    #[test]
+    fn jacobi_spectral_radius_of_the_kernels() {
+        use crate::kernels::{CubicSpline, Poly6};
+        let dx = 0.025;
+        let poly6 = lattice_jacobi_spectral_radius::<Poly6>(dx, 1.55 * dx);
+        let cubic = lattice_jacobi_spectral_radius::<CubicSpline>(dx, 2.0 * dx);
+        assert!((poly6 - 2.14).abs() < 0.01, "{poly6}");
+        assert!((cubic - 2.82).abs() < 0.01, "{cubic}");
+        // Never more than the number of neighbours allows (Cauchy–Schwarz).
+        assert!(poly6 < 18.0 && cubic < 26.0);
     }
 
     #[test]

@@ -83,6 +83,8 @@ bounds! {
     SmoothingRatio: 1.0, 4.0, lo_open false, hi_open false, whole false, "[1, 4]";
     /// Poisson's ratio: [0, 0.5)
     PoissonRatio: 0.0, 0.5, lo_open false, hi_open true, whole false, "[0, 0.5)";
+    /// A share of a stability limit: (0, 0.9]
+    StableShare: 0.0, 0.9, lo_open true, hi_open false, whole false, "(0, 0.9]";
     /// (0, 1)
     OpenUnit: 0.0, 1.0, lo_open true, hi_open true, whole false, "(0, 1)";
     /// An angle in degrees: [0, 90)

@@ -20,6 +20,8 @@ use rayon::prelude::*;
 pub struct FlowLimits {
     /// 0.25 min_i √(h_i/|a_i|) (∞ without accelerations).
     pub force_dt_s: Real,
+    /// |g| (m/s²): the weight an implicit solver's pressure carries.
+    pub gravity_m_s2: Real,
     pub min_h_m: Real,
     pub max_speed_m_s: Real,
     /// min_i h_i/|v_i| (∞ when nothing moves): the velocity CFL of implicit solvers.
@@ -27,8 +29,8 @@ pub struct FlowLimits {
 }
 
 impl FlowLimits {
-    /// The limits of `particles` with this step's `pairs`.
-    pub fn of(particles: &Particles, pairs: &PairLists) -> Self {
+    /// The limits of `particles` with this step's `pairs` under gravity `g`.
+    pub fn of(particles: &Particles, pairs: &PairLists, g: crate::Vec3) -> Self {
         let hs = &particles.h;
         let (a2h, min_h, max_v2, max_v2_h2) = (0..particles.len())
             .into_par_iter()
@@ -46,6 +48,6 @@ impl FlowLimits {
             );
         let force_dt_s = if a2h > 0.0 { 0.25 / a2h.sqrt() } else { Real::INFINITY };
         let min_h_over_speed_s = if max_v2_h2 > 0.0 { 1.0 / max_v2_h2.sqrt() } else { Real::INFINITY };
-        Self { force_dt_s, min_h_m: min_h, max_speed_m_s: max_v2.sqrt(), min_h_over_speed_s }
+        Self { force_dt_s, gravity_m_s2: g.norm(), min_h_m: min_h, max_speed_m_s: max_v2.sqrt(), min_h_over_speed_s }
     }
 }

@@ -53,10 +53,12 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
         }
     }
     if let Some(r) = d.solver {
-        values.push(kv("solver.density_iterations", r.density_iterations));
-        values.push(kv("solver.divergence_iterations", r.divergence_iterations));
-        values.push(kv("solver.density_error", real_to_f64(r.density_error)));
-        values.push(kv("solver.divergence_error", real_to_f64(r.divergence_error)));
+        for (solve, report) in [("density", r.density), ("divergence", r.divergence)] {
+            values.push(kv(&format!("solver.{solve}_iterations"), report.iterations));
+            values.push(kv(&format!("solver.{solve}_error"), real_to_f64(report.error)));
+            values.push(kv(&format!("solver.{solve}_over_pressure"), real_to_f64(report.over_pressure)));
+            values.push(kv(&format!("solver.{solve}_largest_residual"), real_to_f64(report.largest_residual)));
+        }
     }
     for (material, count) in sim.materials.iter().zip(&d.particles_per_material) {
         values.push(kv(&format!("particles.{}", material.name), count));

@@ -28,6 +28,21 @@ fn cubic_spline_properties() {
 }
 
 #[test]
+fn wendland_c2_properties() {
+    check_all::<WendlandC2>(0.04, 2e-3);
+}
+
+#[test]
+fn solver_kernels_are_named_after_their_kernels() {
+    for &k in SolverKernel::ALL {
+        assert_eq!(SolverKernel::from_name(k.name()), Ok(k));
+    }
+    assert_eq!(SolverKernel::CubicSpline.name(), CubicSpline::NAME);
+    let e = SolverKernel::from_name("gauss").unwrap_err();
+    assert!(e.contains("poly6, cubic_spline, wendland_c2"), "{e}");
+}
+
+#[test]
 fn viscosity_kernel_properties() {
     // The 1/r singularity at the origin makes the midpoint rule converge slowly.
     check_all::<ViscosityKernel>(0.04, 2e-2);
@@ -40,6 +55,7 @@ fn kernels_vanish_outside_support() {
         assert_eq!(Poly6::new(1.0).w(r), 0.0);
         assert_eq!(Spiky::new(1.0).w(r), 0.0);
         assert_eq!(CubicSpline::new(1.0).w(r), 0.0);
+        assert_eq!(WendlandC2::new(1.0).w(r), 0.0);
         assert_eq!(ViscosityKernel::new(1.0).w(r), 0.0);
         assert_eq!(Spiky::new(1.0).dw_dr(r), 0.0);
     }
@@ -64,6 +80,7 @@ proptest! {
         prop_assert!(normalisation_error::<Poly6>(h, 40) < 5e-3);
         prop_assert!(normalisation_error::<Spiky>(h, 40) < 5e-3);
         prop_assert!(normalisation_error::<CubicSpline>(h, 40) < 5e-3);
+        prop_assert!(normalisation_error::<WendlandC2>(h, 40) < 5e-3);
     }
 
     #[test]
@@ -79,5 +96,6 @@ proptest! {
     fn gradient_sums_to_zero_on_full_neighbourhood(h in 0.01f64..2.0) {
         prop_assert!(gradient_sum_error::<Spiky>(h as Real) < 1e-12);
         prop_assert!(gradient_sum_error::<CubicSpline>(h as Real) < 1e-12);
+        prop_assert!(gradient_sum_error::<WendlandC2>(h as Real) < 1e-12);
     }
 }

@@ -14,10 +14,10 @@ use crate::behaviours::porous_lenaerts2009::PorousParams;
 use crate::behaviours::rigid_bodies_baraff1997::{BodyStart, Motion};
 use crate::behaviours::BuildContext;
 use crate::boundary::BoundaryParticles;
+use crate::boundary::WallVolumes;
 use crate::colliders::Collider;
 use crate::emitters::{flow_template, Jet};
-use crate::kernels::Poly6;
-use crate::lattice::{box_shell, fill_box, lattice_kernel_sum};
+use crate::lattice::{box_shell, fill_box, LatticeCalibration};
 use crate::materials::{Material, MethodTable};
 use crate::neighbours::{GridSearch, NeighbourLists, PointSet};
 use crate::particles::{NewParticle, Particles, Phase};
@@ -363,11 +363,12 @@ impl Scene {
         let names: Vec<&String> = self.materials.keys().collect();
         let mut materials: Vec<Material> = self.materials.iter().map(|(name, m)| material(name, m, h)).collect();
         let index_of = |name: &str| names.iter().position(|n| n.as_str() == name).unwrap_or(0) as u16;
-        let lattice_sum = lattice_kernel_sum::<Poly6>(dx, h);
+        let lattice = self.lattice();
+        let particle_volume = lattice.particle_volume_m3;
         for m in &mut materials {
-            m.particle_mass_kg = m.rest_density_kg_m3 / lattice_sum;
+            m.particle_mass_kg = m.rest_density_kg_m3 * particle_volume;
         }
-        let mass_of = |m: u16| materials[m as usize].rest_density_kg_m3 / lattice_sum;
+        let mass_of = |m: u16| materials[m as usize].rest_density_kg_m3 * particle_volume;
 
         let mut particles = Particles::default();
         let mut body_starts: Vec<BodyStart> = Vec::new();
@@ -445,7 +446,7 @@ impl Scene {
                 // A filled body stands for its lattice volume: fluid beside it sees what it would see beside fluid.
                 let solid = particles.solid_mut();
                 *solid.body.last_mut().expect("just pushed") = body_index;
-                *solid.volume_m3.last_mut().expect("just pushed") = 1.0 / lattice_sum;
+                *solid.volume_m3.last_mut().expect("just pushed") = particle_volume;
             }
         }
 
@@ -461,7 +462,7 @@ impl Scene {
             boundary.extend_static(&box_shell(min.vec(), max.vec(), dx, *open_top), h, friction_at);
             colliders.push(Collider::Container { min: min.0, max: max.0, open_top: *open_top });
         }
-        boundary.compute_volumes(dx);
+        boundary.compute_volumes(&lattice, self.solver.pressure.0.wall_volumes());
         colliders.extend(self.colliders.iter().map(|c| c.get_ref().clone()));
 
         let emitters = self
@@ -491,7 +492,7 @@ impl Scene {
             .chain(self.control_animations.iter().flat_map(|a| a.get_ref().paths()))
             .collect();
         let holds = Holds::new(&held, grip_motions(grips, &held));
-        calibrate_sheet_volumes(&mut particles, dx);
+        calibrate_sheet_volumes(&mut particles, &lattice);
         // Before the rigid bodies' mass properties (bulk masses); elastic
         // reference volumes come from the dry masses.
         set_porous_fields(&mut particles, &materials, &regions_of_body);
@@ -499,17 +500,12 @@ impl Scene {
             materials: &materials,
             particles: &mut particles,
             spacing_m: dx,
-            lattice_volume_m3: 1.0 / lattice_sum,
+            lattice_volume_m3: particle_volume,
             holds: &holds,
             rigid_bodies: &body_starts,
             colliders: &colliders,
         });
-        let solver = self.solver.pressure.0.build(&SolverBuild {
-            spacing_m: dx,
-            smoothing_length_m: h,
-            lattice_volume_m3: 1.0 / lattice_sum,
-            dfsph: &self.solver.dfsph,
-        });
+        let solver = self.solver.pressure.0.build(&SolverBuild { lattice, dfsph: &self.solver.dfsph });
         Ok(Simulation::new(particles, boundary, materials, colliders, emitters, solver, behaviours, settings)
             .with_control_paths(control_paths))
     }
@@ -558,7 +554,7 @@ fn sample_sheet(corner: Vec3, u: Vec3, v: Vec3, dx: Real) -> Vec<Vec3> {
 
 /// A one-layer sheet is a boundary to the fluid like a wall: its particles get
 /// the wall volumes (planar calibration, [`BoundaryParticles::compute_volumes`]).
-fn calibrate_sheet_volumes(particles: &mut Particles, dx: Real) {
+fn calibrate_sheet_volumes(particles: &mut Particles, lattice: &LatticeCalibration) {
     let sheet: Vec<usize> = (0..particles.len()).filter(|&i| particles.phase[i] == Phase::Shell).collect();
     if sheet.is_empty() {
         return;
@@ -567,7 +563,7 @@ fn calibrate_sheet_volumes(particles: &mut Particles, dx: Real) {
     for &i in &sheet {
         layer.extend_static(&[particles.x[i]], particles.h[i], |_| 0.0);
     }
-    layer.compute_volumes(dx);
+    layer.compute_volumes(lattice, WallVolumes::KernelSum);
     let solid = particles.solid_mut();
     for (k, &i) in sheet.iter().enumerate() {
         solid.volume_m3[i] = layer.volume_m3[k];

@@ -6,6 +6,7 @@ use super::{Scene, SceneError};
 pub const BUILTIN_SCENES: &[(&str, &str)] = &[
     ("dam_break", include_str!("../../scenes/dam_break.toml")),
     ("hydrostatic", include_str!("../../scenes/hydrostatic.toml")),
+    ("obstacle_dam_break", include_str!("../../scenes/obstacle_dam_break.toml")),
     ("jet_into_tank", include_str!("../../scenes/jet_into_tank.toml")),
     ("control_drag", include_str!("../../scenes/control_drag.toml")),
     ("boxes_in_tank", include_str!("../../scenes/boxes_in_tank.toml")),

@@ -73,9 +73,17 @@ pub struct SolverSpec {
     pub dfsph: crate::solvers::dfsph_bender2017::DfsphParams,
     /// Particle spacing dx (m), > 0: bodies are sampled on a lattice of this spacing.
     pub particle_spacing_m: Ranged<Positive>,
-    /// ε of Eq 3.19 (h = ε dx), in [1, 4]. Default 1.55 (the thesis' value).
-    #[serde(default = "default_smoothing_ratio")]
-    pub smoothing_ratio: Ranged<SmoothingRatio>,
+    /// The kernel the pressure solver sums densities and pressure gradients
+    /// with: `poly6` (with WCSPH the thesis' pair, Poly6 density and Spiky
+    /// gradient), `cubic_spline` or `wendland_c2`. Default: the solver's
+    /// (`poly6` for WCSPH, `cubic_spline` for DFSPH). Masses and wall volumes
+    /// are calibrated on it.
+    #[serde(default)]
+    pub kernel: Option<crate::kernels::SolverKernel>,
+    /// ε of Eq 3.19 (h = ε dx, h the kernel's support), in [1, 4]. Default:
+    /// the kernel's, 1.55 for `poly6` (the thesis' value), 2 for the others.
+    #[serde(default)]
+    pub smoothing_ratio: Option<Ranged<SmoothingRatio>>,
     /// λ scaling Eq 3.15, in (0, 1]. Default 1.
     #[serde(default = "one")]
     pub cfl_factor: Ranged<UnitInterval>,
@@ -392,9 +400,6 @@ impl Default for OutputSpec {
     }
 }
 
-fn default_smoothing_ratio() -> Ranged<SmoothingRatio> {
-    Ranged::new(1.55)
-}
 fn one() -> Ranged<UnitInterval> {
     Ranged::new(1.0)
 }
@@ -467,9 +472,24 @@ impl Scene {
         self.solver.particle_spacing_m.get()
     }
 
+    /// The pressure solver's kernel, the scene's or the solver's default.
+    pub fn kernel(&self) -> crate::kernels::SolverKernel {
+        self.solver.kernel.unwrap_or_else(|| self.solver.pressure.0.default_kernel())
+    }
+
+    /// ε = h/dx, the scene's or the kernel's default.
+    pub fn smoothing_ratio(&self) -> Real {
+        self.solver.smoothing_ratio.map_or_else(|| self.kernel().default_smoothing_ratio(), |r| r.get())
+    }
+
     /// Smoothing length h = ε dx (Eq 3.19, m).
     pub fn smoothing_length_m(&self) -> Real {
-        self.solver.smoothing_ratio.get() * self.spacing_m()
+        self.smoothing_ratio() * self.spacing_m()
+    }
+
+    /// The kernel sums of the scene's lattice, for its masses and volumes.
+    pub fn lattice(&self) -> crate::lattice::LatticeCalibration {
+        crate::lattice::LatticeCalibration::new(self.kernel(), self.spacing_m(), self.smoothing_length_m())
     }
 
     /// Checks what the types alone cannot: shapes, names, sizes.

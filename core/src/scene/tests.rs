@@ -150,3 +150,37 @@ fn malformed_scenes_get_clear_errors() {
     }
     assert!(wrong.is_empty(), "{}", wrong.join("\n"));
 }
+
+/// `solver.kernel` picks the kernel, its default ε and the calibration; an
+/// unknown kernel is refused with the known ones.
+#[test]
+fn the_solver_kernel_sets_the_support_and_the_masses() {
+    use crate::kernels::SolverKernel;
+    let wcsph = Scene::parse(GOOD, "t.toml").unwrap();
+    assert_eq!(wcsph.kernel(), SolverKernel::Poly6);
+    assert!((wcsph.smoothing_length_m() - 1.55 * 0.05).abs() < 1e-12);
+    let dfsph = GOOD.replace("[solver]", "[solver]\npressure = \"dfsph_bender2017\"");
+    let dfsph = Scene::parse(&dfsph, "t.toml").unwrap();
+    assert_eq!(dfsph.kernel(), SolverKernel::CubicSpline);
+    assert!((dfsph.smoothing_length_m() - 2.0 * 0.05).abs() < 1e-12);
+    let wendland = GOOD.replace("[solver]", "[solver]\nkernel = \"wendland_c2\"\nsmoothing_ratio = 3.0");
+    let wendland = Scene::parse(&wendland, "t.toml").unwrap();
+    assert_eq!(wendland.kernel(), SolverKernel::WendlandC2);
+    assert!((wendland.smoothing_length_m() - 0.15).abs() < 1e-12);
+    // Each kernel's masses make the interior of a sampled block sum to ρ0.
+    for kernel in SolverKernel::ALL {
+        let text = format!(
+            "name = \"block\"\n[solver]\npressure = \"dfsph_bender2017\"\nkernel = \"{}\"\nparticle_spacing_m = 0.05\ngravity_m_s2 = [0.0, 0.0, 0.0]\n[materials.water]\nkind = \"fluid\"\n[[bodies]]\nmaterial = \"water\"\nshape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.5, 0.5, 0.5] }} }}\n",
+            kernel.name()
+        );
+        let mut sim = Scene::parse(&text, "block.toml").unwrap().instantiate().unwrap();
+        sim.step().unwrap();
+        let p = &sim.particles;
+        let centre = crate::Vec3::repeat(0.25);
+        let i = (0..p.len()).min_by(|&a, &b| (p.x[a] - centre).norm().total_cmp(&(p.x[b] - centre).norm())).unwrap();
+        assert!((p.density[i] / 1000.0 - 1.0).abs() < 1e-9, "{}: {}", kernel.name(), p.density[i]);
+    }
+    let e = error_of(&GOOD.replace("[solver]", "[solver]\nkernel = \"gaussian\""));
+    let text = e.to_string();
+    assert!(text.contains("unknown kernel \"gaussian\"") && text.contains("cubic_spline, wendland_c2"), "{text}");
+}

@@ -473,7 +473,7 @@ impl Simulation {
 
     /// Δt of Eq 3.15 for the current accelerations, velocities and behaviours.
     fn next_dt_s(&mut self) -> Real {
-        let limits = FlowLimits::of(&self.particles, &self.neighbours.fluid_pairs);
+        let limits = FlowLimits::of(&self.particles, &self.neighbours.fluid_pairs, self.settings.gravity_m_s2);
         let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
         let (ctx, _, behaviours) = self.split();
         for b in behaviours.iter() {

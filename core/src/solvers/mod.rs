@@ -16,7 +16,7 @@ macro_rules! pressure_solvers {
 
 pressure_solvers! {
     wcsph_becker2007::WcsphBecker2007,
-    dfsph_bender2017::DfsphBender2017,
+    dfsph_bender2017::DfsphBender2017Method,
 }
 
 /// A registered pressure solver, with its type erased.
@@ -26,6 +26,10 @@ pub trait RegisteredSolver: Sync {
     fn default_skin_ratio(&self) -> Real;
     /// [`PressureMethod::COMPRESSIBLE`].
     fn compressible(&self) -> bool;
+    /// [`PressureMethod::DEFAULT_KERNEL`].
+    fn default_kernel(&self) -> SolverKernel;
+    /// [`PressureMethod::WALL_VOLUMES`].
+    fn wall_volumes(&self) -> WallVolumes;
     fn build(&self, ctx: &SolverBuild) -> Box<dyn PressureSolver>;
 }
 
@@ -44,12 +48,23 @@ impl<S: PressureMethod> RegisteredSolver for SolverEntry<S> {
         S::COMPRESSIBLE
     }
 
+    fn default_kernel(&self) -> SolverKernel {
+        S::DEFAULT_KERNEL
+    }
+
+    fn wall_volumes(&self) -> WallVolumes {
+        S::WALL_VOLUMES
+    }
+
     fn build(&self, ctx: &SolverBuild) -> Box<dyn PressureSolver> {
         S::build(ctx)
     }
 }
 
+use crate::boundary::WallVolumes;
 pub use crate::diagnostics::SolverReport;
+use crate::kernels::SolverKernel;
+use crate::lattice::LatticeCalibration;
 use crate::live::ParameterSpec;
 use crate::materials::Material;
 use crate::pipeline::StepContext;
@@ -67,15 +82,17 @@ pub trait PressureMethod: 'static {
     /// starts compressed, `initial_state = "hydrostatic"`); an incompressible
     /// solver holds it at rest density.
     const COMPRESSIBLE: bool;
+    /// The kernel of a scene that names none (`solver.kernel`).
+    const DEFAULT_KERNEL: SolverKernel;
+    /// How a container's wall particles get their volumes.
+    const WALL_VOLUMES: WallVolumes;
     fn build(ctx: &SolverBuild) -> Box<dyn PressureSolver>;
 }
 
 /// What a pressure solver is built from.
 pub struct SolverBuild<'a> {
-    pub spacing_m: Real,
-    pub smoothing_length_m: Real,
-    /// Volume of a particle on the sampling lattice, 1/Σ W (m³).
-    pub lattice_volume_m3: Real,
+    /// The scene's lattice with the solver's kernel.
+    pub lattice: LatticeCalibration,
     /// `[solver.dfsph]`.
     pub dfsph: &'a dfsph_bender2017::DfsphParams,
 }

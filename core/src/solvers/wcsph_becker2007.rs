@@ -2,11 +2,13 @@
 //!
 //! - Density: raw sum ρ*_i = Σ_j m_j W_ij (Eq 3.4), walls adding Ψ_b = ρ0 V_b,
 //!   then CNSPH normalisation ρ_i = ρ*_i / Σ_j (m_j/ρ*_j) W_ij (Eq 3.5), walls
-//!   adding V_b; Poly6 kernel (Eq 2.4), averaged for mixed sizes (Eq 3.20).
+//!   adding V_b; Poly6 kernel (Eq 2.4) by default (`solver.kernel`), averaged
+//!   for mixed sizes (Eq 3.20).
 //! - Pressure: Tait, P = B((ρ/ρ0)^γ − 1), γ = 7, B = ρ0 c_s²/γ (Eq 3.6–3.7),
 //!   clamped to P ≥ 0 (thesis 3.2, "Surface Tension").
 //! - Force: the symmetric a_i = −Σ_j m_j (P_i/ρ_i² + P_j/ρ_j²) ∇W_ij (Eq 3.10),
-//!   Spiky gradient (Eq 3.16). At the thesis' h = 1.55 dx the Spiky gradient
+//!   Spiky gradient (Eq 3.16) with Poly6 densities, the density kernel's own
+//!   gradient with the others. At the thesis' h = 1.55 dx the Spiky gradient
 //!   summed over the sampling lattice is 23 % short of the true gradient (see
 //!   [`crate::lattice::lattice_gradient_normalisation`]); measured, a resting
 //!   column then sinks at 2.2 m/s² until it disorders. soak divides the pressure
@@ -49,8 +51,9 @@
 //!   soak's guard for flows that approach the speed of sound).
 
 use super::{PressureMethod, PressureSolver, SolverBuild};
+use crate::boundary::WallVolumes;
 use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
-use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
+use crate::kernels::{averaged_gradient, averaged_w, CubicSpline, Kernel, Poly6, SolverKernel, Spiky, WendlandC2};
 use crate::lattice::lattice_gradient_normalisation;
 use crate::materials::{Material, TAIT_GAMMA};
 use crate::neighbours::{for_each_neighbour, PointSet};
@@ -60,8 +63,8 @@ use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 
-#[derive(Default)]
-pub struct WcsphBecker2007 {
+/// The solver with density kernel `D` and pressure-gradient kernel `G`.
+pub struct WcsphBecker2007<D: Kernel = Poly6, G: Kernel = Spiky> {
     raw_density: Vec<Real>,
     /// Σ_b V_b W_ib of each particle: the walls' share of the Shepard sum of Eq 3.5.
     wall_shepard: Vec<Real>,
@@ -71,13 +74,23 @@ pub struct WcsphBecker2007 {
     rest_volume: Vec<Real>,
     /// P_i / ρ_i² of Eq 3.10.
     pressure_over_rho2: Vec<Real>,
-    /// 1 / (lattice gradient normalisation of the Spiky kernel).
+    /// 1 / (lattice gradient normalisation of the gradient kernel).
     gradient_scale: Real,
+    kernels: std::marker::PhantomData<fn() -> (D, G)>,
 }
 
-impl WcsphBecker2007 {
-    pub fn new(gradient_scale: Real) -> Self {
-        Self { gradient_scale, ..Default::default() }
+impl<D: Kernel, G: Kernel> WcsphBecker2007<D, G> {
+    pub fn new(lattice: &crate::lattice::LatticeCalibration) -> Self {
+        let (dx, h) = (lattice.spacing_m, lattice.support_m);
+        Self {
+            raw_density: Vec::new(),
+            wall_shepard: Vec::new(),
+            raw_volume: Vec::new(),
+            rest_volume: Vec::new(),
+            pressure_over_rho2: Vec::new(),
+            gradient_scale: 1.0 / lattice_gradient_normalisation::<G>(dx, h, lattice.particle_volume_m3),
+            kernels: std::marker::PhantomData,
+        }
     }
 }
 
@@ -86,14 +99,23 @@ impl PressureMethod for WcsphBecker2007 {
     /// Lists last several of its short acoustic steps.
     const DEFAULT_SKIN_RATIO: Real = 0.25;
     const COMPRESSIBLE: bool = true;
+    const DEFAULT_KERNEL: SolverKernel = SolverKernel::Poly6;
+    /// Its Shepard-normalised density evens out the kernel-sum volumes at a
+    /// container's edges (with lattice volumes a resting column flowed
+    /// faster: pressure L2 0.42 against 0.32, measured).
+    const WALL_VOLUMES: WallVolumes = WallVolumes::KernelSum;
 
     fn build(ctx: &SolverBuild) -> Box<dyn PressureSolver> {
-        let (dx, h) = (ctx.spacing_m, ctx.smoothing_length_m);
-        Box::new(Self::new(1.0 / lattice_gradient_normalisation::<Spiky>(dx, h, ctx.lattice_volume_m3)))
+        let lattice = &ctx.lattice;
+        match lattice.kernel {
+            SolverKernel::Poly6 => Box::new(WcsphBecker2007::<Poly6, Spiky>::new(lattice)),
+            SolverKernel::CubicSpline => Box::new(WcsphBecker2007::<CubicSpline, CubicSpline>::new(lattice)),
+            SolverKernel::WendlandC2 => Box::new(WcsphBecker2007::<WendlandC2, WendlandC2>::new(lattice)),
+        }
     }
 }
 
-impl WcsphBecker2007 {
+impl<D: Kernel, G: Kernel> WcsphBecker2007<D, G> {
     /// Eq 3.4–3.6; with `MIXED`, solid neighbours count as boundary particles
     /// and solid particles keep their rest density and no pressure.
     fn density_of<const MIXED: bool>(&mut self, ctx: &mut StepContext) {
@@ -124,7 +146,7 @@ impl WcsphBecker2007 {
                     return;
                 }
                 let (xi, hi) = (x[i], h[i]);
-                let kernel = Poly6::new(hi);
+                let kernel = D::new(hi);
                 let mut sum = mass[i] * kernel.w(0.0);
                 // Walls and solids (in the Shepard sum through `share`), and flowing
                 // neighbours counted by rest volume (in it through their own volumes).
@@ -168,7 +190,7 @@ impl WcsphBecker2007 {
                     return;
                 }
                 let (xi, hi) = (x[i], h[i]);
-                let kernel = Poly6::new(hi);
+                let kernel = D::new(hi);
                 let mut shepard = raw_volume[i] * kernel.w(0.0) + wall_share[i];
                 for_each_neighbour(lists, i, &xi, x, |j, _, r| {
                     if !is_solid(j) {
@@ -200,7 +222,7 @@ impl WcsphBecker2007 {
         let scale = self.gradient_scale;
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
             let (xi, hi) = (x[i], h[i]);
-            let kernel = Spiky::new(hi);
+            let kernel = G::new(hi);
             let mut acc = Vec3::zeros();
             if is_solid(i) {
                 // The reaction of every fluid neighbour's boundary force on this particle.
@@ -233,9 +255,9 @@ impl WcsphBecker2007 {
     }
 }
 
-impl PressureSolver for WcsphBecker2007 {
+impl<D: Kernel, G: Kernel> PressureSolver for WcsphBecker2007<D, G> {
     fn name(&self) -> &'static str {
-        <Self as PressureMethod>::NAME
+        <WcsphBecker2007 as PressureMethod>::NAME
     }
 
     fn density(&mut self, ctx: &mut StepContext) {

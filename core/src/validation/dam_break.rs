@@ -70,6 +70,8 @@ pub struct DamBreakRun {
     pub divergence_iterations: u64,
     /// Wall time per stage over the run (s), in [`crate::pipeline::Stage::ALL`] order.
     pub stage_seconds: [f64; crate::pipeline::Stage::COUNT],
+    /// The worst compression seen after any step.
+    pub compression: super::compression::Worst,
 }
 
 impl DamBreakRun {
@@ -108,14 +110,16 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
     let start = Instant::now();
     let (mut density_iterations, mut divergence_iterations) = (0u64, 0u64);
     let mut stage_seconds = [0.0; crate::pipeline::Stage::COUNT];
+    let mut compression = super::compression::Worst::default();
     while sim.time_s() < until_s {
         sim.step().map_err(|e| e.to_string())?;
+        compression.sample(&sim);
         for (t, s) in stage_seconds.iter_mut().zip(sim.diagnostics().stage_seconds) {
             *t += s;
         }
         if let Some(r) = sim.diagnostics().solver {
-            density_iterations += r.density_iterations as u64;
-            divergence_iterations += r.divergence_iterations as u64;
+            density_iterations += r.density.iterations as u64;
+            divergence_iterations += r.divergence.iterations as u64;
         }
         front.push((sim.time_s() * time_scale, front_z(&sim) / COLUMN_WIDTH_M));
     }
@@ -140,6 +144,7 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
         density_iterations,
         divergence_iterations,
         stage_seconds,
+        compression,
     })
 }
 
@@ -156,11 +161,14 @@ pub fn run_case() -> Result<CaseReport, String> {
             "Martin & Moyce 1952 / Koshizuka & Oka 1996 surge front ({}); pass: MM RMS ≤ {FRONT_RMS_BOUND}",
             r.solver
         ),
-        vec![
+        [
             Check::bounded("front_rms_rel_error_mm", r.rms_martin_moyce, FRONT_RMS_BOUND),
             Check::reported("front_rms_rel_error_ko", r.rms_koshizuka_oka),
             Check::bounded("escaped_particles", r.escaped as Real, 0.0),
-        ],
+        ]
+        .into_iter()
+        .chain(r.compression.checks())
+        .collect(),
     ))
 }
 

@@ -1,7 +1,15 @@
-//! `hydrostatic` case: the built-in `hydrostatic` scene (a 1 m column) settles
-//! for `SETTLE_S`, then rests for `REST_S`. Against p(y) = ρ0 g (H − y)
-//! (VALIDATION.md) it reports the compression, the pressure profile's relative
-//! L2 error and the drift of the free surface over the rest period.
+//! `hydrostatic` cases: the built-in `hydrostatic` scene (a 1 m column, 40
+//! layers) settles for `SETTLE_S`, then rests for `REST_S`. Against
+//! p(y) = ρ0 g (H − y) (VALIDATION.md) they report the compression, the
+//! pressure profile's relative L2 error, the drift of the free surface over
+//! the rest period, the largest speed at the end and whether the kinetic
+//! energy fell through the rest period.
+//!
+//! `hydrostatic` and `hydrostatic_41` run the scene's default solver (DFSPH)
+//! 40 and 41 layers deep. They start from p = 0: a column that never moves
+//! keeps p = 0 and scores a pressure L2 of 1, so the profile is the solver's
+//! own. `hydrostatic_wcsph` runs the thesis' WCSPH from its compressed Tait
+//! equilibrium, to its looser bounds.
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
@@ -12,58 +20,115 @@ use std::time::Instant;
 pub const SETTLE_S: Real = 1.0;
 pub const REST_S: Real = 2.0;
 
-/// The thesis' WCSPH (the scene's solver).
-pub fn run() -> Result<CaseReport, String> {
-    run_with("hydrostatic", &[], 0.005, 0.01, Some(0.005))
+/// The bounds of one column case.
+struct Bounds {
+    mean_compression: Real,
+    pressure_rel_l2: Real,
+    surface_drift_rel: Real,
+    /// Largest speed at the end (m/s); `None`: reported only.
+    max_speed_m_s: Option<Real>,
+    /// Whether the kinetic energy must fall through the rest period.
+    energy_falls: bool,
+    /// Largest mean |ρ − ρ0|/ρ0; `None`: reported only (raw summation is short at the free surface).
+    mean_density_error: Option<Real>,
 }
 
-/// `hydrostatic_dfsph`: the same column with DFSPH, to its tighter bounds
-/// (mean compression ≤ 0.1 %, surface drift ≤ 0.1 % of H). Its raw summation
-/// density is short at the free surface, so |ρ − ρ0| is only reported.
-pub fn run_dfsph() -> Result<CaseReport, String> {
-    run_with("hydrostatic_dfsph", &["solver.pressure=\"dfsph_bender2017\"".to_string()], 0.001, 0.001, None)
+/// The issue-26 figures of an implicit solver at rest.
+const AT_REST: Bounds = Bounds {
+    mean_compression: 0.001,
+    pressure_rel_l2: 0.03,
+    surface_drift_rel: 0.001,
+    max_speed_m_s: Some(1e-3),
+    energy_falls: true,
+    mean_density_error: None,
+};
+
+/// The default solver 40 layers deep.
+pub fn run() -> Result<CaseReport, String> {
+    run_with("hydrostatic", &[], 1.0, true, &AT_REST)
+}
+
+/// The default solver 41 layers deep (an odd layer count: alternating
+/// pressure modes cannot pair up layer by layer).
+pub fn run_41() -> Result<CaseReport, String> {
+    run_with("hydrostatic_41", &[], 1.025, true, &AT_REST)
+}
+
+/// `hydrostatic_wcsph`: the thesis' WCSPH, started in its Tait equilibrium.
+pub fn run_wcsph() -> Result<CaseReport, String> {
+    let bounds = Bounds {
+        mean_compression: 0.005,
+        pressure_rel_l2: 0.03,
+        surface_drift_rel: 0.01,
+        max_speed_m_s: None,
+        energy_falls: false,
+        mean_density_error: Some(0.005),
+    };
+    run_with("hydrostatic_wcsph", &["solver.pressure=\"wcsph_becker2007\"".to_string()], 1.0, false, &bounds)
 }
 
 fn run_with(
     name: &str,
     overrides: &[String],
-    max_compression: Real,
-    max_drift: Real,
-    max_density_error: Option<Real>,
+    depth_m: Real,
+    from_zero: bool,
+    bounds: &Bounds,
 ) -> Result<CaseReport, String> {
     let text = crate::scene::builtin_text("hydrostatic").ok_or("built-in scene hydrostatic is missing")?;
-    let scene = crate::Scene::parse_with_overrides(text, "hydrostatic", overrides).map_err(|e| e.to_string())?;
+    let text = text.replace("max = [0.25, 1.0, 0.25]", &format!("max = [0.25, {depth_m:?}, 0.25]"));
+    let scene = crate::Scene::parse_with_overrides(&text, "hydrostatic", overrides).map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
+    if from_zero {
+        // The frozen-column control: the pressure the solver reports is its own.
+        sim.particles.pressure.iter_mut().for_each(|p| *p = 0.0);
+    }
     let start = Instant::now();
     advance(&mut sim, SETTLE_S)?;
-    let h_settled = surface_height(&sim);
+    let (h_settled, energy_settled) = (surface_height(&sim), kinetic_energy(&sim));
     advance(&mut sim, SETTLE_S + REST_S)?;
-    let h_end = surface_height(&sim);
+    let (h_end, energy_end) = (surface_height(&sim), kinetic_energy(&sim));
     let errors = profile_errors(&sim, h_end);
-    let depth = 1.0;
+    let speed = sim.diagnostics().max_speed_m_s;
+    let optional = |name: &str, value: Real, bound: Option<Real>| match bound {
+        Some(b) => Check::bounded(name, value, b),
+        None => Check::reported(name, value),
+    };
+    let energy_ratio = energy_end / energy_settled.max(Real::MIN_POSITIVE);
+    let mut checks = vec![
+        Check::bounded("mean_compression", sim.diagnostics().mean_density_error, bounds.mean_compression),
+        optional("mean_density_error", errors.mean_density, bounds.mean_density_error),
+        Check::reported("max_density_error", errors.max_density),
+        Check::bounded("pressure_rel_l2", errors.pressure_rel_l2, bounds.pressure_rel_l2),
+        Check::reported("pressure_profile_rel_l2", errors.layer_profile_rel_l2),
+        Check::bounded("surface_drift_rel", (h_end - h_settled).abs() / depth_m, bounds.surface_drift_rel),
+        Check::reported("surface_height_m", h_end),
+        optional("max_speed_m_s", speed, bounds.max_speed_m_s),
+        optional("kinetic_energy_ratio", energy_ratio, bounds.energy_falls.then_some(1.0)),
+    ];
+    checks.extend(super::compression::checks(&sim));
     Ok(CaseReport::from_checks(
         name,
         sim.particles.len(),
         sim.step_count(),
         start.elapsed().as_secs_f64(),
         format!(
-            "p = ρ0 g (H − y) ({}); mean compression max(0, ρ/ρ0 − 1) ≤ {max_compression}; surface drift over 2 s of rest / H ≤ {max_drift}",
-            sim.pipeline()[0]
+            "p = ρ0 g (H − y), H = {depth_m} m ({}{}); mean compression ≤ {}; pressure L2 ≤ {}; surface drift over {REST_S} s of rest after {SETTLE_S} s / H ≤ {}{}{}",
+            sim.pipeline()[0],
+            if from_zero { ", from p = 0" } else { "" },
+            bounds.mean_compression,
+            bounds.pressure_rel_l2,
+            bounds.surface_drift_rel,
+            bounds.max_speed_m_s.map_or(String::new(), |v| format!("; largest speed at the end ≤ {v} m/s")),
+            if bounds.energy_falls { "; kinetic energy at the end ≤ after the settle" } else { "" },
         ),
-        vec![
-            Check::bounded("mean_compression", sim.diagnostics().mean_density_error, max_compression),
-            match max_density_error {
-                Some(bound) => Check::bounded("mean_density_error", errors.mean_density, bound),
-                None => Check::reported("mean_density_error", errors.mean_density),
-            },
-            Check::reported("max_density_error", errors.max_density),
-            Check::bounded("pressure_rel_l2", errors.pressure_rel_l2, 0.03),
-            Check::reported("pressure_profile_rel_l2", errors.layer_profile_rel_l2),
-            Check::bounded("surface_drift_rel", (h_end - h_settled).abs() / depth, max_drift),
-            Check::reported("surface_height_m", h_end),
-            Check::reported("max_speed_m_s", sim.diagnostics().max_speed_m_s),
-        ],
+        checks,
     ))
+}
+
+/// Σ ½ m |v|² of the fluid (J).
+fn kinetic_energy(sim: &Simulation) -> Real {
+    let p = &sim.particles;
+    (0..p.len()).filter(|&i| p.phase[i] == Phase::Fluid).map(|i| 0.5 * p.mass[i] * p.v[i].norm_squared()).sum()
 }
 
 fn advance(sim: &mut Simulation, until_s: Real) -> Result<(), String> {

@@ -8,6 +8,7 @@ pub mod candle;
 pub mod cloth_stretch;
 pub mod cloth_wringing;
 pub mod cohesion_ordering;
+pub mod compression;
 pub mod control_tracking;
 pub mod dam_break;
 pub mod floating;
@@ -24,6 +25,7 @@ pub mod keyframe_weights;
 pub mod leaks;
 pub mod moist_column;
 pub mod momentum;
+pub mod obstacle_dam_break;
 pub mod plate;
 pub mod porous_cost;
 pub mod porous_mass;
@@ -53,7 +55,7 @@ pub struct CaseReport {
 }
 
 /// A metric with its acceptance bound.
-pub(crate) struct Check {
+pub struct Check {
     pub name: String,
     pub value: Real,
     /// Largest accepted value; `None` for metrics that are only reported.
@@ -122,8 +124,10 @@ pub const CASES: &[Case] = &[
     case("kernels", Group::Fluid, || Ok(kernels::run())),
     case("momentum", Group::Fluid, momentum::run),
     case("hydrostatic", Group::Fluid, hydrostatic::run),
-    case("hydrostatic_dfsph", Group::Fluid, hydrostatic::run_dfsph),
+    case("hydrostatic_41", Group::Fluid, hydrostatic::run_41),
+    case("hydrostatic_wcsph", Group::Fluid, hydrostatic::run_wcsph),
     case("dam_break", Group::Fluid, dam_break::run_case),
+    case("obstacle_dam_break", Group::Fluid, obstacle_dam_break::run),
     case("rigid_free_flight", Group::Solids, rigid_free_flight::run),
     case("floating", Group::Solids, floating::run),
     case("sinking_box", Group::Solids, sinking_box::run),

@@ -6,11 +6,11 @@
 //!
 //! One step, in soak's stages:
 //! - density stage: ρ_i = Σ_j m_j W_ij + Σ_k Ψ_k W_ik (raw summation, Eq 3.4,
-//!   Poly6, averaged for mixed sizes by Eq 3.20; walls and solid particles k as
-//!   boundary particles with Ψ_k = ρ0 V_k, Akinci et al. 2012), the factor
-//!   D_i = 1/α_i once per step, the kernel gradient of every pair kept for the
-//!   step; then the divergence-free solve (BK17 Alg. 2) corrects the
-//!   velocities so that Dρ/Dt = 0 where the fluid is compressing;
+//!   the scene's kernel, averaged for mixed sizes by Eq 3.20; walls and solid
+//!   particles k as boundary particles with Ψ_k = ρ0 V_k, Akinci et al. 2012),
+//!   the factor D_i = 1/α_i once per step, the kernel gradient of every pair
+//!   kept for the step; then the divergence-free solve (BK17 Alg. 2) corrects
+//!   the velocities so that Dρ/Dt = 0 where the fluid is compressing;
 //! - pair forces and stresses (viscosity, surface tension, control, elastic
 //!   forces) are added to the accelerations by the behaviours;
 //! - pressure-solve stage: Δt from the velocity CFL, the velocities predicted
@@ -18,50 +18,70 @@
 //!   the pressures under which the predicted density is ρ0; their accelerations
 //!   are added, so integration moves the fluid incompressibly.
 //!
-//! Choices, written down (measured on a resting 1 m column and the dam break):
-//! - One kernel, Poly6, for the density and every gradient, so the predicted
+//! Choices, written down (measured on a resting 1 m column, `hydrostatic`,
+//! and the dam break at 0.025 m; bench/results/dfsph-2026-12-19 has the runs):
+//! - One kernel (`solver.kernel`, the cubic spline at h = 2 dx by default, as
+//!   SPlisHSPlasH) for the density and every gradient, so the predicted
 //!   density is the derivative of the summed one and the system is the same
-//!   both ways. With the Spiky gradient for the pressure (as WCSPH uses it) the
-//!   prediction is 23 % short for a uniform compression and 54 % for the
-//!   second neighbour shell, the Jacobi iteration diverged from a hydrostatic
-//!   start and a resting column never settled. Poly6's gradient also needs no
-//!   lattice correction at h = 1.55 dx (its lattice normalisation is 1.007).
-//!   Particle masses and wall volumes stay calibrated on the Poly6 lattice sum,
-//!   so a sampled body starts exactly at ρ0.
-//! - Boundaries (walls, solids) mirror the pressure with the hydrostatic
-//!   extrapolation (see [`system`]): with Akinci's single term the bottom layer
-//!   needs 45 % more than the hydrostatic pressure to hold a column, and with
-//!   plain mirroring the layers beside a side wall cannot carry their weight.
+//!   both ways. Masses, wall and solid volumes are calibrated on that
+//!   kernel's lattice sums ([`crate::lattice::LatticeCalibration`]); a
+//!   container's wall particles take the fluid lattice's volume
+//!   ([`crate::boundary::WallVolumes::Lattice`]).
+//! - Walls and solids mirror the pressure of the fluid particle beside them,
+//!   carried along gravity and never below 0 (Band et al. 2018's pressure
+//!   boundaries with Adami et al. 2012's hydrostatic extrapolation; see
+//!   [`system`]). Measured against the symmetric boundary, whose force is the
+//!   transpose of its density term (the boundary takes no pressure): with
+//!   solves converged to 1e-8, a resting column beside symmetric walls
+//!   pressed its side layers into the walls and sank (pressure L2 0.81), the
+//!   mirrored one held (0.04).
 //!   Solids take the exact reaction of every pressure acceleration, in both
-//!   solves; the divergence solve's impulses reach them as an acceleration over
-//!   the step's Δt.
-//! - Warm starts: the density solve starts from the last step's pressure (kept
-//!   per particle in `pressure`), the divergence solve from half its last
-//!   stiffness (`optional.divergence_stiffness`) where the particle compresses.
-//!   A fluid box with `initial_state = "hydrostatic"` starts with the
-//!   hydrostatic pressure.
+//!   solves; the divergence solve's impulses reach them as an acceleration
+//!   over the step's Δt.
+//! - Relaxation ω from the system's spectrum on the sampling lattice: the
+//!   Jacobi iteration diverges for ω λ_max ≥ 2 ([`crate::lattice::lattice_jacobi_spectral_radius`]:
+//!   λ_max = 2.82 for the cubic spline at 2 dx, 2.14 for Poly6 at 1.55 dx),
+//!   and ω is `relaxation_share` of that limit (default 0.7: ω = 0.50 for the
+//!   cubic spline at 2 dx, SPlisHSPlasH's value).
+//! - Warm starts (as SPlisHSPlasH): each solve starts from half its last
+//!   value, and only where its source compresses the particle; elsewhere
+//!   from 0. A solve that stops at its tolerance leaves an error in the slow
+//!   modes of a deep column, and a warm start w carries it on like an
+//!   integrator: measured on the resting column at Δt 2 ms, w = 0.75 and 1
+//!   set it flowing (1–2 J of kinetic energy after 3 s), w = 0.5 let it settle.
+//! - The error both solves stop on is the complementarity residual: the
+//!   compression left, and the expansion where a pressure acts (a pressure
+//!   the flow does not need does work on it); `/soak/stats` reports both and
+//!   the largest per-particle residual.
+//! - The time step: Δt = λ · 0.4 min_i dx_i/|v_i| (dx_i = h_i/ε, the
+//!   particle's spacing), and the sag bound of [`PressureSolver::max_dt_s`]
+//!   (a resting fluid carries half its weight into each step), capped by
+//!   `max_dt_s` and every behaviour's bound.
 //! - The divergence solve skips particles with fewer neighbours than 3/4 of a
-//!   full lattice neighbourhood (SPlisHSPlasH: 20 of about 27), where the
-//!   velocity divergence of a thin splash is not a compression.
+//!   full lattice neighbourhood (SPlisHSPlasH: 20 of 26), where the velocity
+//!   divergence of a thin splash is not a compression.
 //! - At least 2 density iterations and 1 divergence iteration per step
-//!   (SPlisHSPlasH's defaults); Δt = λ · 0.4 min_i h_i/|v_i| (the support h,
-//!   which is 1.55 dx here), capped by `max_dt_s` and every behaviour's bound.
+//!   (SPlisHSPlasH's defaults).
 
 mod system;
 
 use super::{PressureMethod, PressureSolver, SolverBuild, SolverReport};
-use crate::kernels::{averaged_gradient_factor, averaged_w, Kernel, Poly6};
-use crate::lattice::{lattice_gradient_normalisation, lattice_gradient_square_sum, lattice_neighbour_count};
+use crate::boundary::WallVolumes;
+use crate::kernels::{averaged_gradient_factor, averaged_w, Kernel, KernelFn, SolverKernel};
+use crate::lattice::{
+    lattice_gradient_normalisation, lattice_gradient_square_sum, lattice_jacobi_spectral_radius,
+    lattice_neighbour_count, LatticeCalibration,
+};
 use crate::live::ParameterSpec;
 use crate::materials::Material;
 use crate::pipeline::StepContext;
-use crate::ranges::{IterationCount, Percent, Ranged};
+use crate::ranges::{IterationCount, Percent, Ranged, StableShare};
 
 use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use system::{Factor, Gradient, Stopping, System, Unknowns};
+use system::{Boundaries, Factor, Gradient, Stopping, System, Unknowns};
 
 /// Scene parameters (`[solver.dfsph]`), also live parameters `solver.dfsph.*`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -79,6 +99,10 @@ pub struct DfsphParams {
     /// Most iterations of each solve per step, a whole number in [1, 10000]. Default 100.
     #[serde(default = "default_max_iterations")]
     pub max_iterations: Ranged<IterationCount>,
+    /// The Jacobi relaxation ω as a share of its stability limit 2/λ_max on
+    /// the sampling lattice, in (0, 0.9]. Default 0.7.
+    #[serde(default = "default_relaxation_share")]
+    pub relaxation_share: Ranged<StableShare>,
 }
 
 fn default_density_error() -> Ranged<Percent> {
@@ -90,6 +114,9 @@ fn default_divergence_error() -> Ranged<Percent> {
 fn default_max_iterations() -> Ranged<IterationCount> {
     Ranged::new(100.0)
 }
+fn default_relaxation_share() -> Ranged<StableShare> {
+    Ranged::new(0.7)
+}
 
 impl Default for DfsphParams {
     fn default() -> Self {
@@ -97,15 +124,17 @@ impl Default for DfsphParams {
             max_density_error: default_density_error(),
             max_divergence_error: default_divergence_error(),
             max_iterations: default_max_iterations(),
+            relaxation_share: default_relaxation_share(),
         }
     }
 }
 
 const MIN_DENSITY_ITERATIONS: u32 = 2;
 const MIN_DIVERGENCE_ITERATIONS: u32 = 1;
-/// Share of its last stiffness the divergence solve starts from (SPlisHSPlasH's 0.5).
-const DIVERGENCE_WARM_START: Real = 0.5;
-/// Velocity CFL number (BK17, SPlisHSPlasH: 0.4).
+/// Share of its last value each solve starts from where its source
+/// compresses the particle (SPlisHSPlasH's 0.5).
+const WARM_START: Real = 0.5;
+/// Velocity CFL number on the particle spacing (BK17, SPlisHSPlasH: 0.4).
 const CFL: Real = 0.4;
 /// Share of a full lattice neighbourhood a particle needs for the divergence solve.
 const DIVERGENCE_NEIGHBOUR_SHARE: Real = 0.75;
@@ -114,37 +143,58 @@ const DIVERGENCE_NEIGHBOUR_SHARE: Real = 0.75;
 /// it (thesis 6.5) and slipped between the body's particles, is otherwise
 /// pushed out within one step: 42 m/s in heterogeneous_tank (measured).
 const MAX_CORRECTION: Real = 0.01;
-/// No pressure exceeds ρ0 c_s² (c_s the material's speed of sound, which DFSPH
-/// otherwise does not use): the pressure that stops a flow at the speed of
-/// sound, far above any the scenes need (a 1 m column: 1e4 Pa against 2e6),
-/// and a bound where the solve runs away on a trapped particle.
 /// The Jacobi scaling 1/D_i never exceeds the inverse of this share of what a
 /// particle of its mass has inside a full neighbourhood of sampled particles
-/// (m_i m0 Σ_lattice |∇W|²). Where a boundary and the fluid press from opposite
-/// sides, (A_i + B_i)·A_i nearly cancels, and for a small particle (absorbed
-/// remainders, thesis 6.5) the true D_i is then a few % of that: the update
-/// blew it up (measured in heterogeneous_tank: 1.9e8 m/s in one step).
+/// (m_i m0 Σ_lattice |∇W|²): for a small particle (absorbed remainders,
+/// thesis 6.5) squeezed between a boundary and the fluid the true D_i is a
+/// few % of that, and the update blew it up (measured in heterogeneous_tank:
+/// 1.9e8 m/s in one step).
 const DIAGONAL_FLOOR_SHARE: Real = 0.25;
 
-/// A particle's walls, from the wall pass: Σ_b V_b W_ib, Σ_b V_b ∇W_ib,
-/// Σ_b V_b c_ib ∇W_ib (times ρ0 these join Factor) and their count.
+/// A particle's walls, from the wall pass: Σ_b V_b W_ib, Σ_b V_b ∇W_ib (times
+/// ρ0 these join Factor) and their count.
 #[derive(Clone, Copy, Debug, Default)]
 struct WallTerms {
     share: Real,
     gradient: Vec3,
     hydrostatic: Vec3,
+    /// max_b (−c_ib): how far above the particle its highest wall neighbour's
+    /// extrapolated β would fall below the particle's own.
+    extrapolation_floor: Real,
     count: u32,
 }
 
-pub struct DfsphBender2017 {
-    params: DfsphParams,
-    /// 1 / (lattice gradient normalisation of the Poly6 gradient): reported
-    /// pressures are divided by it.
+/// What the solver keeps of the scene's lattice for its kernel `K`.
+#[derive(Clone, Copy, Debug)]
+struct LatticeConstants {
+    /// 1 / the lattice normalisation of the gradient: reported pressures are divided by it.
     gradient_scale: Real,
     /// Neighbours a particle needs to take part in the divergence solve.
     min_neighbours: u32,
-    /// Σ_lattice |∇W|² at the scene's spacing: the diagonal floor's scale.
-    lattice_gradient_square: Real,
+    /// Σ_lattice |∇W|²: the diagonal floor's scale.
+    gradient_square: Real,
+    /// ω of the Jacobi update at relaxation share 1 (2/λ_max).
+    relaxation_limit: Real,
+    /// ε = h/dx: the CFL is on the spacing h/ε.
+    smoothing_ratio: Real,
+}
+
+impl LatticeConstants {
+    fn of<K: Kernel>(lattice: &LatticeCalibration) -> Self {
+        let (dx, h) = (lattice.spacing_m, lattice.support_m);
+        Self {
+            gradient_scale: 1.0 / lattice_gradient_normalisation::<K>(dx, h, lattice.particle_volume_m3),
+            min_neighbours: (DIVERGENCE_NEIGHBOUR_SHARE * lattice_neighbour_count(dx, h) as Real).ceil() as u32,
+            gradient_square: lattice_gradient_square_sum::<K>(dx, h),
+            relaxation_limit: 2.0 / lattice_jacobi_spectral_radius::<K>(dx, h),
+            smoothing_ratio: lattice.smoothing_ratio(),
+        }
+    }
+}
+
+pub struct DfsphBender2017<K: Kernel> {
+    params: DfsphParams,
+    lattice: LatticeConstants,
     /// ∇W of every particle pair and wall pair of this step.
     gradient: Vec<Gradient>,
     wall_gradient: Vec<Gradient>,
@@ -159,23 +209,14 @@ pub struct DfsphBender2017 {
     solid_impulse: Vec<Vec3>,
     last_dt_s: Real,
     report: SolverReport,
+    kernel: std::marker::PhantomData<fn() -> K>,
 }
 
-impl DfsphBender2017 {
-    /// `gradient_scale`: 1 / the lattice normalisation of the Poly6 gradient;
-    /// `full_neighbourhood`: the neighbours of a particle inside the sampling
-    /// lattice; `lattice_gradient_square`: Σ_lattice |∇W|² there.
-    pub fn new(
-        params: DfsphParams,
-        gradient_scale: Real,
-        full_neighbourhood: usize,
-        lattice_gradient_square: Real,
-    ) -> Self {
+impl<K: Kernel> DfsphBender2017<K> {
+    fn new(params: DfsphParams, lattice: LatticeConstants) -> Self {
         Self {
             params,
-            gradient_scale,
-            min_neighbours: (DIVERGENCE_NEIGHBOUR_SHARE * full_neighbourhood as Real).ceil() as u32,
-            lattice_gradient_square,
+            lattice,
             gradient: Vec::new(),
             wall_gradient: Vec::new(),
             walls: Vec::new(),
@@ -186,14 +227,21 @@ impl DfsphBender2017 {
             solid_impulse: Vec::new(),
             last_dt_s: 0.0,
             report: SolverReport::default(),
+            kernel: std::marker::PhantomData,
         }
+    }
+
+    /// ω of the Jacobi update.
+    fn relaxation(&self) -> Real {
+        self.params.relaxation_share.get() * self.lattice.relaxation_limit
     }
 
     /// Wall pairs: their gradient factors and each fluid particle's wall terms.
     fn wall_pass(&mut self, ctx: &StepContext) {
         let p = &*ctx.particles;
-        let (x, h, phase, material) = (&p.x, &p.h, &p.phase, &p.material);
-        let (walls, lists, g, materials) = (ctx.boundary, ctx.boundary_neighbours, ctx.gravity_m_s2, ctx.materials);
+        let (x, h, phase) = (&p.x, &p.h, &p.phase);
+        let (walls, lists) = (ctx.boundary, ctx.boundary_neighbours);
+        let (g, materials, material) = (ctx.gravity_m_s2, ctx.materials, &p.material);
         self.wall_gradient.resize(lists.slot_count(), [0.0; 3]);
         self.walls.resize(p.len(), WallTerms::default());
         lists.par_fill_per_slot_and_point(&mut self.wall_gradient, &mut self.walls, |i, grads, terms| {
@@ -201,72 +249,75 @@ impl DfsphBender2017 {
             if !phase[i].flows() {
                 return;
             }
-            let rest = materials[material[i] as usize].rest_density_kg_m3;
-            let poly = Poly6::new(h[i]);
+            let kernel = K::new(h[i]);
             let (js, rs) = lists.of(i);
             for ((&b, &r), slot) in js.iter().zip(rs).zip(grads.iter_mut()) {
                 let b = b as usize;
                 let (volume, xib) = (walls.volume_m3[b], x[i] - walls.x[b]);
                 // The rounded gradient everywhere, so pair forces stay exactly antisymmetric.
-                *slot = single(&(xib * averaged_gradient_factor(&poly, walls.h[b], r)));
-                let gradient = double(slot);
-                terms.share += volume * averaged_w(&poly, walls.h[b], r);
-                terms.gradient += gradient * volume;
-                terms.hydrostatic += gradient * (volume * hydrostatic_offset(g, &xib, rest));
+                *slot = single(&(xib * averaged_gradient_factor(&kernel, walls.h[b], r)));
+                terms.share += volume * averaged_w(&kernel, walls.h[b], r);
+                terms.gradient += double(slot) * volume;
+                let rest = materials[material[i] as usize].rest_density_kg_m3;
+                let offset = hydrostatic_offset(g, &xib, rest);
+                terms.hydrostatic += double(slot) * (volume * offset);
+                terms.extrapolation_floor = terms.extrapolation_floor.max(-offset);
             }
             terms.count = js.len() as u32;
         });
     }
 
-    /// ρ_i, A_i, B_i, C_i, D_i and the gradient factor of every particle pair.
+    /// ρ_i, A_i, D_i and the gradient factor of every particle pair.
     /// With `MIXED`, solid particles are boundary particles and keep their rest density.
     fn factor_pass<const MIXED: bool>(&mut self, ctx: &mut StepContext) {
-        let g = ctx.gravity_m_s2;
         let p = &mut *ctx.particles;
         let (x, h, mass, phase, material) = (&p.x, &p.h, &p.mass, &p.phase, &p.material);
         let solid_volume: &[Real] = p.optional.solid.as_ref().map(|s| &s.volume_m3[..]).unwrap_or(&[]);
         let is_solid = |j: usize| MIXED && !phase[j].flows();
         let (lists, materials, walls) = (ctx.neighbours, ctx.materials, &self.walls);
-        let floor_scale = DIAGONAL_FLOOR_SHARE * self.lattice_gradient_square;
+        let floor_scale = DIAGONAL_FLOOR_SHARE * self.lattice.gradient_square;
         self.gradient.resize(lists.slot_count(), [0.0; 3]);
         self.factor.resize(p.len(), Factor::default());
         lists.par_fill_per_slot_and_point(&mut self.gradient, &mut self.factor, |i, grads, f| {
             let rest = materials[material[i] as usize].rest_density_kg_m3;
-            let poly = Poly6::new(h[i]);
+            let kernel = K::new(h[i]);
             let (js, rs) = lists.of(i);
             let xi = x[i];
             if is_solid(i) {
                 for ((&j, &r), slot) in js.iter().zip(rs).zip(grads.iter_mut()) {
                     let j = j as usize;
-                    *slot = single(&((xi - x[j]) * averaged_gradient_factor(&poly, h[j], r)));
+                    *slot = single(&((xi - x[j]) * averaged_gradient_factor(&kernel, h[j], r)));
                 }
                 *f = Factor { density: rest, neighbours: js.len() as u32, ..Factor::default() };
                 return;
             }
             let wall = walls[i];
-            let mut density = mass[i] * poly.w(0.0) + rest * wall.share;
-            let mut fluid_gradient = Vec3::zeros();
+            let mut density = mass[i] * kernel.w(0.0) + rest * wall.share;
+            let mut gradient_sum = wall.gradient * rest;
             let mut boundary_gradient = wall.gradient * rest;
             let mut hydrostatic_boundary = wall.hydrostatic * rest;
+            let mut extrapolation_floor = wall.extrapolation_floor;
+            let g = ctx.gravity_m_s2;
             let mut own_sum = 0.0;
             for ((&j, &r), slot) in js.iter().zip(rs).zip(grads.iter_mut()) {
                 let j = j as usize;
-                let xij = xi - x[j];
-                *slot = single(&(xij * averaged_gradient_factor(&poly, h[j], r)));
+                *slot = single(&((xi - x[j]) * averaged_gradient_factor(&kernel, h[j], r)));
                 let gradient = double(slot);
-                let w = averaged_w(&poly, h[j], r);
+                let w = averaged_w(&kernel, h[j], r);
                 if is_solid(j) {
                     let psi = rest * solid_volume[j];
                     density += psi * w;
+                    gradient_sum += gradient * psi;
                     boundary_gradient += gradient * psi;
-                    hydrostatic_boundary += gradient * (psi * hydrostatic_offset(g, &xij, rest));
+                    let offset = hydrostatic_offset(g, &(xi - x[j]), rest);
+                    hydrostatic_boundary += gradient * (psi * offset);
+                    extrapolation_floor = extrapolation_floor.max(-offset);
                 } else {
                     density += mass[j] * w;
-                    fluid_gradient += gradient * mass[j];
+                    gradient_sum += gradient * mass[j];
                     own_sum += mass[j] * gradient.norm_squared();
                 }
             }
-            let gradient_sum = fluid_gradient + boundary_gradient;
             let diagonal = (gradient_sum + boundary_gradient).dot(&gradient_sum) + mass[i] * own_sum;
             let m = &materials[material[i] as usize];
             let floor = floor_scale * mass[i] * m.particle_mass_kg;
@@ -276,6 +327,8 @@ impl DfsphBender2017 {
                 gradient_sum,
                 boundary_gradient_sum: boundary_gradient,
                 hydrostatic_boundary,
+                extrapolation_floor,
+                rest_density: rest,
                 inverse_diagonal: if alone { 0.0 } else { 1.0 / diagonal.max(floor) },
                 density,
                 neighbours: js.len() as u32 + wall.count,
@@ -316,12 +369,23 @@ impl DfsphBender2017 {
     }
 
     fn system<'a>(&'a self, ctx: &'a StepContext) -> System<'a> {
+        let p = &*ctx.particles;
         System {
             lists: ctx.neighbours,
             gradient: &self.gradient,
-            mass: &ctx.particles.mass,
-            phase: &ctx.particles.phase,
+            mass: &p.mass,
+            phase: &p.phase,
             factor: &self.factor,
+            relaxation: self.relaxation(),
+            boundaries: Boundaries {
+                wall_lists: ctx.boundary_neighbours,
+                wall_gradient: &self.wall_gradient,
+                wall_x: &ctx.boundary.x,
+                wall_volume: &ctx.boundary.volume_m3,
+                x: &p.x,
+                solid_volume: p.optional.solid.as_ref().map(|s| &s.volume_m3[..]).unwrap_or(&[]),
+                gravity: ctx.gravity_m_s2,
+            },
         }
     }
 
@@ -336,8 +400,7 @@ impl DfsphBender2017 {
         let mut warm = std::mem::take(ctx.particles.divergence_stiffness_mut());
         if dt <= 0.0 {
             // The first step: no Δt to measure a rate against, and nothing moved yet.
-            self.report.divergence_iterations = 0;
-            self.report.divergence_error = 0.0;
+            self.report.divergence = Default::default();
             *ctx.particles.divergence_stiffness_mut() = warm;
             return;
         }
@@ -346,7 +409,7 @@ impl DfsphBender2017 {
         u.stiffness.resize(n, 0.0);
         u.error_weight.resize(n, 0.0);
         let (phase, material, materials) = (&ctx.particles.phase, &ctx.particles.material, ctx.materials);
-        let (min_neighbours, factor) = (self.min_neighbours, &self.factor);
+        let (min_neighbours, factor) = (self.lattice.min_neighbours, &self.factor);
         u.source
             .par_iter_mut()
             .zip(u.stiffness.par_iter_mut())
@@ -356,17 +419,15 @@ impl DfsphBender2017 {
                 let full = phase[i].flows() && factor[i].neighbours >= min_neighbours;
                 let compressing = full && *source > 0.0;
                 *weight = if full { dt / materials[material[i] as usize].rest_density_kg_m3 } else { 0.0 };
-                *stiffness = if compressing { DIVERGENCE_WARM_START * warm[i] } else { 0.0 };
+                *stiffness = if compressing { WARM_START * warm[i] } else { 0.0 };
                 *source = if compressing { -*source } else { 0.0 };
             });
         let stop = self.stopping(ctx, self.params.max_divergence_error.get(), MIN_DIVERGENCE_ITERATIONS, dt);
-        let (iterations, error) = self.system(ctx).iterate(&mut u, false, &stop);
-        self.report.divergence_iterations = iterations;
-        self.report.divergence_error = error;
+        self.report.divergence = self.system(ctx).iterate(&mut u, &stop, false);
         let mut accel = std::mem::take(&mut self.accel);
-        self.system(ctx).accelerations(&u.stiffness, false, &mut accel);
+        self.system(ctx).accelerations(&u.stiffness, &mut accel, false);
         if MIXED {
-            add_reaction_on_solids(ctx, &self.gradient, &u.stiffness, false, &mut self.solid_impulse);
+            add_reaction_on_solids(ctx, &self.gradient, &u.stiffness, &mut self.solid_impulse, false);
         }
         let p = &mut *ctx.particles;
         p.v.par_iter_mut().zip(accel.par_iter()).for_each(|(v, dv)| *v += dv);
@@ -394,7 +455,7 @@ impl DfsphBender2017 {
         u.error_weight.resize(n, 0.0);
         let p = &*ctx.particles;
         let (phase, material, materials, pressure) = (&p.phase, &p.material, ctx.materials, &p.pressure);
-        let (factor, scale) = (&self.factor, self.gradient_scale);
+        let (factor, scale) = (&self.factor, self.lattice.gradient_scale);
         u.source
             .par_iter_mut()
             .zip(u.stiffness.par_iter_mut())
@@ -410,21 +471,23 @@ impl DfsphBender2017 {
                 *weight = dt * dt / rest;
                 // The compression a particle already has is taken out by at most
                 // MAX_CORRECTION of ρ0 per step; what its velocity would add, always.
-                let present = rho.min(rest * (1.0 + MAX_CORRECTION));
-                *source = (rest - (present + dt * *source)) / (dt * dt);
-                *stiffness = pressure[i] * scale / (rho * rho);
+                let predicted = rho.min(rest * (1.0 + MAX_CORRECTION)) + dt * *source;
+                *source = (rest - predicted) / (dt * dt);
+                // Warm only where the particle would compress (SPlisHSPlasH).
+                // Also warming those within the tolerance of ρ0 set a resting
+                // column flowing (1.3 J after 1.5 s, measured).
+                let compressed = predicted > rest;
+                *stiffness = if compressed { WARM_START * pressure[i] * scale / (rho * rho) } else { 0.0 };
             });
         let stop = self.stopping(ctx, self.params.max_density_error.get(), MIN_DENSITY_ITERATIONS, 1.0);
-        let (iterations, error) = self.system(ctx).iterate(&mut u, true, &stop);
-        self.report.density_iterations = iterations;
-        self.report.density_error = error;
+        self.report.density = self.system(ctx).iterate(&mut u, &stop, true);
         let mut accel = std::mem::take(&mut self.accel);
-        self.system(ctx).accelerations(&u.stiffness, true, &mut accel);
+        self.system(ctx).accelerations(&u.stiffness, &mut accel, true);
         if MIXED {
             // The divergence impulses over this step, then the density solve's reaction.
             let inv_dt = 1.0 / dt;
             self.solid_impulse.par_iter_mut().for_each(|j| *j *= inv_dt);
-            add_reaction_on_solids(ctx, &self.gradient, &u.stiffness, true, &mut self.solid_impulse);
+            add_reaction_on_solids(ctx, &self.gradient, &u.stiffness, &mut self.solid_impulse, true);
         }
         let p = &mut *ctx.particles;
         let (factor, solid_force) = (&self.factor, &self.solid_impulse);
@@ -460,28 +523,15 @@ impl DfsphBender2017 {
     }
 }
 
-/// c_ik = −g·(x_i − x_k)/ρ0: how much higher β is at a boundary particle at
-/// offset −x_ik from a fluid particle at rest density ρ0 (hydrostatics).
-#[inline]
-fn hydrostatic_offset(g: Vec3, xik: &Vec3, rest: Real) -> Real {
-    -g.dot(xik) / rest
-}
-
 /// Adds to `out[s]` of every solid particle s the reaction of the pressure
 /// accelerations of stiffness `beta` its fluid neighbours j take from it,
-/// −Σ_j m_j Ψ_js (2 β_j + [β_j > 0] c_js) ∇W_js with the hydrostatic part when
-/// `hydrostatic` (a force; an impulse for the divergence solve's γ).
-fn add_reaction_on_solids(
-    ctx: &StepContext,
-    gradient: &[Gradient],
-    beta: &[Real],
-    hydrostatic: bool,
-    out: &mut [Vec3],
-) {
+/// −Σ_j m_j Ψ_js β_j ∇W_js (a force; an impulse for the divergence solve's γ).
+fn add_reaction_on_solids(ctx: &StepContext, gradient: &[Gradient], beta: &[Real], out: &mut [Vec3], hydrostatic: bool) {
+    let g = ctx.gravity_m_s2;
+    let x = &ctx.particles.x;
     let p = &*ctx.particles;
     let Some(solid) = p.optional.solid.as_ref() else { return };
-    let (x, mass, phase, material, materials, g) =
-        (&p.x, &p.mass, &p.phase, &p.material, ctx.materials, ctx.gravity_m_s2);
+    let (mass, phase, material, materials) = (&p.mass, &p.phase, &p.material, ctx.materials);
     let lists = ctx.neighbours;
     out.par_iter_mut().enumerate().for_each(|(s, out)| {
         if phase[s].flows() {
@@ -493,13 +543,21 @@ fn add_reaction_on_solids(
             let j = j as usize;
             if phase[j].flows() && beta[j] > 0.0 {
                 let rest = materials[material[j] as usize].rest_density_kg_m3;
-                let extrapolated = if hydrostatic { hydrostatic_offset(g, &(x[j] - x[s]), rest) } else { 0.0 };
                 // ∇W_js = −∇W_sj
-                sum -= double(gsj) * (mass[j] * rest * (2.0 * beta[j] + extrapolated));
+                let offset = if hydrostatic { hydrostatic_offset(g, &(x[j] - x[s]), rest) } else { 0.0 };
+                let mirrored = (beta[j] + offset).max(0.0);
+                sum -= double(gsj) * (mass[j] * rest * (beta[j] + mirrored));
             }
         }
         *out += sum * solid.volume_m3[s];
     });
+}
+
+/// c_ik = −g·(x_i − x_k)/ρ0: how much higher β is at a boundary particle at
+/// offset −x_ik from a fluid particle at rest density ρ0 (hydrostatics).
+#[inline]
+pub(super) fn hydrostatic_offset(g: Vec3, xik: &Vec3, rest: Real) -> Real {
+    -g.dot(xik) / rest
 }
 
 #[inline(always)]
@@ -515,27 +573,35 @@ fn double(g: &Gradient) -> Vec3 {
 /// The live parameters are `solver.dfsph.<field>` of [`DfsphParams`].
 const PARAMETER_PREFIX: &str = "solver.dfsph.";
 
-impl PressureMethod for DfsphBender2017 {
+/// The registry's entry: the solver for the scene's kernel.
+pub struct DfsphBender2017Method;
+
+impl PressureMethod for DfsphBender2017Method {
     const NAME: &'static str = "dfsph_bender2017";
-    /// Its velocity CFL moves the fastest particle 0.4 h per step, so lists are
-    /// rebuilt every step and a skin only adds candidates.
+    /// Its velocity CFL moves the fastest particle 0.4 dx per step, so lists
+    /// are rebuilt every step and a skin only adds candidates.
     const DEFAULT_SKIN_RATIO: Real = 0.0;
     const COMPRESSIBLE: bool = false;
+    const DEFAULT_KERNEL: SolverKernel = SolverKernel::CubicSpline;
+    /// Raw summation needs the container to be the lattice's continuation.
+    const WALL_VOLUMES: WallVolumes = WallVolumes::Lattice;
 
     fn build(ctx: &SolverBuild) -> Box<dyn PressureSolver> {
-        let (dx, h) = (ctx.spacing_m, ctx.smoothing_length_m);
-        Box::new(Self::new(
-            ctx.dfsph.clone(),
-            1.0 / lattice_gradient_normalisation::<Poly6>(dx, h, ctx.lattice_volume_m3),
-            lattice_neighbour_count(dx, h),
-            lattice_gradient_square_sum::<Poly6>(dx, h),
-        ))
+        struct Build<'a>(&'a SolverBuild<'a>);
+        impl KernelFn for Build<'_> {
+            type Output = Box<dyn PressureSolver>;
+            fn call<K: Kernel>(self) -> Box<dyn PressureSolver> {
+                let lattice = LatticeConstants::of::<K>(&self.0.lattice);
+                Box::new(DfsphBender2017::<K>::new(self.0.dfsph.clone(), lattice))
+            }
+        }
+        ctx.lattice.kernel.dispatch(Build(ctx))
     }
 }
 
-impl PressureSolver for DfsphBender2017 {
+impl<K: Kernel> PressureSolver for DfsphBender2017<K> {
     fn name(&self) -> &'static str {
-        <Self as PressureMethod>::NAME
+        DfsphBender2017Method::NAME
     }
 
     fn density(&mut self, ctx: &mut StepContext) {
@@ -562,7 +628,25 @@ impl PressureSolver for DfsphBender2017 {
     }
 
     fn max_dt_s(&self, _materials: &[Material], limits: &FlowLimits) -> Real {
-        CFL * limits.min_h_over_speed_s
+        let ratio = self.lattice.smoothing_ratio;
+        let flow = CFL * limits.min_h_over_speed_s / ratio;
+        // The sag bound: a resting fluid starts each step with WARM_START of
+        // the pressure that carries its weight, and the rest lets it fall
+        // (1 − w)|g|Δt²/2 before the solve catches it; that fall stays within
+        // half the density tolerance η of a spacing dx:
+        // Δt ≤ √(η dx / ((1 − w)|g|)), 1.6 ms at 0.025 m. Measured on a
+        // resting 1 m column: at the 5 ms cap the solve stopped at 100
+        // iterations every step and the column never settled (0.45 m/s); at
+        // 2.26 ms (the fall a whole η dx) it flowed at up to 1.9 m/s for 2 s
+        // before it settled; at 2 ms and 1.5 ms it settled.
+        let eta = 0.01 * self.params.max_density_error.get();
+        let dx = limits.min_h_m / ratio;
+        let sag = if limits.gravity_m_s2 > 0.0 {
+            (eta * dx / ((1.0 - WARM_START) * limits.gravity_m_s2)).sqrt()
+        } else {
+            Real::INFINITY
+        };
+        flow.min(sag)
     }
 
     fn parameters(&self) -> Vec<ParameterSpec> {

@@ -1,29 +1,34 @@
 //! The linear system both DFSPH solves share, and its relaxed Jacobi iteration.
 //!
-//! Unknowns β_i = p_i/ρ_i² of the fluid particles. Their pressure acceleration
-//! is a_i = −Σ_j m_j (β_i + β_j) ∇W_ij − Σ_k Ψ_k (β_i + β_k) ∇W_ik over fluid
-//! neighbours j and boundary neighbours k (walls and solid particles, Ψ_k =
-//! ρ0_i V_k). A boundary particle takes the fluid particle's pressure carried
-//! along gravity, β_k = β_i + c_ik with c_ik = −g·(x_i − x_k)/ρ0 (Band et al.
-//! 2018's pressure mirroring with the hydrostatic extrapolation of Adami et al.
-//! 2012), counted only while the particle is pressed (β_i > 0), so a drop
-//! sliding past a wall is not held up by it. With A_i = Σ_j m_j ∇W_ij + Σ_k Ψ_k
-//! ∇W_ik, B_i = Σ_k Ψ_k ∇W_ik and C_i = Σ_k Ψ_k c_ik ∇W_ik:
+//! Unknowns β_i = p_i/ρ_i² of the fluid particles. The density of particle i
+//! depends on its position through A_i = Σ_j m_j ∇W_ij + Σ_k Ψ_k ∇W_ik over
+//! fluid neighbours j and boundary neighbours k (walls and solid particles,
+//! Ψ_k = ρ0_i V_k). The pressure acceleration is
+//! a_i = −Σ_j m_j (β_i + β_j) ∇W_ij − Σ_k Ψ_k (β_i + β_k) ∇W_ik, a boundary
+//! particle taking the pressure of the fluid particle beside it carried along
+//! gravity, β_k = max(0, β_i + c_ik) with c_ik = −g·(x_i − x_k)/ρ0 (Band et
+//! al. 2018's pressure boundaries, Adami et al. 2012's hydrostatic
+//! extrapolation), while the particle is pressed (β_i > 0), so a drop
+//! sliding past a wall is not held up by it and a wall above a particle near
+//! the free surface does not pull it up. With B_i = Σ_k Ψ_k ∇W_ik and
+//! C_i = Σ_k Ψ_k c_ik ∇W_ik, where every β_i + c_ik ≥ 0:
 //! a_i = −β_i (A_i + B_i) − Σ_j m_j β_j ∇W_ij − [β_i > 0] C_i.
 //! The change of Dρ_i/Dt these accelerations cause over one unit of time is
 //! M_i(β) = a_i·A_i − Σ_j m_j a_j·∇W_ij (boundaries do not respond inside the
 //! solve). The density solve asks M(β) = (ρ0 − ρ_adv)/Δt², the divergence
-//! solve M(γ) = −Dρ/Dt with γ = β Δt and no hydrostatic term (Bender &
-//! Koschier 2017, Eq 9–12). The diagonal of M is −D_i with
-//! D_i = (A_i + B_i)·A_i + m_i Σ_j m_j |∇W_ij|², BK17's 1/α_i (Eq 11) in mass
-//! form, exact for mixed masses. Jacobi update β_i ← max(0, β_i + ω (M_i − r_i)/D_i);
-//! the clamp keeps pressures non-negative (no tensile forces at the free surface).
+//! solve M(γ) = −Dρ/Dt with γ = β Δt and β_k = β_i (Bender & Koschier 2017,
+//! Eq 9–12). The diagonal of M is −D_i with D_i = (A_i + B_i)·A_i +
+//! m_i Σ_j m_j |∇W_ij|², BK17's 1/α_i (Eq 11) in mass form with the mirrored
+//! boundary, exact for mixed masses. Jacobi update
+//! β_i ← max(0, β_i + ω (M_i − r_i)/D_i); the clamp keeps pressures
+//! non-negative (no tensile forces at the free surface).
 //!
 //! The iteration works on single-precision copies (m_j β_j, m_j a_j and the
 //! pair gradients): it only has to find β, and half the bytes per pair make it
 //! about twice as fast. The accelerations the step applies are computed once
 //! from the final β in full precision ([`System::accelerations`]).
 
+use crate::diagnostics::SolveReport;
 use crate::neighbours::PairLists;
 use crate::particles::Phase;
 use crate::{Real, Vec3};
@@ -32,23 +37,27 @@ use rayon::prelude::*;
 /// The pair gradient ∇W_ij in single precision (exactly −∇W_ji).
 pub(super) type Gradient = [f32; 3];
 
-/// Relaxation ω of the Jacobi update. SPlisHSPlasH takes 0.5; with this
-/// system the dam break diverges at 0.9 and needs 27, 20 and 18 iterations per
-/// step at 0.5, 0.7 and 0.8 (measured at 0.025 m).
-const RELAXATION: Real = 0.7;
-/// Particles per block of the error sum: fixed blocks make the sum, and so
+/// Particles per block of the error sums: fixed blocks make the sums, and so
 /// the number of iterations, the same whatever the thread count.
 const SUM_BLOCK: usize = 4096;
 
-/// Per particle, computed once per step (zero for solids): A_i, B_i, C_i,
-/// 1/D_i (0 without a neighbourhood), the density and the neighbour count.
+/// Per particle, computed once per step (zero for solids): A_i, 1/D_i (0
+/// without a neighbourhood), the density and the neighbour count.
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct Factor {
     pub gradient_sum: Vec3,
+    /// B_i = Σ_k Ψ_k ∇W_ik over walls and solids.
     pub boundary_gradient_sum: Vec3,
+    /// C_i = Σ_k Ψ_k c_ik ∇W_ik.
     pub hydrostatic_boundary: Vec3,
+    /// max_k (−c_ik): below this β_i some boundary neighbour's extrapolated
+    /// β_i + c_ik would be negative, and the linear C_i does not hold.
+    pub extrapolation_floor: Real,
+    pub rest_density: Real,
     pub inverse_diagonal: Real,
-    /// The largest β the particle may take: ρ0 c_s² / ρ² (see `MAX_PRESSURE` in the solver).
+    /// The largest β the particle may take: ρ0 c_s² / ρ², the pressure that
+    /// stops a flow at the speed of sound, a bound where the solve runs away
+    /// on a trapped particle.
     pub max_stiffness: Real,
     pub density: Real,
     pub neighbours: u32,
@@ -62,6 +71,22 @@ pub(super) struct System<'a> {
     pub mass: &'a [Real],
     pub phase: &'a [Phase],
     pub factor: &'a [Factor],
+    /// ω of the Jacobi update.
+    pub relaxation: Real,
+    pub boundaries: Boundaries<'a>,
+}
+
+/// What the boundary pressure of a fluid particle near the free surface
+/// needs: its wall and solid neighbours one by one.
+pub(super) struct Boundaries<'a> {
+    pub wall_lists: &'a PairLists,
+    pub wall_gradient: &'a [Gradient],
+    pub wall_x: &'a [Vec3],
+    pub wall_volume: &'a [Real],
+    pub x: &'a [Vec3],
+    /// Per particle, empty without solids.
+    pub solid_volume: &'a [Real],
+    pub gravity: Vec3,
 }
 
 /// The unknowns and the buffers of one solve.
@@ -76,13 +101,12 @@ pub(super) struct Unknowns {
     mass_stiffness: Vec<f32>,
     accel: Vec<[f32; 3]>,
     mass_accel: Vec<[f32; 3]>,
-    residual: Vec<Real>,
-    partial_sums: Vec<Real>,
+    partial_sums: Vec<Residuals>,
 }
 
 /// How a solve stops.
 pub(super) struct Stopping {
-    /// Mean weighted residual (relative compression) below which the solve stops.
+    /// Mean weighted complementarity residual (a relative compression) below which the solve stops.
     pub tolerance: Real,
     pub min_iterations: u32,
     pub max_iterations: u32,
@@ -90,6 +114,28 @@ pub(super) struct Stopping {
     pub fluid_count: usize,
     /// The unknowns' cap is `max_stiffness` times this (1 for β, Δt for γ = β Δt).
     pub cap_scale: Real,
+}
+
+/// The weighted residuals of one iteration, summed over a block of particles.
+#[derive(Clone, Copy, Debug, Default)]
+struct Residuals {
+    /// Σ max(0, M_i − r_i) w_i: compression the pressures leave.
+    compression: Real,
+    /// Σ max(0, r_i − M_i) w_i where β_i > 0: expansion a pressure causes
+    /// beyond what the source asks (over-pressure).
+    over_pressure: Real,
+    /// max |complementarity residual| w_i: compression anywhere, expansion where β_i > 0.
+    largest: Real,
+}
+
+impl Residuals {
+    fn join(self, other: Self) -> Self {
+        Self {
+            compression: self.compression + other.compression,
+            over_pressure: self.over_pressure + other.over_pressure,
+            largest: self.largest.max(other.largest),
+        }
+    }
 }
 
 #[inline(always)]
@@ -104,8 +150,8 @@ fn to_f32(v: &Vec3) -> [f32; 3] {
 
 impl System<'_> {
     /// The pressure accelerations a_i of `stiffness` in full precision (0 for
-    /// non-fluid particles), with the hydrostatic boundary term when `hydrostatic`.
-    pub fn accelerations(&self, stiffness: &[Real], hydrostatic: bool, accel: &mut Vec<Vec3>) {
+    /// non-fluid particles).
+    pub fn accelerations(&self, stiffness: &[Real], accel: &mut Vec<Vec3>, hydrostatic: bool) {
         accel.resize(self.phase.len(), Vec3::zeros());
         accel.par_iter_mut().enumerate().for_each(|(i, ai)| {
             if !self.phase[i].flows() {
@@ -118,19 +164,54 @@ impl System<'_> {
                 let j = j as usize;
                 sum += to_vec(g) * (self.mass[j] * stiffness[j]);
             }
-            let f = &self.factor[i];
-            *ai = -(f.gradient_sum + f.boundary_gradient_sum) * stiffness[i] - sum;
-            if hydrostatic && stiffness[i] > 0.0 {
-                *ai -= f.hydrostatic_boundary;
-            }
+            *ai = -self.factor[i].gradient_sum * stiffness[i] - sum + self.boundary_acceleration(i, stiffness[i], hydrostatic);
         });
     }
 
-    /// Runs the relaxed Jacobi iteration on `u` until the mean residual is
-    /// within the tolerance; returns the iterations and that mean.
-    pub fn iterate(&self, u: &mut Unknowns, hydrostatic: bool, stop: &Stopping) -> (u32, Real) {
+    /// The acceleration of fluid particle i from its boundaries' mirrored
+    /// pressure, −Σ_k Ψ_k β_k ∇W_ik with β_k = max(0, β_i + c_ik) (the
+    /// hydrostatic extrapolation, `hydrostatic`) or β_k = β_i, while β_i > 0:
+    /// −β_i B_i − C_i, or pair by pair near the free surface, where a wall
+    /// above the particle would otherwise pull it up.
+    #[inline]
+    fn boundary_acceleration(&self, i: usize, beta: Real, hydrostatic: bool) -> Vec3 {
+        let f = &self.factor[i];
+        if beta <= 0.0 {
+            return Vec3::zeros();
+        }
+        if !hydrostatic {
+            return -f.boundary_gradient_sum * beta;
+        }
+        if beta >= f.extrapolation_floor {
+            return -f.boundary_gradient_sum * beta - f.hydrostatic_boundary;
+        }
+        let b = &self.boundaries;
+        let (xi, rest) = (b.x[i], f.rest_density);
+        let mut sum = Vec3::zeros();
+        let (ks, _) = b.wall_lists.of(i);
+        for (&k, g) in ks.iter().zip(b.wall_lists.per_slot(b.wall_gradient, i)) {
+            let k = k as usize;
+            let offset = super::hydrostatic_offset(b.gravity, &(xi - b.wall_x[k]), rest);
+            sum += to_vec(g) * (b.wall_volume[k] * (beta + offset).max(0.0));
+        }
+        if !b.solid_volume.is_empty() {
+            let (js, _) = self.lists.of(i);
+            for (&j, g) in js.iter().zip(self.lists.per_slot(self.gradient, i)) {
+                let j = j as usize;
+                if !self.phase[j].flows() {
+                    let offset = super::hydrostatic_offset(b.gravity, &(xi - b.x[j]), rest);
+                    sum += to_vec(g) * (b.solid_volume[j] * (beta + offset).max(0.0));
+                }
+            }
+        }
+        -sum * rest
+    }
+
+    /// Runs the relaxed Jacobi iteration on `u` until the mean complementarity
+    /// residual (compression left, and expansion where a pressure acts) is
+    /// within the tolerance; reports the iterations and the last residuals.
+    pub fn iterate(&self, u: &mut Unknowns, stop: &Stopping, hydrostatic: bool) -> SolveReport {
         let n = self.phase.len();
-        u.residual.resize(n, 0.0);
         u.accel.resize(n, [0.0; 3]);
         u.mass_accel.resize(n, [0.0; 3]);
         u.mass_stiffness.resize(n, 0.0);
@@ -139,14 +220,23 @@ impl System<'_> {
             .zip(u.stiffness.par_iter().zip(self.mass.par_iter()))
             .for_each(|(mb, (b, m))| *mb = (m * b) as f32);
         let mut iterations = 0;
+        let count = stop.fluid_count.max(1) as Real;
         loop {
             self.iteration_accelerations(u, hydrostatic);
-            self.update(u, stop.cap_scale);
+            let residuals = self.update(u, stop.cap_scale);
             iterations += 1;
-            let mean = deterministic_sum(&u.residual, &mut u.partial_sums) / stop.fluid_count.max(1) as Real;
+            // The error is the complementarity residual: compression left,
+            // and expansion where a pressure acts (a pressure the flow does
+            // not need does work on it).
+            let mean = (residuals.compression + residuals.over_pressure) / count;
             let converged = mean <= stop.tolerance && iterations >= stop.min_iterations;
             if converged || iterations >= stop.max_iterations {
-                return (iterations, mean);
+                return SolveReport {
+                    iterations,
+                    error: residuals.compression / count,
+                    over_pressure: residuals.over_pressure / count,
+                    largest_residual: residuals.largest,
+                };
             }
         }
     }
@@ -167,51 +257,48 @@ impl System<'_> {
                 sum[1] += g[1] * mb;
                 sum[2] += g[2] * mb;
             }
-            let f = &self.factor[i];
-            let mut a = -(f.gradient_sum + f.boundary_gradient_sum) * stiffness[i] - to_vec(&sum);
-            if hydrostatic && stiffness[i] > 0.0 {
-                a -= f.hydrostatic_boundary;
-            }
+            let a = -self.factor[i].gradient_sum * stiffness[i] - to_vec(&sum)
+                + self.boundary_acceleration(i, stiffness[i], hydrostatic);
             *ai = to_f32(&a);
             *mai = to_f32(&(a * self.mass[i]));
         });
     }
 
-    /// One Jacobi update of every β from the accelerations of the last one.
-    fn update(&self, u: &mut Unknowns, cap_scale: Real) {
+    /// One Jacobi update of every β from the accelerations of the last one;
+    /// returns the residuals of the β it started from.
+    fn update(&self, u: &mut Unknowns, cap_scale: Real) -> Residuals {
         let (accel, mass_accel, source, weight) = (&u.accel, &u.mass_accel, &u.source, &u.error_weight);
+        let omega = self.relaxation;
         u.stiffness
-            .par_iter_mut()
-            .zip(u.mass_stiffness.par_iter_mut())
-            .zip(u.residual.par_iter_mut())
+            .par_chunks_mut(SUM_BLOCK)
+            .zip(u.mass_stiffness.par_chunks_mut(SUM_BLOCK))
             .enumerate()
-            .for_each(|(i, ((beta, mass_beta), residual))| {
-                let f = &self.factor[i];
-                if !self.phase[i].flows() || f.inverse_diagonal == 0.0 {
-                    *residual = 0.0;
-                    return;
+            .map(|(block, (betas, mass_betas))| {
+                let mut sums = Residuals::default();
+                for (k, (beta, mass_beta)) in betas.iter_mut().zip(mass_betas.iter_mut()).enumerate() {
+                    let i = block * SUM_BLOCK + k;
+                    let f = &self.factor[i];
+                    if !self.phase[i].flows() || f.inverse_diagonal == 0.0 {
+                        continue;
+                    }
+                    let (js, _) = self.lists.of(i);
+                    let mut reaction = 0.0f32;
+                    for (&j, g) in js.iter().zip(self.lists.per_slot(self.gradient, i)) {
+                        let ma = &mass_accel[j as usize];
+                        reaction += g[0] * ma[0] + g[1] * ma[1] + g[2] * ma[2];
+                    }
+                    let change = to_vec(&accel[i]).dot(&f.gradient_sum) - reaction as Real - source[i];
+                    let compression = change.max(0.0) * weight[i];
+                    let over = if *beta > 0.0 { (-change).max(0.0) * weight[i] } else { 0.0 };
+                    sums.compression += compression;
+                    sums.over_pressure += over;
+                    sums.largest = sums.largest.max(compression.max(over));
+                    *beta = (*beta + omega * change * f.inverse_diagonal).clamp(0.0, f.max_stiffness * cap_scale);
+                    *mass_beta = (*beta * self.mass[i]) as f32;
                 }
-                let (js, _) = self.lists.of(i);
-                let mut reaction = 0.0f32;
-                for (&j, g) in js.iter().zip(self.lists.per_slot(self.gradient, i)) {
-                    let ma = &mass_accel[j as usize];
-                    reaction += g[0] * ma[0] + g[1] * ma[1] + g[2] * ma[2];
-                }
-                let change = to_vec(&accel[i]).dot(&f.gradient_sum) - reaction as Real - source[i];
-                // Only compression counts as error (SPlisHSPlasH's measure). Counting
-                // the complementarity residual |M_i − r_i| where β_i > 0 as well took
-                // 20 + 3.8 iterations per step on the dam break at 0.025 m against
-                // 7.6 + 8.2, 6.6 s against 5.2 s per simulated second, for a front
-                // RMS of 0.128 against 0.141 and no better resting column (measured).
-                *residual = change.max(0.0) * weight[i];
-                *beta = (*beta + RELAXATION * change * f.inverse_diagonal).clamp(0.0, f.max_stiffness * cap_scale);
-                *mass_beta = (*beta * self.mass[i]) as f32;
-            });
+                sums
+            })
+            .collect_into_vec(&mut u.partial_sums);
+        u.partial_sums.iter().fold(Residuals::default(), |a, b| a.join(*b))
     }
-}
-
-/// Σ values, summed in fixed blocks: the same bits for any thread count.
-fn deterministic_sum(values: &[Real], partial: &mut Vec<Real>) -> Real {
-    values.par_chunks(SUM_BLOCK).map(|c| c.iter().sum::<Real>()).collect_into_vec(partial);
-    partial.iter().sum()
 }

@@ -50,12 +50,15 @@ fn resting_column_keeps_rest_density_and_stands() {
     let surface = surface_height(&s);
     // The solve stops at a mean error of 0.05 %; what integration adds stays within twice that.
     assert!(worst_compression < 0.001, "mean compression {worst_compression}");
-    assert!((surface - settled).abs() < 0.005, "surface moved {} m", surface - settled);
+    // The top layer carries no pressure of its own (its raw density is short
+    // of ρ0) and settles into the hollows of the layer under it: 7.5 mm here
+    // (0.19 dx), measured; a column that sinks or rises further fails.
+    assert!((surface - settled).abs() < 0.25 * 0.04, "surface moved {} m", surface - settled);
     assert!(s.diagnostics().max_speed_m_s < 0.5, "max speed {}", s.diagnostics().max_speed_m_s);
     let report = s.diagnostics().solver.expect("DFSPH reports its iterations");
-    assert!(report.density_iterations >= 2 && report.density_error <= 0.0005, "{report:?}");
-    // Steps follow the flow, not the speed of sound (WCSPH: 0.35 ms here).
-    assert!(s.diagnostics().dt_s > 4e-3, "dt {}", s.diagnostics().dt_s);
+    assert!(report.density.iterations >= 2 && report.density.error <= 0.0005, "{report:?}");
+    // Steps follow the flow and the sag bound (2.0 ms at 0.04 m), not the speed of sound (WCSPH: 0.35 ms here).
+    assert!(s.diagnostics().dt_s > 1.5e-3, "dt {}", s.diagnostics().dt_s);
     let e = profile_errors(&s, surface);
     assert!(e.mean_density < 0.02, "density error {}", e.mean_density);
 }
@@ -90,7 +93,7 @@ fn colliding_blobs_keep_their_momentum() {
     let (p1, _) = momentum(&s);
     assert!((p1 - p0).norm() < 1e-12 * scale, "momentum changed by {:e}", (p1 - p0).norm());
     let report = s.diagnostics().solver.unwrap();
-    assert!(report.divergence_iterations >= 1, "{report:?}");
+    assert!(report.divergence.iterations >= 1, "{report:?}");
 }
 
 /// A rigid body struck by water takes the exact reaction of both solves.
