@@ -118,7 +118,10 @@ fn cycles(graph: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
 }
 
 fn module_graph() -> BTreeMap<String, BTreeSet<String>> {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    // Read when the test runs, so a build reused from another clone reads this clone.
+    let root =
+        std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from);
+    let src = root.join("src");
     let mut files = Vec::new();
     rust_files(&src, &mut files);
     let module_of = |path: &Path| -> Option<String> {

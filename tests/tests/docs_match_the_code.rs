@@ -5,7 +5,8 @@ mod common;
 
 #[test]
 fn generated_docs_match_the_code() {
-    let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs");
+    let docs = common::in_package("../docs");
+    let docs = docs.to_str().expect("a UTF-8 path");
     let out = common::soak(&["docs", "--check", "--out", docs]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));

@@ -26,7 +26,8 @@ fn every_malformed_input_from_another_node_is_refused_and_counted_by_kind() {
         &domain,
     );
     let peer = Command::new("python3")
-        .args([concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_hostile_inputs.py"), &domain])
+        .arg(common::in_package("peers/cyclone_hostile_inputs.py"))
+        .arg(&domain)
         .output()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_secs(1));

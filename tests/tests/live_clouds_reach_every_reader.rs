@@ -36,7 +36,7 @@ fn ros2_client_reader(domain: &str, seconds: &str, qos: &str, stall_after: Optio
 
 fn cyclone_reader(domain: &str, seconds: &str, qos: &str) -> Child {
     Command::new("python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_cloud_counter.py"))
+        .arg(common::in_package("peers/cyclone_cloud_counter.py"))
         .args([domain, "/soak/particles/live", seconds, qos])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())

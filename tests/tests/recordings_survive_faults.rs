@@ -33,11 +33,7 @@ fn moments(n: usize, from_s: f64, to_s: f64) -> Vec<f64> {
 
 fn read_with_mcap_ros2(paths: &[PathBuf]) -> String {
     common::ensure_python_package("mcap_ros2", "mcap-ros2-support");
-    let out = Command::new("python3")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/peers/read_recordings.py"))
-        .args(paths)
-        .output()
-        .unwrap();
+    let out = Command::new("python3").arg(common::in_package("peers/read_recordings.py")).args(paths).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     String::from_utf8_lossy(&out.stdout).into_owned()
 }

@@ -6,7 +6,7 @@ mod common;
 use std::path::PathBuf;
 
 fn recordings() -> Vec<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../recordings");
+    let dir = common::in_package("../recordings");
     let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())

@@ -88,7 +88,7 @@ fn run_streams_live_to_a_viewer_and_saves_a_file_at_the_same_time() {
 fn play_turns_a_recording_into_the_same_entities() {
     let dir = common::temp_dir("rerun-play");
     let rrd = dir.join("play.rrd");
-    let recording = Path::new(env!("CARGO_MANIFEST_DIR")).join("../recordings/control_from_cyclone.mcap");
+    let recording = common::in_package("../recordings/control_from_cyclone.mcap");
     let out = common::soak(&[
         "play",
         recording.to_str().unwrap(),

@@ -14,8 +14,8 @@ fn cyclone_dds_receives_particles_on_loopback() {
         &["run", "dam_break", "--until", "60", "--set", "solver.particle_spacing_m=0.05", "--no-record"],
         &domain,
     );
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_listener.py");
-    let listener = Command::new("python3").args([script, &domain, "40"]).output().unwrap();
+    let script = common::in_package("peers/cyclone_listener.py");
+    let listener = Command::new("python3").arg(&script).args([&domain, "40"]).output().unwrap();
     let soak_out = common::stop(soak);
     let stdout = String::from_utf8_lossy(&listener.stdout);
     assert!(
@@ -56,8 +56,8 @@ fn cyclone_dds_receives_the_grains_of_sand() {
         ],
         &domain,
     );
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_listener.py");
-    let listener = Command::new("python3").args([script, &domain, "40", "/soak/grains"]).output().unwrap();
+    let script = common::in_package("peers/cyclone_listener.py");
+    let listener = Command::new("python3").arg(&script).args([&domain, "40", "/soak/grains"]).output().unwrap();
     let soak_out = common::stop(soak);
     let stdout = String::from_utf8_lossy(&listener.stdout);
     assert!(listener.status.success(), "listener: {stdout}\nsoak: {}", String::from_utf8_lossy(&soak_out.stderr));
@@ -88,15 +88,8 @@ fn control_particles_from_another_node_move_the_water_and_replay() {
         &domain,
     );
     let published = Command::new("python3")
-        .args([
-            concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_control_publisher.py"),
-            &domain,
-            "4",
-            "0.2",
-            "0.8",
-            "0.15",
-            "0.2",
-        ])
+        .arg(common::in_package("peers/cyclone_control_publisher.py"))
+        .args([&domain, "4", "0.2", "0.8", "0.15", "0.2"])
         .output()
         .unwrap();
     let soak = common::stop(soak);
@@ -163,7 +156,8 @@ fn parameter_updates_from_another_node_are_checked_applied_and_replayed() {
         &domain,
     );
     let published = Command::new("python3")
-        .args([concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_parameter_publisher.py"), &domain, "3"])
+        .arg(common::in_package("peers/cyclone_parameter_publisher.py"))
+        .args([&domain, "3"])
         .args(["solver.cfl_factor", "0.5", "materials.water.viscosity_monaghan1992.alpha", "-1"])
         .output()
         .unwrap();
@@ -186,10 +180,11 @@ fn parameter_updates_from_another_node_are_checked_applied_and_replayed() {
 fn play_republishes_a_recording_to_ros() {
     common::ensure_python_package("cyclonedds", "cyclonedds");
     let domain = common::private_domain(97);
-    let recording = concat!(env!("CARGO_MANIFEST_DIR"), "/../recordings/dam_break_coarse.mcap");
+    let recording = common::in_package("../recordings/dam_break_coarse.mcap");
+    let recording = recording.to_str().expect("a UTF-8 path");
     let player = common::spawn_node(&["play", recording, "--loop"], &domain);
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/peers/cyclone_listener.py");
-    let listener = Command::new("python3").args([script, &domain, "40"]).output().unwrap();
+    let script = common::in_package("peers/cyclone_listener.py");
+    let listener = Command::new("python3").arg(&script).args([&domain, "40"]).output().unwrap();
     common::stop(player);
     let stdout = String::from_utf8_lossy(&listener.stdout);
     assert!(listener.status.success(), "{stdout}{}", String::from_utf8_lossy(&listener.stderr));

@@ -63,7 +63,6 @@ pub trait RegisteredMethod: Sync {
     fn usage(&self) -> Use;
     /// The table a material of an implied kind gets when its scene gives none.
     fn implied_table(&self) -> Option<MethodTable>;
-    fn needs_compressible_solver(&self) -> bool;
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>>;
 }
 
@@ -80,10 +79,6 @@ impl<M: Method> RegisteredMethod for MethodEntry<M> {
 
     fn implied_table(&self) -> Option<MethodTable> {
         M::implied_params().map(|p| MethodTable::new(M::NAME, p))
-    }
-
-    fn needs_compressible_solver(&self) -> bool {
-        M::NEEDS_COMPRESSIBLE_SOLVER
     }
 
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
@@ -110,10 +105,6 @@ pub trait Method: 'static {
     type Params: Serialize + DeserializeOwned + Clone + std::fmt::Debug + Send + Sync + 'static;
     /// Which materials may use it.
     const USE: Use = Use::ANY;
-    /// Whether it works only with a compressible (force-based) pressure
-    /// solver, whose pressure is a force its particles sum; the scene reader
-    /// refuses it with an incompressible one.
-    const NEEDS_COMPRESSIBLE_SOLVER: bool = false;
     /// The table a material of a kind in [`Use::implied_for`] gets when its scene gives none.
     fn implied_params() -> Option<Self::Params> {
         None

@@ -21,7 +21,12 @@
 //! forces are internal to the body and cancel in its momenta.
 //!
 //! A material with the table and no weight keyframes is rigid from the start.
-//! It needs WCSPH ([`Method::NEEDS_COMPRESSIBLE_SOLVER`]).
+//! Both pressure solvers carry it: with DFSPH before the kernel and boundary
+//! rework of issue 26 a set body bounced off the floor (a resting sphere of
+//! `fluid_rigid_transition` rose to 0.50 m, a block dropped into water
+//! crushed the water under it); now `fluid_rigid_transition` passes on
+//! DFSPH (displacement 4.7 % of R, WCSPH 2.0 %) and `fluid_to_rigid` runs its
+//! 3 s at speeds below 0.45 m/s, 1.4× faster than on WCSPH (measured).
 
 use super::rigid_bodies_baraff1997::move_rigidly;
 use super::{per_material, BuildContext, Method, Use};
@@ -148,11 +153,6 @@ impl Method for RigidTransitionLenaerts2009 {
     const NAME: &'static str = "rigid_transition_lenaerts2009";
     type Params = RigidTransitionParams;
     const USE: Use = Use { kinds: &[MaterialKind::Fluid], implied_for: &[], required_for: &[], has_table: true };
-    /// With DFSPH a set body bounced off the floor: the solver's per-particle
-    /// corrections of a density error the rigid motion cannot relieve add up
-    /// to a body's momentum (a resting sphere of `fluid_rigid_transition`
-    /// rose to 0.50 m; a block dropped into water crushed the water under it).
-    const NEEDS_COMPRESSIBLE_SOLVER: bool = true;
 
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
         let table = Self::coefficients(ctx.materials)?;

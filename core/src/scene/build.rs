@@ -238,18 +238,6 @@ fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(
         SceneError::at(&scene.source.file, &scene.source.text, at, message)
     };
     let material = material(name, m, 1.0);
-    let solver = scene.solver.pressure.0;
-    let needs_compressible = material
-        .methods
-        .iter()
-        .find(|t| crate::registry::material_method(t.method).is_some_and(|r| r.needs_compressible_solver()));
-    if let (Some(table), false) = (needs_compressible, solver.compressible()) {
-        return Err(at_material(format!(
-            "\"{name}\" uses {}, which needs a compressible pressure solver (wcsph_becker2007), not {}",
-            table.method,
-            solver.name()
-        )));
-    }
     for (method, track) in &m.base.weights {
         if !material.uses(method) {
             let used: Vec<&str> = material.methods.iter().map(|t| t.method).collect();

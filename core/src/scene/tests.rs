@@ -35,16 +35,7 @@ fn every_builtin_scene_steps_and_stays_finite_with_both_solvers() {
     for solver in ["wcsph_becker2007", "dfsph_bender2017"] {
         for name in builtin_names() {
             let set = [format!("solver.pressure=\"{solver}\"")];
-            let scene = match Scene::parse_with_overrides(builtin_text(name).unwrap(), name, &set) {
-                // A method that needs WCSPH refuses DFSPH with its reason.
-                Err(e)
-                    if solver == "dfsph_bender2017"
-                        && e.to_string().contains("needs a compressible pressure solver") =>
-                {
-                    continue;
-                }
-                scene => scene.unwrap(),
-            };
+            let scene = Scene::parse_with_overrides(builtin_text(name).unwrap(), name, &set).unwrap();
             let mut sim = scene.instantiate().unwrap();
             for _ in 0..10 {
                 sim.step().unwrap_or_else(|e| panic!("{name} with {solver}: {e}"));

@@ -49,9 +49,9 @@ pub fn run() -> Result<CaseReport, String> {
     run_with("fluid_elastic_transition", "elastic", ("elastic_becker2009", elastic), "dfsph_bender2017")
 }
 
-/// Made rigid (`rigid_transition_lenaerts2009`, which needs WCSPH), then fluid.
+/// Made rigid (`rigid_transition_lenaerts2009`), then fluid.
 pub fn run_rigid() -> Result<CaseReport, String> {
-    run_with("fluid_rigid_transition", "rigid", ("rigid_transition_lenaerts2009", "{}"), "wcsph_becker2007")
+    run_with("fluid_rigid_transition", "rigid", ("rigid_transition_lenaerts2009", "{}"), "dfsph_bender2017")
 }
 
 /// The case `name` for the solid state `state` of the method (name and

@@ -9,6 +9,16 @@ pub fn soak_bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_soak-under-test"))
 }
 
+/// A file of this test package, by its path relative to `tests/`. The path is
+/// read when the test runs (cargo sets `CARGO_MANIFEST_DIR` for it), not baked
+/// in at build time, so a build reused from another clone's directory still
+/// finds this clone's files.
+pub fn in_package(relative: &str) -> PathBuf {
+    let root =
+        std::env::var_os("CARGO_MANIFEST_DIR").map_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")), PathBuf::from);
+    root.join(relative)
+}
+
 pub fn soak(args: &[&str]) -> Output {
     Command::new(soak_bin()).args(args).output().expect("running soak")
 }

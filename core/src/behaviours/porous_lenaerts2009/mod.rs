@@ -30,12 +30,15 @@
 //!   scaled down so that together they never exceed its absorbed mass, and a
 //!   receiver's inflows so that they never exceed its free pore volume
 //!   (1 − S)φVρ_f, the thesis' explicit check against the free and occupied
-//!   volumes. The time step keeps the fastest particle's raw outflow below
+//!   volumes. A sub-step keeps the fastest particle's raw outflow below
 //!   what it holds ([`MAX_OUTFLOW_SHARE_PER_STEP`]). Every pair's raw rates
-//!   are evaluated once per exchange and kept per neighbour slot;
-//! - multi-rate stepping: the exchange runs over several mechanical steps at
-//!   once where its own bound allows (`schedule.rs`; soak's choice, its cost
-//!   measured by the `porous_cost` case).
+//!   are evaluated once per sub-step and kept per neighbour slot;
+//! - multi-rate stepping both ways (soak's choice, its cost measured by the
+//!   `porous_cost` case): the exchange runs over several mechanical steps at
+//!   once where its own bound allows (`schedule.rs`), and in sub-steps, the
+//!   rates evaluated again before each, where one mechanical step is longer
+//!   than one evaluation allows, so the porous flow never shortens the
+//!   mechanical step (an implicit solver's steps are 10–50× WCSPH's).
 //!
 //! Free fluid (6.5): a fluid particle beside a porous particle takes part as a
 //! saturated pore (φ = 1, S = 1, P^c = 0) in the medium of its most permeable
@@ -210,10 +213,14 @@ struct Coefficients {
 /// size until one has room (thesis 6.5.1: "down to 1 % of the original size").
 pub const MIN_FLUID_MASS_SHARE: Real = 0.01;
 
-/// The time step lets no particle's raw outflow exceed this share of what it
-/// holds (the limiters keep every particle in bounds for any step; this keeps
-/// the explicit Euler step of Eq 6.9 accurate).
+/// A sub-step of the exchange lets no particle's raw outflow exceed this
+/// share of what it holds (the limiters keep every particle in bounds for any
+/// step; this keeps the explicit Euler step of Eq 6.9 accurate).
 pub const MAX_OUTFLOW_SHARE_PER_STEP: Real = 1.0;
+
+/// Sub-steps of one exchange at most; the last takes what remains (the
+/// limiters keep it exact).
+const MAX_SUB_STEPS: u32 = 64;
 
 /// An exchange over several steps (`schedule.rs`) covers at most the time in
 /// which the fastest particle's raw outflow reaches this share of what it
@@ -285,7 +292,7 @@ pub struct PorousLenaerts2009 {
     /// Per receiver: the share of its (source-scaled) inflows it can hold.
     receiver_scale: Vec<Real>,
     /// Largest raw outflow of a particle over what it holds, at least
-    /// [`RATE_HOLDING_SHARE`] of its capacity (1/s): the step's bound.
+    /// [`RATE_HOLDING_SHARE`] of its capacity (1/s): the sub-step's bound.
     max_outflow_rate: Real,
     /// Largest raw outflow of a particle over what it holds (1/s): the exchange interval's bound.
     max_interval_outflow_rate: Real,
@@ -518,56 +525,40 @@ impl PorousLenaerts2009 {
             .reduce(|| 0.0, Real::max);
     }
 
-    /// Eq 6.7–6.9 over `dt`, conserving the total (free + absorbed) mass exactly
-    /// and keeping every particle between empty and full; fluid particles
-    /// shrink and grow with their mass (Eq 3.19) and go when absorbed.
+    /// Eq 6.7–6.9 over an exchange interval `dt`, conserving the total (free +
+    /// absorbed) mass exactly and keeping every particle between empty and
+    /// full; fluid particles shrink and grow with their mass (Eq 3.19) and go
+    /// when absorbed. An interval longer than the rates of the last
+    /// evaluation allow ([`Self::interval_bound_s`]) is taken in sub-steps,
+    /// the rates evaluated again before each: the porous flow never shortens
+    /// the mechanical step. Particles leave and new ones are emitted once, at
+    /// the end (the step's neighbour lists hold until then).
     fn apply(&mut self, dt: Real, ctx: &mut StepContext) {
         let n = ctx.particles.len();
         if self.participants.len() != n || ctx.particles.optional.porous.is_none() {
             return;
         }
-        let mut change = std::mem::take(&mut self.change);
-        self.transfers(dt, ctx, &mut change);
-        let p = &mut *ctx.particles;
-        let porous = p.optional.porous.as_mut().expect("checked above");
         let mut doomed = std::mem::take(&mut self.doomed);
         doomed.clear();
         doomed.resize(n, false);
-        let mut any_doomed = false;
-        for i in 0..n {
-            let part = self.participants[i];
-            if change[i] == 0.0 {
-                continue;
+        let (mut remaining, mut sub_steps) = (dt, 0u32);
+        while remaining > 0.0 {
+            let last = sub_steps + 1 >= MAX_SUB_STEPS;
+            let sub = if last { remaining } else { remaining.min(self.sub_step_bound_s()) };
+            self.exchange_masses(sub, ctx, &mut doomed);
+            remaining -= sub;
+            sub_steps += 1;
+            if remaining <= 1e-9 * dt {
+                break;
             }
-            if part.porous {
-                porous.absorbed_mass_kg[i] += change[i];
-            } else if part.fluid {
-                p.mass[i] += change[i];
-                // Transfers stop at the floor; there the particle goes whole.
-                if p.mass[i] <= part.floor * (1.0 + FLOOR_TOLERANCE) {
-                    doomed[i] = true;
-                    any_doomed = true;
-                }
-            }
+            self.prepare(ctx);
         }
+        let any_doomed = doomed.iter().any(|&d| d);
         if any_doomed {
             self.hand_over_remainders(&mut doomed, ctx);
         }
-        // Bulk mass (thesis 6.6): the solid mass plus what the pores hold.
-        let p = &mut *ctx.particles;
-        let porous = p.optional.porous.as_ref().expect("checked above");
-        for (i, m) in p.mass.iter_mut().enumerate() {
-            if self.participants[i].porous {
-                *m = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
-            }
-        }
-        for i in 0..n {
-            if self.participants[i].fluid && change[i] != 0.0 && !doomed[i] {
-                let m = &ctx.materials[p.material[i] as usize];
-                p.h[i] = m.smoothing_length_m * (p.mass[i] / m.particle_mass_kg).cbrt();
-            }
-        }
         // New fluid particles where water is pushed into empty space (6.5.2).
+        let p = &*ctx.particles;
         let before = p.len();
         let created = emission::emit_into_void(&self.participants, &self.expulsion_velocity, dt, self.spacing_m, ctx);
         let p = &mut *ctx.particles;
@@ -583,7 +574,64 @@ impl PorousLenaerts2009 {
         if any_doomed {
             p.remove(&doomed, &mut self.scratch);
         }
-        (self.change, self.doomed) = (change, doomed);
+        self.doomed = doomed;
+    }
+
+    /// The longest sub-step of an exchange: no particle's raw outflow exceeds
+    /// [`MAX_OUTFLOW_SHARE_PER_STEP`] of what it holds (at least
+    /// [`RATE_HOLDING_SHARE`] of its capacity), no porous particle's raw
+    /// inflow [`MAX_FILL_SHARE`] of its capacity: the bound the mechanical
+    /// step had before the exchange was sub-stepped.
+    fn sub_step_bound_s(&self) -> Real {
+        (MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate).min(MAX_FILL_SHARE / self.max_fill_rate)
+    }
+
+    /// The longest interval one evaluation of the rates covers: the fastest
+    /// particle's raw outflow reaches [`MAX_OUTFLOW_SHARE_PER_INTERVAL`] of
+    /// what it holds, or a porous particle's raw inflow [`MAX_FILL_SHARE`] of
+    /// its capacity (∞ when nothing flows).
+    fn interval_bound_s(&self) -> Real {
+        (MAX_OUTFLOW_SHARE_PER_INTERVAL / self.max_interval_outflow_rate).min(MAX_FILL_SHARE / self.max_fill_rate)
+    }
+
+    /// One sub-step of the exchange over `dt` with the rates of the last
+    /// evaluation: the masses change, fluid particles that reach their floor
+    /// are marked in `doomed` (they give nothing more).
+    fn exchange_masses(&mut self, dt: Real, ctx: &mut StepContext, doomed: &mut [bool]) {
+        let n = ctx.particles.len();
+        let mut change = std::mem::take(&mut self.change);
+        self.transfers(dt, ctx, &mut change);
+        let p = &mut *ctx.particles;
+        let porous = p.optional.porous.as_mut().expect("checked by apply");
+        for i in 0..n {
+            let part = self.participants[i];
+            if change[i] == 0.0 {
+                continue;
+            }
+            if part.porous {
+                porous.absorbed_mass_kg[i] += change[i];
+            } else if part.fluid {
+                p.mass[i] += change[i];
+                // Transfers stop at the floor; there the particle goes whole.
+                if p.mass[i] <= part.floor * (1.0 + FLOOR_TOLERANCE) {
+                    doomed[i] = true;
+                }
+            }
+        }
+        // Bulk mass (thesis 6.6): the solid mass plus what the pores hold.
+        let porous = p.optional.porous.as_ref().expect("checked by apply");
+        for (i, m) in p.mass.iter_mut().enumerate() {
+            if self.participants[i].porous {
+                *m = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
+            }
+        }
+        for i in 0..n {
+            if self.participants[i].fluid && change[i] != 0.0 && !doomed[i] {
+                let m = &ctx.materials[p.material[i] as usize];
+                p.h[i] = m.smoothing_length_m * (p.mass[i] / m.particle_mass_kg).cbrt();
+            }
+        }
+        self.change = change;
     }
 
     /// The net mass change of every particle this step (kg), from the pair
@@ -750,20 +798,12 @@ impl Behaviour for PorousLenaerts2009 {
         }
     }
 
-    fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
-        let fill = MAX_FILL_SHARE / self.max_fill_rate;
-        let outflow = MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate;
-        let bound = outflow.min(fill);
-        bound.is_finite().then_some(bound)
-    }
-
     /// The transfers need the step's Δt, chosen after the mass-exchange stage,
     /// and they remove and create fluid particles. They run over the time since
-    /// the last exchange, on the steps the [`schedule`] picks.
+    /// the last exchange, on the steps the [`schedule`] picks, in sub-steps
+    /// where that is longer than the rates allow.
     fn change_particles(&mut self, dt: Real, ctx: &mut StepContext) {
-        let bound =
-            (MAX_OUTFLOW_SHARE_PER_INTERVAL / self.max_interval_outflow_rate).min(MAX_FILL_SHARE / self.max_fill_rate);
-        if let Some(interval) = self.schedule.end_step(dt, bound) {
+        if let Some(interval) = self.schedule.end_step(dt, self.interval_bound_s()) {
             self.apply(interval, ctx);
         }
     }

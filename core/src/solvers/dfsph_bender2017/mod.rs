@@ -48,7 +48,14 @@
 //!   from 0. A solve that stops at its tolerance leaves an error in the slow
 //!   modes of a deep column, and a warm start w carries it on like an
 //!   integrator: measured on the resting column at Δt 2 ms, w = 0.75 and 1
-//!   set it flowing (1–2 J of kinetic energy after 3 s), w = 0.5 let it settle.
+//!   set it flowing (1–2 J of kinetic energy after 3 s), w = 0.5 let it
+//!   settle; with the symmetric system below, w = 1 still flowed (0.1–0.27 J
+//!   at Δt 1.6 and 5 ms).
+//! - Tried and dropped: conjugate gradients on the active set (the mean
+//!   residual stops a deep column's solve before the pressure reaches the
+//!   top, and iterates stopped early overshot: a resting column blew up), and
+//!   the Shepard-normalised density (Eq 3.5) as the solve's present density
+//!   (a resting column flowed at 0.43 m/s).
 //! - The error both solves stop on is the complementarity residual: the
 //!   compression left, and the expansion where a pressure acts (a pressure
 //!   the flow does not need does work on it); `/soak/stats` reports both and
@@ -141,8 +148,11 @@ const DIVERGENCE_NEIGHBOUR_SHARE: Real = 0.75;
 /// Share of ρ0 of a particle's present compression one step takes out. A
 /// particle whose density jumped, because it shrank as a porous body absorbed
 /// it (thesis 6.5) and slipped between the body's particles, is otherwise
-/// pushed out within one step: 42 m/s in heterogeneous_tank (measured).
-const MAX_CORRECTION: Real = 0.01;
+/// pushed out within one step: 42 m/s in heterogeneous_tank (measured with
+/// Poly6 and 5 ms steps). Measured on the dam break at 0.025 m: with 0.01 a
+/// share of 1.06e-3 of the water was above 1.1 ρ0 after the far-wall impact
+/// (`piled_share`), 1.0e-3 with 0.03, 4.4e-4 with 0.1; the front is the same.
+const MAX_CORRECTION: Real = 0.1;
 /// The Jacobi scaling 1/D_i never exceeds the inverse of this share of what a
 /// particle of its mass has inside a full neighbourhood of sampled particles
 /// (m_i m0 Σ_lattice |∇W|²): for a small particle (absorbed remainders,
@@ -318,7 +328,7 @@ impl<K: Kernel> DfsphBender2017<K> {
                     own_sum += mass[j] * gradient.norm_squared();
                 }
             }
-            let diagonal = (gradient_sum + boundary_gradient).dot(&gradient_sum) + mass[i] * own_sum;
+            let diagonal = (gradient_sum + boundary_gradient).norm_squared() + mass[i] * own_sum;
             let m = &materials[material[i] as usize];
             let floor = floor_scale * mass[i] * m.particle_mass_kg;
             let alone = js.is_empty() && wall.count == 0;
@@ -357,13 +367,16 @@ impl<K: Kernel> DfsphBender2017<K> {
             let (js, _) = lists.of(i);
             for (&j, g) in js.iter().zip(lists.per_slot(gradient, i)) {
                 let j = j as usize;
-                let weight = if MIXED && !phase[j].flows() { rest * solid_volume[j] } else { mass[j] };
+                // A boundary counts twice: its mirrored pressure is that of a
+                // mirror image of the particle, which approaches it as fast
+                // from the other side (see `system`).
+                let weight = if MIXED && !phase[j].flows() { 2.0 * rest * solid_volume[j] } else { mass[j] };
                 *rate += weight * (vi - v[j]).dot(&double(g));
             }
             let (bs, _) = wall_lists.of(i);
             for (&b, g) in bs.iter().zip(wall_lists.per_slot(wall_gradient, i)) {
                 let b = b as usize;
-                *rate += rest * walls.volume_m3[b] * (vi - walls.v[b]).dot(&double(g));
+                *rate += 2.0 * rest * walls.volume_m3[b] * (vi - walls.v[b]).dot(&double(g));
             }
         });
     }

@@ -13,11 +13,19 @@
 //! the free surface does not pull it up. With B_i = Σ_k Ψ_k ∇W_ik and
 //! C_i = Σ_k Ψ_k c_ik ∇W_ik, where every β_i + c_ik ≥ 0:
 //! a_i = −β_i (A_i + B_i) − Σ_j m_j β_j ∇W_ij − [β_i > 0] C_i.
-//! The change of Dρ_i/Dt these accelerations cause over one unit of time is
-//! M_i(β) = a_i·A_i − Σ_j m_j a_j·∇W_ij (boundaries do not respond inside the
+//! A boundary particle with the mirrored pressure is the mirror image of the
+//! fluid particle, which approaches the particle from the other side as fast
+//! as the particle approaches the boundary: the density rate counts each
+//! boundary twice, Dρ_i/Dt = v_i·Ã_i − Σ_j m_j v_j·∇W_ij − 2 Σ_k Ψ_k v_k·∇W_ik
+//! with Ã_i = A_i + B_i, the transpose of the pressure force's β_i term, so
+//! the system is symmetric. (Counting the boundary once, the resting column
+//! settled with twice the kinetic energy, 5.0e-4 J against 2.6e-4 J after 3 s,
+//! and a pressure profile error per layer of 0.033 against 0.015, measured.)
+//! The change of Dρ_i/Dt the accelerations cause over one unit of time is
+//! M_i(β) = a_i·Ã_i − Σ_j m_j a_j·∇W_ij (boundaries do not respond inside the
 //! solve). The density solve asks M(β) = (ρ0 − ρ_adv)/Δt², the divergence
 //! solve M(γ) = −Dρ/Dt with γ = β Δt and β_k = β_i (Bender & Koschier 2017,
-//! Eq 9–12). The diagonal of M is −D_i with D_i = (A_i + B_i)·A_i +
+//! Eq 9–12). The diagonal of M is −D_i with D_i = |Ã_i|² +
 //! m_i Σ_j m_j |∇W_ij|², BK17's 1/α_i (Eq 11) in mass form with the mirrored
 //! boundary, exact for mixed masses. Jacobi update
 //! β_i ← max(0, β_i + ω (M_i − r_i)/D_i); the clamp keeps pressures
@@ -61,6 +69,15 @@ pub(super) struct Factor {
     pub max_stiffness: Real,
     pub density: Real,
     pub neighbours: u32,
+}
+
+impl Factor {
+    /// Ã_i = A_i + B_i: the gradient of the particle's density with its
+    /// boundaries counted twice (their mirror images move against it).
+    #[inline]
+    pub fn mirrored_gradient(&self) -> Vec3 {
+        self.gradient_sum + self.boundary_gradient_sum
+    }
 }
 
 /// What the iteration reads: the step's pairs with their gradients.
@@ -211,19 +228,11 @@ impl System<'_> {
     /// residual (compression left, and expansion where a pressure acts) is
     /// within the tolerance; reports the iterations and the last residuals.
     pub fn iterate(&self, u: &mut Unknowns, stop: &Stopping, hydrostatic: bool) -> SolveReport {
-        let n = self.phase.len();
-        u.accel.resize(n, [0.0; 3]);
-        u.mass_accel.resize(n, [0.0; 3]);
-        u.mass_stiffness.resize(n, 0.0);
-        u.mass_stiffness
-            .par_iter_mut()
-            .zip(u.stiffness.par_iter().zip(self.mass.par_iter()))
-            .for_each(|(mb, (b, m))| *mb = (m * b) as f32);
+        self.refresh_mass_stiffness(u);
         let mut iterations = 0;
         let count = stop.fluid_count.max(1) as Real;
         loop {
-            self.iteration_accelerations(u, hydrostatic);
-            let residuals = self.update(u, stop.cap_scale);
+            let residuals = self.jacobi_sweep(u, stop.cap_scale, hydrostatic);
             iterations += 1;
             // The error is the complementarity residual: compression left,
             // and expansion where a pressure acts (a pressure the flow does
@@ -241,23 +250,61 @@ impl System<'_> {
         }
     }
 
+    /// m_i β_i in single precision, from `u.stiffness`.
+    fn refresh_mass_stiffness(&self, u: &mut Unknowns) {
+        let n = self.phase.len();
+        u.accel.resize(n, [0.0; 3]);
+        u.mass_accel.resize(n, [0.0; 3]);
+        u.mass_stiffness.resize(n, 0.0);
+        u.mass_stiffness
+            .par_iter_mut()
+            .zip(u.stiffness.par_iter().zip(self.mass.par_iter()))
+            .for_each(|(mb, (b, m))| *mb = (m * b) as f32);
+    }
+
+    /// One projected Jacobi iteration: the accelerations of the current β,
+    /// then the update; returns the residuals of the β it started from.
+    fn jacobi_sweep(&self, u: &mut Unknowns, cap_scale: Real, hydrostatic: bool) -> Residuals {
+        self.accelerations_single(u, hydrostatic);
+        self.update(u, cap_scale)
+    }
+
+    /// Σ_j ∇W_ij (m_j x_j) in single precision over particle i's pairs.
+    #[inline]
+    fn pair_sum(&self, i: usize, mass_x: &[f32]) -> Vec3 {
+        let (js, _) = self.lists.of(i);
+        let mut sum = [0.0f32; 3];
+        for (&j, g) in js.iter().zip(self.lists.per_slot(self.gradient, i)) {
+            let mb = mass_x[j as usize];
+            sum[0] += g[0] * mb;
+            sum[1] += g[1] * mb;
+            sum[2] += g[2] * mb;
+        }
+        to_vec(&sum)
+    }
+
+    /// M_i: the change of Dρ_i/Dt per unit time the accelerations `accel`
+    /// cause, a_i·Ã_i − Σ_j m_j a_j·∇W_ij.
+    #[inline]
+    fn rate_change(&self, i: usize, accel: &[[f32; 3]], mass_accel: &[[f32; 3]]) -> Real {
+        let (js, _) = self.lists.of(i);
+        let mut reaction = 0.0f32;
+        for (&j, g) in js.iter().zip(self.lists.per_slot(self.gradient, i)) {
+            let ma = &mass_accel[j as usize];
+            reaction += g[0] * ma[0] + g[1] * ma[1] + g[2] * ma[2];
+        }
+        to_vec(&accel[i]).dot(&self.factor[i].mirrored_gradient()) - reaction as Real
+    }
+
     /// a_i (and m_i a_i) of the current β, in single precision.
-    fn iteration_accelerations(&self, u: &mut Unknowns, hydrostatic: bool) {
+    fn accelerations_single(&self, u: &mut Unknowns, hydrostatic: bool) {
         let (mass_stiffness, stiffness) = (&u.mass_stiffness, &u.stiffness);
         u.accel.par_iter_mut().zip(u.mass_accel.par_iter_mut()).enumerate().for_each(|(i, (ai, mai))| {
             if !self.phase[i].flows() {
                 (*ai, *mai) = ([0.0; 3], [0.0; 3]);
                 return;
             }
-            let (js, _) = self.lists.of(i);
-            let mut sum = [0.0f32; 3];
-            for (&j, g) in js.iter().zip(self.lists.per_slot(self.gradient, i)) {
-                let mb = mass_stiffness[j as usize];
-                sum[0] += g[0] * mb;
-                sum[1] += g[1] * mb;
-                sum[2] += g[2] * mb;
-            }
-            let a = -self.factor[i].gradient_sum * stiffness[i] - to_vec(&sum)
+            let a = -self.factor[i].gradient_sum * stiffness[i] - self.pair_sum(i, mass_stiffness)
                 + self.boundary_acceleration(i, stiffness[i], hydrostatic);
             *ai = to_f32(&a);
             *mai = to_f32(&(a * self.mass[i]));
@@ -281,13 +328,7 @@ impl System<'_> {
                     if !self.phase[i].flows() || f.inverse_diagonal == 0.0 {
                         continue;
                     }
-                    let (js, _) = self.lists.of(i);
-                    let mut reaction = 0.0f32;
-                    for (&j, g) in js.iter().zip(self.lists.per_slot(self.gradient, i)) {
-                        let ma = &mass_accel[j as usize];
-                        reaction += g[0] * ma[0] + g[1] * ma[1] + g[2] * ma[2];
-                    }
-                    let change = to_vec(&accel[i]).dot(&f.gradient_sum) - reaction as Real - source[i];
+                    let change = self.rate_change(i, accel, mass_accel) - source[i];
                     let compression = change.max(0.0) * weight[i];
                     let over = if *beta > 0.0 { (-change).max(0.0) * weight[i] } else { 0.0 };
                     sums.compression += compression;
