@@ -282,7 +282,7 @@ impl Simulation {
     }
 
     /// What a stage works on, and the models that work on it (borrowed apart).
-    fn split(&mut self) -> (StepContext<'_>, &mut dyn PressureSolver, &mut [Box<dyn Behaviour>]) {
+    pub(crate) fn split(&mut self) -> (StepContext<'_>, &mut dyn PressureSolver, &mut [Box<dyn Behaviour>]) {
         let ctx = StepContext {
             particles: &mut self.particles,
             neighbours: &self.neighbours.fluid_pairs,

@@ -35,10 +35,11 @@
 //!   are evaluated once per sub-step and kept per neighbour slot;
 //! - multi-rate stepping both ways (soak's choice, its cost measured by the
 //!   `porous_cost` case): the exchange runs over several mechanical steps at
-//!   once where its own bound allows (`schedule.rs`), and in sub-steps, the
-//!   rates evaluated again before each, where one mechanical step is longer
-//!   than one evaluation allows, so the porous flow never shortens the
-//!   mechanical step (an implicit solver's steps are 10–50× WCSPH's).
+//!   once where its own bound allows (`schedule.rs`), and in sub-steps where
+//!   one mechanical step is longer than one evaluation allows, so the porous
+//!   flow never shortens the mechanical step (an implicit solver's steps are
+//!   10–50× WCSPH's). Between sub-steps the rates are evaluated again only
+//!   where a mass moved (`evaluation.rs`).
 //!
 //! Free fluid (6.5): a fluid particle beside a porous particle takes part as a
 //! saturated pore (φ = 1, S = 1, P^c = 0) in the medium of its most permeable
@@ -67,14 +68,14 @@
 //! sampled in [`wetness`].
 
 mod emission;
+mod evaluation;
 mod schedule;
 pub mod wetness;
 
 use super::{per_material, BuildContext, Method, Use};
-use crate::kernels::{averaged_gradient, averaged_laplacian, averaged_w, Kernel, Poly6, Spiky, ViscosityKernel};
-use crate::materials::{Material, MaterialKind, TAIT_GAMMA};
+use crate::kernels::{averaged_laplacian, Kernel, ViscosityKernel};
+use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
-use crate::particles::Phase;
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::ranges::{Fraction, Initial, NonNegative, Positive, Ranged, UnitInterval};
 use crate::{Real, Vec3};
@@ -306,6 +307,9 @@ pub struct PorousLenaerts2009 {
     change: Vec<Real>,
     /// Per particle: whether it goes at the end of this exchange (reused).
     doomed: Vec<bool>,
+    /// Per particle: whether its pore velocity is evaluated again in this
+    /// (partial) evaluation (reused).
+    near: Vec<bool>,
     /// dx: how far downstream emitted particles are placed.
     spacing_m: Real,
     schedule: schedule::ExchangeSchedule,
@@ -337,200 +341,19 @@ impl PorousLenaerts2009 {
             solid_density: Vec::new(),
             change: Vec::new(),
             doomed: Vec::new(),
+            near: Vec::new(),
             spacing_m,
             schedule: Default::default(),
         })
-    }
-
-    /// ρ^s of Eq 6.4 for deformable (elastic, cloth) porous particles: SPH over
-    /// their deformable porous neighbours' solid masses; 0 for the others.
-    fn solid_densities(table: &[Option<Coefficients>], ctx: &StepContext, out: &mut Vec<Real>) {
-        out.clear();
-        let p = &*ctx.particles;
-        let Some(porous) = p.optional.porous.as_ref() else { return };
-        let (x, h, material, phase) = (&p.x, &p.h, &p.material, &p.phase);
-        let lists = ctx.neighbours;
-        let deformable = |i: usize| {
-            matches!(phase[i], Phase::Elastic | Phase::Shell)
-                && porous.porosity[i] > 0.0
-                && table[material[i] as usize].is_some()
-        };
-        out.resize(p.len(), 0.0);
-        out.par_iter_mut().enumerate().for_each(|(i, rho)| {
-            *rho = 0.0;
-            if !deformable(i) {
-                return;
-            }
-            let kernel = Poly6::new(h[i]);
-            *rho = porous.solid_mass_kg[i] * kernel.w(0.0);
-            for_each_neighbour(lists, i, &x[i], x, |j, _, r| {
-                if j != i && deformable(j) {
-                    *rho += porous.solid_mass_kg[j] * averaged_w(&kernel, h[j], r);
-                }
-            });
-        });
-    }
-
-    /// Eq 6.1–6.6: who takes part (porous particles, and fluid particles touching
-    /// them as saturated pores, 6.5), capillary potential, pore velocity, and the
-    /// fastest outflow (for the time step).
-    fn prepare(&mut self, ctx: &mut StepContext) {
-        Self::solid_densities(&self.table, ctx, &mut self.solid_density);
-        let solid_density = &self.solid_density;
-        // The first density a particle shows is its rest density ρ^s_0.
-        if let Some(porous) = ctx.particles.optional.porous.as_mut() {
-            for (rest, &d) in porous.rest_solid_density.iter_mut().zip(solid_density) {
-                if *rest == 0.0 {
-                    *rest = d;
-                }
-            }
-        }
-        let p = &*ctx.particles;
-        let Some(porous) = p.optional.porous.as_ref() else { return };
-        let (x, h, material, phase, mass) = (&p.x, &p.h, &p.material, &p.phase, &p.mass);
-        let lists = ctx.neighbours;
-        let (table, materials) = (&self.table, ctx.materials);
-        let n = x.len();
-        let porous_coefficients = |i: usize| table[material[i] as usize].filter(|_| porous.porosity[i] > 0.0);
-
-        // Porous particles (Eq 6.1, 6.3–6.5), then fluid particles beside them, in
-        // the medium of their most permeable porous neighbour.
-        self.participants.resize(n, Participant::default());
-        self.participants.par_iter_mut().enumerate().for_each(|(i, part)| {
-            *part = Participant::default();
-            if let Some(c) = porous_coefficients(i) {
-                // Eq 6.4: the pores of a squeezed matrix shrink; Eq 6.5: their water is pressed.
-                let compression = match solid_density[i] {
-                    d if d > 0.0 && porous.rest_solid_density[i] > 0.0 => d / porous.rest_solid_density[i],
-                    _ => 1.0,
-                };
-                let porosity = (porous.porosity[i] / compression).min(1.0);
-                let capacity = c.fluid_density * porosity * porous.volume_m3[i];
-                let held = porous.absorbed_mass_kg[i];
-                let fullness = held / capacity;
-                let s = fullness.clamp(0.0, 1.0);
-                *part = Participant {
-                    capillary: c.capillary_pressure * (1.0 - s).powf(c.capillary_exponent),
-                    pore_pressure: c.pore_pressure * fullness * (compression.powi(TAIT_GAMMA) - 1.0),
-                    source_weight: s.powf(c.saturation_exponent) * porous.volume_m3[i] * held,
-                    held,
-                    capacity,
-                    floor: 0.0,
-                    volume: porous.volume_m3[i],
-                    mobility: porous.permeability_m2[i] / (porosity * c.viscosity),
-                    permeability: porous.permeability_m2[i],
-                    fluid_density: c.fluid_density,
-                    porous: true,
-                    fluid: false,
-                };
-            } else if phase[i] == Phase::Fluid {
-                let mut medium: Option<(Real, Coefficients)> = None;
-                for_each_neighbour(lists, i, &x[i], x, |j, _, _| {
-                    if let Some(c) = porous_coefficients(j) {
-                        if medium.is_none_or(|(k, _)| porous.permeability_m2[j] > k) {
-                            medium = Some((porous.permeability_m2[j], c));
-                        }
-                    }
-                });
-                let Some((k, c)) = medium else { return };
-                // A saturated pore of the particle's full volume, however much it still holds.
-                let fluid = &materials[material[i] as usize];
-                let volume = fluid.particle_mass_kg / fluid.rest_density_kg_m3;
-                *part = Participant {
-                    capillary: 0.0,
-                    pore_pressure: 0.0,
-                    source_weight: volume * mass[i],
-                    held: mass[i],
-                    capacity: fluid.particle_mass_kg.max(mass[i]),
-                    floor: MIN_FLUID_MASS_SHARE * fluid.particle_mass_kg,
-                    volume,
-                    mobility: k / c.viscosity,
-                    permeability: k,
-                    fluid_density: c.fluid_density,
-                    porous: false,
-                    fluid: true,
-                };
-            }
-        });
-
-        // ∇P^c (Eq 6.2, difference form), ∇P^p alike, and the pore velocity (Eq 6.6).
-        let parts = &self.participants;
-        let gravity = ctx.gravity_m_s2;
-        self.pore_velocity.resize(n, Vec3::zeros());
-        self.expulsion_velocity.resize(n, Vec3::zeros());
-        self.pore_velocity.par_iter_mut().zip(self.expulsion_velocity.par_iter_mut()).enumerate().for_each(
-            |(i, (vp, expulsion))| {
-                let part = parts[i];
-                (*vp, *expulsion) = (Vec3::zeros(), Vec3::zeros());
-                if part.mobility == 0.0 {
-                    return;
-                }
-                let kernel = Spiky::new(h[i]);
-                let (mut capillary, mut pressure) = (Vec3::zeros(), Vec3::zeros());
-                for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
-                    let other = parts[j];
-                    if other.mobility > 0.0 && (other.porous || part.porous) {
-                        let g = averaged_gradient(&kernel, h[j], xij, r) * other.volume;
-                        capillary += g * (other.capillary - part.capillary);
-                        pressure += g * (other.pore_pressure - part.pore_pressure);
-                    }
-                });
-                // Eq 6.6: v_p = −K/(φµ) (∇P^p − ∇P^c − ρ g); into air only what
-                // presses (pore pressure, gravity), not what sucks (capillarity).
-                let pushed = gravity * part.fluid_density - pressure;
-                *vp = (capillary + pushed) * part.mobility;
-                *expulsion = pushed * part.mobility;
-            },
-        );
-
-        // Eq 6.7–6.8: every pair's raw rates, once per step (the limiters and the
-        // transfers read them), and the fastest outflow for the time step.
-        let flow = Flow { parts, x, h, pore_velocity: &self.pore_velocity };
-        self.pair_rates.resize(lists.slot_count(), PairRates::default());
-        lists.par_fill_per_slot(&mut self.pair_rates, |i, rates| {
-            let part = parts[i];
-            let (gives, takes) = (part.source_weight > 0.0, part.mobility > 0.0);
-            for (rate, &j) in rates.iter_mut().zip(lists.of(i).0) {
-                let j = j as usize;
-                *rate = PairRates {
-                    out: if gives { flow.rate(i, j) } else { 0.0 },
-                    inflow: if takes { flow.rate(j, i) } else { 0.0 },
-                };
-            }
-        });
-        let pair_rates = &self.pair_rates;
-        self.total_out.resize(n, 0.0);
-        self.total_out.par_iter_mut().enumerate().for_each(|(i, out)| {
-            *out = lists.per_slot(pair_rates, i).iter().map(|r| r.out).sum();
-        });
-        // Against at least a tenth of what a particle can hold: a nearly empty
-        // one is kept in bounds by the limiters, and would otherwise bound every
-        // step of the scene (to 1e-6 s in four_sponges, measured).
-        let total_out = &self.total_out;
-        (self.max_outflow_rate, self.max_interval_outflow_rate) = (0..n)
-            .into_par_iter()
-            .filter(|&i| parts[i].held > 0.0)
-            .map(|i| {
-                let held = parts[i].held;
-                (total_out[i] / held.max(RATE_HOLDING_SHARE * parts[i].capacity), total_out[i] / held)
-            })
-            .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
-        // A particle that is empty gives nothing until the next evaluation of the
-        // rates, so the wet front moves at most one neighbour per exchange: the
-        // exchange must come before a receiver has filled.
-        self.max_fill_rate = (0..n)
-            .into_par_iter()
-            .filter(|&i| parts[i].porous && parts[i].capacity > 0.0)
-            .map(|i| lists.per_slot(pair_rates, i).iter().map(|r| r.inflow).sum::<Real>() / parts[i].capacity)
-            .reduce(|| 0.0, Real::max);
     }
 
     /// Eq 6.7–6.9 over an exchange interval `dt`, conserving the total (free +
     /// absorbed) mass exactly and keeping every particle between empty and
     /// full; fluid particles shrink and grow with their mass (Eq 3.19) and go
     /// when absorbed. An interval longer than the rates of the last
-    /// evaluation allow ([`Self::interval_bound_s`]) is taken in sub-steps,
-    /// the rates evaluated again before each: the porous flow never shortens
+    /// evaluation allow ([`Self::sub_step_bound_s`]) is taken in sub-steps,
+    /// the rates evaluated again before each where a mass moved
+    /// ([`Self::refresh`]): the porous flow never shortens
     /// the mechanical step. Particles leave and new ones are emitted once, at
     /// the end (the step's neighbour lists hold until then).
     fn apply(&mut self, dt: Real, ctx: &mut StepContext) {
@@ -551,7 +374,7 @@ impl PorousLenaerts2009 {
             if remaining <= 1e-9 * dt {
                 break;
             }
-            self.prepare(ctx);
+            self.refresh(ctx);
         }
         let any_doomed = doomed.iter().any(|&d| d);
         if any_doomed {

@@ -1,4 +1,5 @@
 use super::*;
+use crate::particles::Phase;
 use crate::Simulation;
 
 /// Two static porous blocks, one on the other, 4 × 4 × 4 particles each.
@@ -387,4 +388,39 @@ fn a_saturated_sponge_on_the_floor_never_emits_into_it() {
         }
         assert!((water_total(&sim) - total).abs() <= 1e-13 * total, "{floor}: {total} → {}", water_total(&sim));
     }
+}
+
+/// The partial evaluation between sub-steps gives the rates a full one gives,
+/// bit for bit, on a sponge soaking up a pool (a front, shrinking fluid).
+#[test]
+fn a_partial_evaluation_gives_the_rates_of_a_full_one() {
+    let text = crate::scene::builtin_text("porous_drop").unwrap();
+    let mut sim = crate::Scene::parse_with_overrides(text, "porous_drop", &["solver.particle_spacing_m=0.04".into()])
+        .unwrap()
+        .instantiate()
+        .unwrap();
+    let mut compared = 0;
+    for _ in 0..400 {
+        sim.step().unwrap();
+        let (ctx, _, behaviours) = sim.split();
+        let Some(porous) = behaviours.iter_mut().find_map(|b| (**b).as_any_mut().downcast_mut::<PorousLenaerts2009>())
+        else {
+            panic!("porous_drop has porous flow")
+        };
+        let mut ctx = ctx;
+        porous.prepare(&mut ctx);
+        let mut doomed = vec![false; ctx.particles.len()];
+        porous.exchange_masses(0.5 * porous.sub_step_bound_s().min(1e-3), &mut ctx, &mut doomed);
+        if porous.change.iter().all(|&c| c == 0.0) {
+            continue;
+        }
+        porous.refresh(&mut ctx);
+        let partial = (porous.pair_rates.clone(), porous.pore_velocity.clone(), porous.max_fill_rate);
+        porous.prepare(&mut ctx);
+        let full = (porous.pair_rates.clone(), porous.pore_velocity.clone(), porous.max_fill_rate);
+        let same_rates = partial.0.iter().zip(&full.0).all(|(a, b)| a.out == b.out && a.inflow == b.inflow);
+        assert!(same_rates && partial.1 == full.1 && partial.2 == full.2, "step {}", sim.step_count());
+        compared += 1;
+    }
+    assert!(compared > 10, "only {compared} steps exchanged anything");
 }
