@@ -29,12 +29,14 @@ const WET: Real = 0.5;
 /// The share of green's pore capacity at which the rises are compared.
 const RISE_AT_FILL: Real = 0.4;
 
-/// Absorbed mass (kg), mean height of the absorbed water above the sponge's
+/// Absorbed mass and pore capacity (kg), mean height of the absorbed water above the sponge's
 /// lowest particle (m), height of the highest wet particle (m) and mean
 /// specific volume gain of one sponge.
 #[derive(Clone, Copy, Debug, Default)]
 struct Sponge {
     absorbed: Real,
+    /// What its pores hold when full (kg).
+    capacity: Real,
     water_height: Real,
     rise: Real,
     swelling: Real,
@@ -49,6 +51,7 @@ fn sponge(sim: &Simulation, name: &str) -> Result<Sponge, String> {
     let bottom = members.iter().map(|&i| p.x[i].y).fold(Real::INFINITY, Real::min);
     for &i in &members {
         s.absorbed += porous.absorbed_mass_kg[i];
+        s.capacity += pore_capacity_kg(p, &sim.materials, i);
         s.water_height += porous.absorbed_mass_kg[i] * (p.x[i].y - bottom);
         if saturation_and_wetness(p, &sim.materials, i).0 >= WET {
             s.rise = s.rise.max(p.x[i].y);
@@ -65,19 +68,6 @@ fn sponge(sim: &Simulation, name: &str) -> Result<Sponge, String> {
     Ok(s)
 }
 
-/// What a sponge holds over what its pores can hold.
-fn fill_share(sim: &Simulation, name: &str) -> Result<Real, String> {
-    let p = &sim.particles;
-    let material = sim.materials.iter().position(|m| m.name == name).ok_or(format!("no material {name}"))? as u16;
-    let porous = p.optional.porous.as_ref().ok_or("no porous particles")?;
-    let (mut held, mut capacity) = (0.0, 0.0);
-    for i in (0..p.len()).filter(|&i| p.material[i] == material) {
-        held += porous.absorbed_mass_kg[i];
-        capacity += pore_capacity_kg(p, &sim.materials, i);
-    }
-    Ok(held / capacity.max(Real::MIN_POSITIVE))
-}
-
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("four_sponges").ok_or("missing built-in scene four_sponges")?;
     let mut sim =
@@ -88,14 +78,17 @@ pub fn run() -> Result<CaseReport, String> {
     let mut rise_at: Option<(Real, Sponge, Sponge)> = None;
     while sim.time_s() < DURATION_S {
         sim.step().map_err(|e| e.to_string())?;
-        if rise_at.is_none() && fill_share(&sim, "green")? >= RISE_AT_FILL {
-            rise_at = Some((sim.time_s(), sponge(&sim, "green")?, sponge(&sim, "blue")?));
+        if rise_at.is_none() {
+            let green = sponge(&sim, "green")?;
+            if green.absorbed >= RISE_AT_FILL * green.capacity {
+                rise_at = Some((sim.time_s(), green, sponge(&sim, "blue")?));
+            }
         }
     }
     let [green, red, orange] = ["green", "red", "orange"].map(|n| sponge(&sim, n));
     let (green, red, orange) = (green?, red?, orange?);
     let slower = (green.absorbed - orange.absorbed) / green.absorbed.max(Real::MIN_POSITIVE);
-    let (rise_s, green_early, blue_early) = rise_at.ok_or("green never held 40 % of its pores")?;
+    let (rise_s, green_early, blue_early) = rise_at.ok_or(format!("green never held {RISE_AT_FILL} of its pores"))?;
     let higher = blue_early.water_height - green_early.water_height;
     let swells = red.swelling - green.swelling;
     let held = [slower, higher, swells].iter().filter(|&&m| m > 0.0).count();
