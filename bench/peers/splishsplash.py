@@ -43,6 +43,15 @@ def ensure_installed():
                        stdout=sys.stderr)
 
 
+def unit_box_path():
+    """The unit cube the wheel ships, the tank's geometry."""
+    unit_box = os.path.join(os.path.dirname(sys.executable), "data", "models", "UnitBox.obj")
+    if not os.path.exists(unit_box):
+        found = glob.glob(os.path.join(sys.prefix, "**", "UnitBox.obj"), recursive=True)
+        unit_box = found[0] if found else unit_box
+    return unit_box
+
+
 def gl_preload():
     """The wheel's libGLdispatch crashes beside the system libGLX: preload the system's copy."""
     try:
@@ -105,10 +114,7 @@ def main():
     args = ap.parse_args()
 
     ensure_installed()
-    unit_box = os.path.join(os.path.dirname(sys.executable), "data", "models", "UnitBox.obj")
-    if not os.path.exists(unit_box):
-        found = glob.glob(os.path.join(sys.prefix, "**", "UnitBox.obj"), recursive=True)
-        unit_box = found[0] if found else unit_box
+    unit_box = unit_box_path()
     work = tempfile.mkdtemp(prefix=f"soak-peer-{args.method}-")
     scene_path = os.path.join(work, "scene.json")
     with open(scene_path, "w") as f:
