@@ -10,8 +10,8 @@ fn main() {
     {
         match soak_core::validation::hard_cases::run_one(name, steps) {
             Ok(r) => println!(
-                "{name}: {} particles, {} steps in {:.1} s, smallest dt {:.2e} s, outside {}, energy ratio {:.3}, failure {:?}",
-                r.particles, r.steps, r.wall_s, r.smallest_dt_s, r.outside_domain, r.energy_ratio, r.failure
+                "{name}: {} particles, {} steps ({:.3} s simulated) in {:.1} s, smallest dt {:.2e} s, outside the tank {}, energy ratio {:.3}, failure {:?}",
+                r.particles, r.steps, r.simulated_s, r.wall_s, r.smallest_dt_s, r.outside_tank, r.energy_ratio, r.failure
             ),
             Err(e) => println!("{name}: {e}"),
         }

@@ -38,6 +38,10 @@ pub enum Command {
         /// Write the results as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Also run each case's negative controls (broken variants of its
+        /// model); fails when a broken variant passes the case's checks.
+        #[arg(long)]
+        controls: bool,
     },
     /// Benchmark speed against error (dam break at several resolutions, with a peer).
     Bench(bench::BenchArgs),
@@ -125,9 +129,9 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Validate { cases, json } => {
+        Command::Validate { cases, json, controls } => {
             stop_quietly_when_stdout_closes();
-            report::validate(&cases, json.as_deref())
+            report::validate(&cases, json.as_deref(), controls)
         }
         Command::Bench(args) => bench::bench(args),
         Command::Play { file, speed, repeat, no_ros, rerun } => {

@@ -169,12 +169,20 @@ fn scenes_page() -> String {
 fn validation_page() -> String {
     let mut out = format!("{GENERATED}# Validation cases\n\n");
     out.push_str(
-        "`soak validate [CASE…] [--json FILE]` runs them; each prints its reference, its checks and their bounds \
-         (the JSON report has them too). `soak bench` runs the fluid ones at several resolutions and times them.\n\n",
+        "`soak validate [CASE…] [--json FILE] [--controls]` runs them; each prints its reference, its checks and \
+         their bounds (the JSON report has them too). `soak bench` runs the fluid ones at several resolutions and \
+         times them.\n\n\
+         A case's negative controls are broken variants of its model, which its checks must fail: \
+         `--controls` runs them after the case, prints `caught` or `PASSED!` for each, adds \
+         `\"controls\": [{\"name\", \"what\", \"passed\", \"metrics\"}]` to the case's JSON record (and \
+         `\"error\"` when a variant did not run to its checks), and exits 1 when a broken variant passes or \
+         does not run.\n\n",
     );
-    out.push_str("| case | group |\n|---|---|\n");
+    out.push_str("| case | group | negative controls |\n|---|---|---|\n");
     for case in soak_core::validation::CASES {
-        let _ = writeln!(out, "| `{}` | {:?} |", case.name, case.group);
+        let controls: Vec<String> = case.controls.iter().map(|c| format!("`{}`: {}", c.name, c.what)).collect();
+        let controls = if controls.is_empty() { "none yet".to_string() } else { controls.join("; ") };
+        let _ = writeln!(out, "| `{}` | {:?} | {controls} |", case.name, case.group);
     }
     out
 }

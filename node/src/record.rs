@@ -9,7 +9,9 @@
 //! in memory (mcap's non-seeking mode, so no length field is patched later) and
 //! [`CommitSink`] hands the finished records to the file in one `write` after
 //! each call. A killed run (even `kill -9`) leaves a file that reads to its last
-//! chunk; a write that fails (disk full, RLIMIT_FSIZE) is cut back to the last
+//! chunk, and chunks close after [`CHUNK_WALL_TIME`] as well as at
+//! [`CHUNK_BYTES`], so a crash loses at most about a second of wall time; a
+//! write that fails (disk full, RLIMIT_FSIZE) is cut back to the last
 //! whole record and stops the recording with the reason. `finish` (also run on
 //! Ctrl-C and SIGTERM) writes the summary.
 
@@ -38,6 +40,11 @@ pub const PARAMETERS_TOPIC: &str = crate::topics::PARAMETER_UPDATES.name;
 /// Chunk size: small enough that a crash loses little, large enough to compress well.
 /// zstd level 1: measured at 100k particles, level 3 costs 40 ms per frame, level 1 24 ms.
 const CHUNK_BYTES: u64 = 4 << 20;
+/// A chunk is also closed when it has been open this long, so that a crash
+/// (even `kill -9`) loses at most about this much wall time of a slow run:
+/// with size alone a run writing a small frame a second lost its first
+/// minutes.
+const CHUNK_WALL_TIME: std::time::Duration = std::time::Duration::from_secs(1);
 
 /// Messages waiting for the writer thread.
 const QUEUE: usize = 8;
@@ -77,8 +84,14 @@ impl Recorder {
         let thread = std::thread::Builder::new()
             .name("soak-recorder".into())
             .spawn(move || -> Result<()> {
-                for entry in receiver {
-                    file.write(entry)?;
+                use std::sync::mpsc::RecvTimeoutError;
+                loop {
+                    match receiver.recv_timeout(CHUNK_WALL_TIME) {
+                        Ok(entry) => file.write(entry)?,
+                        // Nothing new for a while: what is in the open chunk goes to disk.
+                        Err(RecvTimeoutError::Timeout) => file.close_chunk_if_old()?,
+                        Err(RecvTimeoutError::Disconnected) => break,
+                    }
                 }
                 file.finish()
             })
@@ -261,6 +274,8 @@ struct McapFile {
     sink: CommitSink,
     path: PathBuf,
     channels: BTreeMap<&'static str, (u16, u32)>,
+    /// When the open chunk took its first message (`None`: no open chunk).
+    chunk_opened: Option<std::time::Instant>,
 }
 
 impl McapFile {
@@ -290,7 +305,8 @@ impl McapFile {
             ("soak_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         ]);
         writer.write_metadata(&mcap::records::Metadata { name: "soak".into(), metadata })?;
-        let mut recorder = Self { writer, sink, path: path.to_path_buf(), channels: BTreeMap::new() };
+        let mut recorder =
+            Self { writer, sink, path: path.to_path_buf(), channels: BTreeMap::new(), chunk_opened: None };
         recorder.add_channel(PARTICLES_TOPIC, &schema::POINT_CLOUD2)?;
         recorder.add_channel(WETNESS_TOPIC, &schema::POINT_CLOUD2)?;
         recorder.add_channel(STATS_TOPIC, &schema::DIAGNOSTIC_ARRAY)?;
@@ -334,7 +350,22 @@ impl McapFile {
             Payload::Cloud(cloud) => cdr::encode_point_cloud(&cloud),
         };
         self.writer.write_to_known_channel(&header, &bytes)?;
+        self.chunk_opened.get_or_insert_with(std::time::Instant::now);
+        self.close_chunk_if_old()?;
         self.commit(false)
+    }
+
+    /// Closes the open chunk (and puts it on disk) once it is [`CHUNK_WALL_TIME`] old.
+    /// The writer's own closes by size are not seen here: the clock runs from the
+    /// first message after the last timed close, so at high data rates a timed
+    /// close may cut a chunk short, which costs some compression and no data.
+    fn close_chunk_if_old(&mut self) -> Result<()> {
+        if self.chunk_opened.is_some_and(|t| t.elapsed() >= CHUNK_WALL_TIME) {
+            self.writer.flush()?;
+            self.chunk_opened = None;
+            self.commit(false)?;
+        }
+        Ok(())
     }
 
     fn finish(mut self) -> Result<()> {

@@ -12,13 +12,16 @@ fn dam_break_at(dx: f64) -> soak_core::Simulation {
 
 #[test]
 fn coarse_dam_break_front_follows_koshizuka_oka() {
-    let run = dam_break::run(dam_break_at(0.05), 0.35).unwrap();
+    // To the last reference point (T = 3.1): a shorter run is not scored.
+    let run = dam_break::run(dam_break_at(0.05), dam_break::END_TIME_S).unwrap();
     assert_eq!(run.escaped, 0);
     // Coarse (2000 particles) but within 15 % RMS of the MPS reference.
     assert!(run.rms_koshizuka_oka < 0.15, "RMS {}", run.rms_koshizuka_oka);
-    // The Ritter dry-bed front speed 2√(2ga) bounds the surge: Z ≤ 1 + 2T.
+    // Ritter's inviscid dry-bed front, 2√(gH) with H = 2a, bounds the surge:
+    // Z ≤ 1 + 2T, plus the half spacing the front's measure adds.
+    let half_spacing = 0.5 * 0.05 / dam_break::COLUMN_WIDTH_M;
     for &(t, z) in &run.front {
-        assert!(z <= 1.0 + 2.0 * t + 0.1, "front Z {z} at T {t} outruns Ritter");
+        assert!(z <= 1.0 + 2.0 * t + half_spacing + 1e-9, "front Z {z} at T {t} outruns Ritter");
     }
 }
 
@@ -31,6 +34,8 @@ fn resting_column_stays_at_rest_density() {
     )
     .unwrap();
     let mut sim = scene.instantiate().unwrap();
+    // From p = 0: a column that never moves keeps p = 0 and fails the profile.
+    sim.particles.pressure.iter_mut().for_each(|p| *p = 0.0);
     while sim.time_s() < 1.0 {
         sim.step().unwrap();
     }
@@ -40,9 +45,12 @@ fn resting_column_stays_at_rest_density() {
     }
     let h2 = surface_height(&sim);
     let e = profile_errors(&sim, h2);
+    // Measured at 0.05 m (20 layers, DFSPH): mean density error 0.0038, per-particle
+    // pressure L2 0.073, surface moved 1.7 mm, largest speed 0.015 m/s.
     assert!(e.mean_density < 0.005, "mean density error {}", e.mean_density);
-    assert!((h2 - h1).abs() < 0.01, "surface moved {} m", h2 - h1);
-    assert!(sim.diagnostics().max_speed_m_s < 0.5, "max speed {}", sim.diagnostics().max_speed_m_s);
+    assert!(e.pressure_rel_l2 < 0.15, "pressure L2 {} (a column that never moves scores 1)", e.pressure_rel_l2);
+    assert!((h2 - h1).abs() < 0.005, "surface moved {} m", h2 - h1);
+    assert!(sim.diagnostics().max_speed_m_s < 0.1, "max speed {}", sim.diagnostics().max_speed_m_s);
 }
 
 #[test]

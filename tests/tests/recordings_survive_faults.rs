@@ -1,5 +1,6 @@
 //! Recordings survive what happens to real runs: SIGINT, SIGTERM and kill -9 at
-//! random moments leave files that `mcap-ros2-support` reads to the end, and
+//! random moments leave files that `mcap-ros2-support` reads to the end (a
+//! slow run killed loses at most its last second), and
 //! `soak recover` makes whole; a file that may not grow (RLIMIT_FSIZE) stops
 //! the recording with a clear error and a readable file; `soak replay` of a file
 //! cut at any byte reports and never panics.
@@ -93,6 +94,52 @@ fn twenty_interrupted_recordings_are_readable_by_mcap_ros2_support() {
     let out = common::soak(&["replay", killed[0].to_str().unwrap()]);
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success() && stdout.contains("largest position difference 0e0 m"), "{stdout}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A run whose frames come slowly: 8k particles, a frame every 0.05 simulated
+/// seconds, a few hundred kB a second, far from filling a 4 MiB chunk.
+fn start_slow_recording(path: &Path) -> std::process::Child {
+    Command::new(common::soak_bin())
+        .args(["run", "dam_break", "--until", "100", "--set", "solver.particle_spacing_m=0.03"])
+        .args(["--set", "output.interval_s=0.05", "--no-ros", "--record", path.to_str().unwrap()])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn a_slow_run_killed_at_any_moment_keeps_all_but_its_last_second() {
+    let dir = common::temp_dir("record-killed-slow");
+    // Two kills within the first second (the file must still read), four later.
+    let times: Vec<f64> = moments(2, 0.1, 1.0).into_iter().chain(moments(4, 2.5, 6.0)).collect();
+    let mut files = Vec::new();
+    for (pair, times) in times.chunks(2).enumerate() {
+        let runs: Vec<_> = times
+            .iter()
+            .enumerate()
+            .map(|(k, &t)| {
+                let path = dir.join(format!("slow{}.mcap", 2 * pair + k));
+                (t, path.clone(), start_slow_recording(&path), std::time::Instant::now())
+            })
+            .collect();
+        for (t, path, mut child, started) in runs {
+            std::thread::sleep(Duration::from_secs_f64(t).saturating_sub(started.elapsed()));
+            Command::new("kill").arg("-KILL").arg(child.id().to_string()).status().unwrap();
+            child.wait().unwrap();
+            files.push((t, path));
+        }
+    }
+    let paths: Vec<PathBuf> = files.iter().map(|f| f.1.clone()).collect();
+    let report = read_with_mcap_ros2(&paths);
+    for ((t, _), line) in files.iter().zip(report.lines()) {
+        assert!(line.contains(" ok "), "killed after {t:.2} s: unreadable: {line}");
+        let messages: u64 = line.rsplit(' ').next().unwrap().parse().unwrap();
+        // Frames start within half a second; a chunk closes after a second at most.
+        if *t >= 2.5 {
+            assert!(messages > 0, "killed after {t:.2} s, nothing recorded: {line}");
+        }
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -187,6 +187,23 @@ impl ClothLenaerts2009 {
         worst
     }
 
+    /// The energy stored in the bonds now, Σ ½ (k/r⁰)(|x_ij| − r⁰)² over
+    /// every bond (each pair is bonded both ways, so each way counts half).
+    pub fn stretch_energy_j(&self, p: &Particles) -> Real {
+        let mut index = Vec::new();
+        p.index_by_id(&mut index);
+        let mut energy = 0.0;
+        for i in 0..p.len() {
+            let Some((k, _)) = self.table.get(p.material[i] as usize).copied().flatten() else { continue };
+            for b in self.bonds.get(p.id[i] as usize).map(Vec::as_slice).unwrap_or(&[]) {
+                let j = index[b.neighbour_id as usize] as usize;
+                let extension = (p.x[j] - p.x[i]).norm() - b.rest_length;
+                energy += 0.25 * k / b.rest_length * extension * extension;
+            }
+        }
+        energy
+    }
+
     fn forces(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
         p.index_by_id(&mut self.index_of_id);

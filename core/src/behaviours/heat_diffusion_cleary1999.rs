@@ -134,6 +134,11 @@ impl From<HeatSource> for HeatSourceSpec {
 }
 
 impl HeatSource {
+    /// Whether the source's shape holds `x`.
+    pub fn contains(&self, x: &crate::Vec3) -> bool {
+        self.shape.contains(x)
+    }
+
     fn active(&self, t: Real) -> bool {
         t >= self.start_s && self.end_s.is_none_or(|end| t < end)
     }

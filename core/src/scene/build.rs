@@ -484,7 +484,7 @@ impl Scene {
         // Before the rigid bodies' mass properties (bulk masses); elastic
         // reference volumes come from the dry masses.
         set_porous_fields(&mut particles, &materials, &regions_of_body);
-        let behaviours = registry::build_methods(&mut BuildContext {
+        let mut behaviours = registry::build_methods(&mut BuildContext {
             materials: &materials,
             particles: &mut particles,
             spacing_m: dx,
@@ -493,6 +493,7 @@ impl Scene {
             rigid_bodies: &body_starts,
             colliders: &colliders,
         });
+        behaviours.retain(|b| !self.skipped_methods.contains(&b.name()));
         let solver = self.solver.pressure.0.build(&SolverBuild { lattice, dfsph: &self.solver.dfsph });
         Ok(Simulation::new(particles, boundary, materials, colliders, emitters, solver, behaviours, settings)
             .with_control_paths(control_paths))

@@ -50,6 +50,11 @@ pub struct Scene {
     pub output: OutputSpec,
     #[serde(skip)]
     source: Source,
+    /// Methods built but left out of the pipeline: a validation case's
+    /// negative control ([`crate::validation::controls`]); empty in every scene
+    /// a user writes.
+    #[serde(skip)]
+    pub(crate) skipped_methods: Vec<&'static str>,
 }
 
 /// Where a scene came from.

@@ -12,7 +12,6 @@
 
 use super::{CaseReport, Check};
 use crate::behaviours::porous_lenaerts2009::pore_capacity_kg;
-use crate::scene::Scene;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -61,7 +60,7 @@ fn power_fit(samples: &[(Real, Real)]) -> Real {
 }
 
 pub fn run() -> Result<CaseReport, String> {
-    let scene = Scene::parse(SCENE, "validation:absorption_sqrt_t").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(SCENE, "validation:absorption_sqrt_t").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let dx = sim.settings.particle_spacing_m;
     let top = sim.particles.x.iter().map(|x| x.y).fold(Real::MIN, Real::max) + 0.5 * dx;

@@ -8,7 +8,6 @@
 //! sand that never moves stands as a column under the nozzle (near 90°).
 
 use super::{CaseReport, Check};
-use crate::scene::Scene;
 use crate::simulation::Simulation;
 use crate::Real;
 use std::time::Instant;
@@ -88,7 +87,7 @@ pub fn run() -> Result<CaseReport, String> {
     let (mut worst, mut particles, mut steps) = (0.0 as Real, 0, 0);
     let mut checks = Vec::new();
     for angle in ANGLES_DEG {
-        let scene = Scene::parse(&scene(angle), "angle_of_repose").map_err(|e| e.to_string())?;
+        let scene = super::parse_scene(&scene(angle), "angle_of_repose").map_err(|e| e.to_string())?;
         let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
         while sim.time_s() < POUR_END_S + SETTLE_S {
             sim.step().map_err(|e| e.to_string())?;

@@ -4,7 +4,6 @@
 //! stretching and leave bending free.
 
 use super::{CaseReport, Check};
-use crate::scene::Scene;
 use crate::Real;
 use std::time::Instant;
 
@@ -31,7 +30,7 @@ pub const DURATION_S: Real = 0.8;
 pub const MAX_STRETCH: Real = 0.10;
 
 pub fn run() -> Result<CaseReport, String> {
-    let scene = Scene::parse(SCENE, "validation:cloth_stretch").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(SCENE, "validation:cloth_stretch").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let start = Instant::now();
     let mut worst: Real = 0.0;

@@ -10,7 +10,7 @@
 
 use super::porous_mass::WaterWatch;
 use super::{CaseReport, Check};
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -29,7 +29,7 @@ fn wring(mut sim: Simulation) -> Result<(Real, Real, Real, u64), String> {
 
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("wrung_cloth").ok_or("missing built-in scene wrung_cloth")?;
-    let wrung = Scene::parse(text, "wrung_cloth").map_err(|e| e.to_string())?;
+    let wrung = super::parse_scene(text, "wrung_cloth").map_err(|e| e.to_string())?;
     let mut still = wrung.clone();
     for body in &mut still.bodies {
         for grip in &mut body.get_mut().grips {

@@ -6,7 +6,7 @@
 //! [`REST_SPEED_M_S`]), so grains still falling from the nozzle do not count.
 
 use super::{CaseReport, Check};
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::simulation::Simulation;
 use crate::Real;
 use std::time::Instant;
@@ -29,7 +29,7 @@ fn pile_height(sim: &Simulation, m: usize) -> Real {
 pub fn run() -> Result<CaseReport, String> {
     let start = Instant::now();
     let text = builtin_text("sand_pile_cohesion").ok_or("no built-in scene sand_pile_cohesion")?;
-    let scene = Scene::parse(text, "sand_pile_cohesion").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(text, "sand_pile_cohesion").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let index = |name: &str| sim.materials.iter().position(|m| m.name == name).ok_or(format!("no material {name}"));
     let (loose, cohesive) = (index("loose_sand")?, index("cohesive_sand")?);

@@ -1,17 +1,25 @@
 //! `control_tracking` case (issue 14, thesis 7.2.3): a blob of water in zero
 //! gravity follows a control animation (a point set per keyframe, here the
 //! blob's centre and four points around it) that fades in over 0.2 s and then
-//! moves the blob 0.4 m along x at 0.2 m/s. Measured: the distance between the
-//! blob's centre of mass and the animation's centre, as RMS over the motion
-//! after the first 0.3 s of it, in particle spacings; bounded at 2 (a blob
-//! that does not follow lags up to 20).
+//! moves the blob 0.4 m along x at 0.2 m/s. Measured from the start of the
+//! motion: the distance between the blob's centre of mass and the
+//! animation's centre, as RMS in particle spacings, bounded at 0.1, and the
+//! blob's radius of gyration about its centre, whose largest change from the
+//! start is bounded at [`MAX_SPREAD`].
+//!
+//! Velocity matching alone drags a blob at the animation's speed, so its
+//! centre lags by about v/rate (1 spacing here) and the lag bound catches
+//! it (control `velocity_matching_only`); a pull that pushed outward would
+//! blow the blob apart while its centre still followed, which the radius of
+//! gyration catches.
 
 use super::{CaseReport, Check};
-use crate::scene::Scene;
 use crate::{Real, Vec3};
 use std::time::Instant;
 
-pub const MAX_LAG_SPACINGS: Real = 2.0;
+pub const MAX_LAG_SPACINGS: Real = 0.1;
+/// Largest |R_g(t)/R_g(0) − 1| of the blob.
+pub const MAX_SPREAD: Real = 0.2;
 const DX: Real = 0.02;
 const START_S: Real = 0.2;
 const END_S: Real = 2.2;
@@ -50,18 +58,21 @@ fn centre_at(t: Real) -> Vec3 {
 
 pub fn run() -> Result<CaseReport, String> {
     let start = Instant::now();
-    let mut sim =
-        Scene::parse(SCENE, "control_tracking").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
+    let mut sim = super::parse_scene(SCENE, "control_tracking")
+        .map_err(|e| e.to_string())?
+        .instantiate()
+        .map_err(|e| e.to_string())?;
     let (mut sum2, mut samples, mut worst): (Real, usize, Real) = (0.0, 0, 0.0);
+    let gyration_start = centre_and_gyration(&sim).1;
+    let mut spread: Real = 0.0;
     while sim.time_s() < END_S {
         sim.step().map_err(|e| e.to_string())?;
         let t = sim.time_s();
-        if t < START_S + 0.3 {
+        let (centre, gyration) = centre_and_gyration(&sim);
+        spread = spread.max((gyration / gyration_start - 1.0).abs());
+        if t < START_S {
             continue;
         }
-        let p = &sim.particles;
-        let mass: Real = p.mass.iter().sum();
-        let centre = p.x.iter().zip(&p.mass).map(|(x, m)| x * *m).sum::<Vec3>() / mass;
         let lag = (centre - centre_at(t)).norm();
         sum2 += lag * lag;
         samples += 1;
@@ -73,7 +84,23 @@ pub fn run() -> Result<CaseReport, String> {
         sim.particles.len(),
         sim.step_count(),
         start.elapsed().as_secs_f64(),
-        format!("a water blob following a control animation at {SPEED} m/s: RMS lag of its centre of mass ≤ {MAX_LAG_SPACINGS} spacings"),
-        vec![Check::bounded("rms_lag_spacings", rms, MAX_LAG_SPACINGS), Check::reported("max_lag_spacings", worst / DX)],
+        format!(
+            "a water blob following a control animation at {SPEED} m/s: RMS lag of its centre of mass from the start \
+             of the motion ≤ {MAX_LAG_SPACINGS} spacings, its radius of gyration within {MAX_SPREAD} of its start"
+        ),
+        vec![
+            Check::bounded("rms_lag_spacings", rms, MAX_LAG_SPACINGS),
+            Check::reported("max_lag_spacings", worst / DX),
+            Check::bounded("gyration_change_rel", spread, MAX_SPREAD),
+        ],
     ))
+}
+
+/// The blob's centre of mass and its radius of gyration about it.
+fn centre_and_gyration(sim: &crate::Simulation) -> (Vec3, Real) {
+    let p = &sim.particles;
+    let mass: Real = p.mass.iter().sum();
+    let centre = p.x.iter().zip(&p.mass).map(|(x, m)| x * *m).sum::<Vec3>() / mass;
+    let second: Real = p.x.iter().zip(&p.mass).map(|(x, m)| m * (x - centre).norm_squared()).sum();
+    (centre, (second / mass).sqrt())
 }

@@ -8,16 +8,21 @@
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
-use crate::scene::{builtin, Scene, SceneError};
+use crate::scene::{builtin_text, Scene, SceneError};
 use crate::{Real, Simulation};
 use std::time::Instant;
 
 /// Column width a (m).
 pub const COLUMN_WIDTH_M: Real = 0.5;
 /// Largest accepted RMS error against Martin & Moyce: what a good solver
-/// reaches. A column that never moves scores 0.453, a front that covers 18 %
-/// or 182 % of the experiment's run-out scores more than 0.2.
+/// reaches. A column that never moves scores 0.453; a front whose run-out
+/// Z − 1 is the experiment's scaled by s scores 0.372 at s = 0.18 or 1.82,
+/// 0.227 at 0.5 or 1.5 (fail) and 0.136 at 0.7 or 1.3 (pass): the bound
+/// accepts run-outs within about ±45 % of the experiment's (unit tests below).
 pub const FRONT_RMS_BOUND: Real = 0.20;
+/// Largest accepted RMS error against Koshizuka & Oka: a frozen column scores
+/// 0.436, run-outs scaled by 0.5 or 1.5 score 0.218, by 0.7 or 1.3 0.131.
+pub const FRONT_RMS_BOUND_KO: Real = 0.15;
 
 /// Martin & Moyce 1952, a = 2.25 in and a = 1.125 in: (T, Z).
 pub const MARTIN_MOYCE: &[(Real, Real)] = &[
@@ -89,16 +94,19 @@ impl DamBreakRun {
 
     /// Whether the run kept its water and its front within [`FRONT_RMS_BOUND`].
     pub fn passed(&self) -> bool {
-        self.escaped == 0 && self.rms_martin_moyce.is_finite() && self.rms_martin_moyce <= FRONT_RMS_BOUND
+        let within = |rms: Real, bound: Real| rms.is_finite() && rms <= bound;
+        self.escaped == 0
+            && within(self.rms_martin_moyce, FRONT_RMS_BOUND)
+            && within(self.rms_koshizuka_oka, FRONT_RMS_BOUND_KO)
     }
 }
 
 /// The built-in dam break at spacing `spacing_m` (its default is 0.025 m).
 pub fn scene(spacing_m: Real, extra: &[String]) -> Result<Scene, SceneError> {
-    let text = crate::scene::builtin_text("dam_break").unwrap_or_default();
+    let text = builtin_text("dam_break").unwrap_or_default();
     let mut overrides = vec![format!("solver.particle_spacing_m={spacing_m}")];
     overrides.extend_from_slice(extra);
-    Scene::parse_with_overrides(text, "builtin:dam_break", &overrides)
+    super::parse_scene_with(text, "builtin:dam_break", &overrides)
 }
 
 /// Runs a dam break until `until_s` and measures its front.
@@ -150,7 +158,8 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
 
 /// The default case of `soak validate`.
 pub fn run_case() -> Result<CaseReport, String> {
-    let scene = builtin("dam_break").ok_or("built-in scene dam_break is missing")?.map_err(|e| e.to_string())?;
+    let text = builtin_text("dam_break").ok_or("built-in scene dam_break is missing")?;
+    let scene = super::parse_scene(text, "dam_break").map_err(|e| e.to_string())?;
     let r = run(scene.instantiate().map_err(|e| e.to_string())?, END_TIME_S)?;
     Ok(CaseReport::from_checks(
         "dam_break",
@@ -158,12 +167,13 @@ pub fn run_case() -> Result<CaseReport, String> {
         r.steps,
         r.wall_s,
         format!(
-            "Martin & Moyce 1952 / Koshizuka & Oka 1996 surge front ({}); pass: MM RMS ≤ {FRONT_RMS_BOUND}",
+            "Martin & Moyce 1952 / Koshizuka & Oka 1996 surge front ({}); pass: MM RMS ≤ {FRONT_RMS_BOUND}, \
+             KO RMS ≤ {FRONT_RMS_BOUND_KO}",
             r.solver
         ),
         [
             Check::bounded("front_rms_rel_error_mm", r.rms_martin_moyce, FRONT_RMS_BOUND),
-            Check::reported("front_rms_rel_error_ko", r.rms_koshizuka_oka),
+            Check::bounded("front_rms_rel_error_ko", r.rms_koshizuka_oka, FRONT_RMS_BOUND_KO),
             Check::bounded("escaped_particles", r.escaped as Real, 0.0),
         ]
         .into_iter()
@@ -186,13 +196,14 @@ pub fn front_z(sim: &Simulation) -> Real {
 
 /// RMS of (Z_sim − Z_ref)/Z_ref over the reference points with Z ≤ 3.6 that the run covers.
 pub fn rms_relative_error(front: &[(Real, Real)], reference: &[(Real, Real)]) -> Real {
+    // Every reference point must be covered: a run that stops early (or a
+    // front that never leaves T = 0) is not scored on the points it missed.
     let mut sum = 0.0;
     let mut n = 0usize;
     for &(t, z) in reference.iter().filter(|(_, z)| *z <= 3.6) {
-        if let Some(sim_z) = interpolate(front, t) {
-            sum += ((sim_z - z) / z).powi(2);
-            n += 1;
-        }
+        let Some(sim_z) = interpolate(front, t) else { return Real::NAN };
+        sum += ((sim_z - z) / z).powi(2);
+        n += 1;
     }
     if n == 0 {
         return Real::NAN;
@@ -212,13 +223,37 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_front_on_the_reference_has_no_error() {
-        let curve: Vec<(Real, Real)> = MARTIN_MOYCE.iter().copied().filter(|p| p.1 <= 3.6).collect();
-        let mut sorted = curve.clone();
-        sorted.sort_by(|a, b| a.0.total_cmp(&b.0));
-        // Interpolating through the points themselves reproduces them where they are monotone.
-        let e = rms_relative_error(&[(0.0, 1.0), (0.832, 1.217), (5.0, 1.217)], &[(0.832, 1.217)]);
-        assert!(e < 1e-12);
-        assert!(rms_relative_error(&[(0.0, 1.1), (10.0, 1.1)], &[(1.0, 1.0)]) - 0.1 < 1e-12);
+    fn a_front_on_the_reference_has_no_error_and_an_offset_one_has_its_offset() {
+        let on = rms_relative_error(&[(0.0, 1.0), (0.832, 1.217), (5.0, 1.217)], &[(0.832, 1.217)]);
+        assert!(on.abs() < 1e-12, "{on}");
+        let offset = rms_relative_error(&[(0.0, 1.1), (10.0, 1.1)], &[(1.0, 1.0)]);
+        assert!((offset - 0.1).abs() < 1e-12, "{offset}");
+        // A point the run does not reach is not left out: the run is not scored.
+        assert!(rms_relative_error(&[(0.0, 1.0), (0.5, 1.1)], &[(0.3, 1.05), (1.0, 1.3)]).is_nan());
+    }
+
+    /// The reference itself, its run-out Z − 1 scaled by `s`, as a front curve.
+    fn scaled_run_out(reference: &[(Real, Real)], s: Real) -> Vec<(Real, Real)> {
+        let mut curve: Vec<(Real, Real)> = reference.iter().map(|&(t, z)| (t, 1.0 + s * (z - 1.0))).collect();
+        curve.sort_by(|a, b| a.0.total_cmp(&b.0));
+        curve.insert(0, (0.0, 1.0));
+        curve.push((10.0, curve.last().unwrap().1));
+        curve
+    }
+
+    #[test]
+    fn the_bounds_fail_a_frozen_column_and_run_outs_off_by_half() {
+        for (reference, bound) in [(MARTIN_MOYCE, FRONT_RMS_BOUND), (KOSHIZUKA_OKA, FRONT_RMS_BOUND_KO)] {
+            let frozen = rms_relative_error(&[(0.0, 1.0), (10.0, 1.0)], reference);
+            assert!(frozen > 0.4, "{frozen}");
+            for s in [0.5, 1.5] {
+                let e = rms_relative_error(&scaled_run_out(reference, s), reference);
+                assert!(e > bound, "run-out × {s}: {e}");
+            }
+            for s in [0.7, 1.3] {
+                let e = rms_relative_error(&scaled_run_out(reference, s), reference);
+                assert!(e < bound, "run-out × {s}: {e}");
+            }
+        }
     }
 }

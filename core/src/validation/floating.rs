@@ -7,7 +7,6 @@
 use super::hydrostatic::surface_height_where;
 use super::{CaseReport, Check};
 use crate::particles::NO_BODY;
-use crate::scene::Scene;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -87,7 +86,7 @@ pub fn run() -> Result<CaseReport, String> {
 }
 
 pub fn run_at(spacing: Real) -> Result<CaseReport, String> {
-    let scene = Scene::parse(&scene_text(spacing), "validation:floating").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(&scene_text(spacing), "validation:floating").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let start = Instant::now();
     while sim.time_s() < SETTLE_S {

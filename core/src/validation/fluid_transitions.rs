@@ -12,7 +12,6 @@
 //! height of 0.08 m).
 
 use super::{CaseReport, Check};
-use crate::scene::Scene;
 use crate::Real;
 use std::time::Instant;
 
@@ -63,7 +62,7 @@ fn run_with(name: &str, state: &str, (method, table): (&str, &str), solver: &str
         SOLID_UNTIL_S + 1e-4
     );
     let text = SCENE.replace("{solid}", &format!("{method} = {table}\n{weights}")).replace("{solver}", solver);
-    let scene = Scene::parse(&text, name).map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(&text, name).map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let start_positions = sim.particles.positions_by_id();
     while sim.time_s() < SOLID_UNTIL_S {

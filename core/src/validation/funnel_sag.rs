@@ -10,7 +10,7 @@
 use super::porous_mass::smallest_fluid_share;
 use super::{CaseReport, Check};
 use crate::particles::Phase;
-use crate::scene::{builtin_text, Scene, Shape};
+use crate::scene::{builtin_text, Shape};
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -58,7 +58,7 @@ fn run_until_through(mut sim: Simulation, outlet_y: Real) -> Result<Run, String>
 
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("funnel_blob").ok_or("missing built-in scene funnel_blob")?;
-    let wet = Scene::parse(text, "funnel_blob").map_err(|e| e.to_string())?;
+    let wet = super::parse_scene(text, "funnel_blob").map_err(|e| e.to_string())?;
     let outlet_y = wet
         .bodies
         .iter()

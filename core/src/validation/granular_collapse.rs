@@ -78,7 +78,7 @@ pub fn collapse_scene(a: Real, dx: Real, frictionless: bool) -> Result<Scene, St
         text = text.replace(FLOOR_FRICTION, "floor_friction = 0.0");
         overrides.push("materials.sand.sand_zhu2005.friction_angle_deg=0.0".into());
     }
-    Scene::parse_with_overrides(&text, "sand_collapse", &overrides).map_err(|e| e.to_string())
+    super::parse_scene_with(&text, "sand_collapse", &overrides).map_err(|e| e.to_string())
 }
 
 /// Runs a column to rest and measures its deposit.

@@ -42,7 +42,7 @@ pub fn run() -> Result<CaseReport, String> {
     let (mut nonfinite, mut escaped_total, mut particles, mut steps) = (0usize, 0usize, 0, 0);
     let mut checks = Vec::new();
     for (name, text) in BUILTIN_SCENES.iter().filter(|(_, t)| t.contains("kind = \"granular\"")) {
-        let scene = Scene::parse(text, name).map_err(|e| e.to_string())?;
+        let scene = super::parse_scene(text, name).map_err(|e| e.to_string())?;
         let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
         let (mut failed, mut ever_out) = (false, Vec::new());
         while sim.time_s() < DURATION_S {

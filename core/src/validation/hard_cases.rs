@@ -11,14 +11,18 @@
 //! - `random_parameters`: a dam break whose live parameters change every 100 steps, at random within their ranges.
 //!
 //! Checks per case: no non-finite value (a step that makes one fails and names
-//! its stage), no particle outside the scene's domain ([`crate::domain::Domain`]),
-//! and the kinetic energy bounded by twice the energy the scene has or is given:
-//! Σ m (½ v² + |g|max · H) over its particles and every emitted one, H the
-//! domain's height. Reported: wall time and the smallest time step.
+//! its stage), no particle outside the closed tank grown by one spacing (the
+//! scene's domain is the tank grown by 1 m, far too loose a box), the kinetic
+//! energy bounded by twice the energy the scene has or is given: Σ m (½ v² +
+//! |g|max · H) over its particles and every emitted one, H the tank's height,
+//! plus what a stretched cloth stores in its bonds at the start,
+//! and at least [`MIN_SIMULATED_S`] simulated (a case whose step collapses
+//! would otherwise take its steps without getting anywhere). Reported: wall
+//! time and the smallest time step.
 
 use super::{CaseReport, Check};
+use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
 use crate::parameters::{ParameterBound, ParameterValue};
-use crate::scene::Scene;
 use crate::simulation::Simulation;
 use crate::{Real, Vec3};
 use rand::{Rng, SeedableRng};
@@ -35,14 +39,25 @@ speed_of_sound_m_s = 25.0
 alpha = 0.1
 "#;
 
-/// Closed, so that a 20 m/s splash stays in: the cases test stability, not where spray lands.
-const TANK: &str = r#"
-[[walls]]
-container = { min = [0.0, 0.0, 0.0], max = [0.6, 0.6, 0.3], open_top = false }
-"#;
+/// The tank every case runs in: closed, so that a 20 m/s splash stays in
+/// (the cases test stability, not where spray lands).
+const TANK_MAX_M: [Real; 3] = [0.6, 0.6, 0.3];
+const SPACING_M: Real = 0.04;
+/// Every case's events (the jets, the drops, the stretched cloth's release) happen within this.
+pub const MIN_SIMULATED_S: Real = 1.0;
+
+fn tank_text() -> String {
+    let [x, y, z] = TANK_MAX_M;
+    format!("[[walls]]\ncontainer = {{ min = [0.0, 0.0, 0.0], max = [{x:?}, {y:?}, {z:?}], open_top = false }}\n")
+}
+
+/// Whether `x` is inside the tank grown by one spacing.
+fn in_tank(x: &Vec3) -> bool {
+    (0..3).all(|a| x[a] >= -SPACING_M && x[a] <= TANK_MAX_M[a] + SPACING_M)
+}
 
 fn scene_text(case: &str) -> String {
-    let solver = "[solver]\nparticle_spacing_m = 0.04\nend_time_s = 1000.0\n";
+    let solver = format!("[solver]\nparticle_spacing_m = {SPACING_M:?}\nend_time_s = 1000.0\n");
     let pool = "[[bodies]]\nmaterial = \"water\"\nshape = { box = { min = [0.0, 0.0, 0.0], max = [0.6, 0.2, 0.3] } }\ninitial_state = \"hydrostatic\"\n";
     let column =
         "[[bodies]]\nmaterial = \"water\"\nshape = { box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.4, 0.3] } }\n";
@@ -88,7 +103,7 @@ fn scene_text(case: &str) -> String {
              keyframes = [{{ time_s = 0.0, position = [0.1, 0.1, 0.15] }}, {{ time_s = 3.0, position = [0.5, 0.1, 0.15] }}]\n"
         ),
     };
-    format!("name = \"{case}\"\n{solver}{WATER}{body}{TANK}")
+    format!("name = \"{case}\"\n{solver}{WATER}{body}{}", tank_text())
 }
 
 pub const CASE_NAMES: [&str; 7] = [
@@ -109,16 +124,19 @@ pub struct HardCaseResult {
     pub steps: u64,
     pub wall_s: f64,
     pub smallest_dt_s: Real,
+    pub simulated_s: Real,
     /// Set when a step failed (a non-finite value, with its stage).
     pub failure: Option<String>,
-    pub outside_domain: usize,
+    /// Particles outside the tank grown by one spacing (most at once).
+    pub outside_tank: usize,
     /// Largest kinetic energy over the energy budget.
     pub energy_ratio: Real,
 }
 
 /// Builds the case's simulation, with its special start (masses, stretch).
 pub fn build(name: &str) -> Result<Simulation, String> {
-    let scene = Scene::parse(&scene_text(name), &format!("validation:hard_cases:{name}")).map_err(|e| e.to_string())?;
+    let scene =
+        super::parse_scene(&scene_text(name), &format!("validation:hard_cases:{name}")).map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     match name {
         "one_percent_mass" => {
@@ -143,14 +161,15 @@ pub fn build(name: &str) -> Result<Simulation, String> {
 /// Runs one case for `steps` steps.
 pub fn run_one(name: &'static str, steps: u64) -> Result<HardCaseResult, String> {
     let mut sim = build(name)?;
-    let domain = sim.domain();
-    let height = domain.max.y - domain.min.y;
+    let height = TANK_MAX_M[1];
     let mut g_max = sim.settings.gravity_m_s2.norm();
     let energy_of = |sim: &Simulation, i: usize, g: Real| {
         let p = &sim.particles;
         p.mass[i] * (0.5 * p.v[i].norm_squared() + g * height)
     };
-    let mut budget: Real = (0..sim.particles.len()).map(|i| energy_of(&sim, i, g_max)).sum();
+    // The energy the start stores in stretched cloth is energy the scene has.
+    let stretch = sim.behaviour::<ClothLenaerts2009>().map_or(0.0, |c| c.stretch_energy_j(&sim.particles));
+    let mut budget: Real = stretch + (0..sim.particles.len()).map(|i| energy_of(&sim, i, g_max)).sum::<Real>();
     let mut seen_ids: std::collections::HashSet<u32> = sim.particles.id.iter().copied().collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(13);
     let (mut smallest_dt, mut energy_ratio, mut outside): (Real, Real, usize) = (Real::MAX, 0.0, 0);
@@ -182,7 +201,7 @@ pub fn run_one(name: &'static str, steps: u64) -> Result<HardCaseResult, String>
             }
             let d = sim.diagnostics();
             energy_ratio = energy_ratio.max(d.kinetic_energy_j / budget.max(Real::MIN_POSITIVE));
-            outside = outside.max(sim.particles.x.iter().filter(|x| !domain.contains(x)).count());
+            outside = outside.max(sim.particles.x.iter().filter(|x| !in_tank(x)).count());
         }
     }
     Ok(HardCaseResult {
@@ -191,8 +210,9 @@ pub fn run_one(name: &'static str, steps: u64) -> Result<HardCaseResult, String>
         steps: sim.step_count(),
         wall_s: start.elapsed().as_secs_f64(),
         smallest_dt_s: smallest_dt,
+        simulated_s: sim.time_s(),
         failure,
-        outside_domain: outside,
+        outside_tank: outside,
         energy_ratio,
     })
 }
@@ -237,8 +257,9 @@ pub fn run_with(steps: u64) -> Result<CaseReport, String> {
         total_steps += r.steps;
         checks.push(Check::bounded(format!("{name}.failed_steps"), r.failure.is_some() as u8 as Real, 0.0));
         checks.push(Check::bounded(format!("{name}.steps_short"), (steps - r.steps) as Real, 0.0));
-        checks.push(Check::bounded(format!("{name}.outside_domain"), r.outside_domain as Real, 0.0));
+        checks.push(Check::bounded(format!("{name}.outside_tank"), r.outside_tank as Real, 0.0));
         checks.push(Check::bounded(format!("{name}.energy_ratio"), r.energy_ratio, 2.0));
+        checks.push(Check::at_least(format!("{name}.simulated_s"), r.simulated_s, MIN_SIMULATED_S));
         checks.push(Check::reported(format!("{name}.wall_s"), r.wall_s as Real));
         checks.push(Check::reported(format!("{name}.smallest_dt_s"), r.smallest_dt_s));
         if let Some(f) = r.failure {
@@ -251,7 +272,7 @@ pub fn run_with(steps: u64) -> Result<CaseReport, String> {
         total_steps,
         start.elapsed().as_secs_f64(),
         format!(
-            "{} hard cases, {steps} steps each: no non-finite value, no particle out of the domain, kinetic energy ≤ 2 × the energy given{}",
+            "{} hard cases, {steps} steps each: no non-finite value, no particle out of the tank grown by a spacing, kinetic energy ≤ 2 × the energy given, ≥ {MIN_SIMULATED_S} s simulated{}",
             CASE_NAMES.len(),
             if failures.is_empty() { String::new() } else { format!("; failed: {}", failures.join("; ")) }
         ),
@@ -262,14 +283,13 @@ pub fn run_with(steps: u64) -> Result<CaseReport, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
 
     #[test]
     fn every_hard_case_builds_and_takes_a_few_steps() {
         for name in CASE_NAMES {
             let r = run_one(name, 20).unwrap();
             assert!(r.failure.is_none() && r.steps == 20, "{name}: {r:?}");
-            assert_eq!(r.outside_domain, 0, "{name}");
+            assert_eq!(r.outside_tank, 0, "{name}");
         }
     }
 

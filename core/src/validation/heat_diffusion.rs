@@ -10,24 +10,48 @@
 //!
 //! Then the same slab with no source, its first half starting at 400 K
 //! (insulated everywhere): the total heat Σ m c T must stay constant to 1e-12
-//! over the run, while the halves even out (reported: the temperature spread).
+//! over the run (which holds by construction: pair exchanges cancel), and the
+//! halves must even out as conduction says: the spread between the coldest
+//! and the hottest particle (at the ends, dx/2 from the faces) against the
+//! Fourier series of the insulated slab,
+//! T(x, t) = T̄ + Σ_n a_n cos(nπx/L) e^{−α (nπ/L)² t}, within [`MAX_SPREAD_ERROR_K`]
+//! (96.39 K at 2 s; a slab that does not conduct keeps 100 K).
 
 use super::{CaseReport, Check};
 use crate::behaviours::heat_diffusion_cleary1999::{HeatDiffusionCleary1999, HeatParams, ThermalFields};
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::simulation::Simulation;
 use crate::{real_to_f64, Real};
 use std::time::Instant;
 
 pub const MAX_PROFILE_ERROR: Real = 0.02;
 pub const MAX_ENERGY_DRIFT: Real = 1e-12;
+pub const MAX_SPREAD_ERROR_K: Real = 1.0;
 const TIMES_S: [Real; 3] = [0.5, 1.0, 2.0];
 const T0: Real = 300.0;
 const T1: Real = 400.0;
+/// The insulated slab's length along x (the two halves of `heat_slab`'s box).
+const SLAB_LENGTH_M: Real = 0.3;
+
+/// T(L − dx/2) − T(dx/2) of an insulated slab of length L whose half x < L/2
+/// starts at T0 and the other half at T1, at time t: the cosine series with
+/// a_n = −2 (T1 − T0) sin(nπ/2)/(nπ).
+fn insulated_spread_k(length: Real, alpha: Real, t: Real, dx: Real) -> Real {
+    let at = |x: Real| -> Real {
+        (1..4000)
+            .map(|n| {
+                let k = n as Real * std::f64::consts::PI as Real;
+                let a = -2.0 * (T1 - T0) * (0.5 * k).sin() / k;
+                a * (k * x / length).cos() * (-alpha * (k / length).powi(2) * t).exp()
+            })
+            .sum()
+    };
+    at(length - 0.5 * dx) - at(0.5 * dx)
+}
 
 fn slab(overrides: &[String]) -> Result<Simulation, String> {
     let text = builtin_text("heat_slab").ok_or("missing built-in scene heat_slab")?;
-    let scene = Scene::parse_with_overrides(text, "heat_slab", overrides).map_err(|e| e.to_string())?;
+    let scene = super::parse_scene_with(text, "heat_slab", overrides).map_err(|e| e.to_string())?;
     scene.instantiate().map_err(|e| e.to_string())
 }
 
@@ -94,16 +118,35 @@ pub fn run() -> Result<CaseReport, String> {
     let mut checks = vec![Check::bounded("profile_rel_l2", worst, MAX_PROFILE_ERROR)];
     checks.extend(TIMES_S.iter().zip(&errors).map(|(t, e)| Check::reported(format!("profile_rel_l2_at_{t}s"), *e)));
     checks.push(Check::bounded("energy_drift_rel", drift, MAX_ENERGY_DRIFT));
+    let reference = insulated_spread_k(SLAB_LENGTH_M, diffusivity(&sim), sim.time_s(), dx);
     checks.push(Check::reported("insulated_spread_start_k", spread0));
     checks.push(Check::reported("insulated_spread_end_k", spread(&sim)));
+    checks.push(Check::reported("insulated_spread_reference_k", reference));
+    checks.push(Check::bounded("insulated_spread_error_abs_k", (spread(&sim) - reference).abs(), MAX_SPREAD_ERROR_K));
     Ok(CaseReport::from_checks(
         "heat_diffusion",
         sim.particles.len(),
         steps,
         start.elapsed().as_secs_f64(),
         format!(
-            "slab with its face held at {T1} K from {T0} K against T0 + (T1 − T0) erfc(x/2√(αt)) at {TIMES_S:?} s: L2 ≤ {MAX_PROFILE_ERROR}; insulated, total heat to {MAX_ENERGY_DRIFT:e}"
+            "slab with its face held at {T1} K from {T0} K against T0 + (T1 − T0) erfc(x/2√(αt)) at {TIMES_S:?} s: L2 ≤ {MAX_PROFILE_ERROR}; insulated, total heat to {MAX_ENERGY_DRIFT:e} and its spread within {MAX_SPREAD_ERROR_K} K of the Fourier series"
         ),
         checks,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_insulated_spread_starts_at_the_step_and_shrinks_as_the_series_says() {
+        // A hundred nanoseconds in, the ends are still at T0 and T1.
+        assert!((insulated_spread_k(SLAB_LENGTH_M, 1e-3, 1e-7, 0.01) - (T1 - T0)).abs() < 0.05);
+        // α t = 2e-3 m²: the diffusion length is 0.3 half-lengths, the ends have moved 1.8 K each.
+        let spread = insulated_spread_k(SLAB_LENGTH_M, 1e-3, 2.0, 0.01);
+        assert!((spread - 96.39).abs() < 0.01, "{spread}");
+        // Long after, the slab is even.
+        assert!(insulated_spread_k(SLAB_LENGTH_M, 1e-3, 1e4, 0.01).abs() < 1e-6);
+    }
 }

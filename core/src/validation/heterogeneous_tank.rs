@@ -10,7 +10,7 @@
 use super::{CaseReport, Check};
 use crate::behaviours::porous_lenaerts2009::saturation_and_wetness;
 use crate::particles::Phase;
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -41,7 +41,7 @@ fn saturations(sim: &Simulation) -> [Real; 4] {
 
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("heterogeneous_tank").ok_or("missing built-in scene heterogeneous_tank")?;
-    let mut sim = Scene::parse(text, "heterogeneous_tank")
+    let mut sim = super::parse_scene(text, "heterogeneous_tank")
         .map_err(|e| e.to_string())?
         .instantiate()
         .map_err(|e| e.to_string())?;

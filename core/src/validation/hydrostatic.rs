@@ -76,7 +76,7 @@ fn run_with(
 ) -> Result<CaseReport, String> {
     let text = crate::scene::builtin_text("hydrostatic").ok_or("built-in scene hydrostatic is missing")?;
     let text = text.replace("max = [0.25, 1.0, 0.25]", &format!("max = [0.25, {depth_m:?}, 0.25]"));
-    let scene = crate::Scene::parse_with_overrides(&text, "hydrostatic", overrides).map_err(|e| e.to_string())?;
+    let scene = super::parse_scene_with(&text, "hydrostatic", overrides).map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     if from_zero {
         // The frozen-column control: the pressure the solver reports is its own.

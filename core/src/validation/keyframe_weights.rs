@@ -11,7 +11,6 @@
 
 use super::{CaseReport, Check};
 use crate::live::ParameterValue;
-use crate::scene::Scene;
 use crate::simulation::Simulation;
 use crate::weights::BehaviourWeights;
 use crate::Real;
@@ -92,8 +91,10 @@ fn alpha_of(sim: &Simulation) -> Real {
 
 pub fn run() -> Result<CaseReport, String> {
     let start = Instant::now();
-    let mut sim =
-        Scene::parse(SCENE, "keyframe_weights").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
+    let mut sim = super::parse_scene(SCENE, "keyframe_weights")
+        .map_err(|e| e.to_string())?
+        .instantiate()
+        .map_err(|e| e.to_string())?;
     let water = sim.materials.iter().position(|m| m.name == "water").ok_or("no water")? as u16;
     let (mut weight_error, mut alpha_error, mut warm_share): (Real, Real, Real) = (0.0, 0.0, 0.0);
     let mut checks = Vec::new();

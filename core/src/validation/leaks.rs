@@ -23,7 +23,7 @@
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::{Real, Simulation};
 use std::collections::{BTreeSet, HashMap};
 use std::time::Instant;
@@ -83,6 +83,22 @@ friction = 0.1
 material = "membrane"
 shape = { box = { min = [0.0, 0.26, 0.0], max = [0.4, 0.3, 0.4] } }"#;
 
+/// What one sheet's run measured.
+struct SheetRun {
+    /// Fluid particles that went through it.
+    leaked: usize,
+    /// The most fluid particles within a spacing of it at once: water that never
+    /// reaches the sheet cannot leak through it.
+    most_touching: usize,
+    particles: usize,
+    steps: u64,
+}
+
+/// The fewest fluid particles that must touch each sheet at once: the jet's
+/// section, π (0.04/0.02)² ≈ 12 particles at `jet_on_cloth`'s spacing (the
+/// trampolines' water lands with a 14 × 14 footprint).
+const MIN_TOUCHING: usize = 12;
+
 /// One sheet to leak through: its normal axis, which way the fluid comes
 /// from along it, and the inside of its frame in the two other axes.
 struct Sheet {
@@ -134,28 +150,13 @@ impl Sheet {
     /// than `dx`), that of the nearest cell that has some: a particle that goes
     /// through a hole counts like any other.
     fn sides_of(&self, x: &[crate::Vec3], phase: &[Phase], id: &[u32], dx: Real) -> HashMap<u32, Option<bool>> {
-        let [a, b] = self.tangent_axes();
-        let key = |x: &crate::Vec3| ((x[a] / dx).round() as i64, (x[b] / dx).round() as i64);
-        let mut cloth: HashMap<(i64, i64), Real> = HashMap::new();
-        for i in (0..x.len()).filter(|&i| matches!(phase[i], Phase::Shell | Phase::Elastic)) {
-            // The sheet's extent towards the far side, per cell.
-            let depth = cloth.entry(key(&x[i])).or_insert(Real::MAX);
-            *depth = depth.min(x[i][self.normal_axis] * self.fluid_side);
-        }
-        if cloth.is_empty() {
-            return HashMap::new();
-        }
-        let inside = |x: &crate::Vec3| {
-            (self.frame[0].0..self.frame[0].1).contains(&x[a]) && (self.frame[1].0..self.frame[1].1).contains(&x[b])
-        };
-        (0..x.len())
-            .filter(|&i| phase[i] == Phase::Fluid && inside(&x[i]))
-            .map(|i| {
-                let cloth_depth = nearest_cell_value(&cloth, key(&x[i]));
-                let depth = x[i][self.normal_axis] * self.fluid_side;
-                let side = if depth > cloth_depth {
+        let Some(sheet) = self.sheet_depths(x, phase, dx) else { return HashMap::new() };
+        self.fluid_in_frame(x, phase, dx)
+            .map(|(i, depth, cell)| {
+                let (far, _) = nearest_cell_value(&sheet, cell);
+                let side = if depth > far {
                     Some(true)
-                } else if depth < cloth_depth - dx {
+                } else if depth < far - dx {
                     Some(false)
                 } else {
                     None
@@ -165,20 +166,63 @@ impl Sheet {
             .collect()
     }
 
-    /// Runs the sheet's scene and returns (particles crossing, particles, steps).
-    fn leaked(&self) -> Result<(usize, usize, u64), String> {
+    /// Fluid particles inside the frame within a spacing (and a half, the slack
+    /// of a resting contact) of the sheet's near side, or in the sheet.
+    fn touching(&self, sim: &Simulation, dx: Real) -> usize {
+        let p = &sim.particles;
+        let Some(sheet) = self.sheet_depths(&p.x, &p.phase, dx) else { return 0 };
+        self.fluid_in_frame(&p.x, &p.phase, dx)
+            .filter(|&(_, depth, cell)| {
+                let (far, near) = nearest_cell_value(&sheet, cell);
+                depth <= near + 1.5 * dx && depth >= far - dx
+            })
+            .count()
+    }
+
+    /// The sheet's extent per cell across the normal (spacing `dx`): its far
+    /// and near sides, as depths along the normal toward the fluid
+    /// (coordinate × `fluid_side`); `None` without sheet particles.
+    fn sheet_depths(&self, x: &[crate::Vec3], phase: &[Phase], dx: Real) -> Option<HashMap<(i64, i64), (Real, Real)>> {
+        let mut cells: HashMap<(i64, i64), (Real, Real)> = HashMap::new();
+        for i in (0..x.len()).filter(|&i| matches!(phase[i], Phase::Shell | Phase::Elastic)) {
+            let depth = x[i][self.normal_axis] * self.fluid_side;
+            let (far, near) = cells.entry(self.cell(&x[i], dx)).or_insert((Real::MAX, Real::MIN));
+            (*far, *near) = (far.min(depth), near.max(depth));
+        }
+        (!cells.is_empty()).then_some(cells)
+    }
+
+    /// (index, depth along the normal toward the fluid, cell) of every fluid particle inside the frame.
+    fn fluid_in_frame<'a>(
+        &'a self,
+        x: &'a [crate::Vec3],
+        phase: &'a [Phase],
+        dx: Real,
+    ) -> impl Iterator<Item = (usize, Real, (i64, i64))> + 'a {
+        let [a, b] = self.tangent_axes();
+        let inside = move |x: &crate::Vec3| {
+            (self.frame[0].0..self.frame[0].1).contains(&x[a]) && (self.frame[1].0..self.frame[1].1).contains(&x[b])
+        };
+        (0..x.len())
+            .filter(move |&i| phase[i] == Phase::Fluid && inside(&x[i]))
+            .map(move |i| (i, x[i][self.normal_axis] * self.fluid_side, self.cell(&x[i], dx)))
+    }
+
+    /// Runs the sheet's scene and returns what crossed and touched it.
+    fn leaked(&self) -> Result<SheetRun, String> {
         let scene = match self.name {
-            "trampoline" => Scene::parse(&trampoline("leaks_trampoline", CLOTH_SHEET), "validation:leaks"),
+            "trampoline" => super::parse_scene(&trampoline("leaks_trampoline", CLOTH_SHEET), "validation:leaks"),
             "elastic_trampoline" => {
-                Scene::parse(&trampoline("leaks_elastic_trampoline", MEMBRANE_SHEET), "validation:leaks")
+                super::parse_scene(&trampoline("leaks_elastic_trampoline", MEMBRANE_SHEET), "validation:leaks")
             }
-            name => Scene::parse(builtin_text(name).ok_or("missing built-in scene")?, name),
+            name => super::parse_scene(builtin_text(name).ok_or("missing built-in scene")?, name),
         }
         .map_err(|e| e.to_string())?;
         let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
         let dx = sim.settings.particle_spacing_m;
         let mut leaked = BTreeSet::new();
         let mut last_side: HashMap<u32, bool> = HashMap::new();
+        let mut most_touching = 0;
         while sim.time_s() < self.duration_s {
             sim.step().map_err(|e| e.to_string())?;
             if sim.step_count() % 10 != 0 {
@@ -187,6 +231,7 @@ impl Sheet {
             // The last side each particle was seen on while it stayed inside the
             // frame; on the fluid's side then and beyond the cloth now: through it.
             let now = self.sides(&sim, dx);
+            most_touching = most_touching.max(self.touching(&sim, dx));
             last_side.retain(|id, _| now.contains_key(id));
             for (id, side) in now {
                 match (side, last_side.get(&id)) {
@@ -200,19 +245,24 @@ impl Sheet {
                 }
             }
         }
-        Ok((leaked.len(), sim.particles.len(), sim.step_count()))
+        Ok(SheetRun { leaked: leaked.len(), most_touching, particles: sim.particles.len(), steps: sim.step_count() })
+    }
+
+    fn cell(&self, x: &crate::Vec3, dx: Real) -> (i64, i64) {
+        let [a, b] = self.tangent_axes();
+        ((x[a] / dx).round() as i64, (x[b] / dx).round() as i64)
     }
 }
 
 /// The value of `cells` at `cell`, or at the nearest cell that has one
 /// (the closest cell of the first square ring around it that has any).
 /// `cells` must not be empty.
-fn nearest_cell_value(cells: &HashMap<(i64, i64), Real>, cell: (i64, i64)) -> Real {
+fn nearest_cell_value<T: Copy>(cells: &HashMap<(i64, i64), T>, cell: (i64, i64)) -> T {
     if let Some(&v) = cells.get(&cell) {
         return v;
     }
     for ring in 1i64.. {
-        let mut best: Option<(i64, Real)> = None;
+        let mut best: Option<(i64, T)> = None;
         for da in -ring..=ring {
             for db in -ring..=ring {
                 if da.abs() != ring && db.abs() != ring {
@@ -245,7 +295,7 @@ const RIM_BAND_SPACINGS: Real = 3.0;
 /// ([`RIM_BAND_SPACINGS`]), went through the wall. The bowl's centre follows its
 /// centre of mass.
 fn bowl_leaks(duration_s: Real) -> Result<(usize, usize, u64), String> {
-    let scene = Scene::parse(builtin_text("bowl_of_water").ok_or("missing built-in scene")?, "bowl_of_water")
+    let scene = super::parse_scene(builtin_text("bowl_of_water").ok_or("missing built-in scene")?, "bowl_of_water")
         .map_err(|e| e.to_string())?;
     let Some(crate::scene::Shape::Bowl { centre, radius_m, thickness_m }) =
         scene.bodies.iter().map(|b| b.get_ref().shape.clone()).find(|s| matches!(s, crate::scene::Shape::Bowl { .. }))
@@ -295,11 +345,16 @@ pub fn run() -> Result<CaseReport, String> {
     let mut checks = Vec::new();
     let (mut total, mut particles, mut steps) = (0, 0, 0);
     for sheet in &SHEETS {
-        let (leaked, n, s) = sheet.leaked()?;
-        total += leaked;
-        particles = particles.max(n);
-        steps += s;
-        checks.push(Check::reported(format!("leaked_{}", sheet.name), leaked as Real));
+        let run = sheet.leaked()?;
+        total += run.leaked;
+        particles = particles.max(run.particles);
+        steps += run.steps;
+        checks.push(Check::reported(format!("leaked_{}", sheet.name), run.leaked as Real));
+        checks.push(Check::at_least(
+            format!("touching_{}", sheet.name),
+            run.most_touching as Real,
+            MIN_TOUCHING as Real,
+        ));
     }
     let (leaked, n, s) = bowl_leaks(1.0)?;
     total += leaked;

@@ -10,6 +10,7 @@ pub mod cloth_wringing;
 pub mod cohesion_ordering;
 pub mod compression;
 pub mod control_tracking;
+pub mod controls;
 pub mod dam_break;
 pub mod floating;
 pub mod fluid_transitions;
@@ -39,6 +40,8 @@ pub mod sponge_ordering;
 pub mod stiff_elastic;
 
 use crate::Real;
+pub(crate) use controls::{parse_scene, parse_scene_with};
+use controls::{Control, ControlReport, Edit};
 
 /// Outcome of one validation case (the `--json` record of DESIGN.md).
 #[derive(Clone, Debug)]
@@ -108,54 +111,150 @@ pub enum Group {
     Hard,
 }
 
-/// One validation case: its name, its group and how it runs.
+/// One validation case: its name, its group, how it runs and its broken
+/// variants ([`controls`]).
 pub struct Case {
     pub name: &'static str,
     pub group: Group,
     run: fn() -> Result<CaseReport, String>,
+    pub controls: &'static [Control],
 }
 
 const fn case(name: &'static str, group: Group, run: fn() -> Result<CaseReport, String>) -> Case {
-    Case { name, group, run }
+    Case { name, group, run, controls: &[] }
 }
+
+impl Case {
+    /// The case with its negative controls.
+    const fn with(self, controls: &'static [Control]) -> Case {
+        Case { controls, ..self }
+    }
+
+    pub fn run(&self) -> Result<CaseReport, String> {
+        (self.run)()
+    }
+
+    /// Runs the case with one of its controls' breaks.
+    pub fn run_control(&self, control: &'static Control) -> ControlReport {
+        controls::run_under(control, self.run)
+    }
+}
+
+/// Looks up the case `name`.
+pub fn find_case(name: &str) -> Result<&'static Case, String> {
+    CASES.iter().find(|c| c.name == name).ok_or_else(|| {
+        format!("unknown validation case \"{name}\"; the cases are: {}", case_names().collect::<Vec<_>>().join(", "))
+    })
+}
+
+/// Gravity off: nothing loads the fluid or moves it.
+const GRAVITY_OFF: Control = Control {
+    name: "gravity_off",
+    what: "gravity removed: the water is never loaded and never falls",
+    edits: &[Edit::Set("solver.gravity_m_s2=[0.0, 0.0, 0.0]")],
+};
+/// [`GRAVITY_OFF`] for a scene whose water starts in its hydrostatic state (which needs gravity).
+const GRAVITY_OFF_FROM_REST: Control = Control {
+    edits: &[Edit::Set("solver.gravity_m_s2=[0.0, 0.0, 0.0]"), Edit::Remove("bodies.*.initial_state")],
+    ..GRAVITY_OFF
+};
+/// The implicit solve stopped after its minimum iterations (2 density, 1
+/// divergence): a solver that does not converge. (Gravity off is no control
+/// for a column: its reference pressure is then 0 too.)
+const UNCONVERGED_SOLVE: Control = Control {
+    name: "unconverged_solve",
+    what: "DFSPH's tolerances at 100 %: each solve stops after its minimum iterations",
+    edits: &[Edit::Set("solver.dfsph.max_density_error=100.0"), Edit::Set("solver.dfsph.max_divergence_error=100.0")],
+};
+/// WCSPH with a tenth of its speed of sound: the column compresses by half.
+const SOFT_WATER: Control = Control {
+    name: "speed_of_sound_0.1x",
+    what: "a tenth of the speed of sound: the weakly compressible water is soft",
+    edits: &[Edit::Set("materials.water.speed_of_sound_m_s=4.43")],
+};
+/// Porous flow off: water never soaks in.
+const NO_ABSORPTION: Control = Control {
+    name: "no_absorption",
+    what: "porous flow removed (every porous_lenaerts2009 table): water never soaks in",
+    edits: &[Edit::Remove("materials.*.porous_lenaerts2009")],
+};
+/// Sand without friction flows like water.
+const FRICTIONLESS_SAND: Control = Control {
+    name: "frictionless",
+    what: "friction angle 0: sand flows like water",
+    edits: &[Edit::Set("materials.*.sand_zhu2005.friction_angle_deg=0.0")],
+};
+/// Heat conduction set up but never run: the reference's α is the scene's.
+const CONDUCTION_SKIPPED: Control = Control {
+    name: "conduction_skipped",
+    what: "heat_diffusion_cleary1999 built but never run: no conduction, no sources",
+    edits: &[Edit::Skip("heat_diffusion_cleary1999")],
+};
+/// No conduction between particles; the sources still heat what is in them.
+const NO_CONDUCTION: Control = Control {
+    name: "no_conduction",
+    what: "conductivity 1e-9 W/(m·K) in every heat_diffusion_cleary1999 table: heat does not spread",
+    edits: &[Edit::Set("materials.*.heat_diffusion_cleary1999.conductivity_w_m_k=1e-9")],
+};
+const STIFF_PLATE: Control = Control {
+    name: "stiffness_x4",
+    what: "Young's modulus 4× the reference's: the period halves",
+    edits: &[Edit::Set("materials.plate.elastic_becker2009.youngs_modulus_pa=8e6")],
+};
+
+const THIN_BOUNDARY_SKIPPED: Control = Control {
+    name: "thin_boundary_skipped",
+    what: "thin_boundary_lenaerts2009 (Eq 4.11–4.14) built but never run: sheets rely on SPH pressure alone",
+    edits: &[Edit::Skip("thin_boundary_lenaerts2009")],
+};
+const VELOCITY_MATCHING_ONLY: Control = Control {
+    name: "velocity_matching_only",
+    what: "the control particles' pull removed, velocity matching kept",
+    edits: &[Edit::Set("materials.water.control_thuerey2006.strength_m_s2=0.0")],
+};
+const NO_CONTROL: Control = Control {
+    name: "no_control",
+    what: "control forces removed (no control_thuerey2006 table)",
+    edits: &[Edit::Remove("materials.water.control_thuerey2006")],
+};
 
 /// All validation cases, in the order `soak validate` runs them.
 pub const CASES: &[Case] = &[
     case("kernels", Group::Fluid, || Ok(kernels::run())),
     case("momentum", Group::Fluid, momentum::run),
-    case("hydrostatic", Group::Fluid, hydrostatic::run),
-    case("hydrostatic_41", Group::Fluid, hydrostatic::run_41),
-    case("hydrostatic_wcsph", Group::Fluid, hydrostatic::run_wcsph),
-    case("dam_break", Group::Fluid, dam_break::run_case),
-    case("obstacle_dam_break", Group::Fluid, obstacle_dam_break::run),
+    case("hydrostatic", Group::Fluid, hydrostatic::run).with(&[UNCONVERGED_SOLVE]),
+    case("hydrostatic_41", Group::Fluid, hydrostatic::run_41).with(&[UNCONVERGED_SOLVE]),
+    case("hydrostatic_wcsph", Group::Fluid, hydrostatic::run_wcsph).with(&[SOFT_WATER]),
+    case("dam_break", Group::Fluid, dam_break::run_case).with(&[GRAVITY_OFF]),
+    case("obstacle_dam_break", Group::Fluid, obstacle_dam_break::run).with(&[GRAVITY_OFF]),
     case("rigid_free_flight", Group::Solids, rigid_free_flight::run),
-    case("floating", Group::Solids, floating::run),
-    case("sinking_box", Group::Solids, sinking_box::run),
-    case("plate", Group::Solids, plate::run),
+    case("floating", Group::Solids, floating::run).with(&[GRAVITY_OFF_FROM_REST]),
+    case("sinking_box", Group::Solids, sinking_box::run).with(&[GRAVITY_OFF_FROM_REST]),
+    case("plate", Group::Solids, plate::run).with(&[STIFF_PLATE]),
     case("stiff_elastic", Group::Solids, stiff_elastic::run),
     case("cloth_stretch", Group::Solids, cloth_stretch::run),
-    case("leaks", Group::Solids, leaks::run),
-    case("porous_mass", Group::Porous, porous_mass::run),
-    case("absorption_sqrt_t", Group::Porous, absorption_sqrt_t::run),
-    case("heterogeneous_tank", Group::Porous, heterogeneous_tank::run),
-    case("porous_squeeze", Group::Porous, porous_squeeze::run),
-    case("porous_sinking", Group::Porous, porous_sinking::run),
-    case("sponge_ordering", Group::Porous, sponge_ordering::run),
-    case("cloth_wringing", Group::Porous, cloth_wringing::run),
-    case("funnel_sag", Group::Porous, funnel_sag::run),
+    case("leaks", Group::Solids, leaks::run).with(&[THIN_BOUNDARY_SKIPPED]),
+    case("porous_mass", Group::Porous, porous_mass::run).with(&[NO_ABSORPTION]),
+    case("absorption_sqrt_t", Group::Porous, absorption_sqrt_t::run).with(&[NO_ABSORPTION]),
+    case("heterogeneous_tank", Group::Porous, heterogeneous_tank::run).with(&[NO_ABSORPTION]),
+    case("porous_squeeze", Group::Porous, porous_squeeze::run).with(&[NO_ABSORPTION]),
+    case("porous_sinking", Group::Porous, porous_sinking::run).with(&[NO_ABSORPTION]),
+    case("sponge_ordering", Group::Porous, sponge_ordering::run).with(&[NO_ABSORPTION]),
+    case("cloth_wringing", Group::Porous, cloth_wringing::run).with(&[NO_ABSORPTION]),
+    case("funnel_sag", Group::Porous, funnel_sag::run).with(&[NO_ABSORPTION]),
     case("porous_cost", Group::Porous, porous_cost::run),
-    case("heat_diffusion", Group::Behaviours, heat_diffusion::run),
+    case("heat_diffusion", Group::Behaviours, heat_diffusion::run).with(&[CONDUCTION_SKIPPED]),
     case("rayleigh_taylor", Group::Behaviours, rayleigh_taylor::run),
     case("keyframe_weights", Group::Behaviours, keyframe_weights::run),
     case("fluid_elastic_transition", Group::Behaviours, fluid_transitions::run),
     case("fluid_rigid_transition", Group::Behaviours, fluid_transitions::run_rigid),
-    case("control_tracking", Group::Behaviours, control_tracking::run),
-    case("candle", Group::Behaviours, candle::run),
-    case("granular_collapse", Group::Granular, granular_collapse::run),
-    case("angle_of_repose", Group::Granular, angle_of_repose::run),
+    case("control_tracking", Group::Behaviours, control_tracking::run).with(&[VELOCITY_MATCHING_ONLY, NO_CONTROL]),
+    case("candle", Group::Behaviours, candle::run).with(&[NO_CONDUCTION]),
+    case("granular_collapse", Group::Granular, granular_collapse::run).with(&[FRICTIONLESS_SAND]),
+    case("angle_of_repose", Group::Granular, angle_of_repose::run).with(&[FRICTIONLESS_SAND]),
     case("cohesion_ordering", Group::Granular, cohesion_ordering::run),
     case("moist_column", Group::Granular, moist_column::run),
-    case("sand_mass", Group::Granular, sand_mass::run),
+    case("sand_mass", Group::Granular, sand_mass::run).with(&[NO_ABSORPTION]),
     case("granular_stability", Group::Granular, granular_stability::run),
     case("hard_cases", Group::Hard, hard_cases::run),
 ];
@@ -167,13 +266,7 @@ pub fn case_names() -> impl Iterator<Item = &'static str> {
 
 /// Runs the case `name`.
 pub fn run_case(name: &str) -> Result<CaseReport, String> {
-    match CASES.iter().find(|c| c.name == name) {
-        Some(c) => (c.run)(),
-        None => Err(format!(
-            "unknown validation case \"{name}\"; the cases are: {}",
-            case_names().collect::<Vec<_>>().join(", ")
-        )),
-    }
+    find_case(name)?.run()
 }
 
 impl Check {
@@ -183,6 +276,10 @@ impl Check {
 
     pub(crate) fn at_least(name: impl Into<String>, value: Real, min: Real) -> Self {
         Self { name: name.into(), value, max: None, min: Some(min) }
+    }
+
+    pub(crate) fn within(name: impl Into<String>, value: Real, min: Real, max: Real) -> Self {
+        Self { name: name.into(), value, max: Some(max), min: Some(min) }
     }
 
     pub(crate) fn reported(name: impl Into<String>, value: Real) -> Self {

@@ -17,7 +17,7 @@
 use super::{CaseReport, Check};
 use crate::behaviours::sand_zhu2005::SandParams;
 use crate::particles::Phase;
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::simulation::Simulation;
 use crate::Real;
 use std::time::Instant;
@@ -44,7 +44,7 @@ fn column(saturation: Real) -> Result<Outcome, String> {
     }
     let text = text.replace(WATER_BODY, "");
     let overrides = [format!("materials.sand.porous_lenaerts2009.initial_saturation={saturation}")];
-    let scene = Scene::parse_with_overrides(&text, "moist_column", &overrides).map_err(|e| e.to_string())?;
+    let scene = super::parse_scene_with(&text, "moist_column", &overrides).map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let (h0, _) = extent(&sim);
     while sim.time_s() < DURATION_S {
@@ -68,8 +68,9 @@ fn extent(sim: &Simulation) -> (Real, Real) {
 
 pub fn run() -> Result<CaseReport, String> {
     let start = Instant::now();
-    let scene = Scene::parse(builtin_text("moist_column").ok_or("no built-in scene moist_column")?, "moist_column")
-        .map_err(|e| e.to_string())?;
+    let scene =
+        super::parse_scene(builtin_text("moist_column").ok_or("no built-in scene moist_column")?, "moist_column")
+            .map_err(|e| e.to_string())?;
     let ideal = scene
         .materials
         .get("sand")

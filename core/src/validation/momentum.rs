@@ -3,7 +3,6 @@
 //! momentum must stay constant up to round-off.
 
 use super::{CaseReport, Check};
-use crate::scene::Scene;
 use crate::{Real, Vec3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -30,7 +29,7 @@ pub const STEPS: u64 = 1000;
 pub const MAX_DRIFT: Real = 1e-10;
 
 pub fn run() -> Result<CaseReport, String> {
-    let scene = Scene::parse(SCENE, "validation:momentum").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(SCENE, "validation:momentum").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let mut rng = ChaCha8Rng::seed_from_u64(42);
     for v in &mut sim.particles.v {

@@ -12,7 +12,6 @@
 //! successive zero crossings (half periods) of the tip's displacement.
 
 use super::{CaseReport, Check};
-use crate::scene::Scene;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -75,7 +74,7 @@ pub fn run_at(spacing: Real, periods: Real) -> Result<CaseReport, String> {
 
 /// [`run_at`] with another initial velocity scale V_f.
 pub fn run_with(spacing: Real, periods: Real, vf: Real) -> Result<CaseReport, String> {
-    let scene = Scene::parse(&scene_text(spacing), "validation:plate").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(&scene_text(spacing), "validation:plate").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let cs = (YOUNG_PA / DENSITY).sqrt();
     let tip_x = sim.particles.x.iter().map(|x| x.x).fold(Real::MIN, Real::max);

@@ -63,8 +63,7 @@ impl Timing {
 /// The scene with and without porous flow.
 fn scenes() -> Result<(Scene, Scene), String> {
     let text = builtin_text("four_sponges").ok_or("missing built-in scene four_sponges")?;
-    let porous =
-        Scene::parse_with_overrides(text, "four_sponges", &[SPACING_M.to_string()]).map_err(|e| e.to_string())?;
+    let porous = super::parse_scene_with(text, "four_sponges", &[SPACING_M.to_string()]).map_err(|e| e.to_string())?;
     let mut plain = porous.clone();
     for material in plain.materials.values_mut() {
         material.methods.retain(|t| t.method != "porous_lenaerts2009");

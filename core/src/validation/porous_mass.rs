@@ -11,7 +11,6 @@
 
 use super::{CaseReport, Check};
 use crate::particles::Phase;
-use crate::scene::Scene;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -63,6 +62,10 @@ container = { min = [0.0, 0.0, 0.0], max = [0.5, 0.4, 0.2], open_top = true }
 
 pub const STEPS: u64 = 10_000;
 pub const MAX_DRIFT: Real = 1e-12;
+/// The water the dry block must have taken in the run (kg): it takes 1.42 kg
+/// (2026-12-19), so a model that exchanges nothing, which conserves mass
+/// trivially, fails.
+const MIN_ABSORBED_KG: Real = 0.1;
 
 /// Free fluid mass plus the mass absorbed in porous particles (kg).
 pub(super) fn water_total(sim: &Simulation) -> Real {
@@ -106,7 +109,7 @@ pub(super) fn smallest_fluid_share(sim: &Simulation) -> Real {
 }
 
 pub fn run() -> Result<CaseReport, String> {
-    let scene = Scene::parse(SCENE, "validation:porous_mass").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(SCENE, "validation:porous_mass").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let mut watch = WaterWatch::new(&sim);
     let (fluid_particles, dry_start) = (sim.particles.len(), dry_mass(&sim));
@@ -121,10 +124,14 @@ pub fn run() -> Result<CaseReport, String> {
         sim.particles.len(),
         sim.step_count(),
         start.elapsed().as_secs_f64(),
-        format!("|M(t) − M(0)|/M(0) of free + absorbed water ≤ {MAX_DRIFT:e} over {STEPS} steps"),
+        format!(
+            "|M(t) − M(0)|/M(0) of free + absorbed water ≤ {MAX_DRIFT:e} over {STEPS} steps, with at least \
+             {MIN_ABSORBED_KG} kg taken in by the dry block"
+        ),
         vec![
             Check::bounded("mass_drift_rel", watch.drift, MAX_DRIFT),
-            Check::reported("absorbed_by_dry_block_kg", moved),
+            // Conservation is trivial if nothing moves: the dry block must take water.
+            Check::at_least("absorbed_by_dry_block_kg", moved, MIN_ABSORBED_KG),
             Check::reported("water_kg", watch.total),
             Check::reported("fluid_particles_removed", removed as Real),
             Check::reported("smallest_fluid_particle_share", watch.smallest),
@@ -133,10 +140,10 @@ pub fn run() -> Result<CaseReport, String> {
     ))
 }
 
-/// Absorbed mass in the initially dry block (material "dry").
+/// Absorbed mass in the initially dry block (material "dry"); 0 without porous flow.
 fn dry_mass(sim: &Simulation) -> Real {
     let p = &sim.particles;
     let dry = sim.materials.iter().position(|m| m.name == "dry").unwrap_or(usize::MAX) as u16;
-    let porous = p.optional.porous.as_ref().expect("porous scene");
+    let Some(porous) = p.optional.porous.as_ref() else { return 0.0 };
     (0..p.len()).filter(|&i| p.material[i] == dry).map(|i| porous.absorbed_mass_kg[i]).sum()
 }

@@ -8,7 +8,7 @@
 use super::{CaseReport, Check};
 use crate::behaviours::porous_lenaerts2009::saturation_and_wetness;
 use crate::particles::Phase;
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -29,8 +29,10 @@ fn state(sim: &Simulation) -> (Real, Real, Real) {
 
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("porous_box_sinks").ok_or("missing built-in scene porous_box_sinks")?;
-    let mut sim =
-        Scene::parse(text, "porous_box_sinks").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
+    let mut sim = super::parse_scene(text, "porous_box_sinks")
+        .map_err(|e| e.to_string())?
+        .instantiate()
+        .map_err(|e| e.to_string())?;
     let start = Instant::now();
     let mut under: Option<(Real, Real)> = None;
     while sim.time_s() < DURATION_S && under.is_none() {

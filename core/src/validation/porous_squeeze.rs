@@ -9,7 +9,7 @@
 
 use super::porous_mass::WaterWatch;
 use super::{CaseReport, Check};
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::Real;
 use std::time::Instant;
 
@@ -19,8 +19,10 @@ pub const MAX_DRIFT: Real = 1e-12;
 
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("squeezed_blob").ok_or("missing built-in scene squeezed_blob")?;
-    let mut sim =
-        Scene::parse(text, "squeezed_blob").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
+    let mut sim = super::parse_scene(text, "squeezed_blob")
+        .map_err(|e| e.to_string())?
+        .instantiate()
+        .map_err(|e| e.to_string())?;
     let (mut watch, start_count) = (WaterWatch::new(&sim), sim.particles.len());
     let start = Instant::now();
     while sim.time_s() < DURATION_S {
@@ -34,8 +36,8 @@ pub fn run() -> Result<CaseReport, String> {
         start.elapsed().as_secs_f64(),
         format!("a wet porous elastic ball squeezed for {DURATION_S} s: ≥ {MIN_EMITTED_SHARE} of its water out, total exact to {MAX_DRIFT:e}"),
         vec![
-            Check::reported("emission_fraction", emitted),
-            Check::bounded("emission_shortfall", (MIN_EMITTED_SHARE - emitted).max(0.0), 0.0),
+            // at_least, not a shortfall max(0, ·): a NaN share (no water at all) must fail.
+            Check::at_least("emission_fraction", emitted, MIN_EMITTED_SHARE),
             Check::bounded("mass_drift_rel", watch.drift, MAX_DRIFT),
             Check::reported("new_particles", (watch.most_particles - start_count) as Real),
             Check::reported("smallest_fluid_particle_share", watch.smallest),

@@ -5,7 +5,6 @@
 //! (Eq 4.7–4.10 with zero force and torque).
 
 use super::{CaseReport, Check};
-use crate::scene::Scene;
 use crate::{Real, Simulation, Vec3};
 use std::time::Instant;
 
@@ -37,7 +36,7 @@ fn momenta(sim: &Simulation) -> (Vec3, Vec3) {
 }
 
 pub fn run() -> Result<CaseReport, String> {
-    let scene = Scene::parse(SCENE, "validation:rigid_free_flight").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(SCENE, "validation:rigid_free_flight").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let (p0, l0) = momenta(&sim);
     let energy = |sim: &Simulation| sim.diagnostics().kinetic_energy_j;

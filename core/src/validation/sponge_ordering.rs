@@ -20,7 +20,7 @@
 use super::{CaseReport, Check};
 use crate::behaviours::porous_lenaerts2009::{pore_capacity_kg, saturation_and_wetness};
 use crate::kernels::{Kernel, Poly6};
-use crate::scene::{builtin_text, Scene};
+use crate::scene::builtin_text;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -70,8 +70,10 @@ fn sponge(sim: &Simulation, name: &str) -> Result<Sponge, String> {
 
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("four_sponges").ok_or("missing built-in scene four_sponges")?;
-    let mut sim =
-        Scene::parse(text, "four_sponges").map_err(|e| e.to_string())?.instantiate().map_err(|e| e.to_string())?;
+    let mut sim = super::parse_scene(text, "four_sponges")
+        .map_err(|e| e.to_string())?
+        .instantiate()
+        .map_err(|e| e.to_string())?;
     let start = Instant::now();
     // Green and blue are both full within 0.3 s: the rise is compared while
     // the fronts move, the first time green holds RISE_AT_FILL of its pores.

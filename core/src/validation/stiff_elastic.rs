@@ -10,7 +10,6 @@
 //! explosion would be orders of magnitude beyond.
 
 use super::{CaseReport, Check};
-use crate::scene::Scene;
 use crate::Real;
 use std::time::Instant;
 
@@ -36,7 +35,7 @@ pub const DROP_M: Real = 0.1;
 pub const MAX_ENERGY_GAIN: Real = 0.05;
 
 pub fn run() -> Result<CaseReport, String> {
-    let scene = Scene::parse(SCENE, "validation:stiff_elastic").map_err(|e| e.to_string())?;
+    let scene = super::parse_scene(SCENE, "validation:stiff_elastic").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let start = Instant::now();
     let (mut nonfinite, mut max_speed, mut gain): (u64, Real, Real) = (0, 0.0, 0.0);

@@ -90,5 +90,6 @@ fn resting_against_flowing(dx: f64) -> Result<CaseJson> {
             "the a = 2 column at dx = {dx} m: wall time per step while it flows (0 – {FLOWING_UNTIL_S} s) and at rest ({REST_FROM_S} – {REST_UNTIL_S} s)"
         ),
         passed: true,
+        controls: Vec::new(),
     })
 }

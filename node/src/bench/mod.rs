@@ -150,6 +150,7 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
             reference: "2-thread over 1-thread step rate of the dam break as built in (its default solver) ≥ 1.8"
                 .into(),
             passed: two / one >= 1.8,
+            controls: Vec::new(),
         });
     }
 
@@ -185,6 +186,7 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
                 metrics,
                 reference: reference.into(),
                 passed: wall / base - 1.0 <= 0.03,
+                controls: Vec::new(),
             });
         }
     }

@@ -59,6 +59,9 @@ impl CpuUse {
 
 /// Rounds of (plain, variant) pairs per variant; the median ratio is reported.
 const ROUNDS: usize = 3;
+/// Share of the published live clouds each reader must receive (a benchmark
+/// figure: `cargo test` asserts only what holds on a loaded machine).
+const DELIVERY_BOUND: f64 = 0.9;
 
 /// Who watches a run.
 #[derive(Clone, Copy)]
@@ -209,6 +212,7 @@ pub(super) fn case(steps: u64, out: &std::path::Path) -> Result<CaseJson> {
     let variants = node_overhead(steps, out)?;
     let plain = variants.iter().find(|v| v.name == "plain").map_or(f64::NAN, |v| v.wall_s);
     let mut metrics = BTreeMap::new();
+    let mut worst_delivery = f64::INFINITY;
     metrics.insert("plain_wall_s".into(), plain);
     metrics.insert("plain_steps_per_s".into(), steps as f64 / plain);
     let key = |name: &str| name.replace(['+', ',', ' '], "_").replace("__", "_").replace("__", "_");
@@ -260,6 +264,9 @@ pub(super) fn case(steps: u64, out: &std::path::Path) -> Result<CaseJson> {
         metrics.insert(format!("{k}.live_clouds"), v.live_clouds as f64);
         for (who, n) in &v.received {
             metrics.insert(format!("{k}.received.{who}"), *n as f64);
+            let share = *n as f64 / v.live_clouds.max(1) as f64;
+            metrics.insert(format!("{k}.received_share.{who}"), share);
+            worst_delivery = worst_delivery.min(share);
         }
     }
     let with_reader = variants
@@ -272,9 +279,11 @@ pub(super) fn case(steps: u64, out: &std::path::Path) -> Result<CaseJson> {
         steps,
         wall_s: variants.iter().map(|v| v.wall_s * (1 + 2 * v.ratios.len()) as f64).sum(),
         metrics,
-        reference:
-            "recording every frame and publishing live clouds at 30 Hz to a ros2-client reader: ≤ 10 % of step time"
-                .into(),
-        passed: with_reader - 1.0 <= 0.10,
+        reference: format!(
+            "recording every frame and publishing live clouds at 30 Hz to a ros2-client reader: ≤ 10 % of step \
+                 time; every reader receives ≥ {DELIVERY_BOUND} of the live clouds published"
+        ),
+        passed: with_reader - 1.0 <= 0.10 && worst_delivery >= DELIVERY_BOUND,
+        controls: Vec::new(),
     })
 }

@@ -7,7 +7,9 @@ use crate::report::CaseJson;
 use anyhow::{anyhow, Context, Result};
 use serde::Deserialize;
 use soak_core::pipeline::Stage;
-use soak_core::validation::dam_break::{self, DamBreakRun, FRONT_RMS_BOUND, KOSHIZUKA_OKA, MARTIN_MOYCE};
+use soak_core::validation::dam_break::{
+    self, DamBreakRun, FRONT_RMS_BOUND, FRONT_RMS_BOUND_KO, KOSHIZUKA_OKA, MARTIN_MOYCE,
+};
 use soak_core::{real_to_f64, Real};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -71,9 +73,11 @@ pub(super) fn dam_break_case(run: &DamBreakRun) -> CaseJson {
         wall_s: run.wall_s,
         metrics,
         reference: format!(
-            "Martin & Moyce 1952, Koshizuka & Oka 1996; pass: no particle leaves the tank, MM RMS ≤ {FRONT_RMS_BOUND}"
+            "Martin & Moyce 1952, Koshizuka & Oka 1996; pass: no particle leaves the tank, MM RMS ≤ {FRONT_RMS_BOUND}, \
+             KO RMS ≤ {FRONT_RMS_BOUND_KO}"
         ),
         passed: run.passed(),
+        controls: Vec::new(),
     }
 }
 
@@ -178,6 +182,7 @@ pub(super) fn peer_case(p: &PeerRun) -> CaseJson {
         metrics,
         reference: "SPlisHSPlasH 2.19 (pysplishsplash) on soak's dam break, timed by its own log".into(),
         passed: true,
+        controls: Vec::new(),
     }
 }
 
@@ -205,6 +210,7 @@ pub(super) fn against_peer(runs: &[DamBreakRun], peers: &[PeerRun]) -> Vec<CaseJ
                 reference: "soak WCSPH's particle-steps per second ≥ 3× SPlisHSPlasH WCSPH's (same particles, run)"
                     .into(),
                 passed: ratio.is_some_and(|r| r >= 3.0),
+                controls: Vec::new(),
             });
         }
     }
@@ -235,6 +241,7 @@ pub(super) fn against_peer(runs: &[DamBreakRun], peers: &[PeerRun]) -> Vec<CaseJ
                 run.solver
             ),
             passed: ratio <= RACE_BOUND,
+            controls: Vec::new(),
         });
     }
     cases
@@ -275,6 +282,7 @@ pub(super) fn million(args: &BenchArgs, reference: Option<&DamBreakRun>) -> Resu
         ),
         passed: scaling.is_some_and(|s| s <= MILLION_SCALING_BOUND)
             && bytes.is_some_and(|b| b <= MILLION_BYTES_PER_PARTICLE_BOUND),
+        controls: Vec::new(),
     })
 }
 
