@@ -17,7 +17,8 @@ use std::cell::Cell;
 /// a table or every element of an array at that level.
 #[derive(Clone, Copy, Debug)]
 pub enum Edit {
-    /// `path=value`, as `soak run --set` takes it (the path's parent must exist).
+    /// `path=value`, as `soak run --set` takes it: named tables on the path are
+    /// created where missing; a `*` must match something.
     Set(&'static str),
     /// Removes the table or value at the path (at least one must exist).
     Remove(&'static str),
@@ -124,9 +125,10 @@ fn apply(control: &Control, text: &str) -> Result<String, String> {
                     .map_err(|e| format!("{assignment}: {}", e.message()))?
                     .remove("v")
                     .ok_or_else(|| format!("{assignment}: missing value"))?;
-                (path.trim(), edit_at(&mut table, path.trim(), &mut |parent, key| parent_set(parent, key, &value)))
+                let set = &mut |parent: &mut toml::Value, key: &str| parent_set(parent, key, &value);
+                (path.trim(), edit_at(&mut table, path.trim(), Creating::Tables, set))
             }
-            Edit::Remove(path) => (path, edit_at(&mut table, path, &mut parent_remove)),
+            Edit::Remove(path) => (path, edit_at(&mut table, path, Creating::Nothing, &mut parent_remove)),
             // Applied to the parsed scene; the method must be one the registry knows.
             Edit::Skip(method) => (method, crate::registry::material_method(method).is_some() as usize),
         };
@@ -137,37 +139,53 @@ fn apply(control: &Control, text: &str) -> Result<String, String> {
     toml::to_string(&table).map_err(|e| e.to_string())
 }
 
+/// Whether a path's named tables that are missing are created (a `Set`, like
+/// `--set`: a key the scene does not know fails when it is parsed) or not.
+#[derive(Clone, Copy, PartialEq)]
+enum Creating {
+    Tables,
+    Nothing,
+}
+
 /// Calls `f(parent, last key)` for every match of `path`; returns how many changed something.
-fn edit_at(table: &mut toml::Table, path: &str, f: &mut dyn FnMut(&mut toml::Value, &str) -> bool) -> usize {
+fn edit_at(
+    table: &mut toml::Table,
+    path: &str,
+    creating: Creating,
+    f: &mut dyn FnMut(&mut toml::Value, &str) -> bool,
+) -> usize {
     let keys: Vec<&str> = path.split('.').collect();
     let Some((last, parents)) = keys.split_last() else { return 0 };
     let mut root = toml::Value::Table(std::mem::take(table));
     let mut count = 0;
-    walk(&mut root, parents, &mut |parent| count += f(parent, last) as usize);
+    walk(&mut root, parents, creating, &mut |parent| count += f(parent, last) as usize);
     if let toml::Value::Table(t) = root {
         *table = t;
     }
     count
 }
 
-fn walk(at: &mut toml::Value, keys: &[&str], f: &mut dyn FnMut(&mut toml::Value)) {
+fn walk(at: &mut toml::Value, keys: &[&str], creating: Creating, f: &mut dyn FnMut(&mut toml::Value)) {
     let Some((key, rest)) = keys.split_first() else {
         f(at);
         return;
     };
     match (at, *key) {
-        (toml::Value::Table(t), "*") => t.iter_mut().for_each(|(_, v)| walk(v, rest, f)),
-        (toml::Value::Array(a), "*") => a.iter_mut().for_each(|v| walk(v, rest, f)),
+        (toml::Value::Table(t), "*") => t.iter_mut().for_each(|(_, v)| walk(v, rest, creating, f)),
+        (toml::Value::Array(a), "*") => a.iter_mut().for_each(|v| walk(v, rest, creating, f)),
         (toml::Value::Table(t), key) => {
+            if creating == Creating::Tables && !t.contains_key(key) {
+                t.insert(key.to_string(), toml::Value::Table(Default::default()));
+            }
             if let Some(v) = t.get_mut(key) {
-                walk(v, rest, f)
+                walk(v, rest, creating, f)
             }
         }
         _ => {}
     }
 }
 
-/// Sets `key` of a table that exists (a key the scene does not know fails when it is parsed).
+/// Sets `key` of a table (a key the scene does not know fails when it is parsed).
 fn parent_set(parent: &mut toml::Value, key: &str, value: &toml::Value) -> bool {
     parent.as_table_mut().map(|t| t.insert(key.to_string(), value.clone())).is_some()
 }
@@ -231,7 +249,7 @@ mod tests {
         let table: toml::Table = toml::from_str(&set).unwrap();
         let bodies = table["bodies"].as_array().unwrap();
         assert!(bodies.iter().all(|b| b["material"].as_str() == Some("sand")));
-        for missing in [Edit::Remove("materials.*.porous_lenaerts2009"), Edit::Set("solver.gravity=1")] {
+        for missing in [Edit::Remove("materials.*.porous_lenaerts2009"), Edit::Set("walls.*.friction=1")] {
             let error = apply(&control(std::slice::from_ref(Box::leak(Box::new(missing)))), SCENE).unwrap_err();
             assert!(error.contains("nothing at"), "{error}");
         }

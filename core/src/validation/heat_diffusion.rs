@@ -18,7 +18,7 @@
 //! (96.39 K at 2 s; a slab that does not conduct keeps 100 K).
 
 use super::{CaseReport, Check};
-use crate::behaviours::heat_diffusion_cleary1999::{HeatDiffusionCleary1999, HeatParams, ThermalFields};
+use crate::behaviours::heat_diffusion_cleary1999::{HeatParams, ThermalFields};
 use crate::scene::builtin_text;
 use crate::simulation::Simulation;
 use crate::{real_to_f64, Real};
@@ -53,6 +53,16 @@ fn slab(overrides: &[String]) -> Result<Simulation, String> {
     let text = builtin_text("heat_slab").ok_or("missing built-in scene heat_slab")?;
     let scene = super::parse_scene_with(text, "heat_slab", overrides).map_err(|e| e.to_string())?;
     scene.instantiate().map_err(|e| e.to_string())
+}
+
+/// Σ m c T over the particles (J), from the materials' heat capacities (the
+/// case's own sum, so that it reads a slab whose conduction does not run).
+fn total_heat_j(sim: &Simulation) -> Real {
+    let p = &sim.particles;
+    let Some(thermal) = p.block::<ThermalFields>() else { return 0.0 };
+    let capacity: Vec<Real> =
+        sim.materials.iter().map(|m| m.params::<HeatParams>().map_or(0.0, |h| h.heat_capacity_j_kg_k.get())).collect();
+    (0..p.len()).map(|i| p.mass[i] * capacity[p.material[i] as usize] * thermal.temperature_k[i]).sum()
 }
 
 /// α = k/(ρ c) of the slab's material.
@@ -101,8 +111,7 @@ pub fn run() -> Result<CaseReport, String> {
         "bodies=[{ material = \"slab\", motion = \"static\", shape = { box = { min = [0.0, 0.0, 0.0], max = [0.15, 0.09, 0.09] } } }, { material = \"hot\", motion = \"static\", shape = { box = { min = [0.15, 0.0, 0.0], max = [0.3, 0.09, 0.09] } } }]".into(),
         "materials.hot={ kind = \"rigid\", rest_density_kg_m3 = 1000.0, heat_diffusion_cleary1999 = { conductivity_w_m_k = 1000.0, heat_capacity_j_kg_k = 1000.0, initial_temperature_k = 400.0 } }".into(),
     ])?;
-    let heat =
-        |sim: &Simulation| sim.behaviour::<HeatDiffusionCleary1999>().expect("conduction").total_heat_j(&sim.particles);
+    let heat = total_heat_j;
     let spread = |sim: &Simulation| {
         let t = &sim.particles.block::<ThermalFields>().expect("temperatures").temperature_k;
         t.iter().copied().fold(Real::NEG_INFINITY, Real::max) - t.iter().copied().fold(Real::INFINITY, Real::min)

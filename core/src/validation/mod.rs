@@ -172,11 +172,11 @@ const SOFT_WATER: Control = Control {
     what: "a tenth of the speed of sound: the weakly compressible water is soft",
     edits: &[Edit::Set("materials.water.speed_of_sound_m_s=4.43")],
 };
-/// Porous flow off: water never soaks in.
+/// Porous flow set up (porous bodies, their fields) but never run: water never soaks in.
 const NO_ABSORPTION: Control = Control {
     name: "no_absorption",
-    what: "porous flow removed (every porous_lenaerts2009 table): water never soaks in",
-    edits: &[Edit::Remove("materials.*.porous_lenaerts2009")],
+    what: "porous_lenaerts2009 built but never run: water never soaks in or comes out",
+    edits: &[Edit::Skip("porous_lenaerts2009")],
 };
 /// Sand without friction flows like water.
 const FRICTIONLESS_SAND: Control = Control {
