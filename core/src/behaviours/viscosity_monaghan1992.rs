@@ -14,6 +14,15 @@
 //! with the same table on both (soak's `moist_column` threw sand to 3 m).
 //! Solids and shells without the table still take no viscosity.
 //! Kernel: Spiky gradient (Eq 3.16), averaged for mixed sizes (Eq 3.20).
+//!
+//! The term is explicit, so it bounds the step: its kinematic viscosity is
+//! ν = α (h/2) c_s / 10 in 3D (Monaghan 2005, h/2 the smoothing length of
+//! soak's support h), and explicit diffusion is stable for
+//! Δt ≤ (1/8)(h/2)²/ν = 1.25 (h/2)/(α c_s) ([`VISCOUS_DT_FACTOR`]). WCSPH's acoustic step
+//! is always below it; an implicit solver's flow step need not be:
+//! two blobs colliding at 0.5 m/s with α = 1 on DFSPH (16 ms steps against a
+//! bound of 0.8 ms) gained ten times their kinetic energy (measured
+//! 2026-12-20, `soak validate keyframe_weights`).
 
 use super::{per_material, BuildContext, Method};
 use crate::kernels::{averaged_gradient, Kernel, Spiky};
@@ -53,6 +62,8 @@ impl Default for ViscosityParams {
 }
 
 const EPSILON: Real = 0.01;
+/// Δt ≤ this × (h/2)/(α c_s): explicit diffusion's 1/8 with ν = α (h/2) c_s / 10.
+const VISCOUS_DT_FACTOR: Real = 1.25;
 
 #[derive(Clone, Copy, Debug)]
 struct Coefficients {
@@ -118,6 +129,24 @@ impl Behaviour for ViscosityMonaghan1992 {
 
     fn stages(&self) -> &'static [Stage] {
         &[Stage::PairForces]
+    }
+
+    /// The explicit-diffusion bound (module docs), for α scaled by the largest
+    /// behaviour weight: a viscosity weighted 0 does not act and bounds nothing.
+    fn max_dt_s(&self, ctx: &StepContext) -> Option<Real> {
+        let p = &*ctx.particles;
+        let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
+        let largest_weight = weights.map_or(1.0, |w| w.par_iter().copied().reduce(|| 0.0, Real::max));
+        let table = &self.table;
+        let bound = (0..p.len())
+            .into_par_iter()
+            .filter_map(|i| {
+                let c = table[p.material[i] as usize]?;
+                let alpha = c.alpha.max(c.wall_alpha) * largest_weight;
+                (alpha > 0.0).then(|| VISCOUS_DT_FACTOR * 0.5 * p.h[i] / (alpha * c.speed_of_sound))
+            })
+            .reduce(|| Real::INFINITY, Real::min);
+        bound.is_finite().then_some(bound)
     }
 
     fn run(&mut self, _stage: Stage, ctx: &mut StepContext) {

@@ -8,6 +8,14 @@
 //! keyframes' values, worked out here from the keys (not by the simulator's
 //! interpolation), to 1e-12: a weight held at a key, a missing smoothstep or a
 //! temperature read from the wrong particle all fail.
+//!
+//! The weights must also act (bookkeeping alone passes for a method that
+//! ignores its column): two water blobs collide head-on in zero gravity
+//! (`collision`), with viscosity α = 1 weighted 1, unweighted, weighted 0, and
+//! without viscosity. Their kinetic energy after the collision must be the
+//! same, to 1e-9, for weight 1 and no weights, and for weight 0 and no
+//! viscosity, while viscosity takes away at least [`MIN_VISCOUS_LOSS`] of it
+//! (else the comparison says nothing).
 
 use super::{CaseReport, Check};
 use crate::live::ParameterValue;
@@ -17,6 +25,70 @@ use crate::Real;
 use std::time::Instant;
 
 pub const MAX_ERROR: Real = 1e-12;
+/// Largest relative difference of the collisions' kinetic energies that must agree.
+const MAX_WEIGHTED_DIFFERENCE: Real = 1e-9;
+/// Least share of the inviscid collision's kinetic energy the viscous one must lose.
+const MIN_VISCOUS_LOSS: Real = 0.1;
+const COLLISION_S: Real = 0.4;
+
+/// Two 0.1 m water blobs at ±0.5 m/s in zero gravity; `viscosity` is the
+/// water's viscosity table line or nothing.
+fn collision(viscosity: &str) -> String {
+    format!(
+        r#"
+name = "keyframe_weights_collision"
+[solver]
+particle_spacing_m = 0.02
+gravity_m_s2 = [0.0, 0.0, 0.0]
+pressure = "dfsph_bender2017"
+[materials.water]
+kind = "fluid"
+{viscosity}
+[[bodies]]
+material = "water"
+shape = {{ box = {{ min = [0.0, 0.0, 0.0], max = [0.1, 0.1, 0.1] }} }}
+velocity_m_s = [0.5, 0.0, 0.0]
+[[bodies]]
+material = "water"
+shape = {{ box = {{ min = [0.14, 0.0, 0.0], max = [0.24, 0.1, 0.1] }} }}
+velocity_m_s = [-0.5, 0.0, 0.0]
+"#
+    )
+}
+
+/// The kinetic energy after [`COLLISION_S`] of the collision with `viscosity`.
+fn collision_energy_j(viscosity: &str) -> Result<(Real, u64), String> {
+    let mut sim = super::parse_scene(&collision(viscosity), "keyframe_weights_collision")
+        .map_err(|e| e.to_string())?
+        .instantiate()
+        .map_err(|e| e.to_string())?;
+    while sim.time_s() < COLLISION_S {
+        sim.step().map_err(|e| e.to_string())?;
+    }
+    Ok((sim.diagnostics().kinetic_energy_j, sim.step_count()))
+}
+
+/// The collision's checks: weights 1 and 0 against no weights and no viscosity.
+fn collision_checks() -> Result<(Vec<Check>, u64), String> {
+    let viscous = "viscosity_monaghan1992 = { alpha = 1.0 }";
+    let weighted =
+        |w: Real| format!("{viscous}\nweights.viscosity_monaghan1992 = {{ keys = [[0.0, {w:?}], [1.0, {w:?}]] }}");
+    let (on, s1) = collision_energy_j(&weighted(1.0))?;
+    let (unweighted, s2) = collision_energy_j(viscous)?;
+    let (off, s3) = collision_energy_j(&weighted(0.0))?;
+    let (inviscid, s4) = collision_energy_j("")?;
+    let relative = |a: Real, b: Real| (a - b).abs() / b.abs().max(Real::MIN_POSITIVE);
+    Ok((
+        vec![
+            Check::bounded("weight_1_against_unweighted_rel", relative(on, unweighted), MAX_WEIGHTED_DIFFERENCE),
+            Check::bounded("weight_0_against_inviscid_rel", relative(off, inviscid), MAX_WEIGHTED_DIFFERENCE),
+            Check::at_least("viscous_loss_share", 1.0 - unweighted / inviscid, MIN_VISCOUS_LOSS),
+            Check::reported("collision_energy_inviscid_j", inviscid),
+            Check::reported("collision_energy_viscous_j", unweighted),
+        ],
+        s1 + s2 + s3 + s4,
+    ))
+}
 const TIMES_S: [Real; 5] = [0.2, 0.6, 1.0, 1.4, 1.8];
 const METHOD: &str = "viscosity_monaghan1992";
 
@@ -133,12 +205,18 @@ pub fn run() -> Result<CaseReport, String> {
         Check::reported("warm_particle_share", warm_share),
     ];
     all.extend(checks);
+    let (collision, collision_steps) = collision_checks()?;
+    all.extend(collision);
     Ok(CaseReport::from_checks(
         "keyframe_weights",
         sim.particles.len(),
-        sim.step_count(),
+        sim.step_count() + collision_steps,
         start.elapsed().as_secs_f64(),
-        format!("keyframed weights (time line, smoothstep; temperature, linear) and a keyframed property at {TIMES_S:?} s against the keys: exact to {MAX_ERROR:e}"),
+        format!(
+            "keyframed weights (time line, smoothstep; temperature, linear) and a keyframed property at {TIMES_S:?} s \
+             against the keys: exact to {MAX_ERROR:e}; a viscous collision weighted 1 and 0 as unweighted and \
+             inviscid to {MAX_WEIGHTED_DIFFERENCE:e}"
+        ),
         all,
     ))
 }

@@ -51,11 +51,19 @@
 //!
 //! Reference: σ = √(A g k + ν² k⁴) − ν k² (Chandrasekhar 1961) with ν the
 //! kinematic viscosity of Monaghan's artificial viscosity, α h c_s / 10 in 3D
-//! (Monaghan 2005). Bound: |σ − σ_ref|/σ_ref ≤ 0.2 (`growth_rate_rel_error`).
-//! A frozen or equal-density flow (σ ≈ 0) or one that blows up fails.
+//! (Monaghan 2005). Bounds: |σ − σ_ref|/σ_ref ≤ 0.2 (`growth_rate_rel_error`),
+//! the fitted seed c σ within 30 % of the imposed v0 (`fitted_v0_rel_error`)
+//! and the response at 0.1 s at least 0.7 of the eigenmode's
+//! (`early_response_rel`): a noise fit near σ_ref cannot pass. A frozen or
+//! equal-density flow (σ ≈ 0) or one that blows up fails.
 
 use super::{CaseReport, Check};
 use crate::scene::Scene;
+
+/// Largest |c σ / V0 − 1| of the fit's seed against the imposed one.
+const MAX_SEED_ERROR: Real = 0.3;
+/// Least response at EARLY_S against the linear eigenmode's (about 1 for a fluid).
+const MIN_EARLY_RESPONSE: Real = 0.7;
 use crate::{Real, Simulation, Vec3};
 use std::time::Instant;
 
@@ -243,11 +251,14 @@ pub fn run_at(spacing: Real) -> Result<CaseReport, String> {
             Check::bounded("growth_rate_rel_error", error, MAX_REL_ERROR),
             Check::reported("growth_rate_s", sigma),
             Check::reported("reference_growth_rate_s", reference),
-            // V0/σ of the eigenmode started at V0 (a check on the fit: V0 = {V0} m/s).
+            // The fit's seed c σ must be the imposed V0, and the response at EARLY_S
+            // the eigenmode's: a noise fit that lands near σ_ref with the wrong
+            // amplitude, or a mode that answered elastically first, fails.
             Check::reported("fitted_v0_m_s", amplitude * sigma),
+            Check::bounded("fitted_v0_rel_error", (amplitude * sigma / V0 - 1.0).abs(), MAX_SEED_ERROR),
             Check::reported("fit_window_end_s", window_end),
             Check::reported("final_displacement_m", displacement),
-            Check::reported("early_response_rel", early),
+            Check::at_least("early_response_rel", early, MIN_EARLY_RESPONSE),
         ],
     ))
 }
