@@ -175,8 +175,8 @@ fn validation_page() -> String {
          A case's negative controls are broken variants of its model, which its checks must fail: \
          `--controls` runs them after the case, prints `caught` or `PASSED!` for each, adds \
          `\"controls\": [{\"name\", \"what\", \"passed\", \"metrics\"}]` to the case's JSON record (and \
-         `\"error\"` when a variant did not run to its checks), and exits 1 when a broken variant passes or \
-         does not run.\n\n",
+         `\"error\"` when a variant did not run, `\"refused\"` when the case stopped with an error on it, which \
+         counts as caught), and exits 1 when a broken variant passes or does not run.\n\n",
     );
     out.push_str("| case | group | negative controls |\n|---|---|---|\n");
     for case in soak_core::validation::CASES {

@@ -33,6 +33,9 @@ pub struct ControlJson {
     pub metrics: BTreeMap<String, f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub error: Option<String>,
+    /// The case's own error on the broken model (a failure: the control caught it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refused: Option<String>,
 }
 
 fn metrics_json(metrics: &[(String, soak_core::Real)]) -> BTreeMap<String, f64> {
@@ -62,6 +65,7 @@ impl From<&ControlReport> for ControlJson {
             passed: c.passed,
             metrics: metrics_json(&c.metrics),
             error: c.error.clone(),
+            refused: c.refused.clone(),
         }
     }
 }
@@ -128,7 +132,7 @@ fn print_controls(reports: &[CaseReport], controls: &[Vec<ControlReport>]) {
                 (None, false) => "caught",
             };
             println!("{:<22} {:<24} {:<10} {}", report.name, c.name, result, c.what);
-            let detail = match &c.error {
+            let detail = match c.error.as_ref().or(c.refused.as_ref()) {
                 Some(e) => e.clone(),
                 None => c
                     .metrics

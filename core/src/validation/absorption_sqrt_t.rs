@@ -41,6 +41,8 @@ pub const MAX_EXPONENT_ERROR: Real = 0.05;
 const FIT_FROM_SPACINGS: Real = 5.0;
 const FIT_TO_SPACINGS: Real = 35.0;
 const MAX_SIMULATED_S: Real = 600.0;
+/// A column into which no water has moved by then has no front to fit.
+const NO_FRONT_BY_S: Real = 30.0;
 
 /// Indices of the face layer and the pore capacity ρ_f φ V of each particle.
 fn face_and_capacity(sim: &Simulation, top: Real, dx: Real) -> (Vec<bool>, Vec<Real>) {
@@ -86,6 +88,9 @@ pub fn run() -> Result<CaseReport, String> {
             .fold(0.0, Real::max);
         if front_depth >= FIT_FROM_SPACINGS * dx && absorbed > 0.0 {
             samples.push((sim.time_s(), absorbed));
+        }
+        if front_depth == 0.0 && sim.time_s() > NO_FRONT_BY_S {
+            return Err(format!("no water moved into the column in {NO_FRONT_BY_S} s"));
         }
     }
     if samples.len() < 10 {

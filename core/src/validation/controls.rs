@@ -44,9 +44,12 @@ pub struct ControlReport {
     pub what: String,
     pub passed: bool,
     pub metrics: Vec<(String, crate::Real)>,
-    /// Why the broken variant did not run to its checks, if it did not.
-    /// A variant that fails to build (a typo in its path) proves nothing.
+    /// Why the broken variant did not run, if it did not: its edits did not
+    /// apply, it broke no scene, or the case panicked. Such a variant proves nothing.
     pub error: Option<String>,
+    /// The case's own refusal of the broken model (it stopped with an error,
+    /// such as "too few samples to fit"): a failure, so the control caught it.
+    pub refused: Option<String>,
 }
 
 impl ControlReport {
@@ -61,6 +64,8 @@ thread_local! {
     static ACTIVE: Cell<Option<&'static Control>> = const { Cell::new(None) };
     /// How many scenes the running control has broken.
     static BROKEN_SCENES: Cell<usize> = const { Cell::new(0) };
+    /// Whether one of its edits failed to apply.
+    static EDIT_FAILED: Cell<bool> = const { Cell::new(false) };
 }
 
 /// Runs `case` with `control`'s edits applied to every scene it parses.
@@ -73,21 +78,34 @@ pub fn run_under(control: &'static Control, case: fn() -> Result<super::CaseRepo
     }
     let _restore = Restore(ACTIVE.with(|a| a.replace(Some(control))));
     BROKEN_SCENES.with(|n| n.set(0));
+    EDIT_FAILED.with(|f| f.set(false));
     // A broken model may break the case's own code: a panic is reported, not propagated.
-    let outcome = std::panic::catch_unwind(case).unwrap_or_else(|panic| {
+    let outcome = std::panic::catch_unwind(case).map_err(|panic| {
         let message =
             panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned());
-        Err(format!("the case panicked: {}", message.unwrap_or_default()))
+        format!("the case panicked: {}", message.unwrap_or_default())
     });
-    let (passed, metrics, error) = match outcome {
-        // A case that built its scene some other way ran the unbroken model.
-        Ok(_) if BROKEN_SCENES.with(Cell::get) == 0 => {
-            (false, Vec::new(), Some("the case built no scene through validation::parse_scene".to_string()))
-        }
-        Ok(report) => (report.passed, report.metrics, None),
-        Err(e) => (false, Vec::new(), Some(e)),
+    let broke_nothing = BROKEN_SCENES.with(Cell::get) == 0;
+    let edit_failed = EDIT_FAILED.with(Cell::get);
+    let mut report = ControlReport {
+        name: control.name.into(),
+        what: control.what.into(),
+        passed: false,
+        metrics: Vec::new(),
+        error: None,
+        refused: None,
     };
-    ControlReport { name: control.name.into(), what: control.what.into(), passed, metrics, error }
+    match outcome {
+        Err(panicked) => report.error = Some(panicked),
+        Ok(Err(e)) if edit_failed => report.error = Some(e),
+        // A case that built its scene some other way ran the unbroken model.
+        Ok(_) if broke_nothing => {
+            report.error = Some("the case built no scene through validation::parse_scene".to_string())
+        }
+        Ok(Err(refusal)) => report.refused = Some(refusal),
+        Ok(Ok(case)) => (report.passed, report.metrics) = (case.passed, case.metrics),
+    }
+    report
 }
 
 /// [`Scene::parse`] with the running control's edits.
@@ -100,7 +118,10 @@ pub(crate) fn parse_scene_with(text: &str, file: &str, overrides: &[String]) -> 
     match ACTIVE.with(Cell::get) {
         None => Scene::parse_with_overrides(text, file, overrides),
         Some(control) => {
-            let broken = apply(control, text).map_err(|m| SceneError::unlocated(file, m))?;
+            let broken = apply(control, text).map_err(|m| {
+                EDIT_FAILED.with(|f| f.set(true));
+                SceneError::unlocated(file, m)
+            })?;
             BROKEN_SCENES.with(|n| n.set(n.get() + 1));
             let mut scene =
                 Scene::parse_with_overrides(&broken, &format!("{file} (control {})", control.name), overrides)?;
@@ -220,6 +241,16 @@ mod tests {
         ))
     }
 
+    /// Refuses a scene without viscosity, as a case refuses a model it cannot fit.
+    fn refusing_case() -> Result<super::super::CaseReport, String> {
+        let report = viscous_case()?;
+        if report.passed {
+            Ok(report)
+        } else {
+            Err("no viscosity to measure".into())
+        }
+    }
+
     fn unbreakable_case() -> Result<super::super::CaseReport, String> {
         Ok(super::super::CaseReport::from_checks("unbreakable", 0, 0, 0.0, String::new(), vec![]))
     }
@@ -236,6 +267,9 @@ mod tests {
         let report = run_under(&INVISCID, viscous_case);
         assert!(report.caught(), "{report:?}");
         assert!(viscous_case().unwrap().passed, "the control outlived its run");
+        // A case that refuses the broken model has failed it.
+        let report = run_under(&INVISCID, refusing_case);
+        assert!(report.caught() && report.refused.is_some(), "{report:?}");
         // A case that parses no scene through the helpers ran the real model: not evidence.
         let report = run_under(&INVISCID, unbreakable_case);
         assert!(!report.caught() && report.error.is_some(), "{report:?}");
