@@ -9,8 +9,11 @@
 //! busy moment of the machine hits both). The window is one in which the
 //! sponges go on absorbing (the absorbed water must grow inside it by
 //! [`MIN_ABSORBED_GROWTH`] of the water), past the first filling: until
-//! 2026-12-20 it was the first 0.06 s, where the sponges fill fastest and
-//! the exchange sub-steps most (1.78–1.84 there). The figure, `cost_ratio_per_sim_s`,
+//! 2026-12-20 it was the first 0.06 s (1.78–1.84 there). Measured over
+//! 0.1–0.3 s: 5.06, 57 against 11 ms per step at the same Δt. The exchange's
+//! sub-step is set by the fastest-filling particle and taken by all, and
+//! more particles are small and fast-filling once the sponges have
+//! started absorbing. The figure, `cost_ratio_per_sim_s`,
 //! is the wall time to simulate the same interval with porous flow over
 //! without: it counts the exchange, the small particles absorption makes and
 //! the step they need. Per particle-step and per step are reported beside it,
@@ -27,8 +30,9 @@ const SPACING_M: &str = "solver.particle_spacing_m=0.005";
 const WARM_UP_S: Real = 0.1;
 const ROUNDS: usize = 5;
 const ROUND_S: Real = 0.04;
-/// The least growth of the absorbed share of the water over the timed window.
-const MIN_ABSORBED_GROWTH: Real = 0.0;
+/// The least growth of the absorbed share of the water over the timed window
+/// (0.23 → 0.41 measured, 2026-12-20).
+const MIN_ABSORBED_GROWTH: Real = 0.05;
 
 /// Accumulated timing of one of the two runs.
 #[derive(Default)]
