@@ -202,6 +202,12 @@ const STIFF_PLATE: Control = Control {
     edits: &[Edit::Set("materials.plate.elastic_becker2009.youngs_modulus_pa=8e6")],
 };
 
+/// A cloth a hundred times softer than the scene's: it sags far past 10 %.
+const SOFT_CLOTH: Control = Control {
+    name: "stiffness_0.01x",
+    what: "the cloth's stretch stiffness at 20 N/m, 1 % of the scene's: it stretches like rubber",
+    edits: &[Edit::Set("materials.linen.cloth_lenaerts2009.stretch_stiffness_n_m=20.0")],
+};
 const THIN_BOUNDARY_SKIPPED: Control = Control {
     name: "thin_boundary_skipped",
     what: "thin_boundary_lenaerts2009 (Eq 4.11–4.14) built but never run: sheets rely on SPH pressure alone",
@@ -232,7 +238,7 @@ pub const CASES: &[Case] = &[
     case("sinking_box", Group::Solids, sinking_box::run).with(&[GRAVITY_OFF_FROM_REST]),
     case("plate", Group::Solids, plate::run).with(&[STIFF_PLATE]),
     case("stiff_elastic", Group::Solids, stiff_elastic::run),
-    case("cloth_stretch", Group::Solids, cloth_stretch::run),
+    case("cloth_stretch", Group::Solids, cloth_stretch::run).with(&[SOFT_CLOTH]),
     case("leaks", Group::Solids, leaks::run).with(&[THIN_BOUNDARY_SKIPPED]),
     case("porous_mass", Group::Porous, porous_mass::run).with(&[NO_ABSORPTION]),
     case("absorption_sqrt_t", Group::Porous, absorption_sqrt_t::run).with(&[NO_ABSORPTION]),
