@@ -202,6 +202,13 @@ const STIFF_PLATE: Control = Control {
     edits: &[Edit::Set("materials.plate.elastic_becker2009.youngs_modulus_pa=8e6")],
 };
 
+/// The rigid body's method left out: its particles fly apart as free particles,
+/// which conserve both momenta just as well.
+const RIGIDITY_SKIPPED: Control = Control {
+    name: "rigidity_skipped",
+    what: "rigid_bodies_baraff1997 built but never run: the block's particles fly free",
+    edits: &[Edit::Skip("rigid_bodies_baraff1997")],
+};
 /// A cloth a hundred times softer than the scene's: it sags far past 10 %.
 const SOFT_CLOTH: Control = Control {
     name: "stiffness_0.01x",
@@ -233,7 +240,7 @@ pub const CASES: &[Case] = &[
     case("hydrostatic_wcsph", Group::Fluid, hydrostatic::run_wcsph).with(&[SOFT_WATER]),
     case("dam_break", Group::Fluid, dam_break::run_case).with(&[GRAVITY_OFF]),
     case("obstacle_dam_break", Group::Fluid, obstacle_dam_break::run).with(&[GRAVITY_OFF]),
-    case("rigid_free_flight", Group::Solids, rigid_free_flight::run),
+    case("rigid_free_flight", Group::Solids, rigid_free_flight::run).with(&[RIGIDITY_SKIPPED]),
     case("floating", Group::Solids, floating::run).with(&[GRAVITY_OFF_FROM_REST]),
     case("sinking_box", Group::Solids, sinking_box::run).with(&[GRAVITY_OFF_FROM_REST]),
     case("plate", Group::Solids, plate::run).with(&[STIFF_PLATE]),
