@@ -4,8 +4,12 @@
 //! `funnel_blob`, a dry foam blob resting in a funnel under a pour, against the
 //! same blob without the pour. Reported: how far above the outlet the dry blob's
 //! centre rests at the end, when the wet blob's centre passes the outlet, and the
-//! most water the blob held; bounded: the dry blob must stay above the outlet and
-//! the wet one must pass it within the run.
+//! most water the blob held; bounded: the dry blob must stay above the outlet,
+//! the wet one must pass it within the run, and it must have soaked
+//! (≥ [`MIN_WATER_HELD_KG`]). Not yet shown: that the soaking, and not the
+//! pour's weight, takes it through. With porous flow left out, the pour
+//! pushed the unsoaked blob through by 2.98 s, against 1.58 s soaked
+//! (2026-12-20); the case should run that pour as its own reference.
 
 use super::porous_mass::smallest_fluid_share;
 use super::{CaseReport, Check};
@@ -15,6 +19,8 @@ use crate::{Real, Simulation};
 use std::time::Instant;
 
 const DURATION_S: Real = 3.0;
+/// The water the wet blob must have held at some moment (kg): it holds 0.40.
+const MIN_WATER_HELD_KG: Real = 0.1;
 /// Steps between looks at the blob.
 const LOOK_EVERY: u64 = 20;
 
@@ -87,7 +93,9 @@ pub fn run() -> Result<CaseReport, String> {
             Check::reported("dry_centre_above_outlet_m", dry.centre - outlet_y),
             Check::reported("wet_through_s", wet.through_s.unwrap_or(Real::INFINITY)),
             Check::bounded("ordering_failed", (!sagged_as_it_should) as u8 as Real, 0.0),
-            Check::reported("most_water_held_kg", wet.most_water),
+            // The pour alone pushes an unsoaked blob through by 2.98 s (the
+            // no_absorption control); the blob must have soaked to count.
+            Check::at_least("most_water_held_kg", wet.most_water, MIN_WATER_HELD_KG),
             Check::reported("smallest_fluid_particle_share", wet.smallest),
         ],
     ))
