@@ -11,11 +11,16 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-/// A run that writes a chunk (4 MiB) about every half second: 8k particles, a frame every 2 ms.
-fn start_recording(path: &Path) -> std::process::Child {
+/// Frames every 2 ms of simulated time: 8k particles fill a 4 MiB chunk about every half second.
+const FAST_FRAMES_S: f64 = 0.002;
+/// Frames every 0.05 s: a few hundred kB a second, far from filling a chunk.
+const SLOW_FRAMES_S: f64 = 0.05;
+
+/// The 8k-particle dam break, recording a frame every `interval_s` simulated seconds.
+fn start_recording(path: &Path, interval_s: f64) -> std::process::Child {
     Command::new(common::soak_bin())
         .args(["run", "dam_break", "--until", "100", "--set", "solver.particle_spacing_m=0.03"])
-        .args(["--set", "output.interval_s=0.002", "--no-ros", "--record", path.to_str().unwrap()])
+        .args(["--set", &format!("output.interval_s={interval_s}"), "--no-ros", "--record", path.to_str().unwrap()])
         .stderr(Stdio::null())
         .spawn()
         .unwrap()
@@ -52,7 +57,7 @@ fn twenty_interrupted_recordings_are_readable_by_mcap_ros2_support() {
             .map(|(k, &t)| {
                 let n = 2 * pair + k;
                 let path = dir.join(format!("run{n}.mcap"));
-                (n, t, path.clone(), start_recording(&path))
+                (n, t, path.clone(), start_recording(&path, FAST_FRAMES_S))
             })
             .collect();
         for (n, t, path, mut child) in runs {
@@ -97,17 +102,6 @@ fn twenty_interrupted_recordings_are_readable_by_mcap_ros2_support() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A run whose frames come slowly: 8k particles, a frame every 0.05 simulated
-/// seconds, a few hundred kB a second, far from filling a 4 MiB chunk.
-fn start_slow_recording(path: &Path) -> std::process::Child {
-    Command::new(common::soak_bin())
-        .args(["run", "dam_break", "--until", "100", "--set", "solver.particle_spacing_m=0.03"])
-        .args(["--set", "output.interval_s=0.05", "--no-ros", "--record", path.to_str().unwrap()])
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap()
-}
-
 #[test]
 fn a_slow_run_killed_at_any_moment_keeps_all_but_its_last_second() {
     let dir = common::temp_dir("record-killed-slow");
@@ -120,7 +114,7 @@ fn a_slow_run_killed_at_any_moment_keeps_all_but_its_last_second() {
             .enumerate()
             .map(|(k, &t)| {
                 let path = dir.join(format!("slow{}.mcap", 2 * pair + k));
-                (t, path.clone(), start_slow_recording(&path), std::time::Instant::now())
+                (t, path.clone(), start_recording(&path, SLOW_FRAMES_S), std::time::Instant::now())
             })
             .collect();
         for (t, path, mut child, started) in runs {

@@ -192,6 +192,15 @@ pub struct HeatDiffusionCleary1999 {
     min_dt_s: Real,
 }
 
+/// Σ m c T over the particles whose material has a heat capacity
+/// (`capacity(material)`, J/(kg·K)); 0 without temperatures.
+pub fn heat_j(p: &Particles, capacity: impl Fn(usize) -> Option<Real>) -> Real {
+    let Some(thermal) = p.block::<ThermalFields>() else { return 0.0 };
+    (0..p.len())
+        .filter_map(|i| capacity(p.material[i] as usize).map(|c| p.mass[i] * c * thermal.temperature_k[i]))
+        .sum()
+}
+
 impl HeatDiffusionCleary1999 {
     fn coefficients(materials: &[Material]) -> Vec<Option<Coefficients>> {
         materials
@@ -218,10 +227,7 @@ impl HeatDiffusionCleary1999 {
 
     /// Total heat Σ m c T of the conducting particles (J).
     pub fn total_heat_j(&self, p: &Particles) -> Real {
-        let Some(thermal) = p.block::<ThermalFields>() else { return 0.0 };
-        (0..p.len())
-            .filter_map(|i| self.table[p.material[i] as usize].map(|c| p.mass[i] * c.heat_capacity * thermal.temperature_k[i]))
-            .sum()
+        heat_j(p, |material| self.table[material].map(|c| c.heat_capacity))
     }
 
     /// Heat the sources have put in so far (J): power over time, and what

@@ -18,7 +18,7 @@
 //! (96.39 K at 2 s; a slab that does not conduct keeps 100 K).
 
 use super::{CaseReport, Check};
-use crate::behaviours::heat_diffusion_cleary1999::{HeatParams, ThermalFields};
+use crate::behaviours::heat_diffusion_cleary1999::{heat_j, HeatParams, ThermalFields};
 use crate::scene::builtin_text;
 use crate::simulation::Simulation;
 use crate::{real_to_f64, Real};
@@ -55,14 +55,10 @@ fn slab(overrides: &[String]) -> Result<Simulation, String> {
     scene.instantiate().map_err(|e| e.to_string())
 }
 
-/// Σ m c T over the particles (J), from the materials' heat capacities (the
-/// case's own sum, so that it reads a slab whose conduction does not run).
+/// Σ m c T over the particles (J), with the scene's heat capacities, so that
+/// it reads a slab whose conduction does not run (the `conduction_skipped` control).
 fn total_heat_j(sim: &Simulation) -> Real {
-    let p = &sim.particles;
-    let Some(thermal) = p.block::<ThermalFields>() else { return 0.0 };
-    let capacity: Vec<Real> =
-        sim.materials.iter().map(|m| m.params::<HeatParams>().map_or(0.0, |h| h.heat_capacity_j_kg_k.get())).collect();
-    (0..p.len()).map(|i| p.mass[i] * capacity[p.material[i] as usize] * thermal.temperature_k[i]).sum()
+    heat_j(&sim.particles, |m| sim.materials[m].params::<HeatParams>().map(|h| h.heat_capacity_j_kg_k.get()))
 }
 
 /// α = k/(ρ c) of the slab's material.

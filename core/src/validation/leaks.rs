@@ -83,6 +83,15 @@ friction = 0.1
 material = "membrane"
 shape = { box = { min = [0.0, 0.26, 0.0], max = [0.4, 0.3, 0.4] } }"#;
 
+/// The fluid inside a sheet's frame at one moment.
+struct SheetSample {
+    /// Per fluid particle: `Some(true)` on the fluid's side of the sheet,
+    /// `Some(false)` more than a spacing beyond it, `None` between.
+    sides: HashMap<u32, Option<bool>>,
+    /// How many are within a spacing of the sheet.
+    touching: usize,
+}
+
 /// What one sheet's run measured.
 struct SheetRun {
     /// Fluid particles that went through it.
@@ -137,46 +146,35 @@ impl Sheet {
         }
     }
 
-    /// Every fluid particle inside the frame: `Some(true)` on the fluid's side
-    /// of the cloth, `Some(false)` more than a spacing beyond it, `None` between.
-    fn sides(&self, sim: &Simulation, dx: Real) -> HashMap<u32, Option<bool>> {
+    /// Where the fluid inside the frame is against the sheet now ([`SheetSample`]).
+    fn sample(&self, sim: &Simulation, dx: Real) -> SheetSample {
         let p = &sim.particles;
-        self.sides_of(&p.x, &p.phase, &p.id, dx)
+        self.sample_of(&p.x, &p.phase, &p.id, dx)
     }
 
-    /// [`Sheet::sides`] on particle arrays. The sheet's depth under a particle
+    /// [`Sheet::sample`] on particle arrays. The sheet's depth under a particle
     /// is that of the sheet particles in its cell (spacing `dx`, across the
     /// normal), or, where the cell has none (a hole, or a sheet sampled coarser
     /// than `dx`), that of the nearest cell that has some: a particle that goes
     /// through a hole counts like any other.
-    fn sides_of(&self, x: &[crate::Vec3], phase: &[Phase], id: &[u32], dx: Real) -> HashMap<u32, Option<bool>> {
-        let Some(sheet) = self.sheet_depths(x, phase, dx) else { return HashMap::new() };
-        self.fluid_in_frame(x, phase, dx)
-            .map(|(i, depth, cell)| {
-                let (far, _) = nearest_cell_value(&sheet, cell);
-                let side = if depth > far {
-                    Some(true)
-                } else if depth < far - dx {
-                    Some(false)
-                } else {
-                    None
-                };
-                (id[i], side)
-            })
-            .collect()
-    }
-
-    /// Fluid particles inside the frame within a spacing (and a half, the slack
-    /// of a resting contact) of the sheet's near side, or in the sheet.
-    fn touching(&self, sim: &Simulation, dx: Real) -> usize {
-        let p = &sim.particles;
-        let Some(sheet) = self.sheet_depths(&p.x, &p.phase, dx) else { return 0 };
-        self.fluid_in_frame(&p.x, &p.phase, dx)
-            .filter(|&(_, depth, cell)| {
-                let (far, near) = nearest_cell_value(&sheet, cell);
-                depth <= near + 1.5 * dx && depth >= far - dx
-            })
-            .count()
+    fn sample_of(&self, x: &[crate::Vec3], phase: &[Phase], id: &[u32], dx: Real) -> SheetSample {
+        let mut sample = SheetSample { sides: HashMap::new(), touching: 0 };
+        let Some(sheet) = self.sheet_depths(x, phase, dx) else { return sample };
+        for (i, depth, cell) in self.fluid_in_frame(x, phase, dx) {
+            let (far, near) = nearest_cell_value(&sheet, cell);
+            let side = if depth > far {
+                Some(true)
+            } else if depth < far - dx {
+                Some(false)
+            } else {
+                None
+            };
+            sample.sides.insert(id[i], side);
+            // Within a spacing (and a half, the slack of a resting contact) of
+            // the sheet's near side, or in the sheet.
+            sample.touching += (depth <= near + 1.5 * dx && depth >= far - dx) as usize;
+        }
+        sample
     }
 
     /// The sheet's extent per cell across the normal (spacing `dx`): its far
@@ -230,8 +228,8 @@ impl Sheet {
             }
             // The last side each particle was seen on while it stayed inside the
             // frame; on the fluid's side then and beyond the cloth now: through it.
-            let now = self.sides(&sim, dx);
-            most_touching = most_touching.max(self.touching(&sim, dx));
+            let SheetSample { sides: now, touching } = self.sample(&sim, dx);
+            most_touching = most_touching.max(touching);
             last_side.retain(|id, _| now.contains_key(id));
             for (id, side) in now {
                 match (side, last_side.get(&id)) {
@@ -402,7 +400,7 @@ mod tests {
     #[test]
     fn particles_in_a_hole_of_the_sheet_are_counted() {
         let (x, phase, id) = holed_sheet();
-        let sides = SHEETS[0].sides_of(&x, &phase, &id, 0.02);
+        let sides = SHEETS[0].sample_of(&x, &phase, &id, 0.02).sides;
         let (above, below) = (id[id.len() - 2], id[id.len() - 1]);
         assert_eq!(sides.get(&above), Some(&Some(true)));
         assert_eq!(sides.get(&below), Some(&Some(false)));

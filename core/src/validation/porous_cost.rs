@@ -91,7 +91,7 @@ pub fn run() -> Result<CaseReport, String> {
             sim.step().map_err(|e| e.to_string())?;
         }
     }
-    let water = |sim: &Simulation| sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg();
+    let water = super::porous_mass::water_total;
     let absorbed_at_start = porous.particles.absorbed_mass_kg() / water(&porous);
     let (mut with, mut without) = (Timing::default(), Timing::default());
     for k in 1..=ROUNDS {
