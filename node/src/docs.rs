@@ -181,7 +181,11 @@ fn validation_page() -> String {
     out.push_str("| case | group | negative controls |\n|---|---|---|\n");
     for case in soak_core::validation::CASES {
         let controls: Vec<String> = case.controls.iter().map(|c| format!("`{}`: {}", c.name, c.what)).collect();
-        let controls = if controls.is_empty() { "none yet".to_string() } else { controls.join("; ") };
+        let controls = match (controls.is_empty(), case.controls_in_tests) {
+            (false, _) => controls.join("; "),
+            (true, Some(tests)) => format!("in the {tests}"),
+            (true, None) => "none yet".to_string(),
+        };
         let _ = writeln!(out, "| `{}` | {:?} | {controls} |", case.name, case.group);
     }
     out

@@ -84,8 +84,10 @@ pub fn validate(cases: &[String], json: Option<&Path>, with_controls: bool) -> R
         eprintln!("soak validate: running {name} …");
         reports.push(case.run().map_err(|e| anyhow::anyhow!("case {name}: {e}"))?);
         if with_controls {
-            if case.controls.is_empty() {
-                eprintln!("soak validate: {name} declares no negative control yet");
+            match (case.controls.is_empty(), case.controls_in_tests) {
+                (true, Some(tests)) => eprintln!("soak validate: {name}'s negative controls are {tests}"),
+                (true, None) => eprintln!("soak validate: {name} declares no negative control yet"),
+                _ => {}
             }
             let reports = case.controls.iter().map(|control| {
                 eprintln!("soak validate: running {name}'s control {} ({}) …", control.name, control.what);

@@ -14,18 +14,18 @@ use std::time::Instant;
 
 pub const MAX_ANGLE_ERROR_DEG: Real = 3.0;
 const ANGLES_DEG: [Real; 2] = [25.0, 35.0];
-const SPACING_M: Real = 0.0075;
+pub const DEFAULT_SPACING_M: Real = 0.0075;
 const CENTRE_X: Real = 0.4;
 const POUR_END_S: Real = 3.0;
 const SETTLE_S: Real = 1.0;
 
-fn scene(angle: Real) -> String {
+fn scene(angle: Real, dx: Real) -> String {
     format!(
         r#"
 name = "angle_of_repose"
 [solver]
 pressure = "wcsph_becker2007"
-particle_spacing_m = {SPACING_M}
+particle_spacing_m = {dx}
 [materials.sand]
 kind = "granular"
 rest_density_kg_m3 = 1600.0
@@ -83,16 +83,21 @@ fn least_squares_slope(points: &[(Real, Real)]) -> Real {
 }
 
 pub fn run() -> Result<CaseReport, String> {
+    run_at(DEFAULT_SPACING_M)
+}
+
+/// The case at spacing `dx`.
+pub fn run_at(dx: Real) -> Result<CaseReport, String> {
     let start = Instant::now();
     let (mut worst, mut particles, mut steps) = (0.0 as Real, 0, 0);
     let mut checks = Vec::new();
     for angle in ANGLES_DEG {
-        let scene = super::parse_scene(&scene(angle), "angle_of_repose").map_err(|e| e.to_string())?;
+        let scene = super::parse_scene(&scene(angle, dx), "angle_of_repose").map_err(|e| e.to_string())?;
         let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
         while sim.time_s() < POUR_END_S + SETTLE_S {
             sim.step().map_err(|e| e.to_string())?;
         }
-        let slope = flank_angle_deg(&sim, CENTRE_X, SPACING_M);
+        let slope = flank_angle_deg(&sim, CENTRE_X, dx);
         worst = worst.max((slope - angle).abs());
         particles = particles.max(sim.particles.len());
         steps += sim.step_count();
@@ -106,5 +111,6 @@ pub fn run() -> Result<CaseReport, String> {
         start.elapsed().as_secs_f64(),
         format!("planar pile poured on a rough floor at friction angles 25° and 35°: flank slope within {MAX_ANGLE_ERROR_DEG}° of the friction angle"),
         checks,
-    ))
+    )
+    .simulated(POUR_END_S + SETTLE_S))
 }

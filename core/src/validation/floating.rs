@@ -121,5 +121,6 @@ pub fn run_at(spacing: Real) -> Result<CaseReport, String> {
             "submerged fraction of boxes of ρ = {DENSITIES:?} kg/m³ against ρ_b/ρ_f (Archimedes), mean over {AVERAGE_S} s after {SETTLE_S} s: ≤ {MAX_ERROR}"
         ),
         checks,
-    ))
+    )
+    .simulated(sim.time_s()))
 }

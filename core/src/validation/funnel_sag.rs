@@ -6,10 +6,11 @@
 //! centre rests at the end, when the wet blob's centre passes the outlet, and the
 //! most water the blob held; bounded: the dry blob must stay above the outlet,
 //! the wet one must pass it within the run, and it must have soaked
-//! (≥ [`MIN_WATER_HELD_KG`]). Not yet shown: that the soaking, and not the
-//! pour's weight, takes it through. With porous flow left out, the pour
-//! pushed the unsoaked blob through by 2.98 s, against 1.58 s soaked
-//! (2026-12-20); the case should run that pour as its own reference.
+//! (≥ [`MIN_WATER_HELD_KG`]). The pour alone also pushes a blob through: with
+//! porous flow left out, the unsoaked blob went through by 2.98 s against
+//! 1.58 s soaked (2026-12-20). So the case runs that pour as its own
+//! reference, and the soaked blob must pass the outlet in at most
+//! [`MAX_THROUGH_SHARE`] of the unsoaked one's time (never: the run's end).
 
 use super::porous_mass::smallest_fluid_share;
 use super::{CaseReport, Check};
@@ -21,6 +22,8 @@ use std::time::Instant;
 const DURATION_S: Real = 3.0;
 /// The water the wet blob must have held at some moment (kg): it holds 0.40.
 const MIN_WATER_HELD_KG: Real = 0.1;
+/// Largest accepted soaked / unsoaked time to pass the outlet.
+const MAX_THROUGH_SHARE: Real = 0.75;
 /// Steps between looks at the blob.
 const LOOK_EVERY: u64 = 20;
 
@@ -75,23 +78,30 @@ pub fn run() -> Result<CaseReport, String> {
         .ok_or("funnel_blob has no funnel body")?;
     let mut dry = wet.clone();
     dry.emitters.clear();
+    let mut unsoaked = wet.clone();
+    unsoaked.skipped_methods.push("porous_lenaerts2009");
     let start = Instant::now();
     let wet = wet.instantiate().map_err(|e| e.to_string())?;
     let particles = wet.particles.len();
     let dry = run_until_through(dry.instantiate().map_err(|e| e.to_string())?, outlet_y)?;
     let wet = run_until_through(wet, outlet_y)?;
+    let unsoaked = run_until_through(unsoaked.instantiate().map_err(|e| e.to_string())?, outlet_y)?;
     let sagged_as_it_should = dry.through_s.is_none() && wet.through_s.is_some();
+    let through_share =
+        wet.through_s.unwrap_or(Real::INFINITY) / unsoaked.through_s.unwrap_or(DURATION_S).max(Real::MIN_POSITIVE);
     Ok(CaseReport::from_checks(
         "funnel_sag",
         particles,
-        dry.steps + wet.steps,
+        dry.steps + wet.steps + unsoaked.steps,
         start.elapsed().as_secs_f64(),
         format!(
-            "a dry foam blob rests in a funnel for {DURATION_S} s; under a pour it soaks and its centre passes the outlet within that time (thesis Fig 6.10)"
+            "a dry foam blob rests in a funnel for {DURATION_S} s; under a pour it soaks and its centre passes the outlet within that time (thesis Fig 6.10), in at most {MAX_THROUGH_SHARE} of the time the same pour takes an unsoaked blob through"
         ),
         vec![
             Check::reported("dry_centre_above_outlet_m", dry.centre - outlet_y),
             Check::reported("wet_through_s", wet.through_s.unwrap_or(Real::INFINITY)),
+            Check::reported("unsoaked_through_s", unsoaked.through_s.unwrap_or(Real::INFINITY)),
+            Check::bounded("through_share_of_unsoaked", through_share, MAX_THROUGH_SHARE),
             Check::bounded("ordering_failed", (!sagged_as_it_should) as u8 as Real, 0.0),
             // The pour alone pushes an unsoaked blob through by 2.98 s (the
             // no_absorption control); the blob must have soaked to count.

@@ -6,8 +6,12 @@
 //! above; the final height H∞/L0 is reported beside theirs (a below a ≈ 1.15,
 //! a^(2/5) above), and so is the exponent of the runout fitted over the
 //! power-law branch (a > 2.3: 4 and 8; Lube 2/3).
+//! The final heights must be within [`MAX_HEIGHT_REL_ERROR`] of Lube's.
 //! The same column at a = 2 without friction (µ_f = 0, smooth floor) spreads
-//! like water and must run out at least twice as far.
+//! like water and must run out at least twice as far: its front is taken at
+//! the time the frictional column stopped, in a channel 3 m long (in the
+//! scene's 1 m channel it reached the end wall, 9 L0, and the ratio measured
+//! the wall); a front within two spacings of the end wall scores NaN, a fail.
 //!
 //! The front is the farthest particle with at least [`FRONT_CROWD`] others
 //! within 2 dx behind it along the channel (a grain thrown ahead is not the
@@ -23,6 +27,8 @@ use std::time::Instant;
 
 pub const MAX_RUNOUT_REL_ERROR: Real = 0.3;
 pub const MIN_FRICTIONLESS_RATIO: Real = 2.0;
+/// Largest accepted |H∞ − Lube's|/Lube's.
+pub const MAX_HEIGHT_REL_ERROR: Real = 0.1;
 const ASPECT_RATIOS: [Real; 5] = [0.5, 1.0, 2.0, 4.0, 8.0];
 /// Where Lube et al.'s power-law branch begins.
 const LARGE_A: Real = 2.3;
@@ -35,6 +41,9 @@ const FRONT_CROWD: usize = 5;
 const BODY_MAX: &str = "max = [0.1, 0.2, 0.05]";
 /// The floor's friction in the scene file.
 const FLOOR_FRICTION: &str = "floor_friction = 0.58";
+/// The channel's far corner in the scene file, and the frictionless run's longer channel.
+const CHANNEL_MAX: &str = "max = [1.0, 1.0, 0.05]";
+const LONG_CHANNEL_M: Real = 3.0;
 
 /// Lube et al. 2005, planar: (L∞ − L0)/L0.
 pub fn lube_runout(a: Real) -> Real {
@@ -59,6 +68,8 @@ pub struct Collapse {
     pub runout: Real,
     pub height: Real,
     pub stopped_s: Real,
+    /// Simulated time of the run (s): to rest, or to its time limit.
+    pub simulated_s: Real,
     pub particles: usize,
     pub steps: u64,
 }
@@ -67,7 +78,7 @@ pub struct Collapse {
 /// µ_f = 0 and a smooth floor.
 pub fn collapse_scene(a: Real, dx: Real, frictionless: bool) -> Result<Scene, String> {
     let text = builtin_text("sand_collapse").ok_or("no built-in scene sand_collapse")?;
-    for line in [BODY_MAX, FLOOR_FRICTION] {
+    for line in [BODY_MAX, FLOOR_FRICTION, CHANNEL_MAX] {
         if !text.contains(line) {
             return Err(format!("sand_collapse no longer has {line}"));
         }
@@ -75,7 +86,9 @@ pub fn collapse_scene(a: Real, dx: Real, frictionless: bool) -> Result<Scene, St
     let mut text = text.replace(BODY_MAX, &format!("max = [0.1, {:.6}, 0.05]", a * L0_M));
     let mut overrides = vec![format!("solver.particle_spacing_m={dx}")];
     if frictionless {
-        text = text.replace(FLOOR_FRICTION, "floor_friction = 0.0");
+        text = text
+            .replace(FLOOR_FRICTION, "floor_friction = 0.0")
+            .replace(CHANNEL_MAX, &format!("max = [{LONG_CHANNEL_M:?}, 1.0, 0.05]"));
         overrides.push("materials.sand.sand_zhu2005.friction_angle_deg=0.0".into());
     }
     super::parse_scene_with(&text, "sand_collapse", &overrides).map_err(|e| e.to_string())
@@ -109,9 +122,22 @@ pub fn run_collapse(scene: &Scene, a: Real) -> Result<Collapse, String> {
         runout: (front - L0_M) / L0_M,
         height: top / L0_M,
         stopped_s,
+        simulated_s: sim.time_s(),
         particles: sim.particles.len(),
         steps: sim.step_count(),
     })
+}
+
+/// (L(t) − L0)/L0 at `t_s` of the frictionless column (its longer channel);
+/// NaN if its front is within two spacings of the channel's end.
+fn frictionless_front(a: Real, dx: Real, t_s: Real) -> Result<(Real, u64), String> {
+    let mut sim = collapse_scene(a, dx, true)?.instantiate().map_err(|e| e.to_string())?;
+    while sim.time_s() < t_s {
+        sim.step().map_err(|e| e.to_string())?;
+    }
+    let (front, _) = deposit(&sim, dx);
+    let runout = if front < LONG_CHANNEL_M - 2.0 * dx { (front - L0_M) / L0_M } else { Real::NAN };
+    Ok((runout, sim.step_count()))
 }
 
 /// The deposit's front and top (m), each to the particle's outer edge.
@@ -133,7 +159,8 @@ pub fn run_at(dx: Real) -> Result<CaseReport, String> {
     let mut checks = Vec::new();
     let (mut worst, mut particles, mut steps) = (0.0 as Real, 0, 0);
     let mut large = Vec::new();
-    let mut at_two = Real::NAN;
+    let (mut at_two, mut ended_at_two) = (Real::NAN, Real::NAN);
+    let mut worst_height: Real = 0.0;
     for a in ASPECT_RATIOS {
         let c = run_collapse(&collapse_scene(a, dx, false)?, a)?;
         let error = (c.runout - lube_runout(a)).abs() / lube_runout(a);
@@ -144,8 +171,9 @@ pub fn run_at(dx: Real) -> Result<CaseReport, String> {
             large.push((a, c.runout));
         }
         if a == 2.0 {
-            at_two = c.runout;
+            (at_two, ended_at_two) = (c.runout, c.simulated_s);
         }
+        worst_height = worst_height.max((c.height - lube_height(a)).abs() / lube_height(a));
         let tag = format!("a{a}");
         checks.push(Check::reported(format!("runout_{tag}"), c.runout));
         checks.push(Check::reported(format!("runout_rel_error_{tag}"), error));
@@ -153,20 +181,22 @@ pub fn run_at(dx: Real) -> Result<CaseReport, String> {
         checks.push(Check::reported(format!("height_lube_{tag}"), lube_height(a)));
         checks.push(Check::reported(format!("stopped_s_{tag}"), c.stopped_s));
     }
-    let smooth = run_collapse(&collapse_scene(2.0, dx, true)?, 2.0)?;
-    steps += smooth.steps;
+    // When the frictional column stopped (or its run ended).
+    let (smooth, smooth_steps) = frictionless_front(2.0, dx, ended_at_two)?;
+    steps += smooth_steps;
     let exponent = fitted_exponent(&large);
     checks.insert(0, Check::bounded("max_runout_rel_error", worst, MAX_RUNOUT_REL_ERROR));
-    checks.insert(1, Check::at_least("frictionless_runout_ratio", smooth.runout / at_two, MIN_FRICTIONLESS_RATIO));
+    checks.insert(1, Check::at_least("frictionless_runout_ratio", smooth / at_two, MIN_FRICTIONLESS_RATIO));
+    checks.insert(2, Check::bounded("max_height_rel_error", worst_height, MAX_HEIGHT_REL_ERROR));
     checks.push(Check::reported("large_a_exponent", exponent));
-    checks.push(Check::reported("frictionless_runout_a2", smooth.runout));
+    checks.push(Check::reported("frictionless_runout_a2", smooth));
     Ok(CaseReport::from_checks(
         "granular_collapse",
         particles,
         steps,
         start.elapsed().as_secs_f64(),
         format!(
-            "planar column collapse at a = 0.5, 1, 2, 4, 8, friction angle 30°: runout (L∞ − L0)/L0 within {MAX_RUNOUT_REL_ERROR} of Lube et al. 2005 (1.2 a below 2.3, 1.9 a^(2/3) above); µ_f = 0 runs out ≥ {MIN_FRICTIONLESS_RATIO}× as far at a = 2"
+            "planar column collapse at a = 0.5, 1, 2, 4, 8, friction angle 30°: runout (L∞ − L0)/L0 within {MAX_RUNOUT_REL_ERROR} of Lube et al. 2005 (1.2 a below 2.3, 1.9 a^(2/3) above); final heights H∞/L0 within {MAX_HEIGHT_REL_ERROR} of Lube's (a below 1.15, a^(2/5) above); µ_f = 0 runs out ≥ {MIN_FRICTIONLESS_RATIO}× as far at a = 2 by the time the frictional column stopped"
         ),
         checks,
     ))

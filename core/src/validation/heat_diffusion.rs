@@ -82,10 +82,22 @@ fn profile_error(sim: &Simulation, face_x: Real, interior: &[usize]) -> Real {
     (error / norm).sqrt()
 }
 
+/// `heat_slab`'s spacing.
+pub const DEFAULT_SPACING_M: Real = 0.01;
+
 pub fn run() -> Result<CaseReport, String> {
+    run_at(DEFAULT_SPACING_M)
+}
+
+/// The case at spacing `dx`: the held face stays one layer thick (its source box 1.2 dx deep).
+pub fn run_at(dx: Real) -> Result<CaseReport, String> {
     let start = Instant::now();
-    let mut sim = slab(&[])?;
-    let dx = sim.settings.particle_spacing_m;
+    let spacing = format!("solver.particle_spacing_m={dx}");
+    let face = format!(
+        "materials.slab.heat_diffusion_cleary1999.sources=[{{ shape = {{ box = {{ min = [0.0, -1.0, -1.0], max = [{}, 1.0, 1.0] }} }}, temperature_k = {T1:?} }}]",
+        1.2 * dx
+    );
+    let mut sim = slab(&[spacing.clone(), face])?;
     let p = &sim.particles;
     let (lo, hi) = p.x.iter().fold((p.x[0], p.x[0]), |(lo, hi), x| (lo.inf(x), hi.sup(x)));
     let inside = |v: Real, a: Real, b: Real| v > a + 1.5 * dx && v < b - 1.5 * dx;
@@ -103,6 +115,7 @@ pub fn run() -> Result<CaseReport, String> {
 
     // Insulated: the hot first half evens out with the rest, the total heat stays.
     let mut sim = slab(&[
+        spacing,
         "materials.slab.heat_diffusion_cleary1999.sources=[]".into(),
         "bodies=[{ material = \"slab\", motion = \"static\", shape = { box = { min = [0.0, 0.0, 0.0], max = [0.15, 0.09, 0.09] } } }, { material = \"hot\", motion = \"static\", shape = { box = { min = [0.15, 0.0, 0.0], max = [0.3, 0.09, 0.09] } } }]".into(),
         "materials.hot={ kind = \"rigid\", rest_density_kg_m3 = 1000.0, heat_diffusion_cleary1999 = { conductivity_w_m_k = 1000.0, heat_capacity_j_kg_k = 1000.0, initial_temperature_k = 400.0 } }".into(),
@@ -137,7 +150,8 @@ pub fn run() -> Result<CaseReport, String> {
             "slab with its face held at {T1} K from {T0} K against T0 + (T1 − T0) erfc(x/2√(αt)) at {TIMES_S:?} s: L2 ≤ {MAX_PROFILE_ERROR}; insulated, total heat to {MAX_ENERGY_DRIFT:e} and its spread within {MAX_SPREAD_ERROR_K} K of the Fourier series"
         ),
         checks,
-    ))
+    )
+    .simulated(TIMES_S[2]))
 }
 
 #[cfg(test)]

@@ -54,17 +54,37 @@ pub fn run_41() -> Result<CaseReport, String> {
     run_with("hydrostatic_41", &[], 1.025, true, &AT_REST)
 }
 
+/// WCSPH's looser bounds: it is weakly compressible and never comes to rest.
+const WCSPH: Bounds = Bounds {
+    mean_compression: 0.005,
+    pressure_rel_l2: 0.03,
+    surface_drift_rel: 0.01,
+    max_speed_m_s: None,
+    energy_falls: false,
+    mean_density_error: Some(0.005),
+};
+
 /// `hydrostatic_wcsph`: the thesis' WCSPH, started in its Tait equilibrium.
 pub fn run_wcsph() -> Result<CaseReport, String> {
-    let bounds = Bounds {
-        mean_compression: 0.005,
-        pressure_rel_l2: 0.03,
-        surface_drift_rel: 0.01,
-        max_speed_m_s: None,
-        energy_falls: false,
-        mean_density_error: Some(0.005),
-    };
-    run_with("hydrostatic_wcsph", &["solver.pressure=\"wcsph_becker2007\"".to_string()], 1.0, false, &bounds)
+    run_wcsph_at(DEFAULT_SPACING_M)
+}
+
+/// The built-in scene's spacing: 40 layers in its 1 m column.
+pub const DEFAULT_SPACING_M: Real = 0.025;
+
+/// `hydrostatic` at spacing `dx` (for `soak bench --only accuracy`).
+pub fn run_at(dx: Real) -> Result<CaseReport, String> {
+    run_with("hydrostatic", &[spacing(dx)], 1.0, true, &AT_REST)
+}
+
+/// `hydrostatic_wcsph` at spacing `dx`.
+pub fn run_wcsph_at(dx: Real) -> Result<CaseReport, String> {
+    let overrides = ["solver.pressure=\"wcsph_becker2007\"".to_string(), spacing(dx)];
+    run_with("hydrostatic_wcsph", &overrides, 1.0, false, &WCSPH)
+}
+
+fn spacing(dx: Real) -> String {
+    format!("solver.particle_spacing_m={dx}")
 }
 
 fn run_with(
@@ -122,7 +142,8 @@ fn run_with(
             if bounds.energy_falls { "; kinetic energy at the end ≤ after the settle" } else { "" },
         ),
         checks,
-    ))
+    )
+    .simulated(sim.time_s()))
 }
 
 /// Σ ½ m |v|² of the fluid (J).

@@ -37,3 +37,71 @@ fn push<K: Kernel>(checks: &mut Vec<Check>, h: Real, normalisation_tol: Real) {
     checks.push(Check::bounded(name("laplacian"), e.laplacian, 1e-4));
     checks.push(Check::bounded(name("negative_part"), (-e.min_value).max(0.0), 0.0));
 }
+
+/// The case's negative controls: it has no scene to break, so the broken
+/// kernels are written here and must fail the case's own checks.
+#[cfg(test)]
+mod controls {
+    use super::*;
+
+    /// Poly6 off by 1 % in W alone (a wrong normalisation constant).
+    #[derive(Clone, Copy)]
+    struct Misscaled(Poly6);
+    /// Poly6 with its derivative of another kernel (Spiky's).
+    #[derive(Clone, Copy)]
+    struct WrongDerivative(Poly6, Spiky);
+
+    impl Kernel for Misscaled {
+        const NAME: &'static str = "misscaled";
+        fn new(h: Real) -> Self {
+            Self(Poly6::new(h))
+        }
+        fn support(&self) -> Real {
+            self.0.support()
+        }
+        fn w(&self, r: Real) -> Real {
+            1.01 * self.0.w(r)
+        }
+        fn dw_dr(&self, r: Real) -> Real {
+            self.0.dw_dr(r)
+        }
+        fn laplacian(&self, r: Real) -> Real {
+            self.0.laplacian(r)
+        }
+    }
+
+    impl Kernel for WrongDerivative {
+        const NAME: &'static str = "wrong_derivative";
+        fn new(h: Real) -> Self {
+            Self(Poly6::new(h), Spiky::new(h))
+        }
+        fn support(&self) -> Real {
+            self.0.support()
+        }
+        fn w(&self, r: Real) -> Real {
+            self.0.w(r)
+        }
+        fn dw_dr(&self, r: Real) -> Real {
+            self.1.dw_dr(r)
+        }
+        fn laplacian(&self, r: Real) -> Real {
+            self.0.laplacian(r)
+        }
+    }
+
+    fn failed(checks: &[Check], what: &str) -> bool {
+        checks.iter().any(|c| c.name.ends_with(what) && c.max.is_some_and(|m| !(c.value <= m)))
+    }
+
+    #[test]
+    fn the_real_kernels_pass_and_broken_ones_fail() {
+        assert!(run().passed);
+        let h = 1.55 * 0.025;
+        let mut checks = Vec::new();
+        push::<Misscaled>(&mut checks, h, 2e-3);
+        assert!(failed(&checks, "normalisation"), "a 1 % normalisation error must fail");
+        let mut checks = Vec::new();
+        push::<WrongDerivative>(&mut checks, h, 2e-3);
+        assert!(failed(&checks, "derivative"), "a derivative of another kernel must fail");
+    }
+}

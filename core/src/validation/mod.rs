@@ -3,6 +3,7 @@
 //! them; `soak bench` reuses the runners at several resolutions.
 
 pub mod absorption_sqrt_t;
+pub mod accuracy;
 pub mod angle_of_repose;
 pub mod candle;
 pub mod cloth_stretch;
@@ -50,6 +51,8 @@ pub struct CaseReport {
     pub particles: usize,
     pub steps: u64,
     pub wall_s: f64,
+    /// Simulated time the case ran (s), where it ran one simulation to a time.
+    pub simulated_s: Option<Real>,
     /// (metric name, value) in a fixed order.
     pub metrics: Vec<(String, Real)>,
     /// What the metrics are compared with, in words.
@@ -85,10 +88,16 @@ impl CaseReport {
             particles,
             steps,
             wall_s,
+            simulated_s: None,
             metrics: checks.into_iter().map(|c| (c.name, c.value)).collect(),
             reference,
             passed,
         }
+    }
+
+    /// The report with the simulated time of its run.
+    pub(crate) fn simulated(self, seconds: Real) -> Self {
+        Self { simulated_s: Some(seconds), ..self }
     }
 
     pub fn metric(&self, name: &str) -> Option<Real> {
@@ -118,16 +127,24 @@ pub struct Case {
     pub group: Group,
     run: fn() -> Result<CaseReport, String>,
     pub controls: &'static [Control],
+    /// Broken variants that no scene edit can make (a kernel's formula, a
+    /// step past the bounds), run as unit tests instead: which, in words.
+    pub controls_in_tests: Option<&'static str>,
 }
 
 const fn case(name: &'static str, group: Group, run: fn() -> Result<CaseReport, String>) -> Case {
-    Case { name, group, run, controls: &[] }
+    Case { name, group, run, controls: &[], controls_in_tests: None }
 }
 
 impl Case {
     /// The case with its negative controls.
     const fn with(self, controls: &'static [Control]) -> Case {
         Case { controls, ..self }
+    }
+
+    /// The case with broken variants that its unit tests run.
+    const fn with_tests(self, what: &'static str) -> Case {
+        Case { controls_in_tests: Some(what), ..self }
     }
 
     pub fn run(&self) -> Result<CaseReport, String> {
@@ -231,10 +248,52 @@ const NO_CONTROL: Control = Control {
     edits: &[Edit::Remove("materials.water.control_thuerey2006")],
 };
 
+/// Gravity on where the case has none: an external force changes the total momentum.
+const GRAVITY_ON: Control = Control {
+    name: "gravity_on",
+    what: "gravity 9.81 m/s² on the free blob: an external force, which no pair force balances",
+    edits: &[Edit::Set("solver.gravity_m_s2=[0.0, -9.81, 0.0]")],
+};
+/// The water's viscosity at α = 0 wherever it is declared: its weights have nothing to weigh.
+const NO_VISCOSITY: Control = Control {
+    name: "no_viscosity",
+    what: "the water's viscosity α = 0 in every scene: a weight on it changes nothing",
+    edits: &[Edit::Set("materials.water.viscosity_monaghan1992.alpha=0.0")],
+};
+const ELASTICITY_SKIPPED: Control = Control {
+    name: "elasticity_skipped",
+    what: "elastic_becker2009 built but never run: the sphere stays fluid and slumps",
+    edits: &[Edit::Skip("elastic_becker2009")],
+};
+const RIGIDITY_TRANSITION_SKIPPED: Control = Control {
+    name: "rigid_transition_skipped",
+    what: "rigid_transition_lenaerts2009 built but never run: the sphere stays fluid and slumps",
+    edits: &[Edit::Skip("rigid_transition_lenaerts2009")],
+};
+const NO_COHESION: Control = Control {
+    name: "no_cohesion",
+    what: "cohesion 0 Pa in every sand: the two piles are the same sand",
+    edits: &[Edit::Set("materials.*.sand_zhu2005.cohesion_pa=0.0")],
+};
+const NO_WET_COHESION: Control = Control {
+    name: "no_wet_cohesion",
+    what: "wet cohesion 0 Pa (Eq 6.12): the water between the grains holds nothing together",
+    edits: &[Edit::Set("materials.sand.sand_zhu2005.wet_cohesion_pa=0.0")],
+};
+/// The scenes' walls taken out: nothing holds the water or the sand.
+const NO_WALLS: Control = Control {
+    name: "no_walls",
+    what: "every wall removed: the water and the sand fall out of their containers",
+    edits: &[Edit::Remove("walls")],
+};
+
 /// All validation cases, in the order `soak validate` runs them.
 pub const CASES: &[Case] = &[
-    case("kernels", Group::Fluid, || Ok(kernels::run())),
-    case("momentum", Group::Fluid, momentum::run),
+    case("kernels", Group::Fluid, || Ok(kernels::run())).with_tests(
+        "unit tests `validation::kernels::controls`: Poly6 with W 1 % high fails `normalisation`, \
+         Poly6 with Spiky's derivative fails `derivative`",
+    ),
+    case("momentum", Group::Fluid, momentum::run).with(&[GRAVITY_ON]),
     case("hydrostatic", Group::Fluid, hydrostatic::run).with(&[UNCONVERGED_SOLVE]),
     case("hydrostatic_41", Group::Fluid, hydrostatic::run_41).with(&[UNCONVERGED_SOLVE]),
     case("hydrostatic_wcsph", Group::Fluid, hydrostatic::run_wcsph).with(&[SOFT_WATER]),
@@ -244,7 +303,8 @@ pub const CASES: &[Case] = &[
     case("floating", Group::Solids, floating::run).with(&[GRAVITY_OFF_FROM_REST]),
     case("sinking_box", Group::Solids, sinking_box::run).with(&[GRAVITY_OFF_FROM_REST]),
     case("plate", Group::Solids, plate::run).with(&[STIFF_PLATE]),
-    case("stiff_elastic", Group::Solids, stiff_elastic::run),
+    case("stiff_elastic", Group::Solids, stiff_elastic::run)
+        .with_tests("unit test `validation::stiff_elastic::tests`: a step 10× the elastic bound 0.4 h/c_p must fail"),
     case("cloth_stretch", Group::Solids, cloth_stretch::run).with(&[SOFT_CLOTH]),
     case("leaks", Group::Solids, leaks::run).with(&[THIN_BOUNDARY_SKIPPED]),
     case("porous_mass", Group::Porous, porous_mass::run).with(&[NO_ABSORPTION]),
@@ -255,21 +315,22 @@ pub const CASES: &[Case] = &[
     case("sponge_ordering", Group::Porous, sponge_ordering::run).with(&[NO_ABSORPTION]),
     case("cloth_wringing", Group::Porous, cloth_wringing::run).with(&[NO_ABSORPTION]),
     case("funnel_sag", Group::Porous, funnel_sag::run).with(&[NO_ABSORPTION]),
-    case("porous_cost", Group::Porous, porous_cost::run),
+    case("porous_cost", Group::Porous, porous_cost::run).with(&[NO_ABSORPTION]),
     case("heat_diffusion", Group::Behaviours, heat_diffusion::run).with(&[CONDUCTION_SKIPPED]),
-    case("rayleigh_taylor", Group::Behaviours, rayleigh_taylor::run),
-    case("keyframe_weights", Group::Behaviours, keyframe_weights::run),
-    case("fluid_elastic_transition", Group::Behaviours, fluid_transitions::run),
-    case("fluid_rigid_transition", Group::Behaviours, fluid_transitions::run_rigid),
+    case("rayleigh_taylor", Group::Behaviours, rayleigh_taylor::run).with(&[GRAVITY_OFF]),
+    case("keyframe_weights", Group::Behaviours, keyframe_weights::run).with(&[NO_VISCOSITY]),
+    case("fluid_elastic_transition", Group::Behaviours, fluid_transitions::run).with(&[ELASTICITY_SKIPPED]),
+    case("fluid_rigid_transition", Group::Behaviours, fluid_transitions::run_rigid)
+        .with(&[RIGIDITY_TRANSITION_SKIPPED]),
     case("control_tracking", Group::Behaviours, control_tracking::run).with(&[VELOCITY_MATCHING_ONLY, NO_CONTROL]),
     case("candle", Group::Behaviours, candle::run).with(&[NO_CONDUCTION]),
     case("granular_collapse", Group::Granular, granular_collapse::run).with(&[FRICTIONLESS_SAND]),
     case("angle_of_repose", Group::Granular, angle_of_repose::run).with(&[FRICTIONLESS_SAND]),
-    case("cohesion_ordering", Group::Granular, cohesion_ordering::run),
-    case("moist_column", Group::Granular, moist_column::run),
+    case("cohesion_ordering", Group::Granular, cohesion_ordering::run).with(&[NO_COHESION]),
+    case("moist_column", Group::Granular, moist_column::run).with(&[NO_WET_COHESION]),
     case("sand_mass", Group::Granular, sand_mass::run).with(&[NO_ABSORPTION]),
-    case("granular_stability", Group::Granular, granular_stability::run),
-    case("hard_cases", Group::Hard, hard_cases::run),
+    case("granular_stability", Group::Granular, granular_stability::run).with(&[NO_WALLS]),
+    case("hard_cases", Group::Hard, hard_cases::run).with(&[NO_WALLS]),
 ];
 
 /// The names of all cases, in [`CASES`] order.

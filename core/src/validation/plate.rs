@@ -136,5 +136,6 @@ pub fn run_with(spacing: Real, periods: Real, vf: Real) -> Result<CaseReport, St
             Check::reported("reference_period_s", reference),
             Check::reported("tip_amplitude_m", amplitude),
         ],
-    ))
+    )
+    .simulated(sim.time_s()))
 }

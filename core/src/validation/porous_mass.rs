@@ -109,7 +109,16 @@ pub(super) fn smallest_fluid_share(sim: &Simulation) -> Real {
 }
 
 pub fn run() -> Result<CaseReport, String> {
-    let scene = super::parse_scene(SCENE, "validation:porous_mass").map_err(|e| e.to_string())?;
+    run_with(&[])
+}
+
+/// The case at spacing `dx` (the scene's is 0.02 m).
+pub fn run_at(dx: Real) -> Result<CaseReport, String> {
+    run_with(&[format!("solver.particle_spacing_m={dx}")])
+}
+
+fn run_with(overrides: &[String]) -> Result<CaseReport, String> {
+    let scene = super::parse_scene_with(SCENE, "validation:porous_mass", overrides).map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let mut watch = WaterWatch::new(&sim);
     let (fluid_particles, dry_start) = (sim.particles.len(), dry_mass(&sim));
@@ -137,7 +146,8 @@ pub fn run() -> Result<CaseReport, String> {
             Check::reported("smallest_fluid_particle_share", watch.smallest),
             Check::reported("simulated_s", sim.time_s()),
         ],
-    ))
+    )
+    .simulated(sim.time_s()))
 }
 
 /// Absorbed mass in the initially dry block (material "dry"); 0 without porous flow.

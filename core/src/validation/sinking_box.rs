@@ -14,7 +14,7 @@ use std::time::Instant;
 
 const MATERIAL: &str = "brick";
 /// The brick's height in `boxes_in_tank` (its thinnest side, along y).
-const BRICK_HEIGHT_M: Real = 0.1;
+pub const BRICK_HEIGHT_M: Real = 0.1;
 /// A brick at rest lies flat: its thin axis within this of the vertical.
 const MAX_TILT_DEG: Real = 5.0;
 /// A brick at rest is at rest (issue 26's figure).
@@ -68,7 +68,8 @@ pub fn run_with(overrides: &[String]) -> Result<CaseReport, String> {
             Check::bounded("tilt_deg", tilt_deg, MAX_TILT_DEG),
             Check::bounded("brick_max_speed_m_s", speed, MAX_REST_SPEED_M_S),
         ],
-    ))
+    )
+    .simulated(sim.time_s()))
 }
 
 pub fn run() -> Result<CaseReport, String> {

@@ -35,15 +35,24 @@ pub const DROP_M: Real = 0.1;
 pub const MAX_ENERGY_GAIN: Real = 0.05;
 
 pub fn run() -> Result<CaseReport, String> {
+    run_with_step_factor(None, STEPS)
+}
+
+/// The case with the time step scaled past its bounds by `factor` (the
+/// negative control below: no scene can ask for a step longer than the bounds).
+fn run_with_step_factor(factor: Option<Real>, steps: u64) -> Result<CaseReport, String> {
     let scene = super::parse_scene(SCENE, "validation:stiff_elastic").map_err(|e| e.to_string())?;
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
+    if let Some(f) = factor {
+        sim.settings.cfl_factor = f;
+    }
     let start = Instant::now();
     let (mut nonfinite, mut max_speed, mut gain): (u64, Real, Real) = (0, 0.0, 0.0);
     let energy = |d: &crate::StepDiagnostics| d.kinetic_energy_j + d.potential_energy_j;
     let e0 = energy(sim.diagnostics());
     let mass: Real = sim.particles.mass.iter().sum();
     let drop_energy = mass * sim.settings.gravity_m_s2.norm() * DROP_M;
-    for _ in 0..STEPS {
+    for _ in 0..steps {
         match sim.step() {
             Ok(d) => {
                 max_speed = max_speed.max(d.max_speed_m_s);
@@ -70,4 +79,15 @@ pub fn run() -> Result<CaseReport, String> {
             Check::reported("simulated_s", sim.time_s()),
         ],
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    /// The negative control: a step 10× the elastic bound (0.4 h/c_p) must fail the case.
+    #[test]
+    fn a_step_past_the_elastic_bound_fails() {
+        // 1000 steps gave an energy gain of 1.6e5 m g h0 (2026-12-20).
+        let report = super::run_with_step_factor(Some(10.0), 300).unwrap();
+        assert!(!report.passed, "{:?}", report.metrics);
+    }
 }

@@ -2,10 +2,12 @@
 //! pressure solvers at several resolutions and about a million particles,
 //! SPlisHSPlasH (WCSPH and DFSPH) on the same geometry and particles in the
 //! same run, the parallel speed-up, what unused behaviours and the node cost,
-//! and the solid and porous validation cases. Writes Markdown (with a per-stage
-//! profile), JSON (the `cases` format of `soak validate`) and a PNG of error
+//! the solid and porous validation cases, and every model's error against
+//! its cost at three spacings (`accuracy`). Writes Markdown (with a per-stage
+//! profile), JSON (the `cases` format of `soak validate`) and PNGs of error
 //! against wall time.
 
+mod accuracy;
 mod cpu;
 mod granular;
 mod node_overhead;
@@ -69,6 +71,9 @@ pub struct BenchArgs {
     /// Steps timed for the node-overhead measurement at ≈100k particles.
     #[arg(long, default_value_t = 200)]
     pub node_steps: u64,
+    /// The accuracy studies to run (default: all; `soak bench --only accuracy --studies x` lists them on a wrong name).
+    #[arg(long, value_delimiter = ',')]
+    pub studies: Vec<String>,
     /// Run only these parts (default: all).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub only: Vec<BenchPart>,
@@ -98,6 +103,9 @@ pub enum BenchPart {
     /// Granular matter (ch. 5): the column collapse at two spacings, the
     /// cost of a resting pile against a flowing one, and its validation cases.
     Granular,
+    /// Every model's error against its reference at three spacings, with its
+    /// cost, observed order and the spacing 10 % and 3 % ask for.
+    Accuracy,
 }
 
 pub fn bench(args: BenchArgs) -> Result<ExitCode> {
@@ -215,8 +223,14 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
         cases.push(CaseJson::from(&report));
     }
 
+    // 11. Speed against error for every model.
+    let studies = if wants(BenchPart::Accuracy) { accuracy::run(&args.studies)? } else { Vec::new() };
+    cases.extend(accuracy::cases(&studies));
+
     // Reports.
     race::write_markdown(&mut md, &runs, &peers);
+    accuracy::write_markdown(&mut md, &studies);
+    accuracy::plot(&args.out, &studies);
     write_checks(&mut md, &cases);
     let md_path = args.out.join("bench.md");
     std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
@@ -335,8 +349,13 @@ fn overhead(steps: u64) -> Result<[f64; 3]> {
 }
 
 fn write_checks(md: &mut String, cases: &[CaseJson]) {
+    let tabled = ["dam_break_", "peer_", "accuracy_"];
+    let checks: Vec<&CaseJson> = cases.iter().filter(|c| !tabled.iter().any(|t| c.name.starts_with(t))).collect();
+    if checks.is_empty() {
+        return;
+    }
     let _ = writeln!(md, "\n| check | result | metrics |\n|---|---|---|");
-    for c in cases.iter().filter(|c| !c.name.starts_with("dam_break_") && !c.name.starts_with("peer_")) {
+    for c in checks {
         let metrics: Vec<String> =
             c.metrics.iter().map(|(k, v)| format!("{k} = {}", crate::report::format_value(*v))).collect();
         let _ = writeln!(md, "| {} | {} | {} |", c.name, if c.passed { "pass" } else { "FAIL" }, metrics.join(", "));
