@@ -90,7 +90,7 @@ mod controls {
     }
 
     fn failed(checks: &[Check], what: &str) -> bool {
-        checks.iter().any(|c| c.name.ends_with(what) && c.max.is_some_and(|m| !(c.value <= m)))
+        checks.iter().any(|c| c.name.ends_with(what) && c.max.is_some_and(|m| c.value.is_nan() || c.value > m))
     }
 
     #[test]

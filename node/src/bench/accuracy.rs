@@ -6,7 +6,7 @@
 
 use crate::plot::{self, Series};
 use crate::report::{format_value, CaseJson};
-use anyhow::Result;
+use anyhow::{anyhow, Context, Result};
 use soak_core::validation::accuracy::{needed, observed_order, Needed, Sample, Study, STUDIES};
 use soak_core::{real_to_f64, Real};
 use std::collections::BTreeMap;
@@ -53,6 +53,51 @@ pub fn run(only: &[String]) -> Result<Vec<StudyRuns>> {
             }
         }
         all.push(runs);
+    }
+    Ok(all)
+}
+
+/// The runs recorded in an earlier bench JSON (its `accuracy_<study>_dx…`
+/// records), to draw the tables and plots again without running anything.
+pub fn from_json(path: &Path) -> Result<Vec<StudyRuns>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let json: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("parsing {}", path.display()))?;
+    let records = json["cases"].as_array().ok_or_else(|| anyhow!("{}: no \"cases\" list", path.display()))?;
+    let mut all = Vec::new();
+    for study in STUDIES {
+        let prefix = format!("accuracy_{}_dx", study.name);
+        let mut samples = Vec::new();
+        for r in records.iter().filter(|r| r["name"].as_str().is_some_and(|n| n.starts_with(&prefix))) {
+            let name = r["name"].as_str().unwrap_or_default();
+            let number = |v: &serde_json::Value, what: &str| {
+                v.as_f64().ok_or_else(|| anyhow!("{}: record {name} has no number {what}", path.display()))
+            };
+            let m = &r["metrics"];
+            let errors = study
+                .errors
+                .iter()
+                .map(|(key, _)| number(&m[format!("error_{key}")], &format!("metrics.error_{key}")).map(|v| v as Real))
+                .collect::<Result<Vec<Real>>>()?;
+            samples.push(Sample {
+                spacing_m: number(&m["spacing_m"], "metrics.spacing_m")? as Real,
+                particles: number(&r["particles"], "particles")? as usize,
+                steps: number(&r["steps"], "steps")? as u64,
+                simulated_s: number(&m["simulated_s"], "metrics.simulated_s")? as Real,
+                wall_s: number(&r["wall_s"], "wall_s")?,
+                errors,
+                // Kept whole: the figures derived from the others are written again the same.
+                metrics: m
+                    .as_object()
+                    .map(|o| o.iter().filter_map(|(k, v)| Some((k.clone(), v.as_f64()? as Real))).collect())
+                    .unwrap_or_default(),
+            });
+        }
+        if !samples.is_empty() {
+            all.push(StudyRuns { study, samples, failures: Vec::new() });
+        }
+    }
+    if all.is_empty() {
+        return Err(anyhow!("{} holds no accuracy runs", path.display()));
     }
     Ok(all)
 }

@@ -74,6 +74,9 @@ pub struct BenchArgs {
     /// The accuracy studies to run (default: all; `soak bench --only accuracy --studies x` lists them on a wrong name).
     #[arg(long, value_delimiter = ',')]
     pub studies: Vec<String>,
+    /// Draw the accuracy tables and plots again from this earlier bench JSON instead of running the studies.
+    #[arg(long)]
+    pub accuracy_from: Option<PathBuf>,
     /// Run only these parts (default: all).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub only: Vec<BenchPart>,
@@ -224,7 +227,11 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     }
 
     // 11. Speed against error for every model.
-    let studies = if wants(BenchPart::Accuracy) { accuracy::run(&args.studies)? } else { Vec::new() };
+    let studies = match (&args.accuracy_from, wants(BenchPart::Accuracy)) {
+        (Some(path), _) => accuracy::from_json(path)?,
+        (None, true) => accuracy::run(&args.studies)?,
+        (None, false) => Vec::new(),
+    };
     cases.extend(accuracy::cases(&studies));
 
     // Reports.
@@ -239,17 +246,21 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     std::fs::write(&json_path, serde_json::to_string_pretty(&CasesJson { cases })?)
         .with_context(|| format!("writing {}", json_path.display()))?;
     let png_path = args.out.join("error_vs_time.png");
-    match plot::error_against_time(
-        &png_path,
-        "Dam break: front error against Martin & Moyce vs compute time",
-        "wall seconds per simulated second",
-        "front RMS relative error",
-        &plot_series(&runs, &peers),
-    ) {
-        Ok(()) => {
-            eprintln!("soak bench: wrote {}, {} and {}", md_path.display(), json_path.display(), png_path.display())
+    if runs.is_empty() && peers.is_empty() {
+        eprintln!("soak bench: wrote {} and {}", md_path.display(), json_path.display());
+    } else {
+        match plot::error_against_time(
+            &png_path,
+            "Dam break: front error against Martin & Moyce vs compute time",
+            "wall seconds per simulated second",
+            "front RMS relative error",
+            &plot_series(&runs, &peers),
+        ) {
+            Ok(()) => {
+                eprintln!("soak bench: wrote {}, {} and {}", md_path.display(), json_path.display(), png_path.display())
+            }
+            Err(e) => eprintln!("soak bench: plot not written: {e:#}"),
         }
-        Err(e) => eprintln!("soak bench: plot not written: {e:#}"),
     }
     print!("{md}");
     Ok(if passed { ExitCode::SUCCESS } else { ExitCode::from(1) })
