@@ -246,7 +246,8 @@ columns! {
         pub mass: Vec<Real> = new.mass,
         /// Support radius h of the particle's kernels (Eq 3.19).
         pub h: Vec<Real> = new.h,
-        /// CNSPH-normalised density ρ' (Eq 3.5).
+        /// Density: WCSPH writes the CNSPH-normalised ρ' (Eq 3.5), DFSPH the
+        /// raw sum Σ_j m_j W_ij its density solve corrects.
         pub density: Vec<Real> = new.rest_density,
         pub pressure: Vec<Real> = 0.0,
         /// Index into the scene's material table.

@@ -12,61 +12,55 @@ use crate::{Real, Vec3};
 use std::any::Any;
 use std::time::Instant;
 
-/// The stages of one step, in order (DESIGN.md).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Stage {
+/// Declares [`Stage`], its count, its order and its names from one list.
+macro_rules! stages {
+    ($($(#[$doc:meta])* $stage:ident => $name:literal,)*) => {
+        /// The stages of one step, in order (DESIGN.md).
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum Stage {
+            $($(#[$doc])* $stage,)*
+        }
+
+        impl Stage {
+            pub const ALL: [Stage; [$(Stage::$stage),*].len()] = [$(Stage::$stage),*];
+            pub const COUNT: usize = Stage::ALL.len();
+
+            /// The name `/soak/stats` and the profiles use (`stage_s.<name>`).
+            pub fn name(self) -> &'static str {
+                match self {
+                    $(Stage::$stage => $name,)*
+                }
+            }
+        }
+    };
+}
+
+stages! {
     /// Evaluate the timeline: keyframes, emitters, behaviour weights.
-    Timeline,
+    Timeline => "timeline",
     /// One neighbour search shared by every behaviour.
-    Neighbours,
+    Neighbours => "neighbours",
     /// Density (Eq 3.5), capillary potential, pore pressure.
-    Density,
+    Density => "density",
     /// Pressure, viscosity, surface tension, boundary forces, displacement gradients.
-    PairForces,
+    PairForces => "pair_forces",
     /// Elastic and frictional forces from the gradients of the pair pass.
-    Stress,
+    Stress => "stress",
     /// Implicit pressure solvers: the step's Δt is chosen, then the pressure
     /// that keeps the density at rest under every other force (DFSPH).
-    PressureSolve,
+    PressureSolve => "pressure_solve",
     /// Rigid bodies and rigid sand clusters (Eq 4.7–4.10).
-    Clusters,
+    Clusters => "clusters",
     /// Porous diffusion, absorption, emission (ch. 6).
-    MassExchange,
+    MassExchange => "mass_exchange",
     /// Integrate, collide, choose the next time step (Eq 3.15).
-    Integrate,
+    Integrate => "integrate",
 }
 
 impl Stage {
-    pub const COUNT: usize = 9;
-    pub const ALL: [Stage; Stage::COUNT] = [
-        Stage::Timeline,
-        Stage::Neighbours,
-        Stage::Density,
-        Stage::PairForces,
-        Stage::Stress,
-        Stage::PressureSolve,
-        Stage::Clusters,
-        Stage::MassExchange,
-        Stage::Integrate,
-    ];
-
     /// Position in [`Stage::ALL`].
     pub fn index(self) -> usize {
         self as usize
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Stage::Timeline => "timeline",
-            Stage::Neighbours => "neighbours",
-            Stage::Density => "density",
-            Stage::PairForces => "pair_forces",
-            Stage::Stress => "stress",
-            Stage::PressureSolve => "pressure_solve",
-            Stage::Clusters => "clusters",
-            Stage::MassExchange => "mass_exchange",
-            Stage::Integrate => "integrate",
-        }
     }
 }
 

@@ -1,6 +1,7 @@
 //! Command-line interface (DESIGN.md, "Node contract").
 
-use crate::{bench, docs, fuzz, play, recover, replay, report, run, scene_arg};
+use crate::mcap::{recover, replay};
+use crate::{bench, docs, fuzz, play, report, run, scene_arg};
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;

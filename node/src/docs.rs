@@ -5,7 +5,8 @@
 //! drift: `soak docs --check` (run by the tests) fails when a page and the code
 //! disagree, and `soak docs` rewrites them.
 
-use crate::{cli, cloud, record, refusal, scene_arg, stats, topics};
+use crate::mcap::write;
+use crate::{cli, cloud, refusal, scene_arg, stats, topics};
 use anyhow::{anyhow, Context, Result};
 use clap::CommandFactory;
 use soak_msgs::FieldType;
@@ -97,14 +98,14 @@ fn topics_page() -> Result<String> {
             t.when
         );
     }
-    let _ = writeln!(out, "\n## `{}`\n\n{}", record::PARTICLES_TOPIC, fields_table(cloud::PARTICLE_FIELDS));
+    let _ = writeln!(out, "\n## `{}`\n\n{}", write::PARTICLES_TOPIC, fields_table(cloud::PARTICLE_FIELDS));
     out.push_str(
         "After these, one float32 field for each per-particle value the scene's methods publish, \
          in registry order (`temperature` in K with `heat_diffusion_cleary1999`; NaN for particles \
          that have none); the header's `fields` lists them.\n\n",
     );
     let _ = writeln!(out, "## `{}`\n\n{}", topics::LIVE.name, fields_table(cloud::LIVE_FIELDS));
-    let _ = writeln!(out, "## `{}`\n\n{}", record::WETNESS_TOPIC, fields_table(cloud::WETNESS_FIELDS));
+    let _ = writeln!(out, "## `{}`\n\n{}", write::WETNESS_TOPIC, fields_table(cloud::WETNESS_FIELDS));
     out.push_str(
         "## Control particles in\n\n`x y z` float32 required; `vx vy vz strength radius weight` float32 optional (weight in [0, 1]); \
          at most 10 000 points, inside the scene's domain.\n\n",
@@ -118,7 +119,7 @@ fn topics_page() -> Result<String> {
         out,
         "## `{}` keys\n\nOne DiagnosticStatus named `soak`; these keys for a porous scene (`porous_drop`, DFSPH; \
          `particles.<material>` follow the scene's materials). Refusal kinds: {}.\n",
-        record::STATS_TOPIC,
+        write::STATS_TOPIC,
         refusal::Kind::ALL.iter().map(|k| format!("`{}`", k.name())).collect::<Vec<_>>().join(", ")
     );
     for key in keys {

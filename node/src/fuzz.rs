@@ -13,8 +13,9 @@
 //! `scene` (TOML → checked scene; instantiated for one input in a thousand
 //! that parses), `mcap` (the readers of `soak replay` and `soak recover`).
 
+use crate::mcap::{recover, replay};
 use crate::refusal::check_parameter_change;
-use crate::{cdr, cloud, control_input, recover, replay, scene_arg};
+use crate::{cdr, cloud, control_input, scene_arg};
 use anyhow::{anyhow, Result};
 use clap::{Args, ValueEnum};
 use rand::{Rng, SeedableRng};

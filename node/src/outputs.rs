@@ -3,7 +3,7 @@
 //! boundaries.
 
 use crate::live_schedule::LiveSchedule;
-use crate::record::{
+use crate::mcap::write::{
     Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARAMETERS_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC,
 };
 use crate::refusal::{check_parameter_change, Input};

@@ -2,10 +2,11 @@
 //! scaled) to ROS 2 as the node would have published them live, and/or to
 //! Rerun (`--rerun [URL]`, `--rrd FILE`) with the same entities as `soak run`.
 
-use crate::record::{CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC};
+use crate::mcap::replay;
+use crate::mcap::write::{CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC};
 use crate::rerun_view::{RerunTargets, RerunView};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
-use crate::{cdr, control_input, replay};
+use crate::{cdr, control_input};
 use anyhow::{anyhow, Context, Result};
 use soak_core::Scene;
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
@@ -95,7 +96,7 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
 /// The recorded frames by log time; a truncated file plays as far as it goes.
 fn read_frames(bytes: &[u8]) -> Result<BTreeMap<u64, Recorded>> {
     let mut frames: BTreeMap<u64, Recorded> = BTreeMap::new();
-    for message in crate::mcap_read::messages(bytes) {
+    for message in crate::mcap::read::messages(bytes) {
         let Ok(m) = message else { break };
         let frame = frames.entry(m.log_time).or_default();
         match m.topic.as_str() {

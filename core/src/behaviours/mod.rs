@@ -11,6 +11,16 @@
 //! only methods some material uses are built, so an unused model costs
 //! nothing: it is not in the pipeline at all.
 
+use crate::colliders::Collider;
+use crate::materials::{Material, MaterialKind, MethodTable};
+use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
+use crate::particles::Particles;
+use crate::pipeline::Behaviour;
+use crate::{Real, Vec3};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::marker::PhantomData;
+
 pub mod holds;
 
 /// Declares each method's module and lists it in the registry, one line each:
@@ -85,16 +95,6 @@ impl<M: Method> RegisteredMethod for MethodEntry<M> {
         M::build(ctx)
     }
 }
-
-use crate::colliders::Collider;
-use crate::materials::{Material, MaterialKind, MethodTable};
-use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
-use crate::particles::Particles;
-use crate::pipeline::Behaviour;
-use crate::{Real, Vec3};
-use serde::de::DeserializeOwned;
-use serde::{Deserialize, Serialize};
-use std::marker::PhantomData;
 
 /// Everything a method declares about itself, once, in its own file.
 pub trait Method: 'static {

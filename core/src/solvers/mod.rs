@@ -3,6 +3,17 @@
 //! divergence-free DFSPH ([`dfsph_bender2017`]). A solver owns the density pass
 //! and the pressure forces.
 
+use crate::boundary::WallVolumes;
+pub use crate::diagnostics::SolverReport;
+use crate::kernels::SolverKernel;
+use crate::lattice::LatticeCalibration;
+use crate::live::ParameterSpec;
+use crate::materials::Material;
+use crate::pipeline::StepContext;
+use crate::timestep::FlowLimits;
+use crate::Real;
+use std::marker::PhantomData;
+
 /// Declares each solver's module and lists it in the registry, one line each;
 /// the first is the default.
 macro_rules! pressure_solvers {
@@ -60,17 +71,6 @@ impl<S: PressureMethod> RegisteredSolver for SolverEntry<S> {
         S::build(ctx)
     }
 }
-
-use crate::boundary::WallVolumes;
-pub use crate::diagnostics::SolverReport;
-use crate::kernels::SolverKernel;
-use crate::lattice::LatticeCalibration;
-use crate::live::ParameterSpec;
-use crate::materials::Material;
-use crate::pipeline::StepContext;
-use crate::timestep::FlowLimits;
-use crate::Real;
-use std::marker::PhantomData;
 
 /// What a pressure solver declares about itself (its registry entry, [`crate::registry`]).
 pub trait PressureMethod: 'static {

@@ -20,7 +20,7 @@ use std::io::Read;
 /// so this holds 8 M particles.
 pub const MAX_RECORD_BYTES: usize = 512 << 20;
 
-const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+use super::MAGIC;
 const OP_CHUNK: u8 = 0x06;
 
 /// Every record of `bytes`, chunks unpacked, in file order; an `Err` ends it.

@@ -185,7 +185,7 @@ const PROVISIONAL_FOOTER: [u8; 37] = {
     let mut b = [0u8; 37];
     b[0] = 0x02;
     b[1] = 20;
-    let magic = MCAP_MAGIC;
+    let magic = super::MAGIC;
     let mut k = 0;
     while k < 8 {
         b[29 + k] = magic[k];
@@ -193,7 +193,6 @@ const PROVISIONAL_FOOTER: [u8; 37] = {
     }
     b
 };
-const MCAP_MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 
 impl CommitSink {
     fn new(file: File) -> Self {

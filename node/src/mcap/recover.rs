@@ -50,7 +50,7 @@ pub fn recover_into<W: std::io::Write + std::io::Seek>(bytes: &[u8], out: W) -> 
 
 /// The profile of the file's Header record (`ros2` for soak's own recordings).
 fn recorded_profile(bytes: &[u8]) -> Option<String> {
-    match crate::mcap_read::Records::new(bytes).next()? {
+    match super::read::Records::new(bytes).next()? {
         Ok(Record::Header(h)) => Some(h.profile),
         _ => None,
     }
@@ -69,10 +69,10 @@ impl<W: std::io::Write + std::io::Seek> Copier<W> {
     /// Copies records in file order, chunks unpacked as they decompress (the
     /// whole messages of a cut chunk are kept), until the summary or the damage.
     fn copy_records(&mut self, bytes: &[u8]) -> Result<()> {
-        if !bytes.starts_with(b"\x89MCAP0\r\n") {
+        if !bytes.starts_with(super::MAGIC) {
             return Err(anyhow!("not an MCAP file: it does not start with the MCAP magic bytes"));
         }
-        for record in crate::mcap_read::Records::new(bytes) {
+        for record in super::read::Records::new(bytes) {
             match record {
                 // The summary after DataEnd repeats schemas and channels: the writer builds its own.
                 Ok(Record::DataEnd(_)) => {

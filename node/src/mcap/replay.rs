@@ -17,7 +17,6 @@ use soak_msgs::CloudReader;
 use std::collections::HashMap;
 use std::path::Path;
 
-const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
 /// Clouds larger than this are refused as not ours.
 const MAX_POINTS: usize = 50_000_000;
 
@@ -48,7 +47,7 @@ struct Frame {
 
 pub fn replay(path: &Path) -> Result<ReplayReport> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
-    if !bytes.starts_with(MCAP_MAGIC) {
+    if !bytes.starts_with(super::MAGIC) {
         return Err(anyhow!("{} is not an MCAP file (it does not start with the MCAP magic bytes)", path.display()));
     }
     let (scene_text, scene_file) = recorded_scene(&bytes).ok_or_else(|| {
@@ -124,7 +123,7 @@ pub fn replay(path: &Path) -> Result<ReplayReport> {
 
 /// The scene text and file name of the `soak` metadata record.
 pub(crate) fn recorded_scene(bytes: &[u8]) -> Option<(String, String)> {
-    for record in crate::mcap_read::Records::new(bytes) {
+    for record in super::read::Records::new(bytes) {
         let mcap::records::Record::Metadata(m) = record.ok()? else { continue };
         if m.name == "soak" {
             let text = m.metadata.get("scene_toml")?.clone();
@@ -161,7 +160,7 @@ pub(crate) fn recorded_messages(bytes: &[u8]) -> Result<Recorded> {
     let mut frames = Vec::new();
     let mut inputs: Vec<(u64, Input)> = Vec::new();
     let mut truncated = None;
-    for message in crate::mcap_read::messages(bytes) {
+    for message in super::read::messages(bytes) {
         let message = match message {
             Ok(m) => m,
             Err(e) => {
@@ -170,12 +169,12 @@ pub(crate) fn recorded_messages(bytes: &[u8]) -> Result<Recorded> {
                 break;
             }
         };
-        if message.topic == crate::record::CONTROL_TOPIC {
+        if message.topic == super::write::CONTROL_TOPIC {
             let cloud: PointCloud2 = cdr::decode(&message.data).context("decoding a recorded control input")?;
             inputs.push((message.log_time, Input::Control(cloud)));
             continue;
         }
-        if message.topic == crate::record::PARAMETERS_TOPIC {
+        if message.topic == super::write::PARAMETERS_TOPIC {
             let event: ParameterEvent = cdr::decode(&message.data).context("decoding a recorded parameter change")?;
             for p in event.changed_parameters {
                 let value =
@@ -184,7 +183,7 @@ pub(crate) fn recorded_messages(bytes: &[u8]) -> Result<Recorded> {
             }
             continue;
         }
-        if message.topic != crate::record::PARTICLES_TOPIC {
+        if message.topic != super::write::PARTICLES_TOPIC {
             continue;
         }
         let cloud: PointCloud2 = cdr::decode(&message.data).context("decoding a recorded /soak/particles message")?;
