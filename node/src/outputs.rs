@@ -3,9 +3,7 @@
 //! boundaries.
 
 use crate::live_schedule::LiveSchedule;
-use crate::mcap::write::{
-    Recorder, CLOCK_TOPIC, CONTROL_TOPIC, PARAMETERS_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC,
-};
+use crate::mcap::write::{Recorder, CONTROL_TOPIC, FRAME_MESSAGES, PARAMETERS_TOPIC};
 use crate::refusal::{check_parameter_change, Input};
 use crate::rerun_view::{self, RerunTargets, RerunView};
 use crate::ros::{Frame, RosEnvironment, RosOutputs};
@@ -245,7 +243,7 @@ impl Outputs {
             if self.grains > 0 && self.ros.as_ref().is_some_and(RosOutputs::has_grain_listeners) {
                 frame.grains = Some(grains::grains_cloud(&frame.particles, self.grains)?);
             }
-            self.record(|r| record_frame(r, &frame))?;
+            self.record(|r| r.write_frame(&frame))?;
             if let Some(view) = &self.rerun {
                 log_to_rerun(view, sim, &frame)?;
             }
@@ -313,23 +311,12 @@ impl Outputs {
     }
 }
 
-/// Messages a frame records: `/clock`, `/soak/particles`, `/soak/wetness`, `/soak/stats`.
-const FRAME_MESSAGES: u64 = 4;
-
 /// The messages of one step, all with its stamp; the clouds shared by every consumer.
 fn build_frame(sim: &Simulation, counters: &NodeCounters) -> Frame {
     let particles = Arc::new(cloud::particle_cloud(sim));
     let wetness = Arc::new(cloud::wetness_cloud(sim));
     let clock = Clock { clock: particles.header.stamp };
     Frame { stats: stats::diagnostics(sim, counters), particles, wetness, grains: None, clock }
-}
-
-fn record_frame(r: &mut Recorder, frame: &Frame) -> Result<()> {
-    let time_ns = frame.clock.clock.as_nanos();
-    r.write(CLOCK_TOPIC, time_ns, &frame.clock)?;
-    r.write_cloud(PARTICLES_TOPIC, time_ns, frame.particles.clone())?;
-    r.write_cloud(WETNESS_TOPIC, time_ns, frame.wetness.clone())?;
-    r.write(STATS_TOPIC, time_ns, &frame.stats)
 }
 
 fn log_to_rerun(view: &RerunView, sim: &Simulation, frame: &Frame) -> Result<()> {

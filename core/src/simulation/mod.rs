@@ -16,6 +16,7 @@ use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 
+mod finite;
 mod keyframes;
 
 /// Global solver settings (scene `[solver]`).
@@ -181,12 +182,17 @@ impl Simulation {
         self.external_control = control;
     }
 
+    /// The guard that names a non-finite value where this step stands.
+    fn finite_guard(&self) -> finite::FiniteGuard<'_> {
+        finite::FiniteGuard { ids: &self.particles.id, step: self.step, time_s: self.time_s }
+    }
+
     /// Advances the simulation by one adaptive time step.
     pub fn step(&mut self) -> Result<&StepDiagnostics, StepError> {
         let mut clock = StageClock::start();
         self.step_dt_s = None;
         // A velocity set from outside between steps: named here, before a solve spreads it.
-        check_finite_vectors(&self.particles, &self.particles.v, "velocity", Stage::Timeline, self.step, self.time_s)?;
+        self.finite_guard().check(&self.particles.v, "velocity", Stage::Timeline)?;
         self.evaluate_timeline();
         clock.lap(Stage::Timeline);
         self.find_neighbours();
@@ -307,22 +313,8 @@ impl Simulation {
         for b in behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::Density)) {
             b.run(Stage::Density, &mut ctx);
         }
-        check_finite_scalars(
-            &self.particles,
-            &self.particles.density,
-            "density",
-            Stage::Density,
-            self.step,
-            self.time_s,
-        )?;
-        check_finite_scalars(
-            &self.particles,
-            &self.particles.pressure,
-            "pressure",
-            Stage::Density,
-            self.step,
-            self.time_s,
-        )
+        self.finite_guard().check(&self.particles.density, "density", Stage::Density)?;
+        self.finite_guard().check(&self.particles.pressure, "pressure", Stage::Density)
     }
 
     /// Stage 4: accelerations start from gravity, then pressure and every pair behaviour add to them.
@@ -334,14 +326,7 @@ impl Simulation {
         for b in behaviours.iter_mut().filter(|b| b.stages().contains(&Stage::PairForces)) {
             b.run(Stage::PairForces, &mut ctx);
         }
-        check_finite_vectors(
-            &self.particles,
-            &self.particles.a,
-            "acceleration",
-            Stage::PairForces,
-            self.step,
-            self.time_s,
-        )
+        self.finite_guard().check(&self.particles.a, "acceleration", Stage::PairForces)
     }
 
     /// Stage 6, implicit solvers only: Δt is chosen from the step's other
@@ -354,14 +339,7 @@ impl Simulation {
         self.step_dt_s = Some(dt);
         let (mut ctx, solver, _) = self.split();
         solver.solve(&mut ctx, dt);
-        check_finite_vectors(
-            &self.particles,
-            &self.particles.a,
-            "acceleration",
-            Stage::PressureSolve,
-            self.step,
-            self.time_s,
-        )
+        self.finite_guard().check(&self.particles.a, "acceleration", Stage::PressureSolve)
     }
 
     /// Δt of Eq 3.15 (or the solver's own bound), refused when it collapsed.
@@ -451,22 +429,8 @@ impl Simulation {
         }
         if self.particles.version() != version || self.particles.optional.porous.is_some() {
             // Masses moved, particles made or merged by mass exchange: named as its own.
-            check_finite_scalars(
-                &self.particles,
-                &self.particles.mass,
-                "mass",
-                Stage::MassExchange,
-                self.step,
-                self.time_s,
-            )?;
-            check_finite_vectors(
-                &self.particles,
-                &self.particles.x,
-                "position",
-                Stage::MassExchange,
-                self.step,
-                self.time_s,
-            )?;
+            self.finite_guard().check(&self.particles.mass, "mass", Stage::MassExchange)?;
+            self.finite_guard().check(&self.particles.x, "position", Stage::MassExchange)?;
         }
         Ok(corrections)
     }
@@ -585,33 +549,5 @@ impl Sums {
             max_compression: a.max_compression.max(b.max_compression),
             max_speed2: a.max_speed2.max(b.max_speed2),
         }
-    }
-}
-
-fn check_finite_scalars(
-    p: &Particles,
-    values: &[Real],
-    field: &'static str,
-    stage: Stage,
-    step: u64,
-    time_s: Real,
-) -> Result<(), StepError> {
-    match values.par_iter().position_first(|v| !v.is_finite()) {
-        None => Ok(()),
-        Some(i) => Err(StepError::NonFinite { field, id: p.id[i], stage: stage.name(), step, time_s }),
-    }
-}
-
-fn check_finite_vectors(
-    p: &Particles,
-    values: &[Vec3],
-    field: &'static str,
-    stage: Stage,
-    step: u64,
-    time_s: Real,
-) -> Result<(), StepError> {
-    match values.par_iter().position_first(|v| !v.iter().all(|c| c.is_finite())) {
-        None => Ok(()),
-        Some(i) => Err(StepError::NonFinite { field, id: p.id[i], stage: stage.name(), step, time_s }),
     }
 }

@@ -37,6 +37,21 @@ pub const CONTROL_TOPIC: &str = crate::topics::CONTROL.name;
 /// Accepted parameter changes (rcl_interfaces/ParameterEvent), at the boundary they were applied at.
 pub const PARAMETERS_TOPIC: &str = crate::topics::PARAMETER_UPDATES.name;
 
+/// The channels every output frame records one message on, in the order
+/// [`Recorder::write_frame`] writes them.
+/// The clock comes first, so a player has set the time before the frame's messages.
+pub const FRAME_CHANNELS: [(&str, &MessageSchema); 4] = [
+    (CLOCK_TOPIC, &schema::CLOCK),
+    (PARTICLES_TOPIC, &schema::POINT_CLOUD2),
+    (WETNESS_TOPIC, &schema::POINT_CLOUD2),
+    (STATS_TOPIC, &schema::DIAGNOSTIC_ARRAY),
+];
+/// The channels of the inputs applied at step boundaries.
+const INPUT_CHANNELS: [(&str, &MessageSchema); 2] =
+    [(CONTROL_TOPIC, &schema::POINT_CLOUD2), (PARAMETERS_TOPIC, &schema::PARAMETER_EVENT)];
+/// Messages one output frame records.
+pub const FRAME_MESSAGES: u64 = FRAME_CHANNELS.len() as u64;
+
 /// Chunk size: small enough that a crash loses little, large enough to compress well.
 /// zstd level 1: measured at 100k particles, level 3 costs 40 ms per frame, level 1 24 ms.
 const CHUNK_BYTES: u64 = 4 << 20;
@@ -121,6 +136,21 @@ impl Recorder {
             return Err(self.join().err().unwrap_or_else(|| anyhow::anyhow!("the recording thread stopped")));
         }
         self.messages += 1;
+        Ok(())
+    }
+
+    /// One output frame: a message on each of [`FRAME_CHANNELS`], in its order, at the clock's time.
+    pub fn write_frame(&mut self, frame: &crate::ros::Frame) -> Result<()> {
+        let time_ns = frame.clock.clock.as_nanos();
+        for (topic, _) in FRAME_CHANNELS {
+            match topic {
+                CLOCK_TOPIC => self.write(topic, time_ns, &frame.clock)?,
+                PARTICLES_TOPIC => self.write_cloud(topic, time_ns, frame.particles.clone())?,
+                WETNESS_TOPIC => self.write_cloud(topic, time_ns, frame.wetness.clone())?,
+                STATS_TOPIC => self.write(topic, time_ns, &frame.stats)?,
+                other => unreachable!("frame channel {other} has no message in Frame"),
+            }
+        }
         Ok(())
     }
 
@@ -306,12 +336,9 @@ impl McapFile {
         writer.write_metadata(&mcap::records::Metadata { name: "soak".into(), metadata })?;
         let mut recorder =
             Self { writer, sink, path: path.to_path_buf(), channels: BTreeMap::new(), chunk_opened: None };
-        recorder.add_channel(PARTICLES_TOPIC, &schema::POINT_CLOUD2)?;
-        recorder.add_channel(WETNESS_TOPIC, &schema::POINT_CLOUD2)?;
-        recorder.add_channel(STATS_TOPIC, &schema::DIAGNOSTIC_ARRAY)?;
-        recorder.add_channel(CLOCK_TOPIC, &schema::CLOCK)?;
-        recorder.add_channel(CONTROL_TOPIC, &schema::POINT_CLOUD2)?;
-        recorder.add_channel(PARAMETERS_TOPIC, &schema::PARAMETER_EVENT)?;
+        for (topic, message_schema) in FRAME_CHANNELS.into_iter().chain(INPUT_CHANNELS) {
+            recorder.add_channel(topic, message_schema)?;
+        }
         recorder.commit(false)?;
         Ok(recorder)
     }
