@@ -8,6 +8,8 @@ use crate::scene_arg;
 use anyhow::{anyhow, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
+use soak_core::pipeline::Stage;
+use soak_core::{Scene, Simulation, StepDiagnostics};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Once;
@@ -83,11 +85,45 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         Some(t) => return Err(anyhow!("--until {t}: must be a positive number of seconds")),
         None => soak_core::real_to_f64(scene.solver.end_time_s.get()),
     };
-    let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
-    let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name)));
     if !(args.publish_hz.is_finite() && args.publish_hz >= 0.0) {
         return Err(anyhow!("--publish-hz {}: must be a number ≥ 0", args.publish_hz));
     }
+    let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
+    let mut outputs = open_outputs(&args, &scene, &sim)?;
+    watch_for_interrupts();
+    eprintln!(
+        "soak: scene {} ({} particles, {} wall particles), pipeline: {}",
+        scene.name,
+        sim.particles.len(),
+        sim.boundary.len(),
+        sim.pipeline().join(" → ")
+    );
+    let start = Instant::now();
+    // The outputs close once, whether the loop ended or failed.
+    let simulated = simulate(&mut sim, &mut outputs, until, args.log_interval)
+        .and_then(|progress| outputs.frame(&sim).map(|()| progress));
+    let frames_written = outputs.exported_frames();
+    let recording = outputs.close()?;
+    let progress = simulated?;
+    let summary = RunSummary {
+        steps: sim.step_count(),
+        particles: sim.particles.len(),
+        simulated_s: soak_core::real_to_f64(sim.time_s()),
+        wall_s: start.elapsed().as_secs_f64(),
+        frames_written,
+        recording,
+        interrupted: progress.interrupted,
+    };
+    print_summary(&summary, &sim, &progress.stage_seconds);
+    if let Some(dir) = &args.export {
+        eprintln!("soak: {} PLY frames in {}", summary.frames_written, dir.display());
+    }
+    Ok(summary)
+}
+
+/// The PLY export, the recording, the ROS 2 node and Rerun, as the arguments ask.
+fn open_outputs(args: &RunArgs, scene: &Scene, sim: &Simulation) -> Result<Outputs> {
+    let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name)));
     let ros = if args.no_ros {
         None
     } else {
@@ -102,91 +138,86 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
         live_hz: args.publish_hz,
     };
-    let mut outputs = Outputs::open(options, &scene, &sim)?;
-    watch_for_interrupts();
-    eprintln!(
-        "soak: scene {} ({} particles, {} wall particles), pipeline: {}",
-        scene.name,
-        sim.particles.len(),
-        sim.boundary.len(),
-        sim.pipeline().join(" → ")
-    );
+    Outputs::open(options, scene, sim)
+}
 
-    let bar = ProgressBar::new((until * 1000.0).round() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} ms simulated, {elapsed_precise} elapsed, ETA {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let start = Instant::now();
+/// What the loop leaves for the summary.
+struct Progress {
+    /// Wall time per stage over the run (s), in [`Stage::ALL`] order.
+    stage_seconds: [f64; Stage::COUNT],
+    interrupted: bool,
+}
+
+/// Steps until `until` (or an interrupt): inputs applied, outputs ticked,
+/// a diagnostics line every `log_interval` simulated seconds.
+fn simulate(sim: &mut Simulation, outputs: &mut Outputs, until: f64, log_interval: Option<f64>) -> Result<Progress> {
+    let bar = progress_bar(until);
+    let mut progress = Progress { stage_seconds: [0.0; Stage::COUNT], interrupted: false };
     let mut next_log = 0.0;
-    let mut stage_totals = [0.0f64; soak_core::pipeline::Stage::COUNT];
-    let mut interrupted = false;
     while soak_core::real_to_f64(sim.time_s()) < until {
         if INTERRUPTED.load(Ordering::SeqCst) {
-            interrupted = true;
+            progress.interrupted = true;
             eprintln!("soak: interrupted at t = {:.4} s", sim.time_s());
             break;
         }
-        if let Err(e) = outputs.apply_inputs(&mut sim) {
-            outputs.close()?;
-            return Err(e);
-        }
+        outputs.apply_inputs(sim)?;
         if outputs.paused() {
             std::thread::sleep(std::time::Duration::from_millis(10));
             continue;
         }
-        if let Err(e) = outputs.tick(&sim) {
-            outputs.close()?;
-            return Err(e);
-        }
-        let d = match sim.step() {
-            Ok(d) => d,
-            Err(e) => {
-                outputs.close()?;
-                return Err(anyhow!("simulation stopped: {e}"));
-            }
-        };
-        for (total, s) in stage_totals.iter_mut().zip(d.stage_seconds) {
+        outputs.tick(sim)?;
+        let d = sim.step().map_err(|e| anyhow!("simulation stopped: {e}"))?;
+        for (total, s) in progress.stage_seconds.iter_mut().zip(d.stage_seconds) {
             *total += s;
         }
-        if let Some(every) = args.log_interval {
-            if soak_core::real_to_f64(d.time_s) >= next_log {
-                let line = format!(
-                    "t {:.4} s step {} dt {:.3e} s: {} particles, max speed {:.3} m/s, compression mean {:.4} % max {:.4} %, KE {:.4e} J, PE {:.4e} J",
-                    d.time_s, d.step, d.dt_s, d.particles, d.max_speed_m_s, 100.0 * d.mean_density_error,
-                    100.0 * d.max_density_error, d.kinetic_energy_j, d.potential_energy_j
-                );
-                if bar.is_hidden() {
-                    eprintln!("{line}");
-                } else {
-                    bar.println(line);
-                }
-                next_log += every;
+        if let Some(every) = log_interval.filter(|_| soak_core::real_to_f64(d.time_s) >= next_log) {
+            let line = diagnostics_line(d);
+            if bar.is_hidden() {
+                eprintln!("{line}");
+            } else {
+                bar.println(line);
             }
+            next_log += every;
         }
         if d.step % 20 == 0 {
             bar.set_position((d.time_s * 1000.0) as u64);
             bar.set_message(format!("step {} dt {:.2e} s, {} particles", d.step, d.dt_s, d.particles));
         }
     }
-    if let Err(e) = outputs.frame(&sim) {
-        outputs.close()?;
-        return Err(e);
-    }
     bar.finish_and_clear();
-    let frames_written = outputs.exported_frames();
-    let recording = outputs.close()?;
-    let wall_s = start.elapsed().as_secs_f64();
+    Ok(progress)
+}
+
+fn progress_bar(until: f64) -> ProgressBar {
+    let bar = ProgressBar::new((until * 1000.0).round() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} ms simulated, {elapsed_precise} elapsed, ETA {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// One `--log-interval` line.
+fn diagnostics_line(d: &StepDiagnostics) -> String {
+    format!(
+        "t {:.4} s step {} dt {:.3e} s: {} particles, max speed {:.3} m/s, compression mean {:.4} % max {:.4} %, KE {:.4e} J, PE {:.4e} J",
+        d.time_s,
+        d.step,
+        d.dt_s,
+        d.particles,
+        d.max_speed_m_s,
+        100.0 * d.mean_density_error,
+        100.0 * d.max_density_error,
+        d.kinetic_energy_j,
+        d.potential_energy_j
+    )
+}
+
+/// The closing lines: speed in simulated seconds per wall second and
+/// particle-steps, and the stages that took the time.
+fn print_summary(summary: &RunSummary, sim: &Simulation, stage_seconds: &[f64; Stage::COUNT]) {
+    let wall_s = summary.wall_s;
     let d = sim.diagnostics();
-    let summary = RunSummary {
-        steps: sim.step_count(),
-        particles: sim.particles.len(),
-        simulated_s: soak_core::real_to_f64(sim.time_s()),
-        wall_s,
-        frames_written,
-        recording,
-        interrupted,
-    };
     eprintln!(
         "soak: {:.3} s simulated in {} steps, {:.1} s wall ({:.2} s per simulated s, {:.2} M particle-steps/s); max speed {:.2} m/s, mean compression {:.3} %",
         summary.simulated_s,
@@ -197,10 +228,10 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         d.max_speed_m_s,
         100.0 * d.mean_density_error
     );
-    let stages: Vec<String> = soak_core::pipeline::Stage::ALL
+    let stages: Vec<String> = Stage::ALL
         .iter()
-        .zip(stage_totals)
-        .filter(|(_, t)| *t > 0.0005 * wall_s)
+        .zip(stage_seconds)
+        .filter(|(_, t)| **t > 0.0005 * wall_s)
         .map(|(s, t)| format!("{} {:.0} %", s.name(), 100.0 * t / wall_s))
         .collect();
     eprintln!(
@@ -208,10 +239,6 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
         stages.join(", "),
         sim.neighbour_rebuilds()
     );
-    if let Some(dir) = &args.export {
-        eprintln!("soak: {} PLY frames in {}", summary.frames_written, dir.display());
-    }
-    Ok(summary)
 }
 
 fn default_recording_name(scene: &str) -> PathBuf {
