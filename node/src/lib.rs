@@ -3,8 +3,8 @@
 
 pub mod bench;
 pub mod cdr;
-pub mod cli;
 pub mod cloud;
+pub mod commands;
 pub mod control_input;
 pub mod docs;
 pub mod fuzz;

@@ -1,5 +1,5 @@
 //! `soak`: the command-line entry point.
 
 fn main() -> std::process::ExitCode {
-    soak_node::cli::main()
+    soak_node::commands::main()
 }

@@ -1,5 +1,5 @@
 //! `soak` as the end-to-end tests run it (see Cargo.toml).
 
 fn main() -> std::process::ExitCode {
-    soak_node::cli::main()
+    soak_node::commands::main()
 }

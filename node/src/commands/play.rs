@@ -1,0 +1,30 @@
+//! `soak play`: a recording's frames republished to ROS 2 and Rerun ([`crate::play`]).
+
+use anyhow::Result;
+use clap::Args;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Args, Debug)]
+pub struct PlayArgs {
+    /// The MCAP recording.
+    file: PathBuf,
+    /// Time scale: 2 plays twice as fast.
+    #[arg(long, default_value_t = 1.0)]
+    speed: f64,
+    /// Start again from the beginning at the end (ROS only).
+    #[arg(long = "loop")]
+    repeat: bool,
+    /// Do not publish to ROS 2.
+    #[arg(long)]
+    no_ros: bool,
+    #[command(flatten)]
+    rerun: crate::rerun_view::RerunTargets,
+}
+
+pub fn run(args: PlayArgs) -> Result<ExitCode> {
+    let targets = crate::play::PlayTargets { ros: !args.no_ros, rerun: args.rerun };
+    let frames = crate::play::play(&args.file, args.speed, args.repeat, targets)?;
+    eprintln!("soak: played {frames} frames");
+    Ok(ExitCode::SUCCESS)
+}
