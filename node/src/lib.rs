@@ -7,6 +7,7 @@ pub mod cloud;
 pub mod commands;
 pub mod control_input;
 pub mod docs;
+pub mod frame;
 pub mod fuzz;
 pub mod grains;
 pub mod live_schedule;

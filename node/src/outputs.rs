@@ -2,11 +2,12 @@
 //! ROS 2 topics, the Rerun stream — and the inputs it takes from ROS at its step
 //! boundaries.
 
+use crate::frame::Frame;
 use crate::live_schedule::LiveSchedule;
 use crate::mcap::write::{Recorder, CONTROL_TOPIC, FRAME_MESSAGES, PARAMETERS_TOPIC};
 use crate::refusal::{check_parameter_change, Input};
 use crate::rerun_view::{self, RerunTargets, RerunView};
-use crate::ros::{Frame, RosEnvironment, RosOutputs};
+use crate::ros::{RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
 use crate::{cdr, cloud, control_input, grains, ply, stats};
 use anyhow::{Context, Result};

@@ -2,10 +2,11 @@
 //! scaled) to ROS 2 as the node would have published them live, and/or to
 //! Rerun (`--rerun [URL]`, `--rrd FILE`) with the same entities as `soak run`.
 
+use crate::frame::Frame;
 use crate::mcap::replay;
 use crate::mcap::write::{CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC};
 use crate::rerun_view::{RerunTargets, RerunView};
-use crate::ros::{Frame, RosEnvironment, RosOutputs};
+use crate::ros::{RosEnvironment, RosOutputs};
 use crate::{cdr, control_input};
 use anyhow::{anyhow, Context, Result};
 use soak_core::Scene;

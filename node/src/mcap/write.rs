@@ -140,7 +140,7 @@ impl Recorder {
     }
 
     /// One output frame: a message on each of [`FRAME_CHANNELS`], in its order, at the clock's time.
-    pub fn write_frame(&mut self, frame: &crate::ros::Frame) -> Result<()> {
+    pub fn write_frame(&mut self, frame: &crate::frame::Frame) -> Result<()> {
         let time_ns = frame.clock.clock.as_nanos();
         for (topic, _) in FRAME_CHANNELS {
             match topic {

@@ -1,7 +1,6 @@
-//! The ROS 2 side of `soak run` (ros2-client on RustDDS, no ROS install): node
-//! `/soak` publishing `/soak/particles`, `/soak/wetness`, `/soak/stats` and
-//! `/clock` at output frames (and `/soak/grains` with `--grains N`), and the
-//! light `/soak/particles/live` between them.
+//! The node `/soak`: publishes `/soak/particles`, `/soak/wetness`,
+//! `/soak/stats` and `/clock` at output frames (and `/soak/grains` with
+//! `--grains N`), and the light `/soak/particles/live` between them.
 //!
 //! Publishing never stalls the simulation: the simulation hands each message
 //! set to a publisher thread through a channel of two slots and drops it (and
@@ -9,22 +8,20 @@
 //! subscriber never holds the simulation up (clouds are best effort, keep
 //! last 1, anyway). Frame clouds are shared (`Arc`) with the recording and Rerun:
 //! built once, serialised by each consumer.
-//! The node honours `ROS_DOMAIN_ID` and `ROS_LOCALHOST_ONLY=1` /
-//! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (loopback only).
 //! It subscribes `/soak/control_particles` and `/soak/parameter_updates`
 //! (reliable) and serves the six standard parameter services (ros2-client, which
 //! also publishes `/parameter_events`): every simulation parameter is declared
 //! with its range; a bad value is refused with the reason; an accepted one goes
 //! to the simulation thread, which applies it at the next step boundary.
 
+use super::inputs::to_core;
+use super::{publisher, ros_context, subscription, RosEnvironment};
 use crate::control_input::DEFAULT_MAX_CONTROL_PARTICLES as MAX_CONTROL_POINTS;
-use crate::refusal::{self, Kind, Refusal};
-use crate::topics::{self, Qos, Topic};
+use crate::frame::Frame;
+use crate::refusal::{self, Refusal};
+use crate::topics::{self};
 use anyhow::{anyhow, Context as _, Result};
-use ros2_client::dds::rustdds::DomainParticipantBuilder;
-use ros2_client::{
-    Context, MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue as RosValue, Publisher, Subscription,
-};
+use ros2_client::{NodeName, NodeOptions, ParameterValue as RosValue, Publisher, Subscription};
 use soak_core::parameters::{ParameterSpec, ParameterValue};
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::rcl_interfaces::ParameterEvent;
@@ -36,16 +33,6 @@ use std::sync::mpsc::{channel, sync_channel, Receiver, RecvTimeoutError, SyncSen
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
-
-/// One output frame: the full-contract messages of one step, all with its stamp.
-pub struct Frame {
-    pub particles: Arc<PointCloud2>,
-    pub wetness: Arc<PointCloud2>,
-    /// `/soak/grains`, when asked for and subscribed.
-    pub grains: Option<PointCloud2>,
-    pub stats: DiagnosticArray,
-    pub clock: Clock,
-}
 
 /// What the publisher thread sends.
 enum Outgoing {
@@ -70,41 +57,15 @@ pub struct Dropped {
     pub live: u64,
 }
 
-/// Where the node connects, from the ROS environment variables.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct RosEnvironment {
-    pub domain_id: u16,
-    pub localhost_only: bool,
-}
-
-impl RosEnvironment {
-    pub fn from_env() -> Result<Self> {
-        Self::parse(|k| std::env::var(k).ok())
-    }
-
-    pub fn parse(get: impl Fn(&str) -> Option<String>) -> Result<Self> {
-        let domain_id = match get("ROS_DOMAIN_ID").filter(|v| !v.trim().is_empty()) {
-            None => 0,
-            Some(v) => match v.trim().parse::<u16>() {
-                Ok(d) if d <= 232 => d,
-                _ => return Err(anyhow!("ROS_DOMAIN_ID={v}: expected an integer in 0..=232")),
-            },
-        };
-        let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1")
-            || get("ROS_AUTOMATIC_DISCOVERY_RANGE").is_some_and(|v| v.trim().eq_ignore_ascii_case("LOCALHOST"));
-        Ok(Self { domain_id, localhost_only })
-    }
-}
-
 /// The running node: frames go in through [`RosOutputs::offer_frame`] and
 /// [`RosOutputs::offer_live`].
 pub struct RosOutputs {
     sender: Option<SyncSender<Outgoing>>,
     thread: Option<JoinHandle<()>>,
-    control: Subscription<BoundedCloud<MAX_CONTROL_POINTS>>,
-    parameter_updates: Subscription<ParameterEvent>,
+    pub(super) control: Subscription<BoundedCloud<MAX_CONTROL_POINTS>>,
+    pub(super) parameter_updates: Subscription<ParameterEvent>,
     /// Parameter changes the parameter services accepted, and the ones they refused.
-    parameter_changes: Receiver<Result<(String, ParameterValue), Refusal>>,
+    pub(super) parameter_changes: Receiver<Result<(String, ParameterValue), Refusal>>,
     /// Message sets handed to the publisher thread and not sent yet.
     queued: Arc<AtomicU64>,
     /// Whether any reader is matched on /soak/particles or /soak/wetness.
@@ -295,201 +256,11 @@ impl RosOutputs {
     }
 }
 
-impl RosOutputs {
-    /// Every control cloud that arrived since the last call; a message that
-    /// does not decode, or is larger than the node takes, comes back refused.
-    pub fn take_control(&self) -> Vec<Result<PointCloud2, Refusal>> {
-        let mut out = Vec::new();
-        loop {
-            match self.control.take() {
-                Ok(Some((BoundedCloud::Kept(cloud), _info))) => out.push(Ok(cloud)),
-                Ok(Some((BoundedCloud::Oversized { points, data_bytes }, _info))) => out.push(Err(Refusal::new(
-                    Kind::TooManyPoints,
-                    format!(
-                        "a cloud of {points} points ({data_bytes} data bytes) exceeds the maximum of {MAX_CONTROL_POINTS} points; its data was not read"
-                    ),
-                ))),
-                Ok(None) => return out,
-                Err(e) => {
-                    out.push(Err(Refusal::new(Kind::Undecodable, format!("undecodable message: {e:?}"))));
-                    return out;
-                }
-            }
-        }
-    }
-}
-
-impl RosOutputs {
-    /// Parameter changes since the last call: accepted by the services, or
-    /// asked for on `/soak/parameter_updates` (to be checked by the simulation).
-    pub fn take_parameter_changes(&self) -> Vec<Result<(String, ParameterValue), Refusal>> {
-        let mut out: Vec<_> = self.parameter_changes.try_iter().collect();
-        loop {
-            match self.parameter_updates.take() {
-                Ok(Some((event, _))) => {
-                    for p in event.new_parameters.iter().chain(&event.changed_parameters) {
-                        out.push(from_message(&p.value).map(|v| (p.name.clone(), v)).map_err(|e| {
-                            Refusal::new(Kind::WrongType, format!("/soak/parameter_updates {:?}: {e}", p.name))
-                        }));
-                    }
-                }
-                Ok(None) => return out,
-                Err(e) => {
-                    out.push(Err(Refusal::new(
-                        Kind::Undecodable,
-                        format!("undecodable /soak/parameter_updates message: {e:?}"),
-                    )));
-                    return out;
-                }
-            }
-        }
-    }
-}
-
-/// A ROS parameter value as the simulation takes it (integers count as doubles).
-fn to_core(value: &RosValue) -> Result<ParameterValue, Refusal> {
-    match value {
-        RosValue::Double(v) => Ok(ParameterValue::Double(*v as soak_core::Real)),
-        RosValue::Integer(v) => Ok(ParameterValue::Double(*v as soak_core::Real)),
-        RosValue::Boolean(b) => Ok(ParameterValue::Bool(*b)),
-        other => Err(Refusal::new(Kind::WrongType, format!("expected a double, got {other:?}"))),
-    }
-}
-
-/// A parameter value of an rcl_interfaces message.
-pub fn from_message(value: &soak_msgs::rcl_interfaces::ParameterValue) -> Result<ParameterValue, String> {
-    use soak_msgs::rcl_interfaces::parameter_type as t;
-    match value.kind {
-        t::DOUBLE => Ok(ParameterValue::Double(value.double_value as soak_core::Real)),
-        t::INTEGER => Ok(ParameterValue::Double(value.integer_value as soak_core::Real)),
-        t::BOOL => Ok(ParameterValue::Bool(value.bool_value)),
-        other => Err(format!("parameter type {other} is not a double or bool")),
-    }
-}
-
 impl Drop for RosOutputs {
     fn drop(&mut self) {
         self.sender = None;
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
-    }
-}
-
-/// A DDS participant on the environment's domain and networks.
-fn ros_context(env: &RosEnvironment) -> Result<Context> {
-    let mut builder = DomainParticipantBuilder::new(env.domain_id);
-    if env.localhost_only {
-        builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
-    }
-    let participant = builder.build().map_err(|e| anyhow!("starting DDS on domain {}: {e:?}", env.domain_id))?;
-    Context::from_domain_participant(participant).map_err(|e| anyhow!("ROS 2 context: {e:?}"))
-}
-
-/// A node of its own (`/soak_listener`) that subscribes to a cloud topic
-/// (`("/soak/particles", "live")` for `/soak/particles/live`) and counts the
-/// clouds that arrive: the benchmark's stand-in for a viewer.
-pub struct CloudListener {
-    received: Arc<AtomicU64>,
-    stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
-}
-
-impl CloudListener {
-    /// `stall_after`: stop taking clouds after this long, staying subscribed (a slow reader).
-    pub fn start(env: &RosEnvironment, topic: &Topic, stall_after: Option<Duration>) -> Result<Self> {
-        let context = ros_context(env)?;
-        let mut node = context
-            .new_node(
-                NodeName::new("/", "soak_listener").map_err(|e| anyhow!("{e:?}"))?,
-                NodeOptions::new().enable_rosout(false),
-            )
-            .map_err(|e| anyhow!("creating node /soak_listener: {e:?}"))?;
-        // A sensor-data reader, as a viewer would be.
-        let clouds = subscription::<PointCloud2>(&mut node, topic, Some(Qos::BestEffort))?;
-        let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
-        std::thread::spawn(move || {
-            let _ = futures::executor::block_on(spinner.spin());
-        });
-        let (received, stop) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicBool::new(false)));
-        let (count, stopped) = (received.clone(), stop.clone());
-        let thread = std::thread::Builder::new()
-            .name("soak-listener".into())
-            .spawn(move || {
-                let _keep = (context, node);
-                let start = std::time::Instant::now();
-                while !stopped.load(Ordering::Acquire) {
-                    if stall_after.is_some_and(|s| start.elapsed() > s) {
-                        std::thread::sleep(Duration::from_millis(20));
-                        continue;
-                    }
-                    match clouds.take() {
-                        Ok(Some(_)) => {
-                            count.fetch_add(1, Ordering::AcqRel);
-                        }
-                        _ => std::thread::sleep(Duration::from_millis(2)),
-                    }
-                }
-            })
-            .context("starting the listener thread")?;
-        Ok(Self { received, stop, thread: Some(thread) })
-    }
-
-    /// Clouds received so far.
-    pub fn received(&self) -> u64 {
-        self.received.load(Ordering::Acquire)
-    }
-}
-
-impl Drop for CloudListener {
-    fn drop(&mut self) {
-        self.stop.store(true, Ordering::Release);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
-        }
-    }
-}
-
-/// A subscription to `topic`, with its own QoS or `qos`.
-fn subscription<M: serde::de::DeserializeOwned + 'static>(
-    node: &mut Node,
-    topic: &Topic,
-    qos: Option<Qos>,
-) -> Result<Subscription<M>> {
-    let dds_topic = create_topic(node, topic, qos.unwrap_or(topic.qos))?;
-    node.create_subscription::<M>(&dds_topic, None).map_err(|e| anyhow!("subscribing {}: {e:?}", topic.name))
-}
-
-fn publisher<M: serde::Serialize>(node: &mut Node, topic: &Topic) -> Result<Publisher<M>> {
-    let dds_topic = create_topic(node, topic, topic.qos)?;
-    node.create_publisher::<M>(&dds_topic, None).map_err(|e| anyhow!("creating publisher {}: {e:?}", topic.name))
-}
-
-fn create_topic(node: &mut Node, topic: &Topic, qos: Qos) -> Result<ros2_client::dds::rustdds::Topic> {
-    let (namespace, base) = topic.split();
-    let (package, type_name) = topic.message;
-    node.create_topic(
-        &Name::new(namespace, base).map_err(|e| anyhow!("topic name {}: {e:?}", topic.name))?,
-        MessageTypeName::new(package, type_name),
-        &qos.profile(),
-    )
-    .map_err(|e| anyhow!("creating topic {}: {e:?}", topic.name))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn environment_is_read_and_checked() {
-        let env = |pairs: &'static [(&'static str, &'static str)]| {
-            RosEnvironment::parse(|k| pairs.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string()))
-        };
-        assert_eq!(env(&[]).unwrap(), RosEnvironment { domain_id: 0, localhost_only: false });
-        assert_eq!(env(&[("ROS_DOMAIN_ID", "42"), ("ROS_LOCALHOST_ONLY", "1")]).unwrap().domain_id, 42);
-        assert!(env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "localhost")]).unwrap().localhost_only);
-        let e = env(&[("ROS_DOMAIN_ID", "banana")]).unwrap_err().to_string();
-        assert!(e.contains("0..=232"), "{e}");
-        assert!(env(&[("ROS_DOMAIN_ID", "300")]).is_err());
     }
 }
