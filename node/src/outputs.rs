@@ -239,6 +239,7 @@ impl Outputs {
             if let Some(node) = &self.ros {
                 let dropped = node.dropped();
                 (self.counters.dropped_frames, self.counters.dropped_live_clouds) = (dropped.frames, dropped.live);
+                self.counters.failed_publishes = node.failed_publishes();
             }
             let mut frame = build_frame(sim, &self.counters);
             if self.grains > 0 && self.ros.as_ref().is_some_and(RosOutputs::has_grain_listeners) {

@@ -15,6 +15,8 @@ pub struct NodeCounters {
     pub dropped_frames: u64,
     /// Live clouds due while the ROS publisher was still busy.
     pub dropped_live_clouds: u64,
+    /// ROS messages whose publish failed.
+    pub failed_publishes: u64,
     /// Live clouds published.
     pub live_clouds: u64,
 }
@@ -41,6 +43,7 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
         kv("recorded_messages", counters.recorded_messages),
         kv("ros.dropped_frames", counters.dropped_frames),
         kv("ros.dropped_live_clouds", counters.dropped_live_clouds),
+        kv("ros.failed_publishes", counters.failed_publishes),
         kv("ros.live_clouds", counters.live_clouds),
     ];
     for input in Input::ALL {

@@ -50,6 +50,17 @@ impl serde::Serialize for SharedCloud {
     }
 }
 
+/// Counts the publisher thread's failed publishes; the first is said on stderr.
+struct FailedPublishes(Arc<AtomicU64>);
+
+impl FailedPublishes {
+    fn note<T, E>(&self, topic: &str, result: Result<T, E>) {
+        if result.is_err() && self.0.fetch_add(1, Ordering::AcqRel) == 0 {
+            eprintln!("soak: publishing {topic} failed (further failures are counted in ros.failed_publishes)");
+        }
+    }
+}
+
 /// Message sets the publisher had no time for, by kind (reported in `/soak/stats`).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Dropped {
@@ -75,6 +86,8 @@ pub struct RosOutputs {
     /// Whether any reader is matched on /soak/grains.
     grain_listeners: Arc<AtomicBool>,
     dropped: Dropped,
+    /// Messages whose publish failed (reported in `/soak/stats`).
+    failed_publishes: Arc<AtomicU64>,
 }
 
 struct Publishers {
@@ -146,6 +159,8 @@ impl RosOutputs {
         let grain_listeners = Arc::new(AtomicBool::new(false));
         let (listened, live_listened, grains_listened) =
             (listeners.clone(), live_listeners.clone(), grain_listeners.clone());
+        let failed_publishes = Arc::new(AtomicU64::new(0));
+        let failures = FailedPublishes(failed_publishes.clone());
         let thread = std::thread::Builder::new()
             .name("soak-ros".into())
             .spawn(move || {
@@ -156,19 +171,22 @@ impl RosOutputs {
                 let _keep = context;
                 loop {
                     match receiver.recv_timeout(Duration::from_millis(200)) {
-                        // Best effort by design: a failed publish is not the simulation's problem.
+                        // Best effort by design: a failed publish does not stop the
+                        // simulation, but it is counted and the first one is said.
                         Ok(Outgoing::Frame(frame)) => {
-                            let _ = publishers.clock.publish(frame.clock);
-                            let _ = publishers.particles.publish(SharedCloud(frame.particles));
-                            let _ = publishers.wetness.publish(SharedCloud(frame.wetness));
+                            failures.note(topics::CLOCK.name, publishers.clock.publish(frame.clock));
+                            let particles = publishers.particles.publish(SharedCloud(frame.particles));
+                            failures.note(topics::PARTICLES.name, particles);
+                            let wetness = publishers.wetness.publish(SharedCloud(frame.wetness));
+                            failures.note(topics::WETNESS.name, wetness);
                             if let Some(grains) = frame.grains {
-                                let _ = publishers.grains.publish(grains);
+                                failures.note(topics::GRAINS.name, publishers.grains.publish(grains));
                             }
-                            let _ = publishers.stats.publish(frame.stats);
+                            failures.note(topics::STATS.name, publishers.stats.publish(frame.stats));
                             publishing.fetch_sub(1, Ordering::AcqRel);
                         }
                         Ok(Outgoing::Live(cloud)) => {
-                            let _ = publishers.live.publish(cloud);
+                            failures.note(topics::LIVE.name, publishers.live.publish(cloud));
                             publishing.fetch_sub(1, Ordering::AcqRel);
                         }
                         Err(RecvTimeoutError::Timeout) => {}
@@ -193,6 +211,7 @@ impl RosOutputs {
             live_listeners,
             grain_listeners,
             dropped: Dropped::default(),
+            failed_publishes,
         })
     }
 
@@ -253,6 +272,11 @@ impl RosOutputs {
     /// Message sets dropped so far because the publisher was busy.
     pub fn dropped(&self) -> Dropped {
         self.dropped
+    }
+
+    /// Messages whose publish failed so far.
+    pub fn failed_publishes(&self) -> u64 {
+        self.failed_publishes.load(Ordering::Acquire)
     }
 }
 
