@@ -218,6 +218,7 @@ impl Corpus {
                 }
             }
             Target::Mcap => {
+                // Any outcome but a panic is a pass: these readers' results do not matter here.
                 let _ = replay::recorded_scene(input);
                 let read = replay::recorded_messages(input).is_ok_and(|r| r.counts().0 > 0);
                 let _ = recover::recover_into(input, std::io::Cursor::new(Vec::new()));

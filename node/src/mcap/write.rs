@@ -179,8 +179,12 @@ impl Recorder {
 }
 
 impl Drop for Recorder {
+    /// A recorder dropped without [`Recorder::finish`] (a run that failed)
+    /// still stops its writer; what the writer failed on is said, not lost.
     fn drop(&mut self) {
-        let _ = self.join();
+        if let Err(e) = self.join() {
+            eprintln!("soak: {e:#}");
+        }
     }
 }
 
@@ -274,7 +278,9 @@ impl CommitSink {
             Err(e) => {
                 // Back to the last valid file: its records, then a provisional footer.
                 pending.clear();
-                let _ = file.set_len(at).and_then(|()| file.write_all_at(&PROVISIONAL_FOOTER, at));
+                if let Err(cut) = file.set_len(at).and_then(|()| file.write_all_at(&PROVISIONAL_FOOTER, at)) {
+                    eprintln!("soak: cutting the recording back to its last whole record failed too: {cut}");
+                }
                 Err(e)
             }
         }

@@ -33,7 +33,9 @@ impl CloudListener {
         let clouds = subscription::<PointCloud2>(&mut node, topic, Some(Qos::BestEffort))?;
         let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
         std::thread::spawn(move || {
-            let _ = futures::executor::block_on(spinner.spin());
+            if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                eprintln!("soak: the ROS 2 node's spinner stopped: {e:?}");
+            }
         });
         let (received, stop) = (Arc::new(AtomicU64::new(0)), Arc::new(AtomicBool::new(false)));
         let (count, stopped) = (received.clone(), stop.clone());
@@ -68,8 +70,8 @@ impl CloudListener {
 impl Drop for CloudListener {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Release);
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
+        if self.thread.take().is_some_and(|t| t.join().is_err()) {
+            eprintln!("soak: the listener thread panicked");
         }
     }
 }

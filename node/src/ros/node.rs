@@ -126,6 +126,7 @@ impl RosOutputs {
             checked.map_err(|refused| {
                 let reason = refused.to_string();
                 // Counted by the simulation thread, like refusals from /soak/parameter_updates.
+                // A send fails only once the run is over and nobody counts any more.
                 if let Ok(sender) = refusals.lock() {
                     let _ = sender.send(Err(refused));
                 }
@@ -166,7 +167,9 @@ impl RosOutputs {
             .spawn(move || {
                 // The spinner runs the node's background work (discovery, graph).
                 std::thread::spawn(move || {
-                    let _ = futures::executor::block_on(spinner.spin());
+                    if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                        eprintln!("soak: the ROS 2 node's spinner stopped: {e:?}");
+                    }
                 });
                 let _keep = context;
                 loop {
@@ -283,8 +286,8 @@ impl RosOutputs {
 impl Drop for RosOutputs {
     fn drop(&mut self) {
         self.sender = None;
-        if let Some(t) = self.thread.take() {
-            let _ = t.join();
+        if self.thread.take().is_some_and(|t| t.join().is_err()) {
+            eprintln!("soak: the ROS publisher thread panicked");
         }
     }
 }
