@@ -271,6 +271,7 @@ fn small_recording(scene: &soak_core::Scene, mut sim: soak_core::Simulation) -> 
         on_record_error: Default::default(),
         ros: None,
         rerun: Default::default(),
+        grains: 0,
         frame_interval_s: 0.0,
         live_hz: 0.0,
     };

@@ -7,9 +7,20 @@
 //! `world/grains/<material>` and published on `/soak/grains` ([`grains_cloud`]).
 
 use anyhow::{Context, Result};
+use clap::Args;
 use soak_core::Phase;
 use soak_msgs::sensor_msgs::PointCloud2;
 use soak_msgs::{CloudReader, CloudWriter, FieldType};
+
+/// `--grains N` of `soak run` and `soak play`: for Rerun and for `/soak/grains` alike.
+#[derive(Args, Clone, Copy, Debug, Default)]
+pub struct GrainArgs {
+    /// Draw N pseudo-random grains in every granular particle (thesis 5.3.2;
+    /// fixed per particle id) as `world/grains/<material>` in Rerun, and
+    /// publish them on /soak/grains while some node subscribes; 0: off.
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=1000))]
+    pub grains: u32,
+}
 
 /// Fields of `/soak/grains`, in order: those of `/soak/particles/live`, one point per grain.
 pub const GRAIN_FIELDS: &[(&str, FieldType)] = crate::cloud::LIVE_FIELDS;

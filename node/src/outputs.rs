@@ -38,6 +38,8 @@ pub struct OutputOptions<'a> {
     /// `None`: no ROS 2 node.
     pub ros: Option<RosEnvironment>,
     pub rerun: RerunTargets,
+    /// Grains per granular particle, for Rerun and `/soak/grains` (`--grains`), 0: none.
+    pub grains: u32,
     /// Simulated time between frames (PLY, recording, Rerun, ROS), the scene's `output.interval_s`.
     pub frame_interval_s: f64,
     /// `/soak/particles/live` is published at up to this rate of wall time while
@@ -79,14 +81,14 @@ impl Outputs {
         };
         let rerun = if options.rerun.any() {
             let materials: Vec<String> = sim.materials.iter().map(|m| m.name.clone()).collect();
-            let view = RerunView::open(&options.rerun, &scene.name, &materials)?;
+            let view = RerunView::open(&options.rerun, options.grains, &scene.name, &materials)?;
             view.log_scene(sim)?;
             Some(view)
         } else {
             None
         };
         let ros = options.ros.and_then(|env| start_ros(&env, &sim.parameters()));
-        let grains = options.rerun.grains;
+        let grains = options.grains;
         let live = (options.live_hz > 0.0)
             .then(|| LiveSchedule::new(Duration::from_secs_f64(1.0 / options.live_hz), Instant::now()));
         Ok(Self {

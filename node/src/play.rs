@@ -21,6 +21,8 @@ use std::time::{Duration, Instant};
 pub struct PlayTargets {
     pub ros: bool,
     pub rerun: RerunTargets,
+    /// Grains per granular particle, for Rerun and `/soak/grains`, 0: none.
+    pub grains: u32,
 }
 
 /// The messages of one recorded frame (same log time).
@@ -54,7 +56,7 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
     } else {
         None
     };
-    let view = if targets.rerun.any() { Some(open_view(&bytes, &targets.rerun)?) } else { None };
+    let view = if targets.rerun.any() { Some(open_view(&bytes, &targets.rerun, targets.grains)?) } else { None };
     let mut played = 0;
     loop {
         let start = Instant::now();
@@ -76,7 +78,7 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
                     std::sync::Arc::new(PointCloud2 { header: particles.header.clone(), ..Default::default() })
                 });
                 let clock = f.clock.unwrap_or(Clock { clock: particles.header.stamp });
-                let grains = match targets.rerun.grains {
+                let grains = match targets.grains {
                     n if n > 0 && node.has_grain_listeners() => Some(crate::grains::grains_cloud(particles, n)?),
                     _ => None,
                 };
@@ -130,13 +132,13 @@ fn read_frames(bytes: &[u8]) -> Result<BTreeMap<u64, Recorded>> {
 
 /// The Rerun view, with the recorded scene's materials and colliders when the
 /// recording carries its scene (any recording by `soak run` does).
-fn open_view(bytes: &[u8], targets: &RerunTargets) -> Result<RerunView> {
+fn open_view(bytes: &[u8], targets: &RerunTargets, grains: u32) -> Result<RerunView> {
     let scene = replay::recorded_scene(bytes).and_then(|(text, file)| Scene::parse(&text, &file).ok());
     let (name, materials) = match &scene {
         Some(s) => (s.name.clone(), s.materials.keys().cloned().collect()),
         None => ("recording".to_string(), vec!["particles".to_string()]),
     };
-    let view = RerunView::open(targets, &name, &materials)?;
+    let view = RerunView::open(targets, grains, &name, &materials)?;
     if let Some(sim) = scene.and_then(|s| s.instantiate().ok()) {
         view.log_scene(&sim)?;
     }

@@ -1,6 +1,7 @@
 //! `soak run`: the simulation loop, with a progress bar; its frames go out
 //! through [`crate::outputs`] (PLY, MCAP, ROS 2, Rerun).
 
+use crate::grains::GrainArgs;
 use crate::outputs::{OnRecordError, OutputOptions, Outputs};
 use crate::rerun_view::RerunTargets;
 use crate::ros::RosEnvironment;
@@ -46,6 +47,8 @@ pub struct RunArgs {
     pub publish_hz: f64,
     #[command(flatten)]
     pub rerun: RerunTargets,
+    #[command(flatten)]
+    pub grains: GrainArgs,
     /// Print a diagnostics line every this many simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     pub log_interval: Option<f64>,
@@ -135,6 +138,7 @@ fn open_outputs(args: &RunArgs, scene: &Scene, sim: &Simulation) -> Result<Outpu
         on_record_error: args.on_record_error,
         ros,
         rerun: args.rerun.clone(),
+        grains: args.grains.grains,
         frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
         live_hz: args.publish_hz,
     };

@@ -108,6 +108,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
             on_record_error: Default::default(),
             ros: Some(ros.clone()),
             rerun: Default::default(),
+            grains: 0,
             frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
             live_hz: 30.0,
         };

@@ -20,10 +20,12 @@ pub struct PlayArgs {
     no_ros: bool,
     #[command(flatten)]
     rerun: crate::rerun_view::RerunTargets,
+    #[command(flatten)]
+    grains: crate::grains::GrainArgs,
 }
 
 pub fn run(args: PlayArgs) -> Result<ExitCode> {
-    let targets = crate::play::PlayTargets { ros: !args.no_ros, rerun: args.rerun };
+    let targets = crate::play::PlayTargets { ros: !args.no_ros, rerun: args.rerun, grains: args.grains.grains };
     let frames = crate::play::play(&args.file, args.speed, args.repeat, targets)?;
     eprintln!("soak: played {frames} frames");
     Ok(ExitCode::SUCCESS)

@@ -28,11 +28,6 @@ pub struct RerunTargets {
     /// its highest, instead of their material's colour.
     #[arg(long, value_name = "FIELD")]
     pub colour_by: Option<String>,
-    /// Draw N pseudo-random grains in every granular particle (thesis 5.3.2;
-    /// fixed per particle id) as `world/grains/<material>` in Rerun, and
-    /// publish them on /soak/grains while some node subscribes; 0: off.
-    #[arg(long, value_name = "N", default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=1000))]
-    pub grains: u32,
 }
 
 impl RerunTargets {
@@ -53,7 +48,7 @@ mod stub {
     pub enum RerunView {}
 
     impl RerunView {
-        pub fn open(_: &RerunTargets, _: &str, _: &[String]) -> Result<Self> {
+        pub fn open(_: &RerunTargets, _: u32, _: &str, _: &[String]) -> Result<Self> {
             Err(anyhow!("this soak was built without the `rerun` feature: --rerun and --rrd are not available"))
         }
         pub fn log_scene(&self, _: &Simulation) -> Result<()> {

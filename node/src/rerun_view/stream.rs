@@ -38,7 +38,8 @@ pub struct RerunView {
 impl RerunView {
     /// Opens the stream; `material_names` in the scene's material order (the
     /// cloud's `material` field indexes it).
-    pub fn open(targets: &RerunTargets, recording_name: &str, material_names: &[String]) -> Result<Self> {
+    /// `grains`: grains drawn per granular particle ([`crate::grains`]), 0: none.
+    pub fn open(targets: &RerunTargets, grains: u32, recording_name: &str, material_names: &[String]) -> Result<Self> {
         let builder = RecordingStreamBuilder::new("soak").recording_name(recording_name);
         let stream = match (&targets.url, &targets.rrd) {
             (Some(url), Some(rrd)) => builder.set_sinks((grpc_sink(url)?, file_sink(rrd)?)),
@@ -57,7 +58,7 @@ impl RerunView {
             .send(&stream, BlueprintActivation { make_active: true, make_default: true })
             .context("sending the Rerun blueprint")?;
         let material_paths = material_names.iter().map(|m| format!("world/particles/{}", entity_part(m))).collect();
-        Ok(Self { stream, material_paths, colour_by: targets.colour_by.clone(), grains: targets.grains })
+        Ok(Self { stream, material_paths, colour_by: targets.colour_by.clone(), grains })
     }
 
     /// The colliders and the wall particles, logged once as static data.
