@@ -37,7 +37,7 @@ impl MaterialKind {
             MaterialKind::Fluid => Phase::Fluid,
             MaterialKind::Rigid => Phase::Rigid,
             MaterialKind::Elastic => Phase::Elastic,
-            MaterialKind::Cloth => Phase::Shell,
+            MaterialKind::Cloth => Phase::Cloth,
             MaterialKind::Granular => Phase::Granular,
         }
     }

@@ -14,11 +14,16 @@ use crate::{Real, Vec3};
 #[repr(u8)]
 pub enum Phase {
     Fluid = 0,
+    /// Code 1 of the contract (DESIGN.md "Phase codes"); walls are not
+    /// particles of this set but [`crate::boundary::BoundaryParticles`].
     Boundary = 1,
     Rigid = 2,
     Elastic = 3,
-    Shell = 4,
+    /// Cloth and thin shells (thesis 4.4), code 4 "shell/cloth".
+    Cloth = 4,
     Granular = 5,
+    /// Code 6 of the contract; control particles are not particles of this
+    /// set but [`crate::control::ControlParticles`].
     Control = 6,
 }
 

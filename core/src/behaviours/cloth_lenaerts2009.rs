@@ -127,7 +127,7 @@ impl ClothLenaerts2009 {
     ) -> Option<Self> {
         let p = particles;
         let (table, wet) = Self::coefficients(materials, spacing);
-        let cloth = |i: usize| p.phase[i] == Phase::Shell && table[p.material[i] as usize].is_some();
+        let cloth = |i: usize| p.phase[i] == Phase::Cloth && table[p.material[i] as usize].is_some();
         if !(0..p.len()).any(cloth) {
             return None;
         }
@@ -212,7 +212,7 @@ impl ClothLenaerts2009 {
         let lists = ctx.neighbours;
         let overlap_distance = self.spacing;
         p.a.par_iter_mut().enumerate().for_each(|(i, ai)| {
-            if phase[i] != Phase::Shell {
+            if phase[i] != Phase::Cloth {
                 return;
             }
             let Some((k, zeta)) = table[material[i] as usize] else { return };
@@ -263,7 +263,7 @@ impl ClothLenaerts2009 {
         for i in 0..p.len() {
             let Some(wet) = self.wet[p.material[i] as usize] else { continue };
             let (s, _) = super::porous_lenaerts2009::saturation_and_wetness(p, materials, i);
-            if s <= 0.0 || p.phase[i] != Phase::Shell {
+            if s <= 0.0 || p.phase[i] != Phase::Cloth {
                 continue;
             }
             let mut normal: Option<Vec3> = None;
@@ -330,7 +330,7 @@ impl Behaviour for ClothLenaerts2009 {
 
     fn after_integrate(&mut self, dt: Real, ctx: &mut StepContext) {
         self.wet_contact(dt, ctx);
-        self.holds.place(ctx.particles, ctx.time_s + dt, Phase::Shell);
+        self.holds.place(ctx.particles, ctx.time_s + dt, Phase::Cloth);
     }
 }
 
@@ -363,7 +363,7 @@ plane = {{ point = [0.0, 0.0, 0.0], normal = [-0.5, 0.866, 0.0] }}
 
     fn mean_x(sim: &Simulation) -> Real {
         let p = &sim.particles;
-        let cloth: Vec<usize> = (0..p.len()).filter(|&i| p.phase[i] == Phase::Shell).collect();
+        let cloth: Vec<usize> = (0..p.len()).filter(|&i| p.phase[i] == Phase::Cloth).collect();
         cloth.iter().map(|&i| p.x[i].x).sum::<Real>() / cloth.len() as Real
     }
 

@@ -386,7 +386,7 @@ impl Scene {
                 }
             };
             let rigid = m.phase == Phase::Rigid;
-            let elastic = matches!(m.phase, Phase::Elastic | Phase::Shell);
+            let elastic = matches!(m.phase, Phase::Elastic | Phase::Cloth);
             let body_index = if elastic { ELASTIC_BODY_BASE + elastic_bodies } else { body_starts.len() as u32 };
             elastic_bodies += elastic as u32;
             if !b.porous_regions.is_empty() {
@@ -544,7 +544,7 @@ fn sample_sheet(corner: Vec3, u: Vec3, v: Vec3, dx: Real) -> Vec<Vec3> {
 /// A one-layer sheet is a boundary to the fluid like a wall: its particles get
 /// the wall volumes (planar calibration, [`BoundaryParticles::compute_volumes`]).
 fn calibrate_sheet_volumes(particles: &mut Particles, lattice: &LatticeCalibration) {
-    let sheet: Vec<usize> = (0..particles.len()).filter(|&i| particles.phase[i] == Phase::Shell).collect();
+    let sheet: Vec<usize> = (0..particles.len()).filter(|&i| particles.phase[i] == Phase::Cloth).collect();
     if sheet.is_empty() {
         return;
     }

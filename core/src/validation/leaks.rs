@@ -182,7 +182,7 @@ impl Sheet {
     /// (coordinate × `fluid_side`); `None` without sheet particles.
     fn sheet_depths(&self, x: &[crate::Vec3], phase: &[Phase], dx: Real) -> Option<HashMap<(i64, i64), (Real, Real)>> {
         let mut cells: HashMap<(i64, i64), (Real, Real)> = HashMap::new();
-        for i in (0..x.len()).filter(|&i| matches!(phase[i], Phase::Shell | Phase::Elastic)) {
+        for i in (0..x.len()).filter(|&i| matches!(phase[i], Phase::Cloth | Phase::Elastic)) {
             let depth = x[i][self.normal_axis] * self.fluid_side;
             let (far, near) = cells.entry(self.cell(&x[i], dx)).or_insert((Real::MAX, Real::MIN));
             (*far, *near) = (far.min(depth), near.max(depth));
@@ -387,7 +387,7 @@ mod tests {
                     continue;
                 }
                 x.push(Vec3::new(i as Real * dx, 0.3, k as Real * dx));
-                phase.push(Phase::Shell);
+                phase.push(Phase::Cloth);
             }
         }
         x.push(Vec3::new(0.2, 0.33, 0.2));

@@ -29,7 +29,7 @@ impl PorousLenaerts2009 {
         let (x, h, material, phase) = (&p.x, &p.h, &p.material, &p.phase);
         let lists = ctx.neighbours;
         let deformable = |i: usize| {
-            matches!(phase[i], Phase::Elastic | Phase::Shell)
+            matches!(phase[i], Phase::Elastic | Phase::Cloth)
                 && porous.porosity[i] > 0.0
                 && table[material[i] as usize].is_some()
         };
