@@ -76,10 +76,11 @@ fn run_streams_live_to_a_viewer_and_saves_a_file_at_the_same_time() {
         file.to_str().unwrap(),
     ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    // Rerun finishes its file on Ctrl-C.
+    // Rerun finishes its file on Ctrl-C. On a loaded machine it once left
+    // Ctrl-C unanswered for minutes (2026-12-20, to the Python wrapper and to
+    // the viewer alike) and SIGTERM ended it with its file whole.
     std::thread::sleep(Duration::from_secs(1));
-    let _ = Command::new("kill").args(["-INT", &listener.id().to_string()]).status();
-    let _ = listener.wait();
+    stop_viewer(&mut listener);
     assert_entities(&file, ENTITY_COLUMNS);
     assert_entities(&live, ENTITY_COLUMNS);
 }
@@ -117,4 +118,22 @@ fn a_bad_rerun_url_is_refused_with_the_expected_form() {
     assert!(!out.status.success());
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("rerun+http://127.0.0.1:9876/proxy"), "{stderr}");
+}
+
+/// Ends the headless viewer: Ctrl-C (it saves its file) up to three times a
+/// few seconds apart, then SIGTERM, then SIGKILL; the file is checked after.
+fn stop_viewer(viewer: &mut std::process::Child) {
+    let pid = viewer.id().to_string();
+    for signal in ["-INT", "-INT", "-INT", "-TERM", "-KILL"] {
+        let _ = Command::new("kill").args([signal, &pid]).status();
+        let deadline = Instant::now() + Duration::from_secs(5);
+        while Instant::now() < deadline {
+            if viewer.try_wait().ok().flatten().is_some() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        eprintln!("the viewer did not stop on kill {signal}");
+    }
+    let _ = viewer.wait();
 }
