@@ -43,115 +43,142 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
     }
     let mut estimate: Real = 0.0;
     for body in &scene.bodies {
-        let span = body.span();
-        let b = body.get_ref();
-        check_material(scene, &b.material, span.clone())?;
-        let kind = scene.materials[&b.material].kind();
-        if !b.porous_regions.is_empty() && !scene.materials[&b.material].has(POROUS) {
+        estimate += check_body(scene, body, dx)?;
+    }
+    estimate += check_walls(scene, dx)?;
+    check_emitters(scene)?;
+    check_control(scene)?;
+    check_colliders(scene)?;
+    if estimate > MAX_PARTICLES as Real {
+        return Err(SceneError::at(
+            &scene.source.file,
+            &scene.source.text,
+            0,
+            format!(
+                "the scene would create about {estimate:.0} particles at spacing {dx} m; the limit is {MAX_PARTICLES}: raise solver.particle_spacing_m"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// One body against its material and its shape; the particles it will make, about.
+fn check_body(scene: &Scene, body: &toml::Spanned<super::BodySpec>, dx: Real) -> Result<Real, SceneError> {
+    let span = body.span();
+    let b = body.get_ref();
+    check_material(scene, &b.material, span.clone())?;
+    let kind = scene.materials[&b.material].kind();
+    if !b.porous_regions.is_empty() && !scene.materials[&b.material].has(POROUS) {
+        return Err(scene.error_at(
+            span.clone(),
+            format!("porous_regions apply to porous materials; \"{}\" has no porous_lenaerts2009 table", b.material),
+        ));
+    }
+    let holds = !b.pinned.is_empty() || !b.grips.is_empty();
+    if holds && !matches!(kind, MaterialKind::Elastic | MaterialKind::Cloth) {
+        return Err(scene.error_at(span.clone(), "pinned and grips apply to elastic and cloth bodies".into()));
+    }
+    let moves_as_body = b.motion != Motion::Dynamic || b.angular_velocity_rad_s.vec() != Vec3::zeros();
+    if kind != MaterialKind::Rigid && moves_as_body {
+        return Err(scene.error_at(
+            span.clone(),
+            format!("motion and angular_velocity_rad_s apply to rigid materials; \"{}\" is {kind:?}", b.material),
+        ));
+    }
+    if b.initial_state == InitialState::Hydrostatic && !kind.phase().flows() {
+        return Err(
+            scene.error_at(span.clone(), "initial_state = \"hydrostatic\" applies to fluid and granular bodies".into())
+        );
+    }
+    if b.initial_state == InitialState::Hydrostatic {
+        let g = scene.solver.gravity_m_s2.0;
+        if !matches!(b.shape, Shape::Box { .. }) || g[0] != 0.0 || g[2] != 0.0 || g[1] >= 0.0 {
             return Err(scene.error_at(
                 span.clone(),
-                format!(
-                    "porous_regions apply to porous materials; \"{}\" has no porous_lenaerts2009 table",
-                    b.material
-                ),
-            ));
-        }
-        let holds = !b.pinned.is_empty() || !b.grips.is_empty();
-        if holds && !matches!(kind, MaterialKind::Elastic | MaterialKind::Cloth) {
-            return Err(scene.error_at(span.clone(), "pinned and grips apply to elastic and cloth bodies".into()));
-        }
-        let moves_as_body = b.motion != Motion::Dynamic || b.angular_velocity_rad_s.vec() != Vec3::zeros();
-        if kind != MaterialKind::Rigid && moves_as_body {
-            return Err(scene.error_at(
-                span.clone(),
-                format!("motion and angular_velocity_rad_s apply to rigid materials; \"{}\" is {kind:?}", b.material),
-            ));
-        }
-        if b.initial_state == InitialState::Hydrostatic && !kind.phase().flows() {
-            return Err(scene.error_at(
-                span.clone(),
-                "initial_state = \"hydrostatic\" applies to fluid and granular bodies".into(),
-            ));
-        }
-        if b.initial_state == InitialState::Hydrostatic {
-            let g = scene.solver.gravity_m_s2.0;
-            if !matches!(b.shape, Shape::Box { .. }) || g[0] != 0.0 || g[2] != 0.0 || g[1] >= 0.0 {
-                return Err(scene.error_at(
-                    span.clone(),
-                    "initial_state = \"hydrostatic\" needs a box body and gravity along -y".into(),
-                ));
-            }
-        }
-        match &b.shape {
-            Shape::Box { min, max } => {
-                check_box(scene, span.clone(), min.vec(), max.vec(), dx, "body box")?;
-                estimate += (max.vec() - min.vec()).product() / dx.powi(3);
-            }
-            Shape::Sphere { radius_m, .. } => {
-                if radius_m.get() < 0.5 * dx {
-                    return Err(scene.error_at(
-                        span,
-                        format!(
-                            "sphere radius {} m is below half the particle spacing ({} m)",
-                            radius_m.get(),
-                            0.5 * dx
-                        ),
-                    ));
-                }
-                estimate += 4.19 * radius_m.get().powi(3) / dx.powi(3);
-            }
-            Shape::Bowl { radius_m, thickness_m, .. } => {
-                if thickness_m.get() < dx || thickness_m.get() >= radius_m.get() {
-                    return Err(scene.error_at(
-                        span,
-                        format!(
-                            "bowl wall thickness {} m must be at least one spacing ({dx} m) and below the radius {} m",
-                            thickness_m.get(),
-                            radius_m.get()
-                        ),
-                    ));
-                }
-                estimate += 2.1 * radius_m.get().powi(2) * thickness_m.get() / dx.powi(3);
-            }
-            Shape::Funnel { outlet_radius_m, rim_radius_m, height_m, thickness_m, .. } => {
-                let (r0, r1, t) = (outlet_radius_m.get(), rim_radius_m.get(), thickness_m.get());
-                if t < dx || t > 2.0 * r0.min(r1) {
-                    return Err(scene.error_at(
-                        span,
-                        format!(
-                            "funnel wall thickness {t} m must be at least one spacing ({dx} m) and at most the smaller diameter ({} m)",
-                            2.0 * r0.min(r1)
-                        ),
-                    ));
-                }
-                let slant = (r1 - r0).hypot(height_m.get());
-                estimate += std::f64::consts::PI as Real * (r0 + r1) * slant * t / dx.powi(3);
-            }
-            Shape::Sheet { edge_u, edge_v, .. } => {
-                let (u, v) = (edge_u.vec(), edge_v.vec());
-                if u.norm() < dx || v.norm() < dx || u.cross(&v).norm() < 0.5 * u.norm() * v.norm() {
-                    return Err(scene.error_at(
-                        span,
-                        format!("a sheet needs two edges at least one spacing ({dx} m) long and not near parallel"),
-                    ));
-                }
-                estimate += u.norm() * v.norm() / (dx * dx);
-            }
-        }
-        let sheet = matches!(b.shape, Shape::Sheet { .. });
-        if sheet != (kind == MaterialKind::Cloth) {
-            return Err(scene.error_at(
-                span.clone(),
-                format!("cloth bodies are sheets and sheets are cloth; \"{}\" is {kind:?}", b.material),
+                "initial_state = \"hydrostatic\" needs a box body and gravity along -y".into(),
             ));
         }
     }
+    let estimate = check_shape(scene, span.clone(), &b.shape, dx)?;
+    let sheet = matches!(b.shape, Shape::Sheet { .. });
+    if sheet != (kind == MaterialKind::Cloth) {
+        return Err(scene.error_at(
+            span.clone(),
+            format!("cloth bodies are sheets and sheets are cloth; \"{}\" is {kind:?}", b.material),
+        ));
+    }
+    Ok(estimate)
+}
+
+/// A body's shape against the spacing; the particles it will make, about.
+fn check_shape(scene: &Scene, span: std::ops::Range<usize>, shape: &Shape, dx: Real) -> Result<Real, SceneError> {
+    match shape {
+        Shape::Box { min, max } => {
+            check_box(scene, span.clone(), min.vec(), max.vec(), dx, "body box")?;
+            Ok((max.vec() - min.vec()).product() / dx.powi(3))
+        }
+        Shape::Sphere { radius_m, .. } => {
+            if radius_m.get() < 0.5 * dx {
+                return Err(scene.error_at(
+                    span,
+                    format!("sphere radius {} m is below half the particle spacing ({} m)", radius_m.get(), 0.5 * dx),
+                ));
+            }
+            Ok(4.19 * radius_m.get().powi(3) / dx.powi(3))
+        }
+        Shape::Bowl { radius_m, thickness_m, .. } => {
+            if thickness_m.get() < dx || thickness_m.get() >= radius_m.get() {
+                return Err(scene.error_at(
+                    span,
+                    format!(
+                        "bowl wall thickness {} m must be at least one spacing ({dx} m) and below the radius {} m",
+                        thickness_m.get(),
+                        radius_m.get()
+                    ),
+                ));
+            }
+            Ok(2.1 * radius_m.get().powi(2) * thickness_m.get() / dx.powi(3))
+        }
+        Shape::Funnel { outlet_radius_m, rim_radius_m, height_m, thickness_m, .. } => {
+            let (r0, r1, t) = (outlet_radius_m.get(), rim_radius_m.get(), thickness_m.get());
+            if t < dx || t > 2.0 * r0.min(r1) {
+                return Err(scene.error_at(
+                    span,
+                    format!(
+                        "funnel wall thickness {t} m must be at least one spacing ({dx} m) and at most the smaller diameter ({} m)",
+                        2.0 * r0.min(r1)
+                    ),
+                ));
+            }
+            let slant = (r1 - r0).hypot(height_m.get());
+            Ok(std::f64::consts::PI as Real * (r0 + r1) * slant * t / dx.powi(3))
+        }
+        Shape::Sheet { edge_u, edge_v, .. } => {
+            let (u, v) = (edge_u.vec(), edge_v.vec());
+            if u.norm() < dx || v.norm() < dx || u.cross(&v).norm() < 0.5 * u.norm() * v.norm() {
+                return Err(scene.error_at(
+                    span,
+                    format!("a sheet needs two edges at least one spacing ({dx} m) long and not near parallel"),
+                ));
+            }
+            Ok(u.norm() * v.norm() / (dx * dx))
+        }
+    }
+}
+
+/// The wall containers; the boundary particles they will make, about.
+fn check_walls(scene: &Scene, dx: Real) -> Result<Real, SceneError> {
+    let mut estimate = 0.0;
     for wall in &scene.walls {
         let WallSpec::Container { min, max, .. } = wall.get_ref();
         check_box(scene, wall.span(), min.vec(), max.vec(), dx, "wall container")?;
         let s = max.vec() - min.vec();
         estimate += 2.0 * (s.x * s.y + s.y * s.z + s.x * s.z) / (dx * dx);
     }
+    Ok(estimate)
+}
+
+fn check_emitters(scene: &Scene) -> Result<(), SceneError> {
     for emitter in &scene.emitters {
         let e = emitter.get_ref();
         check_material(scene, &e.material, emitter.span())?;
@@ -165,6 +192,11 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
             return Err(scene.error_at(emitter.span(), "jet direction is zero; give a non-zero vector".into()));
         }
     }
+    Ok(())
+}
+
+/// Control animations, their weights and the keyframes of control particles.
+fn check_control(scene: &Scene) -> Result<(), SceneError> {
     for animation in &scene.control_animations {
         if let Some(problem) = animation.get_ref().problem() {
             return Err(scene.error_at(animation.span(), problem));
@@ -187,6 +219,10 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
             ));
         }
     }
+    Ok(())
+}
+
+fn check_colliders(scene: &Scene) -> Result<(), SceneError> {
     for collider in &scene.colliders {
         let finite = |v: &[Real]| v.iter().all(|c| c.is_finite());
         let bad = match collider.get_ref() {
@@ -214,16 +250,6 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
         if let Some(message) = bad {
             return Err(scene.error_at(collider.span(), message.into()));
         }
-    }
-    if estimate > MAX_PARTICLES as Real {
-        return Err(SceneError::at(
-            &scene.source.file,
-            &scene.source.text,
-            0,
-            format!(
-                "the scene would create about {estimate:.0} particles at spacing {dx} m; the limit is {MAX_PARTICLES}: raise solver.particle_spacing_m"
-            ),
-        ));
     }
     Ok(())
 }
