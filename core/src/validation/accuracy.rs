@@ -102,6 +102,22 @@ fn dam_break_with(solver: &str, dx: Real) -> Result<Sample, String> {
     })
 }
 
+/// A case's run whose one error is its metric `name`.
+fn one_metric(dx: Real, report: Result<CaseReport, String>, name: &str) -> Result<Sample, String> {
+    let report = report?;
+    let errors = vec![metric(&report, name)?];
+    Sample::from_report(dx, report, errors)
+}
+
+/// The errors of the dam-break studies (both solvers).
+const FRONT_ERRORS: &[(&str, &str)] = &[
+    ("front_rms_mm", "surge front RMS vs Martin & Moyce 1952"),
+    ("front_rms_ko", "surge front RMS vs Koshizuka & Oka 1996"),
+];
+/// The errors of the resting-column studies (both solvers).
+const COLUMN_ERRORS: &[(&str, &str)] =
+    &[("pressure_l2", "pressure L2 vs ρ0 g (H − y)"), ("surface_drift", "surface drift over 2 s / H")];
+
 fn hydrostatic_with(run: fn(Real) -> Result<CaseReport, String>, dx: Real) -> Result<Sample, String> {
     let report = run(dx)?;
     let errors = vec![metric(&report, "pressure_rel_l2")?, metric(&report, "surface_drift_rel")?];
@@ -134,34 +150,28 @@ pub const STUDIES: &[Study] = &[
     Study {
         name: "dam_break_dfsph",
         model: "fluid, DFSPH (Bender & Koschier 2017)",
-        errors: &[
-            ("front_rms_mm", "surge front RMS vs Martin & Moyce 1952"),
-            ("front_rms_ko", "surge front RMS vs Koshizuka & Oka 1996"),
-        ],
+        errors: FRONT_ERRORS,
         spacings_m: [0.05, 0.025, 0.0125],
         run: |dx| dam_break_with("dfsph_bender2017", dx),
     },
     Study {
         name: "dam_break_wcsph",
         model: "fluid, WCSPH (Becker & Teschner 2007, thesis 3.2)",
-        errors: &[
-            ("front_rms_mm", "surge front RMS vs Martin & Moyce 1952"),
-            ("front_rms_ko", "surge front RMS vs Koshizuka & Oka 1996"),
-        ],
+        errors: FRONT_ERRORS,
         spacings_m: [0.05, 0.025, 0.0125],
         run: |dx| dam_break_with("wcsph_becker2007", dx),
     },
     Study {
         name: "hydrostatic_dfsph",
         model: "fluid, DFSPH, at rest",
-        errors: &[("pressure_l2", "pressure L2 vs ρ0 g (H − y)"), ("surface_drift", "surface drift over 2 s / H")],
+        errors: COLUMN_ERRORS,
         spacings_m: [0.05, 0.0354, hydrostatic::DEFAULT_SPACING_M],
         run: |dx| hydrostatic_with(hydrostatic::run_at, dx),
     },
     Study {
         name: "hydrostatic_wcsph",
         model: "fluid, WCSPH, at rest",
-        errors: &[("pressure_l2", "pressure L2 vs ρ0 g (H − y)"), ("surface_drift", "surface drift over 2 s / H")],
+        errors: COLUMN_ERRORS,
         spacings_m: [0.05, 0.0354, hydrostatic::DEFAULT_SPACING_M],
         run: |dx| hydrostatic_with(hydrostatic::run_wcsph_at, dx),
     },
@@ -171,11 +181,7 @@ pub const STUDIES: &[Study] = &[
         errors: &[("period", "period vs Gray et al. 2001's 2π/ω")],
         // 4, 6 and 8 particles through the 2 cm plate.
         spacings_m: [0.005, 0.02 / 6.0, 0.0025],
-        run: |dx| {
-            let report = plate::run_at(dx, 1.6)?;
-            let errors = vec![metric(&report, "period_rel_error")?];
-            Sample::from_report(dx, report, errors)
-        },
+        run: |dx| one_metric(dx, plate::run_at(dx, 1.6), "period_rel_error"),
     },
     Study {
         name: "floating_draft",
@@ -183,11 +189,7 @@ pub const STUDIES: &[Study] = &[
         errors: &[("draft", "submerged fraction vs Archimedes ρb/ρf (worst of two boxes)")],
         // 4, 6 and 8 particles along the 16 cm box.
         spacings_m: [0.04, 0.16 / 6.0, 0.02],
-        run: |dx| {
-            let report = floating::run_at(dx)?;
-            let errors = vec![metric(&report, "draft_rel_error")?];
-            Sample::from_report(dx, report, errors)
-        },
+        run: |dx| one_metric(dx, floating::run_at(dx), "draft_rel_error"),
     },
     Study {
         name: "sinking_box_rest",
@@ -196,7 +198,7 @@ pub const STUDIES: &[Study] = &[
         // 3, 4 and 5 particles up the 10 cm brick.
         spacings_m: [0.1 / 3.0, 0.025, 0.02],
         run: |dx| {
-            let report = sinking_box::run_with(&[format!("solver.particle_spacing_m={dx}")])?;
+            let report = sinking_box::run_with(&[super::spacing_override(dx)])?;
             let half = 0.5 * sinking_box::BRICK_HEIGHT_M;
             let errors = vec![metric(&report, "centre_height_error_abs_m")? / half];
             Sample::from_report(dx, report, errors)
@@ -222,11 +224,7 @@ pub const STUDIES: &[Study] = &[
         model: "porous flow, mass (thesis 6.4)",
         errors: &[("mass_drift", "largest |M(t) − M(0)|/M(0) of free + absorbed water over 10⁴ steps")],
         spacings_m: [0.04, 0.0283, 0.02],
-        run: |dx| {
-            let report = porous_mass::run_at(dx)?;
-            let errors = vec![metric(&report, "mass_drift_rel")?];
-            Sample::from_report(dx, report, errors)
-        },
+        run: |dx| one_metric(dx, porous_mass::run_at(dx), "mass_drift_rel"),
     },
     Study {
         name: "sand_collapse",
@@ -245,9 +243,9 @@ pub const STUDIES: &[Study] = &[
         spacings_m: [0.0125, 0.01, angle_of_repose::DEFAULT_SPACING_M],
         run: |dx| {
             let report = angle_of_repose::run_at(dx)?;
-            let errors = vec![[25.0, 35.0]
+            let errors = vec![angle_of_repose::ANGLES_DEG
                 .iter()
-                .map(|phi: &Real| Ok((metric(&report, &format!("slope_deg_phi{phi}"))? - phi).abs() / phi))
+                .map(|phi| Ok((metric(&report, &format!("slope_deg_phi{phi}"))? - phi).abs() / phi))
                 .collect::<Result<Vec<Real>, String>>()?
                 .into_iter()
                 .fold(0.0, Real::max)];
@@ -260,11 +258,7 @@ pub const STUDIES: &[Study] = &[
         errors: &[("profile_l2", "temperature profile L2 vs erfc (worst of 0.5, 1, 2 s)")],
         // 5, 6 and 9 particles across the 9 cm slab.
         spacings_m: [0.018, 0.015, heat_diffusion::DEFAULT_SPACING_M],
-        run: |dx| {
-            let report = heat_diffusion::run_at(dx)?;
-            let errors = vec![metric(&report, "profile_rel_l2")?];
-            Sample::from_report(dx, report, errors)
-        },
+        run: |dx| one_metric(dx, heat_diffusion::run_at(dx), "profile_rel_l2"),
     },
 ];
 

@@ -13,7 +13,7 @@ use crate::Real;
 use std::time::Instant;
 
 pub const MAX_ANGLE_ERROR_DEG: Real = 3.0;
-const ANGLES_DEG: [Real; 2] = [25.0, 35.0];
+pub const ANGLES_DEG: [Real; 2] = [25.0, 35.0];
 pub const DEFAULT_SPACING_M: Real = 0.0075;
 const CENTRE_X: Real = 0.4;
 const POUR_END_S: Real = 3.0;

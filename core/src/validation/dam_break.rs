@@ -104,7 +104,7 @@ impl DamBreakRun {
 /// The built-in dam break at spacing `spacing_m` (its default is 0.025 m).
 pub fn scene(spacing_m: Real, extra: &[String]) -> Result<Scene, SceneError> {
     let text = builtin_text("dam_break").unwrap_or_default();
-    let mut overrides = vec![format!("solver.particle_spacing_m={spacing_m}")];
+    let mut overrides = vec![super::spacing_override(spacing_m)];
     overrides.extend_from_slice(extra);
     super::parse_scene_with(text, "builtin:dam_break", &overrides)
 }

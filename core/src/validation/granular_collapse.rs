@@ -84,7 +84,7 @@ pub fn collapse_scene(a: Real, dx: Real, frictionless: bool) -> Result<Scene, St
         }
     }
     let mut text = text.replace(BODY_MAX, &format!("max = [0.1, {:.6}, 0.05]", a * L0_M));
-    let mut overrides = vec![format!("solver.particle_spacing_m={dx}")];
+    let mut overrides = vec![super::spacing_override(dx)];
     if frictionless {
         text = text
             .replace(FLOOR_FRICTION, "floor_friction = 0.0")

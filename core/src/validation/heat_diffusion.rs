@@ -92,7 +92,7 @@ pub fn run() -> Result<CaseReport, String> {
 /// The case at spacing `dx`: the held face stays one layer thick (its source box 1.2 dx deep).
 pub fn run_at(dx: Real) -> Result<CaseReport, String> {
     let start = Instant::now();
-    let spacing = format!("solver.particle_spacing_m={dx}");
+    let spacing = super::spacing_override(dx);
     let face = format!(
         "materials.slab.heat_diffusion_cleary1999.sources=[{{ shape = {{ box = {{ min = [0.0, -1.0, -1.0], max = [{}, 1.0, 1.0] }} }}, temperature_k = {T1:?} }}]",
         1.2 * dx

@@ -74,17 +74,13 @@ pub const DEFAULT_SPACING_M: Real = 0.025;
 
 /// `hydrostatic` at spacing `dx` (for `soak bench --only accuracy`).
 pub fn run_at(dx: Real) -> Result<CaseReport, String> {
-    run_with("hydrostatic", &[spacing(dx)], 1.0, true, &AT_REST)
+    run_with("hydrostatic", &[super::spacing_override(dx)], 1.0, true, &AT_REST)
 }
 
 /// `hydrostatic_wcsph` at spacing `dx`.
 pub fn run_wcsph_at(dx: Real) -> Result<CaseReport, String> {
-    let overrides = ["solver.pressure=\"wcsph_becker2007\"".to_string(), spacing(dx)];
+    let overrides = ["solver.pressure=\"wcsph_becker2007\"".to_string(), super::spacing_override(dx)];
     run_with("hydrostatic_wcsph", &overrides, 1.0, false, &WCSPH)
-}
-
-fn spacing(dx: Real) -> String {
-    format!("solver.particle_spacing_m={dx}")
 }
 
 fn run_with(

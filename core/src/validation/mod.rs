@@ -157,6 +157,11 @@ impl Case {
     }
 }
 
+/// The scene override that sets the particle spacing to `dx` (m).
+pub(crate) fn spacing_override(dx: Real) -> String {
+    format!("solver.particle_spacing_m={dx}")
+}
+
 /// Looks up the case `name`.
 pub fn find_case(name: &str) -> Result<&'static Case, String> {
     CASES.iter().find(|c| c.name == name).ok_or_else(|| {

@@ -114,7 +114,7 @@ pub fn run() -> Result<CaseReport, String> {
 
 /// The case at spacing `dx` (the scene's is 0.02 m).
 pub fn run_at(dx: Real) -> Result<CaseReport, String> {
-    run_with(&[format!("solver.particle_spacing_m={dx}")])
+    run_with(&[super::spacing_override(dx)])
 }
 
 fn run_with(overrides: &[String]) -> Result<CaseReport, String> {
