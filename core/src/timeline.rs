@@ -18,7 +18,8 @@ pub enum Dimension {
     /// Simulated time (s): one value for the whole material.
     #[default]
     TimeS,
-    /// The particle's temperature (K, `heat_diffusion_cleary1999`): one value per particle.
+    /// The particle's temperature (K): one value per particle, for materials
+    /// with a method that evolves it ([`crate::behaviours::Method::EVOLVES`]).
     TemperatureK,
 }
 

@@ -230,7 +230,7 @@ impl Corpus {
 
 /// Whether a fuzzed scene is cheap to build (its spacing is not tiny).
 fn scene_is_small(scene: &soak_core::Scene) -> bool {
-    soak_core::real_to_f64(scene.solver.particle_spacing_m.get()) >= 0.05
+    soak_core::real_to_f64(scene.solver.base.particle_spacing_m.get()) >= 0.05
 }
 
 /// A control cloud with every optional field.

@@ -86,7 +86,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let until = match args.until {
         Some(t) if t.is_finite() && t > 0.0 => t,
         Some(t) => return Err(anyhow!("--until {t}: must be a positive number of seconds")),
-        None => soak_core::real_to_f64(scene.solver.end_time_s.get()),
+        None => soak_core::real_to_f64(scene.solver.base.end_time_s.get()),
     };
     if !(args.publish_hz.is_finite() && args.publish_hz >= 0.0) {
         return Err(anyhow!("--publish-hz {}: must be a number ≥ 0", args.publish_hz));

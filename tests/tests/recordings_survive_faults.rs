@@ -162,9 +162,13 @@ fn a_file_that_may_not_grow_stops_the_recording_with_a_clear_error_and_stays_rea
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "the run goes on: {stderr}");
     assert!(stderr.contains("the run goes on without recording") && stderr.contains(" s simulated in "), "{stderr}");
+    // The file reads to its last whole chunk: it loses at most the chunk that
+    // was open (4 MiB uncompressed, or a second of wall time, whichever closes
+    // it first), so how much is lost depends on the machine's speed.
+    let (limit, chunk) = (6000 * 1024, 4 << 20);
     for path in [&stopped, &went_on] {
         let size = std::fs::metadata(path).unwrap().len();
-        assert!(size <= 6000 * 1024 && size > 4 << 20, "{}: {size} bytes", path.display());
+        assert!(size <= limit && size > limit - chunk, "{}: {size} bytes", path.display());
     }
     let report = read_with_mcap_ros2(&[stopped, went_on]);
     for line in report.lines() {

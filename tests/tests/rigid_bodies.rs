@@ -69,5 +69,11 @@ fn body_settings_on_a_fluid_are_refused_with_their_position() {
         "shape = { box = { min = [0.0, 0.0, 0.0], max = [0.5, 1.0, 0.5] } }\nmotion = \"static\"",
     );
     let e = Scene::parse(&text, "bad.toml").expect_err("refused").to_string();
-    assert!(e.contains("bad.toml:") && e.contains("apply to rigid materials"), "{e}");
+    assert!(
+        e.contains("bad.toml:")
+            && e.contains(
+                "motion on a body apply to materials that use rigid_bodies_baraff1997 (every rigid material)"
+            ),
+        "{e}"
+    );
 }

@@ -30,7 +30,8 @@
 //! and go where their pin or grip has them. The time step is
 //! bounded by 0.4 / ω, ω = √(Σ k / m) over a particle's bonds.
 
-use super::holds::Holds;
+use super::body_keys::BodyKeys;
+use super::holds::{HoldKeys, Holds};
 use super::porous_lenaerts2009::PorousParams;
 use super::{rest_neighbourhoods, BuildContext, Method, Use};
 use crate::materials::{Material, MaterialKind};
@@ -282,6 +283,7 @@ impl ClothLenaerts2009 {
 impl Method for ClothLenaerts2009 {
     const NAME: &'static str = "cloth_lenaerts2009";
     type Params = ClothParams;
+    const BODY_KEYS: Option<BodyKeys> = Some(BodyKeys::of::<HoldKeys>());
     const USE: Use =
         Use { kinds: &[MaterialKind::Cloth], implied_for: &[MaterialKind::Cloth], required_for: &[], has_table: true };
 
@@ -290,9 +292,10 @@ impl Method for ClothLenaerts2009 {
     }
 
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        let holds = Holds::of_phase(ctx, Phase::Cloth);
         let p = &*ctx.particles;
         let body = &p.optional.solid.as_ref()?.body;
-        Self::from_rest_state(p, ctx.materials, body, ctx.holds.clone(), ctx.spacing_m)
+        Self::from_rest_state(p, ctx.materials, body, holds, ctx.spacing_m)
             .map(|b| Box::new(b) as Box<dyn Behaviour>)
     }
 }

@@ -30,7 +30,8 @@
 //! The time step is bounded by 0.4 h / c with c = √((λ + 2μ)/ρ), the speed of
 //! pressure waves in the solid.
 
-use super::holds::Holds;
+use super::body_keys::BodyKeys;
+use super::holds::{HoldKeys, Holds};
 use super::porous_lenaerts2009::PorousParams;
 use super::{rest_neighbourhoods, BuildContext, Method, Use};
 use crate::kernels::{Kernel, Spiky};
@@ -433,6 +434,7 @@ fn polar_rotation(f: &Matrix3<Real>) -> Matrix3<Real> {
 impl Method for ElasticBecker2009 {
     const NAME: &'static str = "elastic_becker2009";
     type Params = ElasticParams;
+    const BODY_KEYS: Option<BodyKeys> = Some(BodyKeys::of::<HoldKeys>());
     /// A fluid with the table turns elastic while its weight is above 0 (transitions).
     const USE: Use = Use {
         kinds: &[MaterialKind::Elastic, MaterialKind::Fluid],
@@ -442,10 +444,11 @@ impl Method for ElasticBecker2009 {
     };
 
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        let holds = Holds::of_phase(ctx, Phase::Elastic);
         let p = &*ctx.particles;
         // A scene of fluids that turn elastic has no bodies.
         let body = p.optional.solid.as_ref().map_or_else(|| vec![crate::particles::NO_BODY; p.len()], |s| s.body.clone());
-        Self::from_rest_state(p, ctx.materials, &body, ctx.holds.clone()).map(|b| Box::new(b) as Box<dyn Behaviour>)
+        Self::from_rest_state(p, ctx.materials, &body, holds).map(|b| Box::new(b) as Box<dyn Behaviour>)
     }
 }
 

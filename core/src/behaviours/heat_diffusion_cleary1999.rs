@@ -38,6 +38,7 @@ use crate::neighbours::for_each_neighbour;
 use crate::particles::{columns, Particles};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::ranges::{AnyFinite, Initial, NonNegative, Positive, Ranged};
+use crate::timeline::Dimension;
 use crate::shapes::Shape;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -345,6 +346,7 @@ fn lattice_operator_share(dx: Real, h: Real, volume: Real) -> Real {
 impl Method for HeatDiffusionCleary1999 {
     const NAME: &'static str = "heat_diffusion_cleary1999";
     type Params = HeatParams;
+    const EVOLVES: &'static [Dimension] = &[Dimension::TemperatureK];
 
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
         let table = Self::coefficients(ctx.materials);

@@ -6,9 +6,60 @@
 //! Fig 6.8 (bottom). A held particle feels no force; its position and velocity
 //! are the grip's at the end of each step.
 
+use super::BuildContext;
 use crate::particles::{Particles, Phase};
+use crate::ranges::{Finite3, Positive, Ranged};
+use crate::shapes::Shape;
 use crate::{Real, Vec3};
 use nalgebra::{Rotation3, Unit};
+use serde::{Deserialize, Serialize};
+
+/// The holds' keys on an elastic or cloth `[[bodies]]` table.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HoldKeys {
+    /// Particles inside any of these shapes are held in place.
+    pub pinned: Vec<Shape>,
+    /// Particles inside a grip's shape move with it (a rigid motion, like a
+    /// kinematic body); the first pin or grip that contains a particle holds it.
+    pub grips: Vec<GripSpec>,
+}
+
+/// `grips = [{ shape, velocity_m_s, angular_velocity_rad_s, centre, duration_s }]`.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripSpec {
+    pub shape: Shape,
+    /// Velocity of the grip's centre (m/s). Default 0.
+    #[serde(default)]
+    pub velocity_m_s: Finite3,
+    /// Angular velocity about the centre (rad/s). Default 0.
+    #[serde(default)]
+    pub angular_velocity_rad_s: Finite3,
+    /// Centre of rotation at t = 0 (m). Default: the centroid of the particles it holds.
+    #[serde(default)]
+    pub centre: Option<Finite3>,
+    /// How long it moves (s), > 0; then it holds still. Default: the whole run.
+    #[serde(default)]
+    pub duration_s: Option<Ranged<Positive>>,
+}
+
+impl HoldKeys {
+    /// The pins, then the grips, each with its motion and its centre if the scene gives one.
+    fn motions(&self) -> impl Iterator<Item = (&Shape, GripMotion, Option<Vec3>)> {
+        let pins = self.pinned.iter().map(|shape| (shape, GripMotion::pin(), None));
+        let grips = self.grips.iter().map(|g| {
+            let motion = GripMotion {
+                centre: Vec3::zeros(),
+                velocity: g.velocity_m_s.vec(),
+                angular_velocity: g.angular_velocity_rad_s.vec(),
+                duration_s: g.duration_s.map_or(Real::INFINITY, |d| d.get()),
+            };
+            (&g.shape, motion, g.centre.map(|c| c.vec()))
+        });
+        pins.chain(grips)
+    }
+}
 
 /// The rigid motion of one grip from its rest placement.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,6 +118,33 @@ impl Holds {
         Self { by_id, grips }
     }
 
+    /// The holds of the bodies of `phase` ([`HoldKeys`] on their scene tables).
+    pub fn of_phase(ctx: &BuildContext, phase: Phase) -> Self {
+        let mut grips: Vec<(GripMotion, Option<Vec3>)> = Vec::new();
+        // Per scene body, its holds' shapes and the index of its first grip.
+        let mut of_body: Vec<Option<(Vec<&Shape>, usize)>> = Vec::with_capacity(ctx.bodies.len());
+        for body in ctx.bodies {
+            let keys = body.params::<HoldKeys>().filter(|_| ctx.materials[body.material as usize].phase == phase);
+            of_body.push(keys.map(|keys| {
+                let first = grips.len();
+                let shapes = keys.motions().map(|(shape, motion, centre)| {
+                    grips.push((motion, centre));
+                    shape
+                });
+                (shapes.collect(), first)
+            }));
+        }
+        let p = &*ctx.particles;
+        let mut held: Vec<(u32, u16, Vec3)> = Vec::new();
+        for i in 0..p.len() {
+            let Some((shapes, first)) = &of_body[ctx.body_of_particle[i] as usize] else { continue };
+            if let Some(k) = shapes.iter().position(|shape| shape.contains(&p.x[i])) {
+                held.push((p.id[i], (first + k) as u16, p.x[i]));
+            }
+        }
+        Self::new(&held, centred(grips, &held))
+    }
+
     /// Whether particle `id` is held.
     #[inline]
     pub fn holds(&self, id: u32) -> bool {
@@ -85,6 +163,22 @@ impl Holds {
             }
         }
     }
+}
+
+/// The grips' motions, each centred where its scene says or else on the
+/// centroid of the particles it holds.
+fn centred(grips: Vec<(GripMotion, Option<Vec3>)>, held: &[(u32, u16, Vec3)]) -> Vec<GripMotion> {
+    grips
+        .into_iter()
+        .enumerate()
+        .map(|(k, (mut motion, centre))| {
+            motion.centre = centre.unwrap_or_else(|| {
+                let mine: Vec<Vec3> = held.iter().filter(|h| h.1 as usize == k).map(|h| h.2).collect();
+                mine.iter().sum::<Vec3>() / mine.len().max(1) as Real
+            });
+            motion
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -16,11 +16,14 @@ use crate::materials::{Material, MaterialKind, MethodTable};
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::particles::Particles;
 use crate::pipeline::Behaviour;
+use crate::timeline::Dimension;
 use crate::{Real, Vec3};
+use body_keys::{BodyKeys, BodyTable};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use std::marker::PhantomData;
 
+pub mod body_keys;
 pub mod holds;
 
 /// Declares each method's module and lists it in the registry, one line each:
@@ -73,6 +76,10 @@ pub trait RegisteredMethod: Sync {
     fn usage(&self) -> Use;
     /// The table a material of an implied kind gets when its scene gives none.
     fn implied_table(&self) -> Option<MethodTable>;
+    /// [`Method::BODY_KEYS`].
+    fn body_keys(&self) -> Option<BodyKeys>;
+    /// [`Method::EVOLVES`].
+    fn evolves(&self) -> &'static [Dimension];
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>>;
 }
 
@@ -91,6 +98,14 @@ impl<M: Method> RegisteredMethod for MethodEntry<M> {
         M::implied_params().map(|p| MethodTable::new(M::NAME, p))
     }
 
+    fn body_keys(&self) -> Option<BodyKeys> {
+        M::BODY_KEYS
+    }
+
+    fn evolves(&self) -> &'static [Dimension] {
+        M::EVOLVES
+    }
+
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
         M::build(ctx)
     }
@@ -105,6 +120,11 @@ pub trait Method: 'static {
     type Params: Serialize + DeserializeOwned + Clone + std::fmt::Debug + Send + Sync + 'static;
     /// Which materials may use it.
     const USE: Use = Use::ANY;
+    /// Keys it adds to the `[[bodies]]` of its materials, read into one struct.
+    const BODY_KEYS: Option<BodyKeys> = None;
+    /// The per-particle dimensions it evolves, which weights may be keyed on
+    /// besides time ([`crate::timeline::Dimension`]).
+    const EVOLVES: &'static [Dimension] = &[];
     /// The table a material of a kind in [`Use::implied_for`] gets when its scene gives none.
     fn implied_params() -> Option<Self::Params> {
         None
@@ -135,7 +155,7 @@ impl Use {
 #[serde(deny_unknown_fields)]
 pub struct NoTable {}
 
-/// What a method is built from: the scene's materials and its sampled particles.
+/// What a method is built from: the scene's materials and bodies, and its sampled particles.
 pub struct BuildContext<'a> {
     pub materials: &'a [Material],
     /// The particles as sampled, with every field set (a body model may set its own).
@@ -144,11 +164,35 @@ pub struct BuildContext<'a> {
     pub spacing_m: Real,
     /// The volume of one particle of the sampling lattice, 1/Σ_lattice W (m³).
     pub lattice_volume_m3: Real,
-    /// Pins and grips of the elastic and cloth bodies.
-    pub holds: &'a holds::Holds,
-    /// How each rigid body starts, indexed by body.
-    pub rigid_bodies: &'a [rigid_bodies_baraff1997::BodyStart],
+    /// The scene's bodies, in its order.
+    pub bodies: &'a [SceneBody<'a>],
+    /// For each particle, the index in `bodies` of the body it was sampled from.
+    pub body_of_particle: &'a [u32],
     pub colliders: &'a [Collider],
+}
+
+/// A body of the scene as its methods see it.
+pub struct SceneBody<'a> {
+    /// Index of its material in [`BuildContext::materials`].
+    pub material: u16,
+    /// Its initial velocity (m/s).
+    pub velocity: Vec3,
+    /// The keys its methods declare ([`Method::BODY_KEYS`]).
+    pub tables: &'a [BodyTable],
+}
+
+impl SceneBody<'_> {
+    /// The body's struct `T` of method keys, if the scene gave any of them.
+    pub fn params<T: 'static>(&self) -> Option<&T> {
+        self.tables.iter().find_map(|t| t.get::<T>())
+    }
+}
+
+impl BuildContext<'_> {
+    /// The body particle `i` was sampled from.
+    pub fn body_of(&self, i: usize) -> &SceneBody<'_> {
+        &self.bodies[self.body_of_particle[i] as usize]
+    }
 }
 
 /// The rest neighbourhood of every member particle (elastic bodies, cloth): the

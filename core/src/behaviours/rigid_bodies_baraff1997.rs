@@ -22,11 +22,13 @@
 //! Sums run sequentially over the particles in index order, so a step gives the
 //! same bits whatever the thread count (replays are bitwise).
 
+use super::body_keys::BodyKeys;
 use super::{BuildContext, Method, NoTable, Use};
 use crate::colliders::Collider;
 use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, Phase, NO_BODY};
+use crate::ranges::Finite3;
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::{Real, Vec3};
 use nalgebra::{Matrix3, UnitQuaternion};
@@ -125,6 +127,16 @@ pub(crate) fn move_rigidly(
         x[i] += (target - v[i]) * dt;
         v[i] = target;
     }
+}
+
+/// A rigid body's keys on its `[[bodies]]` table.
+#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RigidBodyKeys {
+    /// `dynamic` (default), `static` or `kinematic` (keeps its velocities).
+    pub motion: Motion,
+    /// Initial angular velocity about the centre of mass (rad/s). Default 0.
+    pub angular_velocity_rad_s: Finite3,
 }
 
 /// What a body starts with (from the scene).
@@ -354,9 +366,22 @@ impl Method for RigidBodiesBaraff1997 {
     type Params = NoTable;
     const USE: Use = Use { kinds: &[MaterialKind::Rigid], implied_for: &[], required_for: &[], has_table: false };
 
+    const BODY_KEYS: Option<BodyKeys> = Some(BodyKeys::of::<RigidBodyKeys>());
+
+    /// The scene's rigid bodies, numbered in its order (as the builder numbers
+    /// their particles' `SolidFields::body`).
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
         let rate = contact_rate(ctx.materials);
-        Self::from_particles(ctx.particles, ctx.rigid_bodies, ctx.colliders.to_vec(), ctx.spacing_m, rate)
+        let starts: Vec<BodyStart> = ctx
+            .bodies
+            .iter()
+            .filter(|b| ctx.materials[b.material as usize].phase == Phase::Rigid)
+            .map(|b| {
+                let keys = b.params::<RigidBodyKeys>().cloned().unwrap_or_default();
+                BodyStart { motion: keys.motion, velocity: b.velocity, angular_velocity: keys.angular_velocity_rad_s.vec() }
+            })
+            .collect();
+        Self::from_particles(ctx.particles, &starts, ctx.colliders.to_vec(), ctx.spacing_m, rate)
             .map(|b| Box::new(b) as Box<dyn Behaviour>)
     }
 }

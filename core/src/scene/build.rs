@@ -9,10 +9,7 @@
 //!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
 
 use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
-use crate::behaviours::holds::{GripMotion, Holds};
-use crate::behaviours::porous_lenaerts2009::PorousParams;
-use crate::behaviours::rigid_bodies_baraff1997::{BodyStart, Motion};
-use crate::behaviours::BuildContext;
+use crate::behaviours::{BuildContext, SceneBody};
 use crate::boundary::BoundaryParticles;
 use crate::boundary::WallVolumes;
 use crate::colliders::Collider;
@@ -65,33 +62,17 @@ pub(super) fn check(scene: &Scene) -> Result<(), SceneError> {
 /// One body against its material and its shape; the particles it will make, about.
 fn check_body(scene: &Scene, body: &toml::Spanned<super::BodySpec>, dx: Real) -> Result<Real, SceneError> {
     let span = body.span();
-    let b = body.get_ref();
+    let b = &body.get_ref().base;
     check_material(scene, &b.material, span.clone())?;
     let kind = scene.materials[&b.material].kind();
-    if !b.porous_regions.is_empty() && !scene.materials[&b.material].has(POROUS) {
-        return Err(scene.error_at(
-            span.clone(),
-            format!("porous_regions apply to porous materials; \"{}\" has no porous_lenaerts2009 table", b.material),
-        ));
-    }
-    let holds = !b.pinned.is_empty() || !b.grips.is_empty();
-    if holds && !matches!(kind, MaterialKind::Elastic | MaterialKind::Cloth) {
-        return Err(scene.error_at(span.clone(), "pinned and grips apply to elastic and cloth bodies".into()));
-    }
-    let moves_as_body = b.motion != Motion::Dynamic || b.angular_velocity_rad_s.vec() != Vec3::zeros();
-    if kind != MaterialKind::Rigid && moves_as_body {
-        return Err(scene.error_at(
-            span.clone(),
-            format!("motion and angular_velocity_rad_s apply to rigid materials; \"{}\" is {kind:?}", b.material),
-        ));
-    }
+    check_body_keys(scene, body)?;
     if b.initial_state == InitialState::Hydrostatic && !kind.phase().flows() {
         return Err(
             scene.error_at(span.clone(), "initial_state = \"hydrostatic\" applies to fluid and granular bodies".into())
         );
     }
     if b.initial_state == InitialState::Hydrostatic {
-        let g = scene.solver.gravity_m_s2.0;
+        let g = scene.solver.base.gravity_m_s2.0;
         if !matches!(b.shape, Shape::Box { .. }) || g[0] != 0.0 || g[2] != 0.0 || g[1] >= 0.0 {
             return Err(scene.error_at(
                 span.clone(),
@@ -108,6 +89,53 @@ fn check_body(scene: &Scene, body: &toml::Spanned<super::BodySpec>, dx: Real) ->
         ));
     }
     Ok(estimate)
+}
+
+/// The methods' keys a body gives: each must belong to a method its material uses.
+fn check_body_keys(scene: &Scene, body: &toml::Spanned<super::BodySpec>) -> Result<(), SceneError> {
+    let name = &body.get_ref().base.material;
+    let material = material(name, &scene.materials[name], 1.0);
+    for table in &body.get_ref().tables {
+        let readers: Vec<&dyn registry::RegisteredMethod> =
+            table.read_by.iter().filter_map(|m| registry::material_method(m)).collect();
+        if readers.iter().any(|m| registry::applies(*m, &material)) {
+            continue;
+        }
+        // A method without a table is used by every material of its kinds.
+        let methods: Vec<String> = readers
+            .iter()
+            .map(|m| match m.usage().has_table {
+                true => m.name().to_string(),
+                false => format!("{} (every {} material)", m.name(), kind_list(m.usage().kinds)),
+            })
+            .collect();
+        let uses: Vec<&str> = material.methods.iter().map(|t| t.method).collect();
+        return Err(scene.error_at(
+            body.span(),
+            format!(
+                "{} on a body apply to materials that use {}; \"{name}\" is {} and uses {}",
+                table.keys.join(", "),
+                methods.join(" or "),
+                material.kind.name(),
+                if uses.is_empty() { "no method with a table".to_string() } else { uses.join(", ") }
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A value's name in scene files (`temperature_k`).
+fn serde_name<T: serde::Serialize>(value: &T) -> String {
+    toml::Value::try_from(value).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default()
+}
+
+/// "rigid, elastic and cloth".
+fn kind_list(kinds: &[MaterialKind]) -> String {
+    let names: Vec<&str> = kinds.iter().map(|k| k.name()).collect();
+    match names.split_last() {
+        Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
+        _ => names.join(""),
+    }
 }
 
 /// A body's shape against the spacing; the particles it will make, about.
@@ -254,8 +282,6 @@ fn check_colliders(scene: &Scene) -> Result<(), SceneError> {
     Ok(())
 }
 
-const POROUS: &str = "porous_lenaerts2009";
-
 /// The material's method tables against what each method says it applies to.
 fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(), SceneError> {
     let kind = m.kind();
@@ -276,10 +302,15 @@ fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(
         if lo < 0.0 || hi > 1.0 {
             return Err(at_material(format!("weights.{method}: weights are in [0, 1], the keys reach [{lo}, {hi}]")));
         }
-        let conducts = material.uses("heat_diffusion_cleary1999");
-        if track.on == crate::timeline::Dimension::TemperatureK && !conducts {
+        let evolves = |m: &&&dyn registry::RegisteredMethod| m.evolves().contains(&track.on);
+        if track.on != crate::timeline::Dimension::TimeS
+            && !MATERIAL_METHODS.iter().filter(evolves).any(|m| registry::applies(*m, &material))
+        {
+            let methods: Vec<&str> = MATERIAL_METHODS.iter().filter(evolves).map(|m| m.name()).collect();
             return Err(at_material(format!(
-                "weights.{method} is keyed on temperature_k, but \"{name}\" has no heat_diffusion_cleary1999 table"
+                "weights.{method} is keyed on {}, which none of \"{name}\"'s methods evolves; give it a table of {}",
+                serde_name(&track.on),
+                methods.join(" or ")
             )));
         }
     }
@@ -307,13 +338,6 @@ fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(
             probe.set_parameter(property, v).map_err(at_material)?;
         }
     }
-    let kinds = |ks: &[MaterialKind]| {
-        let names: Vec<&str> = ks.iter().map(|k| k.name()).collect();
-        match names.split_last() {
-            Some((last, rest)) if !rest.is_empty() => format!("{} and {last}", rest.join(", ")),
-            _ => names.join(""),
-        }
-    };
     for method in MATERIAL_METHODS {
         let usage = method.usage();
         let table = format!("materials.{name}.{}", method.name());
@@ -325,7 +349,7 @@ fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(
         if given && !usage.kinds.contains(&kind) {
             return Err(error(format!(
                 "[{table}] applies to {} materials; \"{name}\" is {} {} material",
-                kinds(usage.kinds),
+                kind_list(usage.kinds),
                 if kind == MaterialKind::Elastic { "an" } else { "a" },
                 kind.name()
             )));
@@ -385,81 +409,40 @@ impl Scene {
         let mass_of = |m: u16| materials[m as usize].rest_density_kg_m3 * particle_volume;
 
         let mut particles = Particles::default();
-        let mut body_starts: Vec<BodyStart> = Vec::new();
-        let mut sampled: Vec<(NewParticle, Option<u32>, Option<u16>)> = Vec::new();
-        let mut elastic_bodies = 0u32;
-        let mut regions_of_body: Vec<(u32, &[super::PorousRegion])> = Vec::new();
-        // Pins and grips of every body, in one list; each sampled particle notes the one holding it.
-        let mut grips: Vec<(GripMotion, Option<Vec3>)> = Vec::new();
-        let mut held: Vec<(u32, u16, Vec3)> = Vec::new();
-        for body in &self.bodies {
-            let b = body.get_ref();
+        let mut sampled: Vec<(NewParticle, Option<u32>, u32)> = Vec::new();
+        let (mut rigid_bodies, mut elastic_bodies) = (0u32, 0u32);
+        for (scene_body, body) in self.bodies.iter().enumerate() {
+            let b = &body.get_ref().base;
             let material = index_of(&b.material);
             let m = &materials[material as usize];
-            let points = match &b.shape {
-                // An incompressible solver holds a resting column at rest density.
-                Shape::Box { min, max }
-                    if b.initial_state == InitialState::Hydrostatic && self.solver.pressure.0.compressible() =>
-                {
-                    let g = -self.solver.gravity_m_s2.0[1];
-                    hydrostatic_column(fill_box(min.vec(), max.vec(), dx), min.0[1], max.0[1], m, g)
-                }
-                Shape::Box { min, max } => fill_box(min.vec(), max.vec(), dx),
-                Shape::Sheet { corner, edge_u, edge_v } => sample_sheet(corner.vec(), edge_u.vec(), edge_v.vec(), dx),
-                solid @ (Shape::Sphere { .. } | Shape::Bowl { .. } | Shape::Funnel { .. }) => {
-                    let (min, max) = solid.bounding_box();
-                    fill_box(min, max, dx).into_iter().filter(|x| solid.contains(x)).collect()
-                }
+            let points = self.sample_body(b, m);
+            // Solid bodies are numbered for contacts: rigid ones from 0, elastic and cloth ones apart.
+            let solid_body = match m.phase {
+                Phase::Rigid => Some(post_increment(&mut rigid_bodies)),
+                Phase::Elastic | Phase::Cloth => Some(ELASTIC_BODY_BASE + post_increment(&mut elastic_bodies)),
+                _ => None,
             };
-            let rigid = m.phase == Phase::Rigid;
-            let elastic = matches!(m.phase, Phase::Elastic | Phase::Cloth);
-            let body_index = if elastic { ELASTIC_BODY_BASE + elastic_bodies } else { body_starts.len() as u32 };
-            elastic_bodies += elastic as u32;
-            if !b.porous_regions.is_empty() {
-                regions_of_body.push((body_index, &b.porous_regions));
-            }
-            if rigid {
-                body_starts.push(BodyStart {
-                    motion: b.motion,
-                    velocity: b.velocity_m_s.vec(),
-                    angular_velocity: b.angular_velocity_rad_s.vec(),
-                });
-            }
-            let first_grip = grips.len();
-            grips.extend(b.pinned.iter().map(|_| (GripMotion::pin(), None)));
-            grips.extend(b.grips.iter().map(|g| {
-                let motion = GripMotion {
-                    centre: Vec3::zeros(),
-                    velocity: g.velocity_m_s.vec(),
-                    angular_velocity: g.angular_velocity_rad_s.vec(),
-                    duration_s: g.duration_s.map_or(Real::INFINITY, |d| d.get()),
-                };
-                (motion, g.centre.map(|c| c.vec()))
-            }));
-            let hold_shapes: Vec<&Shape> = b.pinned.iter().chain(b.grips.iter().map(|g| &g.shape)).collect();
             for x in points {
                 let new = NewParticle {
                     x,
                     v: b.velocity_m_s.vec(),
                     mass: mass_of(material),
                     h,
-                    rest_density: materials[material as usize].rest_density_kg_m3,
+                    rest_density: m.rest_density_kg_m3,
                     material,
-                    phase: materials[material as usize].phase,
+                    phase: m.phase,
                 };
-                let grip = hold_shapes.iter().position(|shape| shape.contains(&x)).map(|k| (first_grip + k) as u16);
-                sampled.push((new, (rigid || elastic).then_some(body_index), grip));
+                sampled.push((new, solid_body, scene_body as u32));
             }
         }
-        for (new, body, grip) in displace_fluid(sampled, dx) {
-            let id = particles.push(new);
-            if let Some(grip) = grip {
-                held.push((id, grip, new.x));
-            }
-            if let Some(body_index) = body {
+        let mut body_of_particle = Vec::with_capacity(sampled.len());
+        for (new, solid_body, scene_body) in displace_fluid(sampled, dx) {
+            particles.push(new);
+            body_of_particle.push(scene_body);
+            if let Some(solid_body) = solid_body {
                 // A filled body stands for its lattice volume: fluid beside it sees what it would see beside fluid.
                 let solid = particles.solid_mut();
-                *solid.body.last_mut().expect("just pushed") = body_index;
+                *solid.body.last_mut().expect("just pushed") = solid_body;
                 *solid.volume_m3.last_mut().expect("just pushed") = particle_volume;
             }
         }
@@ -476,7 +459,7 @@ impl Scene {
             boundary.extend_static(&box_shell(min.vec(), max.vec(), dx, *open_top), h, friction_at);
             colliders.push(Collider::Container { min: min.0, max: max.0, open_top: *open_top });
         }
-        boundary.compute_volumes(&lattice, self.solver.pressure.0.wall_volumes());
+        boundary.compute_volumes(&lattice, self.solver.base.pressure.0.wall_volumes());
         colliders.extend(self.colliders.iter().map(|c| c.get_ref().clone()));
 
         let emitters = self
@@ -492,9 +475,9 @@ impl Scene {
             .collect();
 
         let settings = SolverSettings {
-            gravity_m_s2: self.solver.gravity_m_s2.vec(),
-            cfl_factor: self.solver.cfl_factor.get(),
-            max_dt_s: self.solver.max_dt_s.get(),
+            gravity_m_s2: self.solver.base.gravity_m_s2.vec(),
+            cfl_factor: self.solver.base.cfl_factor.get(),
+            max_dt_s: self.solver.base.max_dt_s.get(),
             min_dt_s: 1e-9,
             particle_spacing_m: dx,
             neighbour_skin_ratio: self.neighbour_skin_ratio(),
@@ -505,25 +488,58 @@ impl Scene {
             .map(|c| c.get_ref().clone())
             .chain(self.control_animations.iter().flat_map(|a| a.get_ref().paths()))
             .collect();
-        let holds = Holds::new(&held, grip_motions(grips, &held));
         calibrate_sheet_volumes(&mut particles, &lattice);
-        // Before the rigid bodies' mass properties (bulk masses); elastic
-        // reference volumes come from the dry masses.
-        set_porous_fields(&mut particles, &materials, &regions_of_body);
+        let bodies: Vec<SceneBody> = self
+            .bodies
+            .iter()
+            .map(|body| SceneBody {
+                material: index_of(&body.get_ref().base.material),
+                velocity: body.get_ref().base.velocity_m_s.vec(),
+                tables: &body.get_ref().tables,
+            })
+            .collect();
         let mut behaviours = registry::build_methods(&mut BuildContext {
             materials: &materials,
             particles: &mut particles,
             spacing_m: dx,
             lattice_volume_m3: particle_volume,
-            holds: &holds,
-            rigid_bodies: &body_starts,
+            bodies: &bodies,
+            body_of_particle: &body_of_particle,
             colliders: &colliders,
         });
         behaviours.retain(|b| !self.skipped_methods.contains(&b.name()));
-        let solver = self.solver.pressure.0.build(&SolverBuild { lattice, dfsph: &self.solver.dfsph });
+        let solver = self.solver.base.pressure.0.build(&SolverBuild { lattice, tables: &self.solver.tables });
         Ok(Simulation::new(particles, boundary, materials, colliders, emitters, solver, behaviours, settings)
             .with_control_paths(control_paths))
     }
+}
+
+impl Scene {
+    /// The points a body's shape fills at the scene's spacing.
+    fn sample_body(&self, b: &super::BodyBase, m: &Material) -> Vec<Vec3> {
+        let dx = self.spacing_m();
+        match &b.shape {
+            // An incompressible solver holds a resting column at rest density.
+            Shape::Box { min, max }
+                if b.initial_state == InitialState::Hydrostatic && self.solver.base.pressure.0.compressible() =>
+            {
+                let g = -self.solver.base.gravity_m_s2.0[1];
+                hydrostatic_column(fill_box(min.vec(), max.vec(), dx), min.0[1], max.0[1], m, g)
+            }
+            Shape::Box { min, max } => fill_box(min.vec(), max.vec(), dx),
+            Shape::Sheet { corner, edge_u, edge_v } => sample_sheet(corner.vec(), edge_u.vec(), edge_v.vec(), dx),
+            solid @ (Shape::Sphere { .. } | Shape::Bowl { .. } | Shape::Funnel { .. }) => {
+                let (min, max) = solid.bounding_box();
+                fill_box(min, max, dx).into_iter().filter(|x| solid.contains(x)).collect()
+            }
+        }
+    }
+}
+
+/// `n`, then adds one to it.
+fn post_increment(n: &mut u32) -> u32 {
+    *n += 1;
+    *n - 1
 }
 
 /// A scene material resolved: its constants and every method table it uses,
@@ -585,22 +601,6 @@ fn calibrate_sheet_volumes(particles: &mut Particles, lattice: &LatticeCalibrati
     }
 }
 
-/// The grips' motions, each centred where its scene says or else on the
-/// centroid of the particles it holds.
-fn grip_motions(grips: Vec<(GripMotion, Option<Vec3>)>, held: &[(u32, u16, Vec3)]) -> Vec<GripMotion> {
-    grips
-        .into_iter()
-        .enumerate()
-        .map(|(k, (mut motion, centre))| {
-            motion.centre = centre.unwrap_or_else(|| {
-                let mine: Vec<Vec3> = held.iter().filter(|h| h.1 as usize == k).map(|h| h.2).collect();
-                mine.iter().sum::<Vec3>() / mine.len().max(1) as Real
-            });
-            motion
-        })
-        .collect()
-}
-
 /// Solid bodies displace fluid: fluid particles closer than 0.9 dx to a solid
 /// particle are not created (a box placed in a tank pushes the water aside
 /// instead of overlapping it).
@@ -649,9 +649,9 @@ fn hydrostatic_column(points: Vec<Vec3>, bottom: Real, top: Real, m: &Material, 
 /// as well: an implicit solver takes it as its first warm start (from zero, the
 /// first solve only stops the bottom layer and the column rings for seconds).
 fn set_hydrostatic_pressure(scene: &Scene, p: &mut Particles, materials: &[Material], index_of: &dyn Fn(&str) -> u16) {
-    let g = -scene.solver.gravity_m_s2.0[1];
+    let g = -scene.solver.base.gravity_m_s2.0[1];
     for body in &scene.bodies {
-        let b = body.get_ref();
+        let b = &body.get_ref().base;
         let Shape::Box { min, max } = &b.shape else { continue };
         if b.initial_state != InitialState::Hydrostatic {
             continue;
@@ -662,41 +662,5 @@ fn set_hydrostatic_pressure(scene: &Scene, p: &mut Particles, materials: &[Mater
             p.pressure[i] = rho0 * g * (max.0[1] - p.x[i].y).max(0.0);
         }
         let _ = min;
-    }
-}
-
-/// Porous particles (thesis 6.3): φ0, K and the initial absorbed mass from
-/// their material; V = m/ρ0, the lattice volume of a sampled particle; the
-/// particle's mass becomes its bulk mass (solid + absorbed, thesis 6.6).
-fn set_porous_fields(
-    particles: &mut Particles,
-    materials: &[Material],
-    regions_of_body: &[(u32, &[super::PorousRegion])],
-) {
-    if materials.iter().all(|m| m.params::<PorousParams>().is_none()) {
-        return;
-    }
-    let (mass, material, x) = (particles.mass.clone(), particles.material.clone(), particles.x.clone());
-    let body: Vec<u32> = particles.optional.solid.as_ref().map_or_else(Vec::new, |s| s.body.clone());
-    let porous = particles.porous_mut();
-    for (i, (m, k)) in mass.iter().zip(&material).enumerate() {
-        let mat = &materials[*k as usize];
-        let Some(params) = mat.params::<PorousParams>() else { continue };
-        let volume = m / mat.rest_density_kg_m3;
-        let (mut porosity, mut permeability) = (params.porosity.get(), params.permeability_m2.get());
-        let regions = regions_of_body.iter().filter(|(b, _)| body.get(i) == Some(b)).flat_map(|(_, r)| r.iter());
-        for region in regions.filter(|r| r.shape.contains(&x[i])) {
-            porosity = region.porosity.map_or(porosity, |v| v.get());
-            permeability = region.permeability_m2.map_or(permeability, |v| v.get());
-        }
-        porous.porosity[i] = porosity;
-        porous.permeability_m2[i] = permeability;
-        porous.volume_m3[i] = volume;
-        porous.absorbed_mass_kg[i] =
-            params.initial_saturation.get() * params.fluid_density_kg_m3.get() * porosity * volume;
-    }
-    for (i, m) in particles.mass.iter_mut().enumerate() {
-        let porous = particles.optional.porous.as_ref().expect("just added");
-        *m = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
     }
 }

@@ -8,11 +8,13 @@
 
 mod build;
 mod builtin;
+mod claimed;
 mod error;
 
 pub use builtin::{builtin, builtin_names, builtin_text, BUILTIN_SCENES};
 pub use error::SceneError;
 
+use crate::behaviours::body_keys::{BodyKeys, BodyTable};
 use crate::colliders::Collider;
 use crate::emitters::JetSpec;
 pub use crate::materials::MaterialKind;
@@ -64,18 +66,69 @@ struct Source {
     text: String,
 }
 
-/// `[solver]`
+/// `[solver]`: the keys below, and a table of each pressure solver that has
+/// one (`[solver.dfsph]`, [`crate::solvers::PressureMethod::TABLE`]), read
+/// whichever solver runs so that a scene can switch solvers with `--set`.
+#[derive(Clone, Debug)]
+pub struct SolverSpec {
+    pub base: SolverBase,
+    /// The solvers' tables the scene gives.
+    pub tables: Vec<MethodTable>,
+}
+
+impl<'de> Deserialize<'de> for SolverSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_map(SolverVisitor)
+    }
+}
+
+struct SolverVisitor;
+
+impl<'de> serde::de::Visitor<'de> for SolverVisitor {
+    type Value = SolverSpec;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("the solver table")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<SolverSpec, A::Error> {
+        let mut tables = SolverTables(Vec::new());
+        let base = claimed::read_with_claims(map, &mut tables)?;
+        Ok(SolverSpec { base, tables: tables.0 })
+    }
+}
+
+/// The solvers' tables of `[solver]`, as they pass.
+struct SolverTables(Vec<MethodTable>);
+
+impl<'de> claimed::Claims<'de> for SolverTables {
+    fn claims(&self, key: &str) -> bool {
+        crate::registry::PRESSURE_SOLVERS.iter().any(|s| s.table() == Some(key))
+    }
+
+    fn listed(&self) -> String {
+        let tables: Vec<String> = crate::registry::PRESSURE_SOLVERS
+            .iter()
+            .filter_map(|s| s.table().map(|t| format!("{t} ({})", s.name())))
+            .collect();
+        format!("a solver's table: {}", tables.join(", "))
+    }
+
+    fn take<A: serde::de::MapAccess<'de>>(&mut self, key: String, map: &mut A) -> Result<(), A::Error> {
+        self.0.push(crate::solvers::next_solver_table(&key, map).expect("claimed")?);
+        Ok(())
+    }
+}
+
+/// The keys of `[solver]` that are not a solver's table.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct SolverSpec {
+pub struct SolverBase {
     /// Pressure solver, one of the registry's: `wcsph_becker2007` (default,
     /// the thesis' Tait WCSPH) or `dfsph_bender2017` (implicit, divergence-free;
     /// time step from the flow's speed).
     #[serde(default)]
     pub pressure: PressureSolverName,
-    /// `[solver.dfsph]`: tolerances of `dfsph_bender2017` (ignored by WCSPH).
-    #[serde(default)]
-    pub dfsph: crate::solvers::dfsph_bender2017::DfsphParams,
     /// Particle spacing dx (m), > 0: bodies are sampled on a lattice of this spacing.
     pub particle_spacing_m: Ranged<Positive>,
     /// The kernel the pressure solver sums densities and pressure gradients
@@ -209,8 +262,7 @@ impl<'de> Deserialize<'de> for MaterialSpec {
 }
 
 /// Reads `[materials.NAME]`: the keys that name a method become its table,
-/// read with its own Params type; the others are [`MaterialBase`]'s. Both are
-/// read from the file's own map, so every error keeps its line and column.
+/// read with its own Params type ([`claimed`]); the others are [`MaterialBase`]'s.
 struct MaterialVisitor;
 
 impl<'de> serde::de::Visitor<'de> for MaterialVisitor {
@@ -221,72 +273,48 @@ impl<'de> serde::de::Visitor<'de> for MaterialVisitor {
     }
 
     fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<MaterialSpec, A::Error> {
-        let mut methods = Vec::new();
-        let fields = BaseFields { map, methods: &mut methods };
-        let base = MaterialBase::deserialize(serde::de::value::MapAccessDeserializer::new(fields))?;
-        Ok(MaterialSpec { base, methods })
+        let mut methods = MethodTables(Vec::new());
+        let base = claimed::read_with_claims(map, &mut methods)?;
+        Ok(MaterialSpec { base, methods: methods.0 })
     }
 }
 
-/// A material's map with its method tables taken out as they pass.
-struct BaseFields<'m, A> {
-    map: A,
-    methods: &'m mut Vec<MethodTable>,
-}
+/// The method tables of a material, as they pass.
+struct MethodTables(Vec<MethodTable>);
 
-impl<'de, A: serde::de::MapAccess<'de>> serde::de::MapAccess<'de> for BaseFields<'_, A> {
-    type Error = A::Error;
-
-    fn next_key_seed<K: serde::de::DeserializeSeed<'de>>(&mut self, seed: K) -> Result<Option<K::Value>, A::Error> {
-        let mut seed = Some(seed);
-        loop {
-            match self.map.next_key_seed(KeySeed(&mut seed))? {
-                None => return Ok(None),
-                Some(Key::Field(field)) => return Ok(Some(field)),
-                Some(Key::Method(name)) => {
-                    let table = crate::registry::next_method_table(&name, &mut self.map);
-                    self.methods.push(table.expect("KeySeed checked the name")?);
-                }
-            }
-        }
+impl<'de> claimed::Claims<'de> for MethodTables {
+    fn claims(&self, key: &str) -> bool {
+        crate::registry::material_method(key).is_some_and(|m| m.usage().has_table)
     }
 
-    fn next_value_seed<V: serde::de::DeserializeSeed<'de>>(&mut self, seed: V) -> Result<V::Value, A::Error> {
-        self.map.next_value_seed(seed)
+    fn listed(&self) -> String {
+        let methods: Vec<&str> =
+            crate::registry::MATERIAL_METHODS.iter().filter(|m| m.usage().has_table).map(|m| m.name()).collect();
+        format!("a method table: {}", methods.join(", "))
+    }
+
+    fn take<A: serde::de::MapAccess<'de>>(&mut self, key: String, map: &mut A) -> Result<(), A::Error> {
+        self.0.push(crate::registry::next_method_table(&key, map).expect("claimed")?);
+        Ok(())
     }
 }
 
-enum Key<F> {
-    Field(F),
-    Method(String),
-}
-
-/// Reads a key: a method's name, or else one of the base fields (the field seed
-/// is used only then, so it is kept for the next key until a field comes).
-struct KeySeed<'s, K>(&'s mut Option<K>);
-
-impl<'de, K: serde::de::DeserializeSeed<'de>> serde::de::DeserializeSeed<'de> for KeySeed<'_, K> {
-    type Value = Key<K::Value>;
-
-    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<Self::Value, D::Error> {
-        let name = String::deserialize(d)?;
-        let method = crate::registry::material_method(&name).filter(|m| m.usage().has_table);
-        if method.is_some() {
-            return Ok(Key::Method(name));
-        }
-        let seed = self.0.take().ok_or_else(|| serde::de::Error::custom("a key was read twice"))?;
-        seed.deserialize(serde::de::value::StringDeserializer::<D::Error>::new(name)).map(Key::Field).map_err(|e| {
-            let methods: Vec<&str> =
-                crate::registry::MATERIAL_METHODS.iter().filter(|m| m.usage().has_table).map(|m| m.name()).collect();
-            serde::de::Error::custom(format!("{e}, or a method table: {}", methods.join(", ")))
-        })
-    }
-}
-
-/// `[[bodies]]`: a shape filled with particles of one material.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
+/// `[[bodies]]`: a shape filled with particles of one material. Besides the
+/// keys below, the methods of its material add their own
+/// ([`crate::behaviours::Method::BODY_KEYS`]): a rigid body's `motion` and
+/// `angular_velocity_rad_s`, an elastic or cloth body's `pinned` and `grips`,
+/// a porous body's `porous_regions`.
+#[derive(Clone, Debug)]
 pub struct BodySpec {
+    pub base: BodyBase,
+    /// The methods' keys the scene gives, one struct per method.
+    pub tables: Vec<BodyTable>,
+}
+
+/// The keys of `[[bodies]]` that every body has.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyBase {
     pub material: String,
     pub shape: Shape,
     /// Initial velocity (m/s). Default 0.
@@ -297,57 +325,90 @@ pub struct BodySpec {
     /// p = ρ0 g (H − y), so a resting column starts in equilibrium; gravity along −y).
     #[serde(default)]
     pub initial_state: InitialState,
-    /// Rigid bodies: `dynamic` (default), `static` or `kinematic` (keeps its velocities).
-    #[serde(default)]
-    pub motion: crate::behaviours::rigid_bodies_baraff1997::Motion,
-    /// Rigid bodies: initial angular velocity about the centre of mass (rad/s). Default 0.
-    #[serde(default)]
-    pub angular_velocity_rad_s: Finite3,
-    /// Elastic and cloth bodies: particles inside any of these shapes are held in place.
-    #[serde(default)]
-    pub pinned: Vec<Shape>,
-    /// Elastic and cloth bodies: particles inside a grip's shape move with it
-    /// (a rigid motion, like a kinematic body); the first grip or pin that
-    /// contains a particle holds it.
-    #[serde(default)]
-    pub grips: Vec<GripSpec>,
-    /// Porous bodies: regions with their own permeability or porosity
-    /// (heterogeneous media, thesis 6.3); a later region wins where they overlap.
-    #[serde(default)]
-    pub porous_regions: Vec<PorousRegion>,
 }
 
-/// A region of a porous body with its own medium.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct PorousRegion {
-    pub shape: Shape,
-    /// K (m²) inside the region, > 0. Default: the material's.
-    #[serde(default)]
-    pub permeability_m2: Option<Ranged<Positive>>,
-    /// φ0 inside the region, in (0, 1]. Default: the material's.
-    #[serde(default)]
-    pub porosity: Option<Ranged<ranges::UnitInterval>>,
+impl BodySpec {
+    /// The body's struct `T` of method keys, if the scene gave any of them.
+    pub fn params_mut<T: 'static>(&mut self) -> Option<&mut T> {
+        self.tables.iter_mut().find_map(|t| t.get_mut::<T>())
+    }
 }
 
-/// `grips = [{ shape, velocity_m_s, angular_velocity_rad_s, centre, duration_s }]`:
-/// a kinematic hold on the particles of an elastic or cloth body.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct GripSpec {
-    pub shape: Shape,
-    /// Velocity of the grip's centre (m/s). Default 0.
-    #[serde(default)]
-    pub velocity_m_s: Finite3,
-    /// Angular velocity about the centre (rad/s). Default 0.
-    #[serde(default)]
-    pub angular_velocity_rad_s: Finite3,
-    /// Centre of rotation at t = 0 (m). Default: the centroid of the particles it holds.
-    #[serde(default)]
-    pub centre: Option<Finite3>,
-    /// How long it moves (s), > 0; then it holds still. Default: the whole run.
-    #[serde(default)]
-    pub duration_s: Option<Ranged<Positive>>,
+impl<'de> Deserialize<'de> for BodySpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_map(BodyVisitor)
+    }
+}
+
+/// Reads `[[bodies]]`: the keys a method declares go to its struct, the others are [`BodyBase`]'s.
+struct BodyVisitor;
+
+impl<'de> serde::de::Visitor<'de> for BodyVisitor {
+    type Value = BodySpec;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a body table")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<BodySpec, A::Error> {
+        let mut keys = MethodBodyKeys(
+            crate::registry::body_keys()
+                .into_iter()
+                .map(|(keys, readers)| (keys, readers, toml::Table::new()))
+                .collect(),
+        );
+        let base = claimed::read_with_claims(map, &mut keys)?;
+        let tables = keys
+            .0
+            .into_iter()
+            .filter(|(_, _, given)| !given.is_empty())
+            .map(|(keys, readers, given)| keys.read(given, readers).map_err(serde::de::Error::custom))
+            .collect::<Result<_, _>>()?;
+        Ok(BodySpec { base, tables })
+    }
+}
+
+/// Each method struct of body keys with the methods that read it and the keys given so far.
+struct MethodBodyKeys(Vec<(BodyKeys, Vec<&'static str>, toml::Table)>);
+
+impl<'de> claimed::Claims<'de> for MethodBodyKeys {
+    fn claims(&self, key: &str) -> bool {
+        self.0.iter().any(|(keys, _, _)| keys.fields().contains(&key))
+    }
+
+    fn listed(&self) -> String {
+        let keys: Vec<String> = self
+            .0
+            .iter()
+            .map(|(keys, readers, _)| format!("{} ({})", keys.fields().join(", "), readers.join(", ")))
+            .collect();
+        format!("a method's body key: {}", keys.join("; "))
+    }
+
+    fn take<A: serde::de::MapAccess<'de>>(&mut self, key: String, map: &mut A) -> Result<(), A::Error> {
+        let (keys, _, given) =
+            self.0.iter_mut().find(|(keys, _, _)| keys.fields().contains(&key.as_str())).expect("claimed");
+        let value = map.next_value_seed(CheckedBodyKey { keys, key: &key })?;
+        given.insert(key, value);
+        Ok(())
+    }
+}
+
+/// Reads one body key's value and checks it alone, inside the value's own
+/// deserializer, so that its error names the value's line and column.
+struct CheckedBodyKey<'k> {
+    keys: &'k BodyKeys,
+    key: &'k str,
+}
+
+impl<'de> serde::de::DeserializeSeed<'de> for CheckedBodyKey<'_> {
+    type Value = toml::Value;
+
+    fn deserialize<D: serde::Deserializer<'de>>(self, d: D) -> Result<toml::Value, D::Error> {
+        let value = toml::Value::deserialize(d)?;
+        self.keys.check_one(self.key, &value).map_err(serde::de::Error::custom)?;
+        Ok(value)
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize, Serialize)]
@@ -469,22 +530,25 @@ impl Scene {
 
     /// The neighbour lists' skin ratio, the scene's or the solver's default.
     pub fn neighbour_skin_ratio(&self) -> Real {
-        self.solver.neighbour_skin_ratio.map_or_else(|| self.solver.pressure.0.default_skin_ratio(), |r| r.get())
+        self.solver
+            .base
+            .neighbour_skin_ratio
+            .map_or_else(|| self.solver.base.pressure.0.default_skin_ratio(), |r| r.get())
     }
 
     /// Spacing dx (m).
     pub fn spacing_m(&self) -> Real {
-        self.solver.particle_spacing_m.get()
+        self.solver.base.particle_spacing_m.get()
     }
 
     /// The pressure solver's kernel, the scene's or the solver's default.
     pub fn kernel(&self) -> crate::kernels::SolverKernel {
-        self.solver.kernel.unwrap_or_else(|| self.solver.pressure.0.default_kernel())
+        self.solver.base.kernel.unwrap_or_else(|| self.solver.base.pressure.0.default_kernel())
     }
 
     /// ε = h/dx, the scene's or the kernel's default.
     pub fn smoothing_ratio(&self) -> Real {
-        self.solver.smoothing_ratio.map_or_else(|| self.kernel().default_smoothing_ratio(), |r| r.get())
+        self.solver.base.smoothing_ratio.map_or_else(|| self.kernel().default_smoothing_ratio(), |r| r.get())
     }
 
     /// Smoothing length h = ε dx (Eq 3.19, m).

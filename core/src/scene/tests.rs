@@ -87,7 +87,7 @@ fn good_scene_parses() {
 #[test]
 fn overrides_change_values_and_are_checked() {
     let s = Scene::parse_with_overrides(GOOD, "good.toml", &["solver.cfl_factor=0.5".into()]).unwrap();
-    assert_eq!(s.solver.cfl_factor.get(), 0.5);
+    assert_eq!(s.solver.base.cfl_factor.get(), 0.5);
     let e = Scene::parse_with_overrides(GOOD, "good.toml", &["solver.cfl_factor=2.0".into()]).unwrap_err();
     assert!(e.message.contains("(0, 1]"), "{e}");
 }
@@ -118,13 +118,13 @@ fn malformed_scenes_get_clear_errors() {
         (
             &GOOD.replace("shape = { box", "porous_regions = [{ shape = { sphere = { centre = [0,0,0], radius_m = 0.1 } } }]\nshape = { box"),
             7,
-            "porous_regions apply to porous materials",
+            "porous_regions on a body apply to materials that use porous_lenaerts2009",
         ),
         (&format!("{GOOD}[materials.water.porous_lenaerts2009]\nporosity = 0.5\n"), 12, "a fluid"),
         (
             &GOOD.replace("shape = { box", "grips = [{ shape = { sphere = { centre = [0,0,0], radius_m = 0.1 } } }]\nshape = { box"),
             7,
-            "pinned and grips apply to elastic and cloth bodies",
+            "grips on a body apply to materials that use elastic_becker2009 or cloth_lenaerts2009; \"water\" is fluid and uses",
         ),
         (&GOOD.replace("shape = { box", "grips = [{ shape = { sphere = { centre = [0,0,0], radius_m = 0.1 } }, duration_s = -1 }]\nshape = { box"), 9, "(0, inf)"),
         (&format!("{GOOD}[materials.water.thin_boundary_lenaerts2009]\nfriction = 0.5\n"), 12, "elastic and cloth"),

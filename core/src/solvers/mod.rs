@@ -8,10 +8,12 @@ pub use crate::diagnostics::SolverReport;
 use crate::kernels::SolverKernel;
 use crate::lattice::LatticeCalibration;
 use crate::live::ParameterSpec;
-use crate::materials::Material;
+use crate::materials::{Material, MethodTable};
 use crate::pipeline::StepContext;
 use crate::timestep::FlowLimits;
 use crate::Real;
+use serde::de::DeserializeOwned;
+use serde::Serialize;
 use std::marker::PhantomData;
 
 /// Declares each solver's module and lists it in the registry, one line each;
@@ -22,6 +24,21 @@ macro_rules! pressure_solvers {
 
         /// The pressure solvers (`[solver] pressure = "<name>"`); the first is the default.
         pub static PRESSURE_SOLVERS: &[&dyn RegisteredSolver] = &[$(&SolverEntry::<$module::$solver>(PhantomData)),*];
+
+        /// Reads the solver table `key` of `[solver]` with its solver's Params,
+        /// keeping the file positions of its errors; `None`: no solver has that table.
+        pub(crate) fn next_solver_table<'de, A: serde::de::MapAccess<'de>>(
+            key: &str,
+            map: &mut A,
+        ) -> Option<Result<MethodTable, A::Error>> {
+            $(
+                if <$module::$solver as PressureMethod>::TABLE == Some(key) {
+                    let table = map.next_value::<<$module::$solver as PressureMethod>::Params>();
+                    return Some(table.map(|p| MethodTable::new(<$module::$solver as PressureMethod>::NAME, p)));
+                }
+            )*
+            None
+        }
     };
 }
 
@@ -33,6 +50,8 @@ pressure_solvers! {
 /// A registered pressure solver, with its type erased.
 pub trait RegisteredSolver: Sync {
     fn name(&self) -> &'static str;
+    /// [`PressureMethod::TABLE`].
+    fn table(&self) -> Option<&'static str>;
     /// [`PressureMethod::DEFAULT_SKIN_RATIO`].
     fn default_skin_ratio(&self) -> Real;
     /// [`PressureMethod::COMPRESSIBLE`].
@@ -49,6 +68,10 @@ struct SolverEntry<S>(PhantomData<fn() -> S>);
 impl<S: PressureMethod> RegisteredSolver for SolverEntry<S> {
     fn name(&self) -> &'static str {
         S::NAME
+    }
+
+    fn table(&self) -> Option<&'static str> {
+        S::TABLE
     }
 
     fn default_skin_ratio(&self) -> Real {
@@ -76,6 +99,11 @@ impl<S: PressureMethod> RegisteredSolver for SolverEntry<S> {
 pub trait PressureMethod: 'static {
     /// `[solver] pressure = "<NAME>"`.
     const NAME: &'static str;
+    /// Its table in `[solver]` (`[solver.<TABLE>]`), if it has one.
+    const TABLE: Option<&'static str> = None;
+    /// What its table holds ([`crate::behaviours::NoTable`] for a solver without one);
+    /// the defaults when the scene gives no table.
+    type Params: Serialize + DeserializeOwned + Clone + Default + std::fmt::Debug + Send + Sync + 'static;
     /// Verlet skin of the neighbour lists as a fraction of h when the scene gives none.
     const DEFAULT_SKIN_RATIO: Real;
     /// Whether the fluid compresses under its own weight (a resting column then
@@ -93,8 +121,15 @@ pub trait PressureMethod: 'static {
 pub struct SolverBuild<'a> {
     /// The scene's lattice with the solver's kernel.
     pub lattice: LatticeCalibration,
-    /// `[solver.dfsph]`.
-    pub dfsph: &'a dfsph_bender2017::DfsphParams,
+    /// The solvers' tables the scene gives.
+    pub tables: &'a [MethodTable],
+}
+
+impl SolverBuild<'_> {
+    /// The solver's table, or its defaults when the scene gives none.
+    pub fn params<P: Default + Clone + 'static>(&self) -> P {
+        self.tables.iter().find_map(|t| (*t.params).as_any().downcast_ref::<P>()).cloned().unwrap_or_default()
+    }
 }
 
 pub trait PressureSolver: Send + Sync {

@@ -96,6 +96,7 @@ impl<D: Kernel, G: Kernel> WcsphBecker2007<D, G> {
 
 impl PressureMethod for WcsphBecker2007 {
     const NAME: &'static str = "wcsph_becker2007";
+    type Params = crate::behaviours::NoTable;
     /// Lists last several of its short acoustic steps.
     const DEFAULT_SKIN_RATIO: Real = 0.25;
     const COMPRESSIBLE: bool = true;

@@ -10,6 +10,7 @@
 
 use super::porous_mass::WaterWatch;
 use super::{CaseReport, Check};
+use crate::behaviours::holds::HoldKeys;
 use crate::scene::builtin_text;
 use crate::{Real, Simulation};
 use std::time::Instant;
@@ -32,7 +33,8 @@ pub fn run() -> Result<CaseReport, String> {
     let wrung = super::parse_scene(text, "wrung_cloth").map_err(|e| e.to_string())?;
     let mut still = wrung.clone();
     for body in &mut still.bodies {
-        for grip in &mut body.get_mut().grips {
+        let grips = body.get_mut().params_mut::<HoldKeys>().map_or(&mut [][..], |h| &mut h.grips[..]);
+        for grip in grips {
             grip.velocity_m_s = Default::default();
             grip.angular_velocity_rad_s = Default::default();
         }

@@ -71,7 +71,7 @@ pub fn run() -> Result<CaseReport, String> {
     let outlet_y = wet
         .bodies
         .iter()
-        .find_map(|b| match &b.get_ref().shape {
+        .find_map(|b| match &b.get_ref().base.shape {
             Shape::Funnel { outlet, .. } => Some(outlet.0[1]),
             _ => None,
         })

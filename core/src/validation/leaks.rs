@@ -295,8 +295,11 @@ const RIM_BAND_SPACINGS: Real = 3.0;
 fn bowl_leaks(duration_s: Real) -> Result<(usize, usize, u64), String> {
     let scene = super::parse_scene(builtin_text("bowl_of_water").ok_or("missing built-in scene")?, "bowl_of_water")
         .map_err(|e| e.to_string())?;
-    let Some(crate::scene::Shape::Bowl { centre, radius_m, thickness_m }) =
-        scene.bodies.iter().map(|b| b.get_ref().shape.clone()).find(|s| matches!(s, crate::scene::Shape::Bowl { .. }))
+    let Some(crate::scene::Shape::Bowl { centre, radius_m, thickness_m }) = scene
+        .bodies
+        .iter()
+        .map(|b| b.get_ref().base.shape.clone())
+        .find(|s| matches!(s, crate::scene::Shape::Bowl { .. }))
     else {
         return Err("bowl_of_water has no bowl".into());
     };

@@ -24,7 +24,7 @@ use std::time::Instant;
 pub fn run() -> Result<CaseReport, String> {
     let text = builtin_text("obstacle_dam_break").ok_or("built-in scene obstacle_dam_break is missing")?;
     let scene = super::parse_scene(text, "obstacle_dam_break").map_err(|e| e.to_string())?;
-    let end = scene.solver.end_time_s.get();
+    let end = scene.solver.base.end_time_s.get();
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let start = Instant::now();
     let mut worst = Worst::default();

@@ -216,7 +216,7 @@ pub fn run() -> Result<CaseReport, String> {
 pub fn run_at(spacing: Real) -> Result<CaseReport, String> {
     let scene = super::parse_scene(&scene_text(spacing), "rayleigh_taylor").map_err(|e| e.to_string())?;
     let k = std::f64::consts::PI as Real / WIDTH_M;
-    let g = -scene.solver.gravity_m_s2.0[1];
+    let g = -scene.solver.base.gravity_m_s2.0[1];
     let atwood = (HEAVY - LIGHT) / (HEAVY + LIGHT);
     let h = scene.smoothing_length_m();
     let nu = ALPHA * h * SPEED_OF_SOUND / 10.0;

@@ -36,7 +36,7 @@ fn centre_and_tilt(points: &[crate::Vec3]) -> (crate::Vec3, Real) {
 pub fn run_with(overrides: &[String]) -> Result<CaseReport, String> {
     let text = builtin_text("boxes_in_tank").ok_or("missing built-in scene boxes_in_tank")?;
     let scene = super::parse_scene_with(text, "boxes_in_tank", overrides).map_err(|e| e.to_string())?;
-    let end = scene.solver.end_time_s.get();
+    let end = scene.solver.base.end_time_s.get();
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let dx = sim.settings.particle_spacing_m;
     let brick = sim.materials.iter().position(|m| m.name == MATERIAL).ok_or("no brick material")? as u16;

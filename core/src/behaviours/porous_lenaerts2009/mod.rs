@@ -69,9 +69,13 @@
 
 mod emission;
 mod evaluation;
+mod initial;
 mod schedule;
 pub mod wetness;
 
+pub use initial::{PorousBodyKeys, PorousRegion};
+
+use super::body_keys::BodyKeys;
 use super::{per_material, BuildContext, Method, Use};
 use crate::kernels::{averaged_laplacian, Kernel, ViscosityKernel};
 use crate::materials::{Material, MaterialKind};
@@ -594,7 +598,12 @@ impl Method for PorousLenaerts2009 {
         has_table: true,
     };
 
+    const BODY_KEYS: Option<BodyKeys> = Some(BodyKeys::of::<PorousBodyKeys>());
+
+    /// Sets the sampled particles' porous fields first (the registry builds it
+    /// before the body methods, which read them).
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
+        initial::set_initial_fields(ctx);
         Self::for_materials(ctx.materials, ctx.spacing_m).map(|b| Box::new(b) as Box<dyn Behaviour>)
     }
 }

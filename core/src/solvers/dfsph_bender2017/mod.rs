@@ -591,6 +591,8 @@ pub struct DfsphBender2017Method;
 
 impl PressureMethod for DfsphBender2017Method {
     const NAME: &'static str = "dfsph_bender2017";
+    const TABLE: Option<&'static str> = Some("dfsph");
+    type Params = DfsphParams;
     /// Its velocity CFL moves the fastest particle 0.4 dx per step, so lists
     /// are rebuilt every step and a skin only adds candidates.
     const DEFAULT_SKIN_RATIO: Real = 0.0;
@@ -605,7 +607,7 @@ impl PressureMethod for DfsphBender2017Method {
             type Output = Box<dyn PressureSolver>;
             fn call<K: Kernel>(self) -> Box<dyn PressureSolver> {
                 let lattice = LatticeConstants::of::<K>(&self.0.lattice);
-                Box::new(DfsphBender2017::<K>::new(self.0.dfsph.clone(), lattice))
+                Box::new(DfsphBender2017::<K>::new(self.0.params::<DfsphParams>(), lattice))
             }
         }
         ctx.lattice.kernel.dispatch(Build(ctx))
