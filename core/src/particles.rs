@@ -133,10 +133,6 @@ pub struct OptionalFields {
     pub tint: Option<TintFields>,
     /// Solid bodies (ch. 4); absent in fluid-only scenes.
     pub solid: Option<SolidFields>,
-    /// Porous particles (thesis 6.3); absent in scenes without porous materials.
-    pub porous: Option<PorousFields>,
-    /// The divergence-free solve's warm start ([`crate::solvers`]); absent with other pressure solvers.
-    pub divergence: Option<DivergenceFields>,
     /// Blocks the scene's methods bring, one per type.
     pub method_blocks: Vec<Box<dyn MethodColumns>>,
 }
@@ -165,12 +161,6 @@ macro_rules! each_optional_block {
         if let Some($block) = &mut o.solid {
             $body;
         }
-        if let Some($block) = &mut o.porous {
-            $body;
-        }
-        if let Some($block) = &mut o.divergence {
-            $body;
-        }
         for $dyn_block in &mut o.method_blocks {
             $dyn_body;
         }
@@ -181,45 +171,6 @@ columns! {
     /// A per-particle colour override (0xRRGGBBAA).
     pub struct TintFields for (id, new) {
         pub rgba: Vec<u32> = 0,
-    }
-}
-
-columns! {
-    /// The divergence-free solve's last stiffness per particle (its warm start).
-    pub struct DivergenceFields for (id, new) {
-        pub stiffness: Vec<Real> = 0.0,
-    }
-}
-
-columns! {
-    /// What porous particles carry (thesis 6.3). Particles of non-porous materials
-    /// have zero porosity and hold nothing.
-    pub struct PorousFields for (id, new) {
-        /// Porosity φ (void volume fraction), in [0, 1).
-        pub porosity: Vec<Real> = 0.0,
-        /// Permeability K (m²), isotropic.
-        pub permeability_m2: Vec<Real> = 0.0,
-        /// Absorbed fluid mass m_p (kg), in [0, ρ_fluid φ V].
-        pub absorbed_mass_kg: Vec<Real> = 0.0,
-        /// Volume V the particle stands for (m³): its solid mass over its material's rest density.
-        pub volume_m3: Vec<Real> = 0.0,
-        /// The particle's own (dry) mass; `Particles::mass` is the bulk mass, this
-        /// plus the absorbed mass (thesis 6.6: "the solid mass and absorbed fluid
-        /// mass should be used in all computations").
-        pub solid_mass_kg: Vec<Real> = new.mass,
-        /// SPH density of the solid matrix at rest ρ^s_0 (Eq 6.4), of deformable
-        /// porous particles; 0 until the porous model has measured it.
-        pub rest_solid_density: Vec<Real> = 0.0,
-        /// Water owed to empty space by emission, not yet made into a particle (kg;
-        /// a count, the water is still in `absorbed_mass_kg`).
-        pub emission_due_kg: Vec<Real> = 0.0,
-    }
-}
-
-impl PorousFields {
-    /// Pore volume φ V (m³) of particle `i`.
-    pub fn pore_volume_m3(&self, i: usize) -> Real {
-        self.porosity[i] * self.volume_m3[i]
     }
 }
 
@@ -364,22 +315,6 @@ impl Particles {
         block
     }
 
-    /// Adds the porous fields (every particle starts non-porous, its mass its own) if absent.
-    pub fn porous_mut(&mut self) -> &mut PorousFields {
-        if self.optional.porous.is_none() {
-            self.optional.porous = Some(self.block_for_existing(<PorousFields as Columns>::push_entry));
-        }
-        self.optional.porous.as_mut().expect("just added")
-    }
-
-    /// Adds the divergence-free solve's stiffness (0 for every particle) if absent.
-    pub fn divergence_stiffness_mut(&mut self) -> &mut Vec<Real> {
-        if self.optional.divergence.is_none() {
-            self.optional.divergence = Some(self.block_for_existing(<DivergenceFields as Columns>::push_entry));
-        }
-        &mut self.optional.divergence.as_mut().expect("just added").stiffness
-    }
-
     /// The method block of type `B`, if a method added it.
     pub fn block<B: Columns>(&self) -> Option<&B> {
         self.optional.block::<B>()
@@ -440,16 +375,6 @@ impl Particles {
     /// Mass of the free fluid: the fluid particles' masses (kg).
     pub fn free_fluid_mass_kg(&self) -> Real {
         (0..self.len()).filter(|&i| self.phase[i] == Phase::Fluid).map(|i| self.mass[i]).sum()
-    }
-
-    /// Fluid mass held in porous particles (kg).
-    pub fn absorbed_mass_kg(&self) -> Real {
-        self.optional.porous.as_ref().map_or(0.0, |q| q.absorbed_mass_kg.iter().sum())
-    }
-
-    /// A particle's own mass: a porous particle's dry (solid) mass, the mass otherwise.
-    pub fn own_mass_kg(&self, i: usize) -> Real {
-        self.optional.porous.as_ref().map_or(self.mass[i], |q| q.solid_mass_kg[i])
     }
 
     /// Largest support radius, or 0 without particles.
@@ -538,12 +463,12 @@ mod tests {
         for k in 0..5 {
             p.push(particle(k as Real));
         }
-        p.porous_mut().absorbed_mass_kg[3] = 7.0;
+        p.block_or_insert::<TintFields>().rgba[3] = 7;
         let before = p.version();
         p.remove(&[false, true, false, false, true], &mut PermuteScratch::default());
         assert_eq!(p.id, vec![0, 2, 3]);
         assert_eq!(p.x[2].x, 3.0);
-        assert_eq!(p.optional.porous.as_ref().unwrap().absorbed_mass_kg, vec![0.0, 0.0, 7.0]);
+        assert_eq!(p.block::<TintFields>().unwrap().rgba, vec![0, 0, 7]);
         assert!(p.version() > before);
         assert_eq!(p.push(particle(9.0)), 5, "ids are never reused");
     }

@@ -112,6 +112,7 @@ fn fill_rows<const STEP: usize>(
     row: impl Fn(usize, &Look, &mut [u8; STEP]) + Sync,
 ) -> PointCloud2 {
     let p = &sim.particles;
+    let own_mass = porous::own_masses(p);
     let mut w = CloudWriter::new(fields, p.len());
     debug_assert_eq!(w.point_step(), STEP);
     const ROWS: usize = 512;
@@ -121,13 +122,12 @@ fn fill_rows<const STEP: usize>(
             let i = block * ROWS + k;
             let material = &sim.materials[p.material[i] as usize];
             // Porous particles keep their size as they get heavier.
-            let own_mass = p.own_mass_kg(i);
-            let key = (own_mass, p.material[i]);
+            let key = (own_mass[i], p.material[i]);
             let (saturation, wetness) = porous::saturation_and_wetness(p, &sim.materials, i);
             let radius = match last {
                 Some((seen, r)) if seen == key => r,
                 _ => {
-                    let r = particle_radius(real_to_f64(own_mass), real_to_f64(material.rest_density_kg_m3)) as f32;
+                    let r = particle_radius(real_to_f64(own_mass[i]), real_to_f64(material.rest_density_kg_m3)) as f32;
                     last = Some((key, r));
                     r
                 }
@@ -238,6 +238,7 @@ fn shown_colour(material: &soak_core::materials::Material, wetness: soak_core::R
 pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
     let p = &sim.particles;
     let samples = porous::wetness::surface_wetness(p, &sim.materials);
+    let own_mass = porous::own_masses(p);
     let f = |v: soak_core::Real| real_to_f64(v) as f32;
     let material = |i: usize| &sim.materials[p.material[i] as usize];
     let mut w = CloudWriter::new(WETNESS_FIELDS, samples.len());
@@ -252,7 +253,7 @@ pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
         "radii",
         samples.iter().map(|s| {
             let i = s.particle;
-            particle_radius(real_to_f64(p.own_mass_kg(i)), real_to_f64(material(i).rest_density_kg_m3)) as f32
+            particle_radius(real_to_f64(own_mass[i]), real_to_f64(material(i).rest_density_kg_m3)) as f32
         }),
     );
     w.finish(header(sim))

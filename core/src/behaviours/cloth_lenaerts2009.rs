@@ -32,7 +32,7 @@
 
 use super::body_keys::BodyKeys;
 use super::holds::{HoldKeys, Holds};
-use super::porous_lenaerts2009::PorousParams;
+use super::porous_lenaerts2009::{own_masses, PorousParams};
 use super::{rest_neighbourhoods, BuildContext, Method, Use};
 use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
@@ -137,15 +137,16 @@ impl ClothLenaerts2009 {
         let mut bonds = vec![Vec::new(); ids];
         let mut min_dt = Real::INFINITY;
         let mut dt_terms = Vec::with_capacity(members.len());
+        let own_mass = own_masses(p);
         for (&i, neighbours) in members.iter().zip(rest_neighbourhoods(p, &members, body)) {
             let own: Vec<Bond> =
                 neighbours.into_iter().map(|(j, _, r)| Bond { neighbour_id: p.id[j], rest_length: r }).collect();
             let (k, _) = table[p.material[i] as usize].expect("cloth");
             let stiffness: Real = own.iter().map(|b| k / b.rest_length).sum();
             if stiffness > 0.0 {
-                min_dt = min_dt.min(0.4 * (p.own_mass_kg(i) / stiffness).sqrt());
+                min_dt = min_dt.min(0.4 * (own_mass[i] / stiffness).sqrt());
                 let compliance: Real = own.iter().map(|b| 1.0 / b.rest_length).sum();
-                dt_terms.push((p.material[i], p.own_mass_kg(i) / compliance));
+                dt_terms.push((p.material[i], own_mass[i] / compliance));
             }
             bonds[p.id[i] as usize] = own;
         }

@@ -32,7 +32,7 @@
 
 use super::body_keys::BodyKeys;
 use super::holds::{HoldKeys, Holds};
-use super::porous_lenaerts2009::PorousParams;
+use super::porous_lenaerts2009::{own_masses, PorousFields, PorousParams};
 use super::{rest_neighbourhoods, BuildContext, Method, Use};
 use crate::kernels::{Kernel, Spiky};
 use crate::materials::{Material, MaterialKind};
@@ -172,8 +172,9 @@ impl ElasticBecker2009 {
         }
         let ids = p.id.iter().copied().max().unwrap_or(0) as usize + 1;
         let mut volume = vec![0.0; ids];
+        let own_mass = own_masses(p);
         for i in 0..p.len() {
-            volume[p.id[i] as usize] = p.own_mass_kg(i) / materials[p.material[i] as usize].rest_density_kg_m3;
+            volume[p.id[i] as usize] = own_mass[i] / materials[p.material[i] as usize].rest_density_kg_m3;
         }
         let members: Vec<usize> = (0..p.len()).filter(|&i| elastic(i)).collect();
         let mut bonds = vec![Vec::new(); ids];
@@ -248,9 +249,10 @@ impl ElasticBecker2009 {
             }
             self.bonds.par_iter_mut().for_each(|own| own.retain(|b| !gone[b.neighbour_id as usize]));
         }
+        let own_mass = own_masses(p);
         for &i in &joining {
             let id = p.id[i] as usize;
-            self.volume[id] = p.own_mass_kg(i) / materials[p.material[i] as usize].rest_density_kg_m3;
+            self.volume[id] = own_mass[i] / materials[p.material[i] as usize].rest_density_kg_m3;
             self.joined[id] = true;
         }
         // Bonds never join two materials.
@@ -300,7 +302,7 @@ impl ElasticBecker2009 {
         self.stress_term.resize(p.len(), Matrix3::zeros());
         self.new_plastic.resize(p.len(), None);
         let (bonds, volume) = (&self.bonds, &self.volume);
-        let porous = p.optional.porous.as_ref();
+        let porous = p.optional.block::<PorousFields>();
         let plastic = &self.plastic_strain;
         let weights = p.optional.block::<BehaviourWeights>().and_then(|w| w.of(Self::NAME));
         self.stress_term.par_iter_mut().zip(self.new_plastic.par_iter_mut()).enumerate().for_each(

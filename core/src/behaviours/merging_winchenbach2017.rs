@@ -20,6 +20,7 @@
 //! Runs in the last hook of the step, on the steps no other behaviour changed
 //! the particles (the neighbour lists are then still this step's).
 
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use super::porous_lenaerts2009::PorousLenaerts2009;
 use super::{BuildContext, Method, NoTable, Use};
 use crate::materials::Material;
@@ -49,7 +50,7 @@ impl MergingWinchenbach2017 {
         self.doomed.resize(n, false);
         self.received.clear();
         self.received.resize(n, false);
-        let porosity: Option<&[Real]> = p.optional.porous.as_ref().map(|q| &q.porosity[..]);
+        let porosity: Option<&[Real]> = p.optional.block::<PorousFields>().map(|q| &q.porosity[..]);
         let small = |p: &Particles, i: usize| {
             p.phase[i] == Phase::Fluid
                 && p.mass[i] < MERGE_BELOW_SHARE * materials[p.material[i] as usize].particle_mass_kg

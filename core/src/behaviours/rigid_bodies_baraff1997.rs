@@ -22,6 +22,7 @@
 //! Sums run sequentially over the particles in index order, so a step gives the
 //! same bits whatever the thread count (replays are bitwise).
 
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use super::body_keys::BodyKeys;
 use super::{BuildContext, Method, NoTable, Use};
 use crate::colliders::Collider;
@@ -235,7 +236,7 @@ impl RigidBodiesBaraff1997 {
             b.force = Vec3::zeros();
             b.torque = Vec3::zeros();
         }
-        if p.optional.porous.is_some() {
+        if p.optional.block::<PorousFields>().is_some() {
             self.update_mass_properties(p, solid);
         }
         let radius = self.radius_m;

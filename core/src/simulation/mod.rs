@@ -1,6 +1,7 @@
 //! The simulation and its step. [`Simulation::step`] reads like the stage list
 //! of DESIGN.md; each stage is a short method below it.
 
+use crate::behaviours::porous_lenaerts2009::absorbed_mass_kg;
 use crate::boundary::BoundaryParticles;
 use crate::colliders::Collider;
 use crate::control::{ControlParticles, ControlPath};
@@ -427,7 +428,8 @@ impl Simulation {
                 time_s: self.time_s,
             });
         }
-        if self.particles.version() != version || self.particles.optional.porous.is_some() {
+        let exchanges_mass = self.behaviours.iter().any(|b| b.stages().contains(&Stage::MassExchange));
+        if self.particles.version() != version || exchanges_mass {
             // Masses moved, particles made or merged by mass exchange: named as its own.
             self.finite_guard().check(&self.particles.mass, "mass", Stage::MassExchange)?;
             self.finite_guard().check(&self.particles.x, "position", Stage::MassExchange)?;
@@ -485,7 +487,7 @@ impl Simulation {
             })
             .reduce(Sums::default, Sums::merge);
         d.fluid_mass_kg = sums.fluid_mass;
-        d.absorbed_mass_kg = p.absorbed_mass_kg();
+        d.absorbed_mass_kg = absorbed_mass_kg(&p);
         d.kinetic_energy_j = sums.kinetic;
         d.potential_energy_j = sums.potential;
         d.mean_density_error = sums.compression / sums.fluid_count.max(1) as Real;

@@ -50,6 +50,7 @@
 //! - Time step: 0.4 h / (c_s (1 + 0.6 α) + |v|max) (Eq 3.15; the |v| term is
 //!   soak's guard for flows that approach the speed of sound).
 
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use super::{PressureMethod, PressureSolver, SolverBuild};
 use crate::boundary::WallVolumes;
 use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
@@ -128,7 +129,7 @@ impl<D: Kernel, G: Kernel> WcsphBecker2007<D, G> {
         let walls = PointSet { x: &ctx.boundary.x, h: &ctx.boundary.h };
         let wall_volume = &ctx.boundary.volume_m3;
         let (lists, wall_lists, materials) = (ctx.neighbours, ctx.boundary_neighbours, ctx.materials);
-        let porous_solid_mass = p.optional.porous.as_ref().map(|q| &q.solid_mass_kg[..]);
+        let porous_solid_mass = p.optional.block::<PorousFields>().map(|q| &q.solid_mass_kg[..]);
         let rest_of =
             |i: usize| bulk_rest_density(materials[material[i] as usize].rest_density_kg_m3, phase[i], mass[i], porous_solid_mass, i);
 
@@ -217,7 +218,7 @@ impl<D: Kernel, G: Kernel> WcsphBecker2007<D, G> {
         let wall_volume = &ctx.boundary.volume_m3;
         let (lists, wall_lists, materials, material) =
             (ctx.neighbours, ctx.boundary_neighbours, ctx.materials, &p.material);
-        let porous_solid_mass = p.optional.porous.as_ref().map(|q| &q.solid_mass_kg[..]);
+        let porous_solid_mass = p.optional.block::<PorousFields>().map(|q| &q.solid_mass_kg[..]);
         let rest =
             |j: usize| bulk_rest_density(materials[material[j] as usize].rest_density_kg_m3, phase[j], mass[j], porous_solid_mass, j);
         let scale = self.gradient_scale;

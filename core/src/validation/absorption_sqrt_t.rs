@@ -20,6 +20,7 @@
 
 use super::{CaseReport, Check};
 use crate::behaviours::porous_lenaerts2009::pore_capacity_kg;
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use crate::{Real, Simulation};
 use std::time::Instant;
 
@@ -114,13 +115,13 @@ pub fn run_at(dx: Real) -> Result<CaseReport, String> {
         // The face is the reservoir: it is refilled before every step.
         let (face, capacity) = face_and_capacity(&sim, top, dx);
         let p = &mut sim.particles;
-        let porous = p.optional.porous.as_mut().expect("porous column");
+        let porous = p.optional.block_mut::<PorousFields>().expect("porous column");
         for i in (0..face.len()).filter(|&i| face[i]) {
             porous.absorbed_mass_kg[i] = capacity[i];
         }
         sim.step().map_err(|e| e.to_string())?;
         let p = &sim.particles;
-        let porous = p.optional.porous.as_ref().expect("porous column");
+        let porous = p.optional.block::<PorousFields>().expect("porous column");
         let (face, capacity) = face_and_capacity(&sim, top, dx);
         let absorbed: Real = (0..p.len()).filter(|&i| !face[i]).map(|i| porous.absorbed_mass_kg[i]).sum();
         front_depth = (0..p.len())

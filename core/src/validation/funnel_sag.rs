@@ -14,6 +14,7 @@
 
 use super::porous_mass::smallest_fluid_share;
 use super::{CaseReport, Check};
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use crate::particles::Phase;
 use crate::scene::{builtin_text, Shape};
 use crate::{Real, Simulation};
@@ -32,7 +33,7 @@ fn blob(sim: &Simulation) -> (Real, Real) {
     let p = &sim.particles;
     let blob: Vec<usize> = (0..p.len()).filter(|&i| p.phase[i] == Phase::Elastic).collect();
     let centre = blob.iter().map(|&i| p.x[i].y).sum::<Real>() / blob.len().max(1) as Real;
-    let water = p.optional.porous.as_ref().map_or(0.0, |q| blob.iter().map(|&i| q.absorbed_mass_kg[i]).sum());
+    let water = p.optional.block::<PorousFields>().map_or(0.0, |q| blob.iter().map(|&i| q.absorbed_mass_kg[i]).sum());
     (centre, water)
 }
 

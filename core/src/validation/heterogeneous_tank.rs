@@ -9,6 +9,7 @@
 
 use super::{CaseReport, Check};
 use crate::behaviours::porous_lenaerts2009::saturation_and_wetness;
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use crate::particles::Phase;
 use crate::scene::builtin_text;
 use crate::{Real, Simulation};
@@ -24,7 +25,7 @@ const BOTTOM_M: Real = 0.02;
 /// Mean saturations: [channel, rest, channel's bottom layer, rest's bottom layer].
 fn saturations(sim: &Simulation) -> [Real; 4] {
     let p = &sim.particles;
-    let porous = p.optional.porous.as_ref().expect("porous tank");
+    let porous = p.optional.block::<PorousFields>().expect("porous tank");
     let mut sums = [(0.0, 0usize); 4];
     for i in (0..p.len()).filter(|&i| p.phase[i] != Phase::Fluid && porous.porosity[i] > 0.0) {
         let (s, _) = saturation_and_wetness(p, &sim.materials, i);

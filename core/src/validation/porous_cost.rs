@@ -20,6 +20,7 @@
 //! with both particle counts and the ratio of the mean steps.
 
 use super::{CaseReport, Check};
+use crate::behaviours::porous_lenaerts2009::absorbed_mass_kg;
 use crate::scene::{builtin_text, Scene};
 use crate::{Real, Simulation};
 use std::time::Instant;
@@ -92,14 +93,14 @@ pub fn run() -> Result<CaseReport, String> {
         }
     }
     let water = super::porous_mass::water_total;
-    let absorbed_at_start = porous.particles.absorbed_mass_kg() / water(&porous);
+    let absorbed_at_start = absorbed_mass_kg(&porous.particles) / water(&porous);
     let (mut with, mut without) = (Timing::default(), Timing::default());
     for k in 1..=ROUNDS {
         let until = WARM_UP_S + k as Real * ROUND_S;
         with.round(&mut porous, until)?;
         without.round(&mut plain, until)?;
     }
-    let absorbed_growth = porous.particles.absorbed_mass_kg() / water(&porous) - absorbed_at_start;
+    let absorbed_growth = absorbed_mass_kg(&porous.particles) / water(&porous) - absorbed_at_start;
     let cost_ratio = with.per_simulated_s() / without.per_simulated_s();
     let overhead = with.per_particle_step_s() / without.per_particle_step_s() - 1.0;
     let mean_dt = |t: &Timing| t.simulated_s / t.steps as Real;

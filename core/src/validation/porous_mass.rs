@@ -10,6 +10,7 @@
 //! Not covered yet: emission by creating new fluid particles (not built).
 
 use super::{CaseReport, Check};
+use crate::behaviours::porous_lenaerts2009::{absorbed_mass_kg, PorousFields};
 use crate::particles::Phase;
 use crate::{Real, Simulation};
 use std::time::Instant;
@@ -69,7 +70,7 @@ const MIN_ABSORBED_KG: Real = 0.1;
 
 /// Free fluid mass plus the mass absorbed in porous particles (kg).
 pub(super) fn water_total(sim: &Simulation) -> Real {
-    sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg()
+    sim.particles.free_fluid_mass_kg() + absorbed_mass_kg(&sim.particles)
 }
 
 /// Steps a porous scene and keeps what the porous cases report about its water.
@@ -154,6 +155,6 @@ fn run_with(overrides: &[String]) -> Result<CaseReport, String> {
 fn dry_mass(sim: &Simulation) -> Real {
     let p = &sim.particles;
     let dry = sim.materials.iter().position(|m| m.name == "dry").unwrap_or(usize::MAX) as u16;
-    let Some(porous) = p.optional.porous.as_ref() else { return 0.0 };
+    let Some(porous) = p.optional.block::<PorousFields>() else { return 0.0 };
     (0..p.len()).filter(|&i| p.material[i] == dry).map(|i| porous.absorbed_mass_kg[i]).sum()
 }

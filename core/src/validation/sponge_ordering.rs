@@ -18,6 +18,7 @@
 //! the report.
 
 use super::{CaseReport, Check};
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use crate::behaviours::porous_lenaerts2009::{pore_capacity_kg, saturation_and_wetness};
 use crate::kernels::{Kernel, Poly6};
 use crate::scene::builtin_text;
@@ -45,7 +46,7 @@ struct Sponge {
 fn sponge(sim: &Simulation, name: &str) -> Result<Sponge, String> {
     let p = &sim.particles;
     let material = sim.materials.iter().position(|m| m.name == name).ok_or(format!("no material {name}"))? as u16;
-    let porous = p.optional.porous.as_ref().ok_or("no porous particles")?;
+    let porous = p.optional.block::<PorousFields>().ok_or("no porous particles")?;
     let members: Vec<usize> = (0..p.len()).filter(|&i| p.material[i] == material).collect();
     let mut s = Sponge::default();
     let bottom = members.iter().map(|&i| p.x[i].y).fold(Real::INFINITY, Real::min);

@@ -19,6 +19,7 @@
 //! (the exchange of the main module). The first fluid material of the scene is
 //! the one emitted.
 
+use super::PorousFields;
 use super::{Flow, Participant};
 use crate::behaviours::thin_boundary_lenaerts2009::ThinBoundaryParams;
 use crate::neighbours::for_each_neighbour;
@@ -75,7 +76,7 @@ pub(super) fn emit_into_void(
         }
         let rate = Flow::void_rate(part, direction * (drive * part.mobility), spacing, ctx.particles.h[i]);
         let id = ctx.particles.id[i];
-        let porous = ctx.particles.optional.porous.as_mut().expect("porous particles");
+        let porous = ctx.particles.optional.block_mut::<PorousFields>().expect("porous particles");
         porous.emission_due_kg[i] += rate * dt;
         let smallest = NEW_PARTICLE_SHARE * full_mass;
         if porous.emission_due_kg[i] < smallest || porous.absorbed_mass_kg[i] < smallest {
@@ -85,7 +86,7 @@ pub(super) fn emit_into_void(
             .map(|k| jittered(target, spacing, id, step, k))
             .find(|x| is_free(ctx, i, &created, x, min_distance));
         let Some(at) = place else { continue };
-        let porous = ctx.particles.optional.porous.as_mut().expect("porous particles");
+        let porous = ctx.particles.optional.block_mut::<PorousFields>().expect("porous particles");
         let mass = porous.emission_due_kg[i].min(porous.absorbed_mass_kg[i]).min(full_mass);
         porous.absorbed_mass_kg[i] -= mass;
         porous.emission_due_kg[i] -= mass;

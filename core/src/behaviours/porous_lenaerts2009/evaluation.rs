@@ -10,6 +10,7 @@
 //! value is what a full evaluation would compute from the same inputs, so the
 //! two give the same numbers bit for bit (tested).
 
+use super::PorousFields;
 use super::{Coefficients, Participant, PairRates, PorousLenaerts2009, Flow, MIN_FLUID_MASS_SHARE, RATE_HOLDING_SHARE};
 use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
 use crate::materials::TAIT_GAMMA;
@@ -25,7 +26,7 @@ impl PorousLenaerts2009 {
     fn solid_densities(table: &[Option<Coefficients>], ctx: &StepContext, out: &mut Vec<Real>) {
         out.clear();
         let p = &*ctx.particles;
-        let Some(porous) = p.optional.porous.as_ref() else { return };
+        let Some(porous) = p.optional.block::<PorousFields>() else { return };
         let (x, h, material, phase) = (&p.x, &p.h, &p.material, &p.phase);
         let lists = ctx.neighbours;
         let deformable = |i: usize| {
@@ -53,7 +54,7 @@ impl PorousLenaerts2009 {
     pub(super) fn prepare(&mut self, ctx: &mut StepContext) {
         Self::solid_densities(&self.table, ctx, &mut self.solid_density);
         // The first density a particle shows is its rest density ρ^s_0.
-        if let Some(porous) = ctx.particles.optional.porous.as_mut() {
+        if let Some(porous) = ctx.particles.optional.block_mut::<PorousFields>() {
             for (rest, &d) in porous.rest_solid_density.iter_mut().zip(&self.solid_density) {
                 if *rest == 0.0 {
                     *rest = d;
@@ -76,7 +77,7 @@ impl PorousLenaerts2009 {
     /// everywhere without it.
     fn evaluate(&mut self, ctx: &StepContext, changed: Option<&[Real]>) {
         let p = &*ctx.particles;
-        if p.optional.porous.is_none() {
+        if p.optional.block::<PorousFields>().is_none() {
             return;
         }
         let lists = ctx.neighbours;
@@ -196,7 +197,7 @@ impl PorousLenaerts2009 {
 /// most permeable porous neighbour (6.5); otherwise not at all.
 fn participant(i: usize, table: &[Option<Coefficients>], solid_density: &[Real], ctx: &StepContext) -> Participant {
     let p = &*ctx.particles;
-    let porous = p.optional.porous.as_ref().expect("checked by evaluate");
+    let porous = p.optional.block::<PorousFields>().expect("checked by evaluate");
     let (x, material) = (&p.x, &p.material);
     let porous_coefficients = |i: usize| table[material[i] as usize].filter(|_| porous.porosity[i] > 0.0);
     if let Some(c) = porous_coefficients(i) {

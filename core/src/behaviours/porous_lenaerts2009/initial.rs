@@ -4,6 +4,7 @@
 //! sampled particle; the particle's mass becomes its bulk mass, solid plus
 //! absorbed (thesis 6.6).
 
+use super::PorousFields;
 use super::PorousParams;
 use crate::behaviours::BuildContext;
 use crate::ranges::{Positive, Ranged, UnitInterval};
@@ -55,7 +56,7 @@ pub(super) fn set_initial_fields(ctx: &mut BuildContext) {
         .collect();
     let p = &mut *ctx.particles;
     let (mass, material) = (p.mass.clone(), p.material.clone());
-    let porous = p.porous_mut();
+    let porous = p.block_or_insert::<PorousFields>();
     for (i, medium) in medium.iter().enumerate() {
         let Some((params, porosity, permeability)) = *medium else { continue };
         let volume = mass[i] / materials[material[i] as usize].rest_density_kg_m3;

@@ -69,10 +69,12 @@
 
 mod emission;
 mod evaluation;
+mod fields;
 mod initial;
 mod schedule;
 pub mod wetness;
 
+pub use fields::{absorbed_mass_kg, own_masses, PorousFields};
 pub use initial::{PorousBodyKeys, PorousRegion};
 
 use super::body_keys::BodyKeys;
@@ -184,14 +186,14 @@ fn default_effective_stress() -> Initial<NonNegative> {
 /// particles that are not porous.
 pub fn saturation_and_wetness(p: &crate::particles::Particles, materials: &[Material], i: usize) -> (Real, Real) {
     let capacity = pore_capacity_kg(p, materials, i);
-    let Some(porous) = p.optional.porous.as_ref().filter(|_| capacity > 0.0) else { return (0.0, 0.0) };
+    let Some(porous) = p.optional.block::<PorousFields>().filter(|_| capacity > 0.0) else { return (0.0, 0.0) };
     let s = (porous.absorbed_mass_kg[i] / capacity).clamp(0.0, 1.0);
     (s, s * porous.porosity[i])
 }
 
 /// Fluid mass the rest pores of particle `i` hold when full, ρ_f φ0 V (kg); 0 if not porous.
 pub fn pore_capacity_kg(p: &crate::particles::Particles, materials: &[Material], i: usize) -> Real {
-    let Some(porous) = p.optional.porous.as_ref().filter(|q| q.porosity[i] > 0.0) else { return 0.0 };
+    let Some(porous) = p.optional.block::<PorousFields>().filter(|q| q.porosity[i] > 0.0) else { return 0.0 };
     materials[p.material[i] as usize]
         .params::<PorousParams>()
         .map_or(0.0, |params| params.fluid_density_kg_m3.get() * porous.pore_volume_m3(i))
@@ -362,7 +364,7 @@ impl PorousLenaerts2009 {
     /// the end (the step's neighbour lists hold until then).
     fn apply(&mut self, dt: Real, ctx: &mut StepContext) {
         let n = ctx.particles.len();
-        if self.participants.len() != n || ctx.particles.optional.porous.is_none() {
+        if self.participants.len() != n || ctx.particles.optional.block::<PorousFields>().is_none() {
             return;
         }
         let mut doomed = std::mem::take(&mut self.doomed);
@@ -390,7 +392,7 @@ impl PorousLenaerts2009 {
         let created = emission::emit_into_void(&self.participants, &self.expulsion_velocity, dt, self.spacing_m, ctx);
         let p = &mut *ctx.particles;
         if created > 0 {
-            let porous = p.optional.porous.as_ref().expect("checked above");
+            let porous = p.optional.block::<PorousFields>().expect("checked above");
             for i in 0..before {
                 if self.participants[i].porous {
                     p.mass[i] = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
@@ -429,7 +431,7 @@ impl PorousLenaerts2009 {
         let mut change = std::mem::take(&mut self.change);
         self.transfers(dt, ctx, &mut change);
         let p = &mut *ctx.particles;
-        let porous = p.optional.porous.as_mut().expect("checked by apply");
+        let porous = p.optional.block_mut::<PorousFields>().expect("checked by apply");
         for i in 0..n {
             let part = self.participants[i];
             if change[i] == 0.0 {
@@ -446,7 +448,7 @@ impl PorousLenaerts2009 {
             }
         }
         // Bulk mass (thesis 6.6): the solid mass plus what the pores hold.
-        let porous = p.optional.porous.as_ref().expect("checked by apply");
+        let porous = p.optional.block::<PorousFields>().expect("checked by apply");
         for (i, m) in p.mass.iter_mut().enumerate() {
             if self.participants[i].porous {
                 *m = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
@@ -514,7 +516,7 @@ impl PorousLenaerts2009 {
     fn hand_over_remainders(&self, doomed: &mut [bool], ctx: &mut StepContext) {
         let lists = ctx.neighbours;
         let p = &mut *ctx.particles;
-        let porous = p.optional.porous.as_mut().expect("porous scene");
+        let porous = p.optional.block_mut::<PorousFields>().expect("porous scene");
         for (i, doomed) in doomed.iter_mut().enumerate() {
             if !*doomed {
                 continue;

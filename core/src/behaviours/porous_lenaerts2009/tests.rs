@@ -35,7 +35,7 @@ shape = {{ box = {{ min = [0.0, 0.04, 0.0], max = [0.04, 0.08, 0.04] }} }}
 }
 
 fn absorbed(sim: &Simulation) -> &[Real] {
-    &sim.particles.optional.porous.as_ref().unwrap().absorbed_mass_kg
+    &sim.particles.optional.block::<PorousFields>().unwrap().absorbed_mass_kg
 }
 
 #[test]
@@ -46,7 +46,7 @@ fn water_moves_into_the_dry_block_and_the_total_stays_exact() {
         sim.step().unwrap();
     }
     let p = &sim.particles;
-    let porous = p.optional.porous.as_ref().unwrap();
+    let porous = p.optional.block::<PorousFields>().unwrap();
     let now: Real = porous.absorbed_mass_kg.iter().sum();
     assert!((now - total).abs() <= 1e-13 * total, "total {total} → {now}");
     for i in 0..p.len() {
@@ -256,7 +256,7 @@ shape = {{ box = {{ min = {min:?}, max = {max:?} }} }}
 }
 
 fn water_total(sim: &Simulation) -> Real {
-    sim.particles.free_fluid_mass_kg() + sim.particles.absorbed_mass_kg()
+    sim.particles.free_fluid_mass_kg() + absorbed_mass_kg(&sim.particles)
 }
 
 #[test]

@@ -10,6 +10,7 @@
 //! Σ_j V_j W(x − x_j): half outside the body the plain sum would count the
 //! missing half as dry. S and the absorbed mass are interpolated alike.
 
+use super::PorousFields;
 use super::saturation_and_wetness;
 use crate::kernels::{Kernel, Poly6};
 use crate::materials::Material;
@@ -35,7 +36,7 @@ pub struct WetnessSample {
 
 /// Samples of the wetness field at the surfaces of every porous body.
 pub fn surface_wetness(p: &Particles, materials: &[Material]) -> Vec<WetnessSample> {
-    let Some(porous) = p.optional.porous.as_ref() else { return Vec::new() };
+    let Some(porous) = p.optional.block::<PorousFields>() else { return Vec::new() };
     let porous_material: Vec<bool> = materials.iter().map(|m| m.params::<super::PorousParams>().is_some()).collect();
     let members: Vec<usize> =
         (0..p.len()).filter(|&i| porous.porosity[i] > 0.0 && porous_material[p.material[i] as usize]).collect();

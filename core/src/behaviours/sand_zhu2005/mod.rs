@@ -86,6 +86,7 @@
 
 mod sleep;
 
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use super::porous_lenaerts2009::saturation_and_wetness;
 use super::rigid_bodies_baraff1997::move_rigidly;
 use super::{per_material, BuildContext, Method, Use};
@@ -323,7 +324,7 @@ impl SandZhu2005 {
             self.gravity_m_s2 = ctx.gravity_m_s2;
         }
         self.saturation.resize(n, 0.0);
-        if p.optional.porous.is_some() {
+        if p.optional.block::<PorousFields>().is_some() {
             let (p, materials) = (&*p, ctx.materials);
             self.saturation.par_iter_mut().enumerate().for_each(|(i, s)| *s = saturation_and_wetness(p, materials, i).0);
         }

@@ -72,6 +72,7 @@
 
 mod system;
 
+use crate::particles::columns;
 use super::{PressureMethod, PressureSolver, SolverBuild, SolverReport};
 use crate::boundary::WallVolumes;
 use crate::kernels::{averaged_gradient_factor, averaged_w, Kernel, KernelFn, SolverKernel};
@@ -89,6 +90,13 @@ use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use system::{Boundaries, Factor, Gradient, Stopping, System, Unknowns};
+
+columns! {
+    /// The divergence-free solve's last stiffness per particle (its warm start).
+    pub struct DivergenceFields for (id, new) {
+        pub stiffness: Vec<Real> = 0.0,
+    }
+}
 
 /// Scene parameters (`[solver.dfsph]`), also live parameters `solver.dfsph.*`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -410,11 +418,11 @@ impl<K: Kernel> DfsphBender2017<K> {
         self.solid_impulse.clear();
         self.solid_impulse.resize(n, Vec3::zeros());
         let dt = self.last_dt_s;
-        let mut warm = std::mem::take(ctx.particles.divergence_stiffness_mut());
+        let mut warm = std::mem::take(&mut ctx.particles.block_or_insert::<DivergenceFields>().stiffness);
         if dt <= 0.0 {
             // The first step: no Δt to measure a rate against, and nothing moved yet.
             self.report.divergence = Default::default();
-            *ctx.particles.divergence_stiffness_mut() = warm;
+            ctx.particles.block_or_insert::<DivergenceFields>().stiffness = warm;
             return;
         }
         let mut u = std::mem::take(&mut self.unknowns);
@@ -446,7 +454,7 @@ impl<K: Kernel> DfsphBender2017<K> {
         p.v.par_iter_mut().zip(accel.par_iter()).for_each(|(v, dv)| *v += dv);
         self.accel = accel;
         warm.copy_from_slice(&u.stiffness);
-        *p.divergence_stiffness_mut() = warm;
+        p.block_or_insert::<DivergenceFields>().stiffness = warm;
         self.unknowns = u;
     }
 
