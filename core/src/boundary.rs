@@ -1,6 +1,12 @@
 //! Boundary particles for solid walls (Akinci et al. 2012, "Versatile rigid–fluid
 //! coupling for incompressible SPH").
 //!
+//! One name per thing: a *wall* is the scene's static geometry (`[[walls]]`,
+//! a container); its *boundary particles* are the one layer of particles that
+//! sample it (phase code 1, "boundary", in the clouds and PLY files). Thin
+//! solids (cloth, shells) are not walls; their fluid coupling is the
+//! `thin_boundary_lenaerts2009` method.
+//!
 //! Walls are sampled into one layer of particles, each with its own volume
 //! V_b ([`WallVolumes`], the pressure solver's choice):
 //! - by kernel sum, V_b = c / Σ_k W(x_b − x_k, h) over the boundary
@@ -31,14 +37,14 @@ use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 
-/// How wall particles of a container get their volumes (see the module docs).
+/// How boundary particles of a container get their volumes (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum WallVolumes {
     KernelSum,
     Lattice,
 }
 
-/// Wall particles: position, velocity, volume V_b (m³), kernel support h and
+/// Boundary particles: position, velocity, volume V_b (m³), kernel support h and
 /// the Coulomb friction coefficient granular matter feels against the wall.
 #[derive(Clone, Debug, Default)]
 pub struct BoundaryParticles {
@@ -58,7 +64,7 @@ impl BoundaryParticles {
         self.x.is_empty()
     }
 
-    /// Adds static wall particles sampled at spacing `dx` with support `h`,
+    /// Adds static boundary particles sampled at spacing `dx` with support `h`,
     /// each with the friction coefficient `friction` gives its position.
     pub fn extend_static(&mut self, points: &[Vec3], h: Real, friction: impl Fn(&Vec3) -> Real) {
         self.x.extend_from_slice(points);

@@ -16,7 +16,7 @@ pub struct LatticeCalibration {
     /// 1 / Σ_lattice W: the volume of a sampled particle (m³); a material's
     /// particle mass is ρ0 times it, so a sampled body starts at ρ0.
     pub particle_volume_m3: Real,
-    /// Σ_plane W / Σ_lattice W: a flat layer of wall particles at spacing dx
+    /// Σ_plane W / Σ_lattice W: a flat layer of boundary particles at spacing dx
     /// gets this share over its own kernel sum as volume, the volume of a
     /// fluid particle of the same lattice ([`crate::boundary`]).
     pub planar_share: Real,
@@ -58,7 +58,7 @@ pub fn fill_box(min: Vec3, max: Vec3, dx: Real) -> Vec<Vec3> {
 }
 
 /// Lattice points of spacing `dx` on the shell of the box [min − dx/2, max + dx/2]:
-/// one layer of wall particles dx/2 outside each face of [min, max]. With
+/// one layer of boundary particles dx/2 outside each face of [min, max]. With
 /// `open_top` the +y face is left out. No point appears twice on edges.
 pub fn box_shell(min: Vec3, max: Vec3, dx: Real, open_top: bool) -> Vec<Vec3> {
     // The shell spans (max − min) + dx: n + 1 spacings for n cells inside.

@@ -6,6 +6,9 @@
 //! and tests in seconds. SI units throughout; `Real` is `f64` unless the `f32`
 //! feature is enabled.
 
+// The derive macros name the crate by its name, inside it as outside.
+extern crate self as soak_core;
+
 pub mod behaviours;
 pub mod boundary;
 pub mod colliders;

@@ -13,6 +13,43 @@ use serde::ser::{self, Serialize};
 use std::any::Any;
 use std::fmt::Debug;
 
+/// What a parameter table says of its fields: each field's doc comment,
+/// as data (`#[derive(Described)]`, the crate soak-derive).
+pub trait Described {
+    /// (field, description) for every named field, in declaration order.
+    fn field_docs() -> &'static [(&'static str, &'static str)];
+}
+
+pub use soak_derive::Described;
+
+/// One key of a table as the docs show it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyDoc {
+    pub key: &'static str,
+    /// Its default as TOML; `None` when the table has required keys and no default of its own.
+    pub default: Option<String>,
+    /// Its range as a live parameter; `None` when it is not one, or when the
+    /// table has no defaults to read it from.
+    pub live_range: Option<&'static str>,
+    pub description: &'static str,
+}
+
+/// The keys of the table `P`, each with its default, its live range and its description.
+pub fn key_docs<P: Serialize + DeserializeOwned + Described>() -> Vec<KeyDoc> {
+    let defaults: Option<P> = toml::Value::Table(toml::Table::new()).try_into().ok();
+    let default_table = defaults.as_ref().and_then(|d| toml::Value::try_from(d).ok());
+    let live = defaults.as_ref().map_or_else(Vec::new, |d| specs(d, ""));
+    P::field_docs()
+        .iter()
+        .map(|&(key, description)| KeyDoc {
+            key,
+            default: default_table.as_ref().and_then(|t| t.get(key)).map(|v| v.to_string()),
+            live_range: live.iter().find(|s| s.name == key).map(|s| s.bound.text()),
+            description,
+        })
+        .collect()
+}
+
 /// A parameter's value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ParameterValue {
@@ -26,76 +63,129 @@ pub struct ParameterSpec {
     pub name: String,
     pub value: ParameterValue,
     pub bound: ParameterBound,
+    /// What it is, with its unit (the field's doc comment; empty if it has none).
+    pub description: &'static str,
 }
 
 impl ParameterSpec {
     pub fn double(name: impl Into<String>, v: Real, bound: ParameterBound) -> Self {
-        Self { name: name.into(), value: ParameterValue::Double(v), bound }
+        Self { name: name.into(), value: ParameterValue::Double(v), bound, description: "" }
+    }
+
+    pub fn described(self, description: &'static str) -> Self {
+        Self { description, ..self }
+    }
+}
+
+/// Why a parameter change is refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParameterError {
+    #[error("unknown parameter {name}; this simulation has: {}", known.join(", "))]
+    Unknown { name: String, known: Vec<String> },
+    #[error("{name} takes a double, got {got}")]
+    WrongType { name: String, got: String },
+    #[error("{name}: {value} is out of range, allowed {range}")]
+    OutOfRange { name: String, value: Real, range: &'static str },
+    /// The table refused the value after its range check (its own rules).
+    #[error("{name}: {reason}")]
+    Refused { name: String, reason: String },
+}
+
+impl ParameterError {
+    /// The same refusal for the parameter named `name` (a table's field named in full).
+    pub fn renamed(self, name: impl Into<String>) -> Self {
+        let name = name.into();
+        match self {
+            Self::Unknown { known, .. } => Self::Unknown { name, known },
+            Self::WrongType { got, .. } => Self::WrongType { name, got },
+            Self::OutOfRange { value, range, .. } => Self::OutOfRange { name, value, range },
+            Self::Refused { reason, .. } => Self::Refused { name, reason },
+        }
     }
 }
 
 /// Checks `value` for the parameter `name` of `specs` without touching a
 /// simulation (what the node answers a SetParameters request with).
-pub fn check_parameter(specs: &[ParameterSpec], name: &str, value: ParameterValue) -> Result<(), String> {
+pub fn check_parameter(specs: &[ParameterSpec], name: &str, value: ParameterValue) -> Result<(), ParameterError> {
     let spec = specs.iter().find(|s| s.name == name).ok_or_else(|| unknown(name, specs))?;
-    let ParameterValue::Double(v) = value else { return Err(format!("{name} takes a double, got {value:?}")) };
+    let ParameterValue::Double(v) = value else { return Err(wrong_type(name, value)) };
     checked(spec, v)
 }
 
 /// `v` for `spec`, or why not.
-pub fn checked(spec: &ParameterSpec, v: Real) -> Result<(), String> {
-    if spec.bound.contains(v) {
-        Ok(())
-    } else {
-        Err(format!("{}: {v} is out of range, allowed {}", spec.name, spec.bound.text()))
+pub fn checked(spec: &ParameterSpec, v: Real) -> Result<(), ParameterError> {
+    match spec.bound.contains(v) {
+        true => Ok(()),
+        false => Err(ParameterError::OutOfRange { name: spec.name.clone(), value: v, range: spec.bound.text() }),
     }
 }
 
 /// The refusal of a name that is not a parameter, listing those there are.
-pub fn unknown(name: &str, specs: &[ParameterSpec]) -> String {
-    let known: Vec<&str> = specs.iter().map(|s| s.name.as_str()).collect();
-    format!("unknown parameter {name}; this simulation has: {}", known.join(", "))
+pub fn unknown(name: &str, specs: &[ParameterSpec]) -> ParameterError {
+    ParameterError::Unknown { name: name.to_string(), known: specs.iter().map(|s| s.name.clone()).collect() }
+}
+
+/// The refusal of a value that is not a double.
+pub fn wrong_type(name: &str, value: ParameterValue) -> ParameterError {
+    ParameterError::WrongType { name: name.to_string(), got: format!("{value:?}") }
 }
 
 /// The live parameters of `params`, named `prefix` + field path.
-pub fn specs<P: Serialize>(params: &P, prefix: &str) -> Vec<ParameterSpec> {
+pub fn specs<P: Serialize + Described>(params: &P, prefix: &str) -> Vec<ParameterSpec> {
     let mut out = Vec::new();
     // The collector never fails: it ignores what is not a ranged number.
     let _ = params.serialize(Collector { path: prefix.to_string(), bound: None, out: &mut out });
+    for spec in &mut out {
+        let below = spec.name[prefix.len()..].trim_start_matches('.');
+        let field = below.split('.').next().unwrap_or(below);
+        spec.description = P::field_docs().iter().find(|(name, _)| *name == field).map_or("", |(_, doc)| doc);
+    }
     out
 }
 
 /// `params` with its live parameter `field` (a path below the table, `a.b`)
 /// set to `v`; `Ok(None)`: no such live parameter; `Err`: refused (out of range).
-pub fn with_value<P: Serialize + DeserializeOwned>(params: &P, field: &str, v: Real) -> Result<Option<P>, String> {
+pub fn with_value<P: Serialize + DeserializeOwned + Described>(
+    params: &P,
+    field: &str,
+    v: Real,
+) -> Result<Option<P>, ParameterError> {
     let Some(spec) = specs(params, "").into_iter().find(|s| s.name == field) else { return Ok(None) };
     checked(&spec, v)?;
-    let mut value = toml::Value::try_from(params).map_err(|e| format!("{field}: {e}"))?;
+    let refused = |reason: String| ParameterError::Refused { name: field.to_string(), reason };
+    let mut value = toml::Value::try_from(params).map_err(|e| refused(e.to_string()))?;
     let mut slot = &mut value;
     for key in field.split('.') {
-        slot = slot.get_mut(key).ok_or_else(|| format!("{field}: not in the table"))?;
+        slot = slot.get_mut(key).ok_or_else(|| refused("not in the table".into()))?;
     }
     *slot = toml::Value::Float(crate::real_to_f64(v));
-    value.try_into().map(Some).map_err(|e| format!("{field}: {e}"))
+    value.try_into().map(Some).map_err(|e: toml::de::Error| refused(e.message().to_string()))
 }
 
 /// A method's parameter table with its type erased: what a material holds.
 pub trait LiveParams: Any + Send + Sync + Debug {
     fn specs(&self, prefix: &str) -> Vec<ParameterSpec>;
+    /// [`Described::field_docs`].
+    fn field_docs(&self) -> &'static [(&'static str, &'static str)];
     /// As [`with_value`].
-    fn with_value(&self, field: &str, v: Real) -> Result<Option<Box<dyn LiveParams>>, String>;
+    fn with_value(&self, field: &str, v: Real) -> Result<Option<Box<dyn LiveParams>>, ParameterError>;
     fn clone_box(&self) -> Box<dyn LiveParams>;
     fn as_any(&self) -> &dyn Any;
     /// The table as TOML (for a scene written back out).
     fn to_toml(&self) -> toml::Value;
 }
 
-impl<T: Serialize + DeserializeOwned + Clone + Debug + Send + Sync + 'static> LiveParams for T {
+impl<T: Serialize + DeserializeOwned + Described + Clone + Debug + Send + Sync + 'static> LiveParams for T {
     fn specs(&self, prefix: &str) -> Vec<ParameterSpec> {
         specs(self, prefix)
     }
 
-    fn with_value(&self, field: &str, v: Real) -> Result<Option<Box<dyn LiveParams>>, String> {
+    fn field_docs(&self) -> &'static [(&'static str, &'static str)] {
+        T::field_docs()
+    }
+
+    fn with_value(&self, field: &str, v: Real) -> Result<Option<Box<dyn LiveParams>>, ParameterError> {
         Ok(with_value(self, field, v)?.map(|p| Box::new(p) as Box<dyn LiveParams>))
     }
 
@@ -332,8 +422,10 @@ mod tests {
     use crate::ranges::{Initial, NonNegative, Positive, Ranged, UnitInterval};
     use serde::{Deserialize, Serialize};
 
-    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
     struct Example {
+        /// Stiffness k (N/m),
+        /// on two lines.
         stiffness: Ranged<Positive>,
         share: Option<Ranged<UnitInterval>>,
         absent: Option<Ranged<NonNegative>>,
@@ -361,13 +453,26 @@ mod tests {
         );
     }
 
+    /// The field's doc comment is the parameter's description, its lines joined.
+    #[test]
+    fn a_parameter_is_described_by_its_field_doc() {
+        let specs = specs(&example(), "m.");
+        assert_eq!(specs[0].description, "Stiffness k (N/m), on two lines.");
+        assert_eq!(specs[1].description, "", "share has no doc comment");
+        let keys = key_docs::<Example>();
+        assert_eq!(keys.len(), 5);
+        assert_eq!((keys[0].key, keys[0].description), ("stiffness", "Stiffness k (N/m), on two lines."));
+        // A table with required keys has no defaults to read the ranges from.
+        assert_eq!((&keys[0].default, keys[0].live_range), (&None, None));
+    }
+
     #[test]
     fn a_change_goes_through_the_range_check() {
         let e = example();
         let changed = with_value(&e, "stiffness", 3.5).unwrap().unwrap();
         assert_eq!(changed.stiffness.get(), 3.5);
         assert_eq!(Example { stiffness: Ranged::new(2.0), ..changed }, e);
-        let refused = with_value(&e, "share", 1.5).unwrap_err();
+        let refused = with_value(&e, "share", 1.5).unwrap_err().to_string();
         assert!(refused.contains("(0, 1]"), "{refused}");
         assert!(with_value(&e, "start", 2.0).unwrap().is_none(), "an initial value is not live");
         assert!(with_value(&e, "absent", 2.0).unwrap().is_none(), "an absent option is not live");

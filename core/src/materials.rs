@@ -2,7 +2,7 @@
 //! the parameter tables of the methods the material uses (by method name, each
 //! typed by its method's Params; see [`crate::registry`]).
 
-use crate::live::{LiveParams, ParameterSpec};
+use crate::live::{LiveParams, ParameterError, ParameterSpec};
 use crate::particles::Phase;
 use crate::ranges::ParameterBound;
 use crate::timeline::Track;
@@ -155,7 +155,7 @@ impl Material {
     /// Sets `parameter` (the name below `materials.NAME.`); `Ok(false)`: no such parameter.
     /// A fluid's rest density changes its sampled particle mass with it; the
     /// caller scales the particles' masses by [`Material::rest_density_kg_m3`]'s ratio.
-    pub fn set_parameter(&mut self, parameter: &str, v: Real) -> Result<bool, String> {
+    pub fn set_parameter(&mut self, parameter: &str, v: Real) -> Result<bool, ParameterError> {
         let full = format!("materials.{}.{parameter}", self.name);
         let positive = |v: Real| crate::live::checked(&ParameterSpec::double(&full, v, ParameterBound::Positive), v);
         if parameter == SPEED_OF_SOUND {
@@ -181,7 +181,7 @@ impl Material {
         }
         let Some((method, field)) = parameter.split_once('.') else { return Ok(false) };
         let Some(table) = self.methods.iter_mut().find(|t| t.method == method) else { return Ok(false) };
-        match table.params.with_value(field, v).map_err(|e| format!("materials.{}.{method}.{e}", self.name))? {
+        match table.params.with_value(field, v).map_err(|e| e.renamed(full))? {
             Some(changed) => {
                 table.params = changed;
                 Ok(true)

@@ -6,7 +6,7 @@
 //! The solver's and the materials' parameters are derived from their Params
 //! types ([`crate::live`]); only the two global settings are named here.
 
-pub use crate::live::{check_parameter, ParameterSpec, ParameterValue};
+pub use crate::live::{check_parameter, ParameterError, ParameterSpec, ParameterValue};
 pub use crate::ranges::ParameterBound;
 use crate::simulation::Simulation;
 use crate::Real;
@@ -27,10 +27,8 @@ impl Simulation {
     }
 
     /// Sets one parameter, or explains why not (unknown name, wrong type, out of range).
-    pub fn set_parameter(&mut self, name: &str, value: ParameterValue) -> Result<(), String> {
-        let ParameterValue::Double(v) = value else {
-            return Err(format!("{name} takes a double, got {value:?}"));
-        };
+    pub fn set_parameter(&mut self, name: &str, value: ParameterValue) -> Result<(), ParameterError> {
+        let ParameterValue::Double(v) = value else { return Err(crate::live::wrong_type(name, value)) };
         let global =
             |bound: ParameterBound| crate::live::checked(&ParameterSpec::double(name, v, bound), v).map(|()| v);
         match name {
@@ -58,7 +56,12 @@ impl Simulation {
     /// fluid's new rest density scales its particles' masses with it, so the
     /// fluid gets heavier or lighter at the same volume. The behaviours take
     /// the change at [`Simulation::update_parameters`].
-    pub(crate) fn set_material_parameter(&mut self, index: usize, parameter: &str, v: Real) -> Result<bool, String> {
+    pub(crate) fn set_material_parameter(
+        &mut self,
+        index: usize,
+        parameter: &str,
+        v: Real,
+    ) -> Result<bool, ParameterError> {
         let before = self.materials[index].rest_density_kg_m3;
         if !self.materials[index].set_parameter(parameter, v)? {
             return Ok(false);
@@ -73,7 +76,7 @@ impl Simulation {
         Ok(true)
     }
 
-    fn unknown(&self, name: &str) -> String {
+    fn unknown(&self, name: &str) -> ParameterError {
         crate::live::unknown(name, &self.parameters())
     }
 }
@@ -112,28 +115,52 @@ mod tests {
     fn refused_values_leave_the_simulation_as_it_was() {
         let mut s = sim();
         let before = s.parameters();
-        let e = s.set_parameter("solver.cfl_factor", ParameterValue::Double(1.5)).unwrap_err();
+        let e = s.set_parameter("solver.cfl_factor", ParameterValue::Double(1.5)).unwrap_err().to_string();
         assert!(e.contains("(0, 1]"), "{e}");
-        let e =
-            s.set_parameter("materials.water.viscosity_monaghan1992.alpha", ParameterValue::Double(-1.0)).unwrap_err();
+        let e = s
+            .set_parameter("materials.water.viscosity_monaghan1992.alpha", ParameterValue::Double(-1.0))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("[0, inf)"), "{e}");
-        let e = s.set_parameter("gravity.y_m_s2", ParameterValue::Double(Real::NAN)).unwrap_err();
+        let e = s.set_parameter("gravity.y_m_s2", ParameterValue::Double(Real::NAN)).unwrap_err().to_string();
         assert!(e.contains("out of range"), "{e}");
-        let e = s.set_parameter("solver.cfl", ParameterValue::Double(0.5)).unwrap_err();
+        let e = s.set_parameter("solver.cfl", ParameterValue::Double(0.5)).unwrap_err().to_string();
         assert!(e.contains("unknown parameter") && e.contains("solver.cfl_factor"), "{e}");
         let e = s
             .set_parameter("materials.water.surface_tension_becker2007.kappa", ParameterValue::Double(1.0))
-            .unwrap_err();
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("unknown parameter"), "water has no surface tension in this scene: {e}");
-        let e = s.set_parameter("solver.cfl_factor", ParameterValue::Bool(true)).unwrap_err();
+        let e = s.set_parameter("solver.cfl_factor", ParameterValue::Bool(true)).unwrap_err().to_string();
         assert!(e.contains("double"), "{e}");
         assert_eq!(s.parameters(), before);
         // The check without a simulation agrees.
         assert!(check_parameter(&before, "solver.cfl_factor", ParameterValue::Double(0.5)).is_ok());
         assert!(check_parameter(&before, "solver.cfl_factor", ParameterValue::Double(2.0))
             .unwrap_err()
+            .to_string()
             .contains("(0, 1]"));
-        assert!(check_parameter(&before, "nope", ParameterValue::Double(2.0)).unwrap_err().contains("unknown"));
+        assert!(check_parameter(&before, "nope", ParameterValue::Double(2.0))
+            .unwrap_err()
+            .to_string()
+            .contains("unknown"));
+        // Each refusal says what kind it is.
+        let kinds = [
+            s.set_parameter("solver.cfl", ParameterValue::Double(0.5)),
+            s.set_parameter("solver.cfl_factor", ParameterValue::Bool(true)),
+            s.set_parameter("solver.cfl_factor", ParameterValue::Double(2.0)),
+        ];
+        assert!(
+            matches!(
+                kinds,
+                [
+                    Err(ParameterError::Unknown { .. }),
+                    Err(ParameterError::WrongType { .. }),
+                    Err(ParameterError::OutOfRange { value: 2.0, range: "(0, 1]", .. })
+                ]
+            ),
+            "{kinds:?}"
+        );
     }
 
     /// Elastic bodies take a live Young's modulus: their step bound follows

@@ -135,9 +135,7 @@ impl Outputs {
                     Ok(None)
                 } else {
                     check_parameter_change(&sim.parameters(), &name, value)?;
-                    sim.set_parameter(&name, value)
-                        .map(|()| Some((name, value)))
-                        .map_err(|e| crate::refusal::Refusal::new(crate::refusal::Kind::OutOfRange, e))
+                    sim.set_parameter(&name, value).map(|()| Some((name, value))).map_err(crate::refusal::Refusal::from)
                 }
             });
             match applied {

@@ -2,7 +2,7 @@
 //! can count each kind (`rejected_inputs.control_particles.non_finite`, …) and
 //! the log can say what was wrong, where, and what is allowed.
 
-use soak_core::parameters::{check_parameter, ParameterSpec, ParameterValue};
+use soak_core::parameters::{check_parameter, ParameterError, ParameterSpec, ParameterValue};
 use soak_msgs::CloudError;
 
 /// The inputs the node takes from the network.
@@ -123,17 +123,22 @@ impl RefusalCounts {
 
 /// Whether `name = value` would be accepted, and if not, of which kind the refusal is.
 pub fn check_parameter_change(specs: &[ParameterSpec], name: &str, value: ParameterValue) -> Result<(), Refusal> {
-    if !specs.iter().any(|s| s.name == name) {
-        // The core's message lists the names there are.
-        let reason = check_parameter(specs, name, value).err().unwrap_or_default();
-        return Err(Refusal::new(Kind::UnknownName, reason));
-    }
-    match value {
-        ParameterValue::Double(v) if !v.is_finite() => {
-            Err(Refusal::new(Kind::NonFinite, format!("{name}: {v} is not a finite number")))
+    if let ParameterValue::Double(v) = value {
+        if !v.is_finite() && specs.iter().any(|s| s.name == name) {
+            return Err(Refusal::new(Kind::NonFinite, format!("{name}: {v} is not a finite number")));
         }
-        ParameterValue::Double(_) => check_parameter(specs, name, value).map_err(|e| Refusal::new(Kind::OutOfRange, e)),
-        ParameterValue::Bool(_) => Err(Refusal::new(Kind::WrongType, format!("{name} takes a double, got {value:?}"))),
+    }
+    check_parameter(specs, name, value).map_err(Refusal::from)
+}
+
+impl From<ParameterError> for Refusal {
+    fn from(e: ParameterError) -> Self {
+        let kind = match &e {
+            ParameterError::Unknown { .. } => Kind::UnknownName,
+            ParameterError::WrongType { .. } => Kind::WrongType,
+            _ => Kind::OutOfRange,
+        };
+        Refusal::new(kind, e.to_string())
     }
 }
 

@@ -95,7 +95,7 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     let mut outputs = open_outputs(&args, &scene, &sim)?;
     watch_for_interrupts();
     eprintln!(
-        "soak: scene {} ({} particles, {} wall particles), pipeline: {}",
+        "soak: scene {} ({} particles, {} boundary particles), pipeline: {}",
         scene.name,
         sim.particles.len(),
         sim.boundary.len(),

@@ -6,7 +6,9 @@
 //! ([`super::BuildContext::body_params`]). Two methods may declare the same
 //! struct (elastic and cloth bodies are both held): it is read once.
 
+use crate::live::Described;
 use serde::de::DeserializeOwned;
+use serde::Serialize;
 use std::any::{Any, TypeId};
 use std::fmt::Debug;
 
@@ -15,18 +17,29 @@ use std::fmt::Debug;
 pub struct BodyKeys {
     type_id: fn() -> TypeId,
     fields: fn() -> &'static [&'static str],
+    docs: fn() -> Vec<crate::live::KeyDoc>,
     read: fn(toml::Table) -> Result<Box<dyn BodyParams>, String>,
 }
 
 impl BodyKeys {
     /// The keys of the struct `T` (`#[serde(deny_unknown_fields)]`, every field defaulted).
-    pub const fn of<T: DeserializeOwned + Clone + Debug + Send + Sync + 'static>() -> Self {
-        Self { type_id: TypeId::of::<T>, fields: crate::live::serde_fields::<T>, read: read_as::<T> }
+    pub const fn of<T: Serialize + DeserializeOwned + Described + Clone + Debug + Send + Sync + 'static>() -> Self {
+        Self {
+            type_id: TypeId::of::<T>,
+            fields: crate::live::serde_fields::<T>,
+            docs: crate::live::key_docs::<T>,
+            read: read_as::<T>,
+        }
     }
 
     /// The keys it reads.
     pub fn fields(&self) -> &'static [&'static str] {
         (self.fields)()
+    }
+
+    /// Its keys with their defaults and descriptions.
+    pub fn docs(&self) -> Vec<crate::live::KeyDoc> {
+        (self.docs)()
     }
 
     /// Whether both read the same struct.

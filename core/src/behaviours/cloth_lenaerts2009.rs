@@ -44,7 +44,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.cloth_lenaerts2009]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ClothParams {
     /// In-plane stretch stiffness S (N/m), > 0. Default 2000.
@@ -283,6 +283,7 @@ impl ClothLenaerts2009 {
 
 impl Method for ClothLenaerts2009 {
     const NAME: &'static str = "cloth_lenaerts2009";
+    const SUMMARY: &'static str = "Cloth: springs along the rest distances to the neighbours within h, so a sheet resists stretching and bends freely (thesis 4.4.2).";
     type Params = ClothParams;
     const BODY_KEYS: Option<BodyKeys> = Some(BodyKeys::of::<HoldKeys>());
     const USE: Use =

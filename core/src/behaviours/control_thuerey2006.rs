@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.control_thuerey2006]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ControlParams {
     /// Attraction toward a control particle at its centre (m/s²), ≥ 0. Default 20.
@@ -78,6 +78,7 @@ impl ControlThuerey2006 {
 
 impl Method for ControlThuerey2006 {
     const NAME: &'static str = "control_thuerey2006";
+    const SUMMARY: &'static str = "Control particles pull the fluid within their radius toward them and blend its velocity toward theirs (thesis 7.2.3, Thürey et al. 2006).";
     type Params = ControlParams;
 
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {

@@ -46,7 +46,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.elastic_becker2009]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ElasticParams {
     /// Young's modulus E (Pa), > 0.
@@ -435,6 +435,7 @@ fn polar_rotation(f: &Matrix3<Real>) -> Matrix3<Real> {
 
 impl Method for ElasticBecker2009 {
     const NAME: &'static str = "elastic_becker2009";
+    const SUMMARY: &'static str = "Elastic bodies from each particle's reference neighbourhood with per-particle corotation, and plasticity (thesis 4.2; Becker et al. 2009).";
     type Params = ElasticParams;
     const BODY_KEYS: Option<BodyKeys> = Some(BodyKeys::of::<HoldKeys>());
     /// A fluid with the table turns elastic while its weight is above 0 (transitions).

@@ -45,7 +45,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.heat_diffusion_cleary1999]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct HeatParams {
     /// Thermal conductivity k (W/(m·K)), > 0. Default 0.6 (water).
@@ -345,6 +345,7 @@ fn lattice_operator_share(dx: Real, h: Real, volume: Real) -> Real {
 
 impl Method for HeatDiffusionCleary1999 {
     const NAME: &'static str = "heat_diffusion_cleary1999";
+    const SUMMARY: &'static str = "Heat conduction between particles with sources, for weights keyed on temperature (Cleary & Monaghan 1999; thesis 7.2.2).";
     type Params = HeatParams;
     const EVOLVES: &'static [Dimension] = &[Dimension::TemperatureK];
 

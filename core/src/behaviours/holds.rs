@@ -15,7 +15,7 @@ use nalgebra::{Rotation3, Unit};
 use serde::{Deserialize, Serialize};
 
 /// The holds' keys on an elastic or cloth `[[bodies]]` table.
-#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::live::Described)]
 #[serde(default, deny_unknown_fields)]
 pub struct HoldKeys {
     /// Particles inside any of these shapes are held in place.

@@ -91,6 +91,7 @@ impl MergingWinchenbach2017 {
 
 impl Method for MergingWinchenbach2017 {
     const NAME: &'static str = "merging_winchenbach2017";
+    const SUMMARY: &'static str = "Merges small free fluid particles into a neighbour, keeping mass and momentum (after Winchenbach et al. 2017).";
     /// No table: it comes with what makes particles small.
     type Params = NoTable;
     const USE: Use = Use { has_table: false, ..Use::ANY };

@@ -80,6 +80,10 @@ pub trait RegisteredMethod: Sync {
     fn body_keys(&self) -> Option<BodyKeys>;
     /// [`Method::EVOLVES`].
     fn evolves(&self) -> &'static [Dimension];
+    /// [`Method::SUMMARY`].
+    fn summary(&self) -> &'static str;
+    /// The keys of its scene table, with their defaults, ranges and descriptions.
+    fn table_keys(&self) -> Vec<crate::live::KeyDoc>;
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>>;
 }
 
@@ -106,6 +110,14 @@ impl<M: Method> RegisteredMethod for MethodEntry<M> {
         M::EVOLVES
     }
 
+    fn summary(&self) -> &'static str {
+        M::SUMMARY
+    }
+
+    fn table_keys(&self) -> Vec<crate::live::KeyDoc> {
+        crate::live::key_docs::<M::Params>()
+    }
+
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
         M::build(ctx)
     }
@@ -115,9 +127,11 @@ impl<M: Method> RegisteredMethod for MethodEntry<M> {
 pub trait Method: 'static {
     /// The method's name: its file, its scene table, its parameters' prefix.
     const NAME: &'static str;
+    /// What it adds, in a sentence, with the equations it follows (the methods page).
+    const SUMMARY: &'static str;
     /// The per-material table `[materials.NAME.<method>]` ([`NoTable`] for a
     /// method that has none and is implied by others).
-    type Params: Serialize + DeserializeOwned + Clone + std::fmt::Debug + Send + Sync + 'static;
+    type Params: Serialize + DeserializeOwned + crate::live::Described + Clone + std::fmt::Debug + Send + Sync + 'static;
     /// Which materials may use it.
     const USE: Use = Use::ANY;
     /// Keys it adds to the `[[bodies]]` of its materials, read into one struct.
@@ -151,7 +165,7 @@ impl Use {
 }
 
 /// The table of a method that has none.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct NoTable {}
 

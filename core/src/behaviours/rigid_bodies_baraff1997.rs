@@ -131,7 +131,7 @@ pub(crate) fn move_rigidly(
 }
 
 /// A rigid body's keys on its `[[bodies]]` table.
-#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::live::Described)]
 #[serde(default, deny_unknown_fields)]
 pub struct RigidBodyKeys {
     /// `dynamic` (default), `static` or `kinematic` (keeps its velocities).
@@ -363,6 +363,7 @@ fn contact_rate(materials: &[Material]) -> Real {
 
 impl Method for RigidBodiesBaraff1997 {
     const NAME: &'static str = "rigid_bodies_baraff1997";
+    const SUMMARY: &'static str = "Rigid bodies: their particles' forces summed into a force and a torque, the body moved as one, contacts between bodies and walls (thesis 4.3; Eq 4.7–4.10).";
     /// No table: every rigid material has it; a body's motion comes with the body.
     type Params = NoTable;
     const USE: Use = Use { kinds: &[MaterialKind::Rigid], implied_for: &[], required_for: &[], has_table: false };

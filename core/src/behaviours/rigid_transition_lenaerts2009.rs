@@ -40,7 +40,7 @@ use crate::Real;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.rigid_transition_lenaerts2009]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct RigidTransitionParams {
     /// h′/h: particles joining together within h′ of each other form one
@@ -151,6 +151,7 @@ const JOINING: u32 = NO_BODY - 1;
 
 impl Method for RigidTransitionLenaerts2009 {
     const NAME: &'static str = "rigid_transition_lenaerts2009";
+    const SUMMARY: &'static str = "A fluid sets into rigid bodies where its rigid weight rises above 0 and melts back where it falls to 0 (thesis 7.2.3).";
     type Params = RigidTransitionParams;
     const USE: Use = Use { kinds: &[MaterialKind::Fluid], implied_for: &[], required_for: &[], has_table: true };
 

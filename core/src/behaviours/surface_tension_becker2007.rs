@@ -18,7 +18,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.surface_tension_becker2007]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceTensionParams {
     /// Cohesion coefficient κ (m³/s²), ≥ 0.
@@ -37,6 +37,7 @@ impl SurfaceTensionBecker2007 {
 
 impl Method for SurfaceTensionBecker2007 {
     const NAME: &'static str = "surface_tension_becker2007";
+    const SUMMARY: &'static str = "Cohesion between particles of a material, in place of the clamped negative pressures (Becker & Teschner 2007; Eq 3.14).";
     type Params = SurfaceTensionParams;
 
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {

@@ -41,7 +41,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.thin_boundary_lenaerts2009]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ThinBoundaryParams {
     /// k_b of Eq 4.11 (N·m), ≥ 0. Default 0 (collision handling only).
@@ -222,6 +222,7 @@ impl ThinBoundaryLenaerts2009 {
 
 impl Method for ThinBoundaryLenaerts2009 {
     const NAME: &'static str = "thin_boundary_lenaerts2009";
+    const SUMMARY: &'static str = "Keeps fluid from slipping through cloth and thin shells: a repulsion and a friction layer one spacing deep (thesis 4.4.1, Fig 4.3).";
     type Params = ThinBoundaryParams;
     const USE: Use = Use {
         kinds: &[MaterialKind::Elastic, MaterialKind::Cloth],

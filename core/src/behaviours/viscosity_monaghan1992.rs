@@ -36,7 +36,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.viscosity_monaghan1992]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ViscosityParams {
     /// Viscosity constant α (dimensionless, called µ in Eq 3.13), ≥ 0. Default 0.02.
@@ -108,6 +108,7 @@ impl ViscosityMonaghan1992 {
 
 impl Method for ViscosityMonaghan1992 {
     const NAME: &'static str = "viscosity_monaghan1992";
+    const SUMMARY: &'static str = "Artificial viscosity between approaching particles and at walls (Monaghan 1992; Eq 3.11–3.13).";
     type Params = ViscosityParams;
 
     fn build(ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {

@@ -335,7 +335,7 @@ fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(
         // Every key must be a value the parameter accepts.
         let mut probe = material.clone();
         for &(_, v) in &track.keys {
-            probe.set_parameter(property, v).map_err(at_material)?;
+            probe.set_parameter(property, v).map_err(|e| at_material(e.to_string()))?;
         }
     }
     for method in MATERIAL_METHODS {
@@ -406,73 +406,12 @@ impl Scene {
         for m in &mut materials {
             m.particle_mass_kg = m.rest_density_kg_m3 * particle_volume;
         }
-        let mass_of = |m: u16| materials[m as usize].rest_density_kg_m3 * particle_volume;
 
-        let mut particles = Particles::default();
-        let mut sampled: Vec<(NewParticle, Option<u32>, u32)> = Vec::new();
-        let (mut rigid_bodies, mut elastic_bodies) = (0u32, 0u32);
-        for (scene_body, body) in self.bodies.iter().enumerate() {
-            let b = &body.get_ref().base;
-            let material = index_of(&b.material);
-            let m = &materials[material as usize];
-            let points = self.sample_body(b, m);
-            // Solid bodies are numbered for contacts: rigid ones from 0, elastic and cloth ones apart.
-            let solid_body = match m.phase {
-                Phase::Rigid => Some(post_increment(&mut rigid_bodies)),
-                Phase::Elastic | Phase::Cloth => Some(ELASTIC_BODY_BASE + post_increment(&mut elastic_bodies)),
-                _ => None,
-            };
-            for x in points {
-                let new = NewParticle {
-                    x,
-                    v: b.velocity_m_s.vec(),
-                    mass: mass_of(material),
-                    h,
-                    rest_density: m.rest_density_kg_m3,
-                    material,
-                    phase: m.phase,
-                };
-                sampled.push((new, solid_body, scene_body as u32));
-            }
-        }
-        let mut body_of_particle = Vec::with_capacity(sampled.len());
-        for (new, solid_body, scene_body) in displace_fluid(sampled, dx) {
-            particles.push(new);
-            body_of_particle.push(scene_body);
-            if let Some(solid_body) = solid_body {
-                // A filled body stands for its lattice volume: fluid beside it sees what it would see beside fluid.
-                let solid = particles.solid_mut();
-                *solid.body.last_mut().expect("just pushed") = solid_body;
-                *solid.volume_m3.last_mut().expect("just pushed") = particle_volume;
-            }
-        }
-
+        let (mut particles, body_of_particle) = self.sample_bodies(&materials, &index_of, particle_volume);
         set_hydrostatic_pressure(self, &mut particles, &materials, &index_of);
 
-        let mut boundary = BoundaryParticles::default();
-        let mut colliders: Vec<Collider> = Vec::new();
-        for wall in &self.walls {
-            let WallSpec::Container { min, max, open_top, friction, floor_friction } = wall.get_ref();
-            let floor = floor_friction.unwrap_or(*friction).get();
-            // The floor layer lies below the box's min y.
-            let friction_at = |x: &Vec3| if x.y < min.0[1] { floor } else { friction.get() };
-            boundary.extend_static(&box_shell(min.vec(), max.vec(), dx, *open_top), h, friction_at);
-            colliders.push(Collider::Container { min: min.0, max: max.0, open_top: *open_top });
-        }
-        boundary.compute_volumes(&lattice, self.solver.base.pressure.0.wall_volumes());
-        colliders.extend(self.colliders.iter().map(|c| c.get_ref().clone()));
-
-        let emitters = self
-            .emitters
-            .iter()
-            .map(|e| {
-                let e = e.get_ref();
-                let m = index_of(&e.material);
-                let material = &materials[m as usize];
-                let template = flow_template(mass_of(m), h, material.rest_density_kg_m3, m, material.phase);
-                Jet::new(e.jet.clone(), dx, template)
-            })
-            .collect();
+        let (boundary, colliders) = self.sample_walls(&lattice);
+        let emitters = self.emitters(&materials, &index_of, particle_volume);
 
         let settings = SolverSettings {
             gravity_m_s2: self.solver.base.gravity_m_s2.vec(),
@@ -515,6 +454,92 @@ impl Scene {
 }
 
 impl Scene {
+    /// Every body's particles, fluid displaced by solids, with the index of
+    /// the body each came from; solid particles get their body's number and
+    /// their lattice volume.
+    fn sample_bodies(
+        &self,
+        materials: &[Material],
+        index_of: &dyn Fn(&str) -> u16,
+        particle_volume: Real,
+    ) -> (Particles, Vec<u32>) {
+        let (dx, h) = (self.spacing_m(), self.smoothing_length_m());
+        let mut particles = Particles::default();
+        let mut sampled: Vec<(NewParticle, Option<u32>, u32)> = Vec::new();
+        let (mut rigid_bodies, mut elastic_bodies) = (0u32, 0u32);
+        for (scene_body, body) in self.bodies.iter().enumerate() {
+            let b = &body.get_ref().base;
+            let material = index_of(&b.material);
+            let m = &materials[material as usize];
+            let points = self.sample_body(b, m);
+            // Solid bodies are numbered for contacts: rigid ones from 0, elastic and cloth ones apart.
+            let solid_body = match m.phase {
+                Phase::Rigid => Some(post_increment(&mut rigid_bodies)),
+                Phase::Elastic | Phase::Cloth => Some(ELASTIC_BODY_BASE + post_increment(&mut elastic_bodies)),
+                _ => None,
+            };
+            for x in points {
+                let new = NewParticle {
+                    x,
+                    v: b.velocity_m_s.vec(),
+                    mass: m.rest_density_kg_m3 * particle_volume,
+                    h,
+                    rest_density: m.rest_density_kg_m3,
+                    material,
+                    phase: m.phase,
+                };
+                sampled.push((new, solid_body, scene_body as u32));
+            }
+        }
+        let mut body_of_particle = Vec::with_capacity(sampled.len());
+        for (new, solid_body, scene_body) in displace_fluid(sampled, dx) {
+            particles.push(new);
+            body_of_particle.push(scene_body);
+            if let Some(solid_body) = solid_body {
+                // A filled body stands for its lattice volume: fluid beside it sees what it would see beside fluid.
+                let solid = particles.solid_mut();
+                *solid.body.last_mut().expect("just pushed") = solid_body;
+                *solid.volume_m3.last_mut().expect("just pushed") = particle_volume;
+            }
+        }
+        (particles, body_of_particle)
+    }
+
+    /// The containers' walls as boundary particles with their volumes, and
+    /// every collider: each container's box (the analytic last guard), then the scene's.
+    fn sample_walls(&self, lattice: &LatticeCalibration) -> (BoundaryParticles, Vec<Collider>) {
+        let (dx, h) = (self.spacing_m(), self.smoothing_length_m());
+        let mut boundary = BoundaryParticles::default();
+        let mut colliders: Vec<Collider> = Vec::new();
+        for wall in &self.walls {
+            let WallSpec::Container { min, max, open_top, friction, floor_friction } = wall.get_ref();
+            let floor = floor_friction.unwrap_or(*friction).get();
+            // The floor layer lies below the box's min y.
+            let friction_at = |x: &Vec3| if x.y < min.0[1] { floor } else { friction.get() };
+            boundary.extend_static(&box_shell(min.vec(), max.vec(), dx, *open_top), h, friction_at);
+            colliders.push(Collider::Container { min: min.0, max: max.0, open_top: *open_top });
+        }
+        boundary.compute_volumes(lattice, self.solver.base.pressure.0.wall_volumes());
+        colliders.extend(self.colliders.iter().map(|c| c.get_ref().clone()));
+        (boundary, colliders)
+    }
+
+    /// The jets, each emitting particles of its material at the lattice mass.
+    fn emitters(&self, materials: &[Material], index_of: &dyn Fn(&str) -> u16, particle_volume: Real) -> Vec<Jet> {
+        let (dx, h) = (self.spacing_m(), self.smoothing_length_m());
+        self.emitters
+            .iter()
+            .map(|e| {
+                let e = e.get_ref();
+                let m = index_of(&e.material);
+                let material = &materials[m as usize];
+                let mass = material.rest_density_kg_m3 * particle_volume;
+                let template = flow_template(mass, h, material.rest_density_kg_m3, m, material.phase);
+                Jet::new(e.jet.clone(), dx, template)
+            })
+            .collect()
+    }
+
     /// The points a body's shape fills at the scene's spacing.
     fn sample_body(&self, b: &super::BodyBase, m: &Material) -> Vec<Vec3> {
         let dx = self.spacing_m();

@@ -38,7 +38,7 @@ pub struct SolverSettings {
 #[derive(Default)]
 struct Neighbours {
     search: GridSearch,
-    /// Grid of the (static) wall particles, built once with this cell size.
+    /// Grid of the (static) boundary particles, built once with this cell size.
     wall_grid: GridSearch,
     wall_grid_cell: Real,
     /// Verlet candidates, rebuilt when particles moved more than half the skin.
@@ -144,7 +144,7 @@ impl Simulation {
         self
     }
 
-    /// Where the scene starts: particles, wall particles, jet nozzles, control keyframes.
+    /// Where the scene starts: particles, boundary particles, jet nozzles, control keyframes.
     fn scene_points(&self) -> impl Iterator<Item = Vec3> + '_ {
         let keyframes = self.control_paths.iter().flat_map(|p| p.keyframes.iter().map(|k| k.position.vec()));
         self.particles
@@ -487,7 +487,7 @@ impl Simulation {
             })
             .reduce(Sums::default, Sums::merge);
         d.fluid_mass_kg = sums.fluid_mass;
-        d.absorbed_mass_kg = absorbed_mass_kg(&p);
+        d.absorbed_mass_kg = absorbed_mass_kg(p);
         d.kinetic_energy_j = sums.kinetic;
         d.potential_energy_j = sums.potential;
         d.mean_density_error = sums.compression / sums.fluid_count.max(1) as Real;
@@ -519,7 +519,11 @@ impl Simulation {
     }
 
     /// Sets one of the pressure solver's parameters (`None`: not one of them).
-    pub(crate) fn set_solver_parameter(&mut self, name: &str, value: Real) -> Option<Result<(), String>> {
+    pub(crate) fn set_solver_parameter(
+        &mut self,
+        name: &str,
+        value: Real,
+    ) -> Option<Result<(), crate::live::ParameterError>> {
         self.solver.set_parameter(name, value)
     }
 

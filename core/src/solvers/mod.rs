@@ -50,6 +50,12 @@ pressure_solvers! {
 /// A registered pressure solver, with its type erased.
 pub trait RegisteredSolver: Sync {
     fn name(&self) -> &'static str;
+    /// [`PressureMethod::LABEL`].
+    fn label(&self) -> &'static str;
+    /// [`PressureMethod::SUMMARY`].
+    fn summary(&self) -> &'static str;
+    /// The keys of its table, with their defaults, ranges and descriptions.
+    fn table_keys(&self) -> Vec<crate::live::KeyDoc>;
     /// [`PressureMethod::TABLE`].
     fn table(&self) -> Option<&'static str>;
     /// [`PressureMethod::DEFAULT_SKIN_RATIO`].
@@ -68,6 +74,18 @@ struct SolverEntry<S>(PhantomData<fn() -> S>);
 impl<S: PressureMethod> RegisteredSolver for SolverEntry<S> {
     fn name(&self) -> &'static str {
         S::NAME
+    }
+
+    fn label(&self) -> &'static str {
+        S::LABEL
+    }
+
+    fn summary(&self) -> &'static str {
+        S::SUMMARY
+    }
+
+    fn table_keys(&self) -> Vec<crate::live::KeyDoc> {
+        crate::live::key_docs::<S::Params>()
     }
 
     fn table(&self) -> Option<&'static str> {
@@ -99,11 +117,23 @@ impl<S: PressureMethod> RegisteredSolver for SolverEntry<S> {
 pub trait PressureMethod: 'static {
     /// `[solver] pressure = "<NAME>"`.
     const NAME: &'static str;
+    /// A short name for tables and plots ("WCSPH").
+    const LABEL: &'static str;
+    /// What it does, in a sentence, with the equations it follows (the methods page).
+    const SUMMARY: &'static str;
     /// Its table in `[solver]` (`[solver.<TABLE>]`), if it has one.
     const TABLE: Option<&'static str> = None;
     /// What its table holds ([`crate::behaviours::NoTable`] for a solver without one);
     /// the defaults when the scene gives no table.
-    type Params: Serialize + DeserializeOwned + Clone + Default + std::fmt::Debug + Send + Sync + 'static;
+    type Params: Serialize
+        + DeserializeOwned
+        + crate::live::Described
+        + Clone
+        + Default
+        + std::fmt::Debug
+        + Send
+        + Sync
+        + 'static;
     /// Verlet skin of the neighbour lists as a fraction of h when the scene gives none.
     const DEFAULT_SKIN_RATIO: Real;
     /// Whether the fluid compresses under its own weight (a resting column then
@@ -112,7 +142,7 @@ pub trait PressureMethod: 'static {
     const COMPRESSIBLE: bool;
     /// The kernel of a scene that names none (`solver.kernel`).
     const DEFAULT_KERNEL: SolverKernel;
-    /// How a container's wall particles get their volumes.
+    /// How a container's boundary particles get their volumes.
     const WALL_VOLUMES: WallVolumes;
     fn build(ctx: &SolverBuild) -> Box<dyn PressureSolver>;
 }
@@ -155,7 +185,7 @@ pub trait PressureSolver: Send + Sync {
     }
     /// Sets one of [`PressureSolver::parameters`]: `None` when the name is not
     /// the solver's, `Some(Err(reason))` when the value is refused.
-    fn set_parameter(&mut self, _name: &str, _value: Real) -> Option<Result<(), String>> {
+    fn set_parameter(&mut self, _name: &str, _value: Real) -> Option<Result<(), crate::live::ParameterError>> {
         None
     }
     /// What the last step's solve did, for implicit solvers.

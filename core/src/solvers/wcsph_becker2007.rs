@@ -97,6 +97,8 @@ impl<D: Kernel, G: Kernel> WcsphBecker2007<D, G> {
 
 impl PressureMethod for WcsphBecker2007 {
     const NAME: &'static str = "wcsph_becker2007";
+    const SUMMARY: &'static str = "Weakly compressible SPH: CNSPH density and Tait's equation of state, explicit pressure forces (thesis ch. 3; Eq 3.4–3.7).";
+    const LABEL: &'static str = "WCSPH";
     type Params = crate::behaviours::NoTable;
     /// Lists last several of its short acoustic steps.
     const DEFAULT_SKIN_RATIO: Real = 0.25;

@@ -38,8 +38,8 @@ pub struct BenchArgs {
     /// Particle spacings of the dam break (m); 0.05, 0.025, 0.0125 give ≈2k, 16k, 128k particles.
     #[arg(long, value_delimiter = ',', default_values_t = [0.05, 0.025, 0.0125])]
     pub spacings: Vec<f64>,
-    /// soak's pressure solvers to run the dam break with.
-    #[arg(long, value_delimiter = ',', default_values_t = ["wcsph_becker2007".to_string(), "dfsph_bender2017".to_string()])]
+    /// soak's pressure solvers to run the dam break with. Default: every registered solver.
+    #[arg(long, value_delimiter = ',')]
     pub solvers: Vec<String>,
     /// Simulated seconds per dam break (covers every reference point at 0.5).
     #[arg(long, default_value_t = soak_core::real_to_f64(dam_break::END_TIME_S))]
@@ -119,7 +119,10 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
 
     // 1. soak's dam break at every resolution, with each pressure solver.
     let mut runs: Vec<DamBreakRun> = Vec::new();
-    for solver in args.solvers.iter().filter(|_| wants(BenchPart::DamBreak)) {
+    let every_solver: Vec<String> =
+        soak_core::registry::PRESSURE_SOLVERS.iter().map(|s| s.name().to_string()).collect();
+    let solvers = if args.solvers.is_empty() { &every_solver } else { &args.solvers };
+    for solver in solvers.iter().filter(|_| wants(BenchPart::DamBreak)) {
         for &dx in &args.spacings {
             let run = race::soak_run(dx, solver, args.until)?;
             cases.push(race::dam_break_case(&run));

@@ -24,11 +24,7 @@ const MILLION_BYTES_PER_PARTICLE_BOUND: f64 = 1024.0;
 
 /// Short names for tables and plots.
 pub(super) fn solver_label(solver: &str) -> &str {
-    match solver {
-        "wcsph_becker2007" => "WCSPH",
-        "dfsph_bender2017" => "DFSPH",
-        other => other,
-    }
+    soak_core::registry::pressure_solver(solver).map_or(solver, |s| s.label())
 }
 
 /// The dam break at spacing `dx` with `solver`, until `until_s`.

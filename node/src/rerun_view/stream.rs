@@ -1,7 +1,7 @@
 //! The Rerun stream itself (the `rerun` feature). Entities: `world/particles/<material>` Points3D (positions, the cloud's
 //! `colors` — wetness darkening of Eq 6.13 is already in them — and `radii`),
 //! `world/control_particles`, `world/colliders` (the analytic colliders, static,
-//! and the wall particles under `world/colliders/boundary_particles`), and every
+//! and the boundary particles under `world/colliders/boundary_particles`), and every
 //! numeric value of `/soak/stats` as a `stats/<name>` scalar; with `--grains N`,
 //! the grains of the granular particles as `world/grains/<material>`. Timelines
 //! `sim_time` (seconds) and `step`.
@@ -61,7 +61,7 @@ impl RerunView {
         Ok(Self { stream, material_paths, colour_by: targets.colour_by.clone(), grains })
     }
 
-    /// The colliders and the wall particles, logged once as static data.
+    /// The colliders and the boundary particles, logged once as static data.
     pub fn log_scene(&self, sim: &Simulation) -> Result<()> {
         let grey = rerun::Color::from_rgb(150, 150, 150);
         for (k, collider) in sim.colliders.iter().enumerate() {
@@ -281,7 +281,7 @@ fn default_blueprint() -> Blueprint {
         .into(),
         series("stage times", &["/stats/stage_s/**"]).into(),
     ]);
-    // The wall particles stay in the recording but out of the first view: drawn,
+    // The boundary particles stay in the recording but out of the first view: drawn,
     // they hide what is inside the container (its outline shows where the walls are).
     let world = Spatial3DView::new("world")
         .with_origin("/world")

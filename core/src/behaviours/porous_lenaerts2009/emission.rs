@@ -116,7 +116,7 @@ pub(super) fn emit_into_void(
 /// against 2.4 m/s of free fall from the cloth).
 ///
 /// Nor may it be inside a wall or a collider (a place the collider would push
-/// a particle out of), or closer than `min_distance` to a wall particle: a
+/// a particle out of), or closer than `min_distance` to a boundary particle: a
 /// saturated body resting on the floor made its drops inside the floor.
 fn is_free(ctx: &StepContext, i: usize, created: &[NewParticle], at: &Vec3, min_distance: Real) -> bool {
     let (x, material) = (&ctx.particles.x, &ctx.particles.material);

@@ -103,9 +103,17 @@ impl PorousLenaerts2009 {
         } else {
             near.fill(true);
         }
-        let near = &self.near;
+        self.pore_velocities(ctx);
+        self.pair_rates(ctx);
+        self.bounds(ctx);
+    }
 
-        // ∇P^c (Eq 6.2, difference form), ∇P^p alike, and the pore velocity (Eq 6.6).
+    /// ∇P^c (Eq 6.2, difference form), ∇P^p alike, and the pore velocity
+    /// (Eq 6.6) of every particle near an exchange.
+    fn pore_velocities(&mut self, ctx: &StepContext) {
+        let (p, lists) = (&*ctx.particles, ctx.neighbours);
+        let n = p.len();
+        let near = &self.near;
         let parts = &self.participants;
         let (x, h) = (&p.x, &p.h);
         let gravity = ctx.gravity_m_s2;
@@ -139,8 +147,14 @@ impl PorousLenaerts2009 {
             },
         );
 
-        // Eq 6.7–6.8: every pair's raw rates (the limiters and the transfers
-        // read them), where one of the pair's pore velocities was evaluated.
+    }
+
+    /// Eq 6.7–6.8: every pair's raw rates (the limiters and the transfers
+    /// read them), where one of the pair's pore velocities was evaluated.
+    fn pair_rates(&mut self, ctx: &StepContext) {
+        let (p, lists) = (&*ctx.particles, ctx.neighbours);
+        let (parts, near) = (&self.participants, &self.near);
+        let (x, h) = (&p.x, &p.h);
         let flow = Flow { parts, x, h, pore_velocity: &self.pore_velocity };
         self.pair_rates.resize(lists.slot_count(), PairRates::default());
         lists.par_fill_per_slot(&mut self.pair_rates, |i, rates| {
@@ -156,7 +170,6 @@ impl PorousLenaerts2009 {
                 }
             }
         });
-        self.bounds(ctx);
     }
 
     /// The total outflow of every particle and the fastest outflow and

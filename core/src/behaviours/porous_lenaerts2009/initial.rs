@@ -13,7 +13,7 @@ use crate::Real;
 use serde::{Deserialize, Serialize};
 
 /// A porous body's keys on its `[[bodies]]` table.
-#[derive(Clone, Debug, Default, Deserialize, Serialize)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::live::Described)]
 #[serde(default, deny_unknown_fields)]
 pub struct PorousBodyKeys {
     /// Regions with their own permeability or porosity; a later region wins where they overlap.

@@ -89,7 +89,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.porous_lenaerts2009]`), thesis values as defaults.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct PorousParams {
     /// Rest porosity φ0, in (0, 1]. Default 0.7 (the thesis' sponge).
@@ -592,6 +592,7 @@ impl Flow<'_> {
 
 impl Method for PorousLenaerts2009 {
     const NAME: &'static str = "porous_lenaerts2009";
+    const SUMMARY: &'static str = "Porous solids absorb fluid, carry it by capillary Darcy flow and emit it again, getting heavier and darker as they fill (thesis 6.3–6.6; Eq 6.1–6.13).";
     type Params = PorousParams;
     const USE: Use = Use {
         kinds: &[MaterialKind::Rigid, MaterialKind::Elastic, MaterialKind::Cloth, MaterialKind::Granular],

@@ -39,7 +39,7 @@
 //! a force and a torque exactly, and the cluster does not deform.
 //!
 //! Walls (soak's choice; the thesis is silent): a sand particle pressed on a
-//! wall feels Coulomb friction µ_b N, µ_b the wall particles' `friction` from
+//! wall feels Coulomb friction µ_b N, µ_b the boundary particles' `friction` from
 //! the scene, opposing the tangential velocity and never reversing it
 //! (applied after integration, before the clusters move). N is the wall's
 //! normal force in the pressure solver's wall term (Akinci et al. 2012), and
@@ -105,7 +105,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.sand_zhu2005]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct SandParams {
     /// Internal friction angle φ (degrees) in [0, 90); µ_f = √(2/3) tan φ. Default 30.
@@ -622,7 +622,7 @@ impl SandZhu2005 {
             let kernel = Spiky::new(h[i]);
             let psi_scale = materials[material[i] as usize].rest_density_kg_m3 * pressure[i].max(0.0) / (rho[i] * rho[i]);
             let contact_distance = CONTACT_SHARE * (mass[i] / rho[i]).cbrt();
-            // Over the rough wall particles: the wall's normal (µ-weighted), its
+            // Over the rough boundary particles: the wall's normal (µ-weighted), its
             // pressure push, µ and the wall velocity weighted by kernel gradient.
             let (mut normal, mut push, mut wall_v) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
             let (mut mu, mut weight, mut contact) = (0.0, 0.0, false);
@@ -689,6 +689,7 @@ fn no_rebound(relative: Vec3, n: Vec3, limit: Real) -> Vec3 {
 
 impl Method for SandZhu2005 {
     const NAME: &'static str = "sand_zhu2005";
+    const SUMMARY: &'static str = "Granular matter: shearing particles take a frictional stress, the others move with their rigid cluster; water makes it moist and then mud (thesis 5.2, 6.6; Zhu & Bridson 2005).";
     type Params = SandParams;
     const USE: Use =
         Use { kinds: &[MaterialKind::Granular], implied_for: &[], required_for: &[MaterialKind::Granular], has_table: true };

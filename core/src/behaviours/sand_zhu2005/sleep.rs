@@ -10,7 +10,7 @@
 //!   motion, and it counts as rigid. Its density and pressure are still
 //!   found, so its awake neighbours rest on it as on a wall.
 //! - It wakes when it or a neighbour (of any material, a body's particle or
-//!   a wall particle) moves faster than [`WAKE_FACTOR`] · v_s,
+//!   a boundary particle) moves faster than [`WAKE_FACTOR`] · v_s,
 //!   when it gets wet, when its behaviour weight drops below 1, and when the
 //!   parameters change.
 //!

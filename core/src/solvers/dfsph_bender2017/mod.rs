@@ -25,7 +25,7 @@
 //!   density is the derivative of the summed one and the system is the same
 //!   both ways. Masses, wall and solid volumes are calibrated on that
 //!   kernel's lattice sums ([`crate::lattice::LatticeCalibration`]); a
-//!   container's wall particles take the fluid lattice's volume
+//!   container's boundary particles take the fluid lattice's volume
 //!   ([`crate::boundary::WallVolumes::Lattice`]).
 //! - Walls and solids mirror the pressure of the fluid particle beside them,
 //!   carried along gravity and never below 0 (Band et al. 2018's pressure
@@ -99,7 +99,7 @@ columns! {
 }
 
 /// Scene parameters (`[solver.dfsph]`), also live parameters `solver.dfsph.*`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct DfsphParams {
     /// Largest mean compression the constant-density solve leaves, in percent
@@ -599,6 +599,8 @@ pub struct DfsphBender2017Method;
 
 impl PressureMethod for DfsphBender2017Method {
     const NAME: &'static str = "dfsph_bender2017";
+    const SUMMARY: &'static str = "Divergence-free SPH: an implicit solve for constant density and a divergence-free velocity, with a time step from the flow's speed (Bender & Koschier 2015, 2017).";
+    const LABEL: &'static str = "DFSPH";
     const TABLE: Option<&'static str> = Some("dfsph");
     type Params = DfsphParams;
     /// Its velocity CFL moves the fastest particle 0.4 dx per step, so lists
@@ -676,7 +678,7 @@ impl<K: Kernel> PressureSolver for DfsphBender2017<K> {
         crate::live::specs(&self.params, PARAMETER_PREFIX)
     }
 
-    fn set_parameter(&mut self, name: &str, value: Real) -> Option<Result<(), String>> {
+    fn set_parameter(&mut self, name: &str, value: Real) -> Option<Result<(), crate::live::ParameterError>> {
         let field = name.strip_prefix(PARAMETER_PREFIX)?;
         match crate::live::with_value(&self.params, field, value) {
             Ok(Some(params)) => {
@@ -684,7 +686,7 @@ impl<K: Kernel> PressureSolver for DfsphBender2017<K> {
                 Some(Ok(()))
             }
             Ok(None) => None,
-            Err(e) => Some(Err(format!("{PARAMETER_PREFIX}{e}"))),
+            Err(e) => Some(Err(e.renamed(name))),
         }
     }
 

@@ -145,11 +145,11 @@ fn tolerances_are_live_parameters_with_ranges() {
     assert!(names.iter().any(|n| n == "solver.dfsph.max_density_error"), "{names:?}");
     s.set_parameter("solver.dfsph.max_density_error", ParameterValue::Double(0.01)).unwrap();
     s.set_parameter("solver.dfsph.max_iterations", ParameterValue::Double(50.0)).unwrap();
-    let e = s.set_parameter("solver.dfsph.max_iterations", ParameterValue::Double(2.5)).unwrap_err();
+    let e = s.set_parameter("solver.dfsph.max_iterations", ParameterValue::Double(2.5)).unwrap_err().to_string();
     assert!(e.contains("whole numbers"), "{e}");
-    let e = s.set_parameter("solver.dfsph.max_divergence_error", ParameterValue::Double(0.0)).unwrap_err();
+    let e = s.set_parameter("solver.dfsph.max_divergence_error", ParameterValue::Double(0.0)).unwrap_err().to_string();
     assert!(e.contains("(0, 100]"), "{e}");
-    let e = s.set_parameter("solver.dfsph.tolerance", ParameterValue::Double(1.0)).unwrap_err();
+    let e = s.set_parameter("solver.dfsph.tolerance", ParameterValue::Double(1.0)).unwrap_err().to_string();
     assert!(e.contains("unknown parameter"), "{e}");
     s.step().unwrap();
 }

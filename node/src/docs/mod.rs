@@ -1,9 +1,12 @@
 //! `soak docs`: the reference pages of `docs/` that can be generated are
 //! generated here, from the code itself — the command line (clap), the topics
 //! and their point fields, the `/soak/stats` keys, every live parameter with its
-//! range, the built-in scenes and the validation cases — so that they cannot
+//! range, every method with its keys, the built-in scenes and the validation
+//! cases — so that they cannot
 //! drift: `soak docs --check` (run by the tests) fails when a page and the code
 //! disagree, and `soak docs` rewrites them.
+
+mod methods;
 
 use crate::mcap::write;
 use crate::{cloud, refusal, scene_arg, stats, topics};
@@ -16,10 +19,12 @@ use std::path::Path;
 /// Every generated page: file name and contents.
 /// The pages, `cli.md` from the program's command line `cli`.
 pub fn pages(cli: clap::Command) -> Result<Vec<(&'static str, String)>> {
+    let live = live_parameters()?;
     Ok(vec![
         ("cli.md", cli_page(cli)),
         ("topics.md", topics_page()?),
-        ("parameters.md", parameters_page()?),
+        ("parameters.md", parameters_page(&live)),
+        ("methods.md", methods::methods_page(&live)),
         ("scenes.md", scenes_page()),
         ("validation.md", validation_page()),
     ])
@@ -127,14 +132,12 @@ fn topics_page() -> Result<String> {
     Ok(out)
 }
 
-fn parameters_page() -> Result<String> {
-    let mut out = format!("{GENERATED}# Live parameters\n\n");
-    out.push_str(
-        "Every parameter is a ROS 2 parameter of `/soak` (double; units in the name) and can be set on \
-         `/soak/parameter_updates`. Besides these, `solver.paused` (bool). A value outside its range is refused \
-         with the range. Per scene, the parameters there are (materials as named in the scene):\n\n",
-    );
-    let mut by_name: BTreeMap<String, (String, Vec<&str>)> = BTreeMap::new();
+/// Every live parameter of the built-in scenes: its range, its description
+/// and the scenes that have it.
+type LiveParameters = BTreeMap<String, (&'static str, &'static str, Vec<&'static str>)>;
+
+fn live_parameters() -> Result<LiveParameters> {
+    let mut by_name = LiveParameters::new();
     for (scene_name, _) in soak_core::scene::BUILTIN_SCENES {
         // Coarse, so that building every scene is quick; the parameters do not depend on the spacing.
         let coarsest = ["0.2", "0.1", "0.05", "0.02"]
@@ -146,14 +149,25 @@ fn parameters_page() -> Result<String> {
         };
         let sim = scene.instantiate().map_err(|e| anyhow!("{scene_name}: {e}"))?;
         for p in sim.parameters() {
-            by_name.entry(p.name).or_insert_with(|| (p.bound.text().to_string(), Vec::new())).1.push(scene_name);
+            by_name.entry(p.name).or_insert_with(|| (p.bound.text(), p.description, Vec::new())).2.push(scene_name);
         }
     }
-    out.push_str("| parameter | range | built-in scenes that have it |\n|---|---|---|\n");
-    for (name, (range, scenes)) in by_name {
-        let _ = writeln!(out, "| `{name}` | {range} | {} |", scenes.join(", "));
+    Ok(by_name)
+}
+
+fn parameters_page(live: &LiveParameters) -> String {
+    let mut out = format!("{GENERATED}# Live parameters\n\n");
+    out.push_str(
+        "Every parameter is a ROS 2 parameter of `/soak` (double; units in the name) and can be set on \
+         `/soak/parameter_updates`. Besides these, `solver.paused` (bool). A value outside its range is refused \
+         with the range. Per scene, the parameters there are (materials as named in the scene; the descriptions \
+         are the fields' doc comments, see [methods.md](methods.md)):\n\n",
+    );
+    out.push_str("| parameter | range | description | built-in scenes that have it |\n|---|---|---|---|\n");
+    for (name, (range, description, scenes)) in live {
+        let _ = writeln!(out, "| `{name}` | {range} | {} | {} |", description.replace('|', "\\|"), scenes.join(", "));
     }
-    Ok(out)
+    out
 }
 
 fn scenes_page() -> String {
