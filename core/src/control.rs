@@ -6,7 +6,7 @@
 //! gathered anew at the start of every step. A scene's control particles may
 //! fade in and out with a keyframed weight that scales their pull.
 
-use crate::ranges::{Finite3, NonNegative, Positive, Ranged};
+use crate::params::ranges::{Finite3, NonNegative, Positive, Ranged};
 use crate::timeline::Track;
 use crate::{Real, Vec3};
 use serde::{Deserialize, Serialize};

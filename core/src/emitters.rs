@@ -14,8 +14,8 @@
 //! its top layer 0.7 spacings from the nozzle, and the next layer, emitted
 //! into it at 28 % compression, burst upward at 4 m/s out of the open box.
 
+use crate::params::ranges::{Finite3, NonNegative, Positive, Ranged};
 use crate::particles::{NewParticle, Particles, Phase};
-use crate::ranges::{Finite3, NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use serde::{Deserialize, Serialize};
 

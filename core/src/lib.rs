@@ -10,24 +10,18 @@
 extern crate self as soak_core;
 
 pub mod behaviours;
-pub mod boundary;
-pub mod colliders;
 pub mod control;
 pub mod diagnostics;
-pub mod domain;
 pub mod emitters;
+pub mod geometry;
 pub mod kernels;
-pub mod lattice;
-pub mod live;
 pub mod materials;
 pub mod neighbours;
-pub mod parameters;
+pub mod params;
 pub mod particles;
 pub mod pipeline;
-pub mod ranges;
 pub mod registry;
 pub mod scene;
-pub mod shapes;
 pub mod simulation;
 pub mod solvers;
 pub mod timeline;

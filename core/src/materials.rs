@@ -2,9 +2,9 @@
 //! the parameter tables of the methods the material uses (by method name, each
 //! typed by its method's Params; see [`crate::registry`]).
 
-use crate::live::{LiveParams, ParameterError, ParameterSpec};
+use crate::params::live::{LiveParams, ParameterError, ParameterSpec};
+use crate::params::ranges::ParameterBound;
 use crate::particles::Phase;
-use crate::ranges::ParameterBound;
 use crate::timeline::Track;
 use crate::Real;
 use serde::{Deserialize, Serialize};
@@ -157,7 +157,8 @@ impl Material {
     /// caller scales the particles' masses by [`Material::rest_density_kg_m3`]'s ratio.
     pub fn set_parameter(&mut self, parameter: &str, v: Real) -> Result<bool, ParameterError> {
         let full = format!("materials.{}.{parameter}", self.name);
-        let positive = |v: Real| crate::live::checked(&ParameterSpec::double(&full, v, ParameterBound::Positive), v);
+        let positive =
+            |v: Real| crate::params::live::checked(&ParameterSpec::double(&full, v, ParameterBound::Positive), v);
         if parameter == SPEED_OF_SOUND {
             positive(v)?;
             self.speed_of_sound_m_s = v;
@@ -175,7 +176,7 @@ impl Material {
             else {
                 return Ok(false);
             };
-            crate::live::checked(&ParameterSpec::double(&full, v, ParameterBound::Fraction), v)?;
+            crate::params::live::checked(&ParameterSpec::double(&full, v, ParameterBound::Fraction), v)?;
             slot.1 = Track::constant(v);
             return Ok(true);
         }

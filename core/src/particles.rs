@@ -15,7 +15,7 @@ use crate::{Real, Vec3};
 pub enum Phase {
     Fluid = 0,
     /// Code 1 of the contract (DESIGN.md "Phase codes"); walls are not
-    /// particles of this set but [`crate::boundary::BoundaryParticles`].
+    /// particles of this set but [`crate::geometry::boundary::BoundaryParticles`].
     Boundary = 1,
     Rigid = 2,
     Elastic = 3,
@@ -191,7 +191,7 @@ pub const NO_BODY: u32 = u32::MAX;
 
 columns! {
     /// All dynamic particles of a simulation (boundary particles live in
-    /// [`crate::boundary::BoundaryParticles`]): the fields every particle has,
+    /// [`crate::geometry::boundary::BoundaryParticles`]): the fields every particle has,
     /// and the optional blocks.
     pub struct Particles for (id, new) {
         pub id: Vec<u32> = id,

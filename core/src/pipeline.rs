@@ -2,9 +2,9 @@
 //! during one ([`StepContext`]), the [`Behaviour`] trait every method
 //! implements, and the clock that books wall time to stages.
 
-use crate::boundary::BoundaryParticles;
-use crate::colliders::Collider;
 use crate::control::ControlParticles;
+use crate::geometry::boundary::BoundaryParticles;
+use crate::geometry::colliders::Collider;
 use crate::materials::Material;
 use crate::neighbours::PairLists;
 use crate::particles::Particles;

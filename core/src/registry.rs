@@ -67,7 +67,7 @@ mod tests {
     /// A body key belongs to one struct and is not one of every body's keys.
     #[test]
     fn body_keys_are_unique_and_apart_from_the_base_keys() {
-        let mut keys: Vec<&str> = crate::live::serde_fields::<crate::scene::BodyBase>().to_vec();
+        let mut keys: Vec<&str> = crate::params::live::serde_fields::<crate::scene::BodyBase>().to_vec();
         assert!(keys.contains(&"material") && keys.contains(&"shape"), "{keys:?}");
         for (group, readers) in body_keys() {
             assert!(!group.fields().is_empty(), "{readers:?} declare a struct without keys");

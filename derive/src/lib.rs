@@ -2,7 +2,7 @@
 //! method's parameter table carries its own descriptions (SPlisHSPlasH's
 //! `initParameters` keeps a description beside each parameter; here the doc
 //! comment is that description, written once). The docs pages and the ROS 2
-//! parameter descriptors read them through `soak_core::live::Described`.
+//! parameter descriptors read them through `soak_core::params::live::Described`.
 
 use proc_macro::TokenStream;
 use quote::quote;
@@ -24,7 +24,7 @@ pub fn derive_described(input: TokenStream) -> TokenStream {
     let names: Vec<String> = fields.iter().filter_map(|f| f.ident.as_ref().map(|i| i.to_string())).collect();
     let docs: Vec<String> = fields.iter().map(|f| doc_of(&f.attrs)).collect();
     quote! {
-        impl #impl_generics ::soak_core::live::Described for #name #type_generics #where_clause {
+        impl #impl_generics ::soak_core::params::live::Described for #name #type_generics #where_clause {
             fn field_docs() -> &'static [(&'static str, &'static str)] {
                 &[#((#names, #docs)),*]
             }

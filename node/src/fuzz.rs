@@ -21,7 +21,7 @@ use clap::{Args, ValueEnum};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use soak_core::parameters::ParameterSpec;
+use soak_core::params::ParameterSpec;
 use soak_msgs::rcl_interfaces::{Parameter, ParameterEvent, ParameterValue};
 use soak_msgs::BoundedCloud;
 use std::path::PathBuf;
@@ -192,7 +192,7 @@ impl Corpus {
             Target::PointCloud => {
                 match cdr::decode::<BoundedCloud<{ control_input::DEFAULT_MAX_CONTROL_PARTICLES }>>(input) {
                     Ok(BoundedCloud::Kept(cloud)) => {
-                        let domain = soak_core::domain::Domain::around([soak_core::Vec3::zeros()]);
+                        let domain = soak_core::geometry::domain::Domain::around([soak_core::Vec3::zeros()]);
                         control_input::parse(&cloud, control_input::DEFAULT_MAX_CONTROL_PARTICLES, Some(&domain))
                             .is_ok()
                     }

@@ -11,7 +11,7 @@ use crate::ros::{RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
 use crate::{cdr, cloud, control_input, grains, ply, stats};
 use anyhow::{Context, Result};
-use soak_core::parameters::{ParameterSpec, ParameterValue};
+use soak_core::params::{ParameterSpec, ParameterValue};
 use soak_core::{Scene, Simulation};
 use soak_msgs::rcl_interfaces::{Parameter, ParameterEvent, ParameterValue as MsgValue};
 use soak_msgs::rosgraph_msgs::Clock;
@@ -62,7 +62,7 @@ pub struct Outputs {
     /// Grains per granular particle on `/soak/grains` (`--grains`), 0: none.
     grains: u32,
     /// Control points beyond it are refused.
-    domain: soak_core::domain::Domain,
+    domain: soak_core::geometry::domain::Domain,
 }
 
 impl Outputs {

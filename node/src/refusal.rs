@@ -2,7 +2,7 @@
 //! can count each kind (`rejected_inputs.control_particles.non_finite`, …) and
 //! the log can say what was wrong, where, and what is allowed.
 
-use soak_core::parameters::{check_parameter, ParameterError, ParameterSpec, ParameterValue};
+use soak_core::params::{check_parameter, ParameterError, ParameterSpec, ParameterValue};
 use soak_msgs::CloudError;
 
 /// The inputs the node takes from the network.

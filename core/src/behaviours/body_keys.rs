@@ -6,7 +6,7 @@
 //! ([`super::BuildContext::body_params`]). Two methods may declare the same
 //! struct (elastic and cloth bodies are both held): it is read once.
 
-use crate::live::Described;
+use crate::params::live::Described;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use std::any::{Any, TypeId};
@@ -17,7 +17,7 @@ use std::fmt::Debug;
 pub struct BodyKeys {
     type_id: fn() -> TypeId,
     fields: fn() -> &'static [&'static str],
-    docs: fn() -> Vec<crate::live::KeyDoc>,
+    docs: fn() -> Vec<crate::params::live::KeyDoc>,
     read: fn(toml::Table) -> Result<Box<dyn BodyParams>, String>,
 }
 
@@ -26,8 +26,8 @@ impl BodyKeys {
     pub const fn of<T: Serialize + DeserializeOwned + Described + Clone + Debug + Send + Sync + 'static>() -> Self {
         Self {
             type_id: TypeId::of::<T>,
-            fields: crate::live::serde_fields::<T>,
-            docs: crate::live::key_docs::<T>,
+            fields: crate::params::live::serde_fields::<T>,
+            docs: crate::params::live::key_docs::<T>,
             read: read_as::<T>,
         }
     }
@@ -38,7 +38,7 @@ impl BodyKeys {
     }
 
     /// Its keys with their defaults and descriptions.
-    pub fn docs(&self) -> Vec<crate::live::KeyDoc> {
+    pub fn docs(&self) -> Vec<crate::params::live::KeyDoc> {
         (self.docs)()
     }
 

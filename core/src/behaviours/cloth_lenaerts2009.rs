@@ -38,13 +38,13 @@ use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, Phase};
 use crate::pipeline::{Behaviour, Stage, StepContext};
-use crate::ranges::{Fraction, NonNegative, Positive, Ranged};
+use crate::params::ranges::{Fraction, NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.cloth_lenaerts2009]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ClothParams {
     /// In-plane stretch stiffness S (N/m), > 0. Default 2000.

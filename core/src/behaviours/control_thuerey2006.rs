@@ -12,13 +12,13 @@ use crate::materials::Material;
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::weights::BehaviourWeights;
-use crate::ranges::{NonNegative, Positive, Ranged};
+use crate::params::ranges::{NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.control_thuerey2006]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ControlParams {
     /// Attraction toward a control particle at its centre (m/s²), ≥ 0. Default 20.

@@ -39,14 +39,14 @@ use crate::materials::{Material, MaterialKind};
 use crate::particles::{Particles, Phase};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::weights::BehaviourWeights;
-use crate::ranges::{NonNegative, PoissonRatio, Positive, Ranged};
+use crate::params::ranges::{NonNegative, PoissonRatio, Positive, Ranged};
 use crate::{Real, Vec3};
 use nalgebra::Matrix3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.elastic_becker2009]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ElasticParams {
     /// Young's modulus E (Pa), > 0.

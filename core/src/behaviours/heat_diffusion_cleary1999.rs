@@ -37,15 +37,15 @@ use crate::materials::Material;
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{columns, Particles};
 use crate::pipeline::{Behaviour, Stage, StepContext};
-use crate::ranges::{AnyFinite, Initial, NonNegative, Positive, Ranged};
+use crate::params::ranges::{AnyFinite, Initial, NonNegative, Positive, Ranged};
 use crate::timeline::Dimension;
-use crate::shapes::Shape;
+use crate::geometry::shapes::Shape;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.heat_diffusion_cleary1999]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct HeatParams {
     /// Thermal conductivity k (W/(m·K)), > 0. Default 0.6 (water).
@@ -424,7 +424,7 @@ mod tests {
     #[test]
     fn the_uncorrected_operator_falls_short_of_the_laplacian() {
         let (dx, h) = (0.01, 0.0155);
-        let volume = 1.0 / crate::lattice::lattice_kernel_sum::<crate::kernels::Poly6>(dx, h);
+        let volume = 1.0 / crate::geometry::lattice::lattice_kernel_sum::<crate::kernels::Poly6>(dx, h);
         let share = lattice_operator_share(dx, h, volume);
         assert!(share > 0.3 && share < 1.0, "the uncorrected operator reaches {share} of ∇²T");
     }

@@ -7,15 +7,15 @@
 //! are the grip's at the end of each step.
 
 use super::BuildContext;
+use crate::geometry::shapes::Shape;
+use crate::params::ranges::{Finite3, Positive, Ranged};
 use crate::particles::{Particles, Phase};
-use crate::ranges::{Finite3, Positive, Ranged};
-use crate::shapes::Shape;
 use crate::{Real, Vec3};
 use nalgebra::{Rotation3, Unit};
 use serde::{Deserialize, Serialize};
 
 /// The holds' keys on an elastic or cloth `[[bodies]]` table.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::live::Described)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::params::live::Described)]
 #[serde(default, deny_unknown_fields)]
 pub struct HoldKeys {
     /// Particles inside any of these shapes are held in place.

@@ -2,7 +2,7 @@
 //! its own file, named after its method, declaring everything about itself
 //! once through [`Method`]: its name, its per-material Params (serde, units,
 //! defaults and ranges in the types; the live parameters follow from them,
-//! [`crate::live`]), the material kinds it applies to, the stages it joins
+//! [`crate::params::live`]), the material kinds it applies to, the stages it joins
 //! ([`Behaviour::stages`]) and how it keeps its state across a parameter change
 //! ([`Behaviour::update_parameters`]). [`crate::registry`] lists the methods.
 //!
@@ -11,7 +11,7 @@
 //! only methods some material uses are built, so an unused model costs
 //! nothing: it is not in the pipeline at all.
 
-use crate::colliders::Collider;
+use crate::geometry::colliders::Collider;
 use crate::materials::{Material, MaterialKind, MethodTable};
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::particles::Particles;
@@ -83,7 +83,7 @@ pub trait RegisteredMethod: Sync {
     /// [`Method::SUMMARY`].
     fn summary(&self) -> &'static str;
     /// The keys of its scene table, with their defaults, ranges and descriptions.
-    fn table_keys(&self) -> Vec<crate::live::KeyDoc>;
+    fn table_keys(&self) -> Vec<crate::params::live::KeyDoc>;
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>>;
 }
 
@@ -114,8 +114,8 @@ impl<M: Method> RegisteredMethod for MethodEntry<M> {
         M::SUMMARY
     }
 
-    fn table_keys(&self) -> Vec<crate::live::KeyDoc> {
-        crate::live::key_docs::<M::Params>()
+    fn table_keys(&self) -> Vec<crate::params::live::KeyDoc> {
+        crate::params::live::key_docs::<M::Params>()
     }
 
     fn build(&self, ctx: &mut BuildContext) -> Option<Box<dyn Behaviour>> {
@@ -131,7 +131,14 @@ pub trait Method: 'static {
     const SUMMARY: &'static str;
     /// The per-material table `[materials.NAME.<method>]` ([`NoTable`] for a
     /// method that has none and is implied by others).
-    type Params: Serialize + DeserializeOwned + crate::live::Described + Clone + std::fmt::Debug + Send + Sync + 'static;
+    type Params: Serialize
+        + DeserializeOwned
+        + crate::params::live::Described
+        + Clone
+        + std::fmt::Debug
+        + Send
+        + Sync
+        + 'static;
     /// Which materials may use it.
     const USE: Use = Use::ANY;
     /// Keys it adds to the `[[bodies]]` of its materials, read into one struct.
@@ -165,7 +172,7 @@ impl Use {
 }
 
 /// The table of a method that has none.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct NoTable {}
 

@@ -25,11 +25,11 @@
 use crate::behaviours::porous_lenaerts2009::PorousFields;
 use super::body_keys::BodyKeys;
 use super::{BuildContext, Method, NoTable, Use};
-use crate::colliders::Collider;
+use crate::geometry::colliders::Collider;
 use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{Particles, Phase, NO_BODY};
-use crate::ranges::Finite3;
+use crate::params::ranges::Finite3;
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::{Real, Vec3};
 use nalgebra::{Matrix3, UnitQuaternion};
@@ -131,7 +131,7 @@ pub(crate) fn move_rigidly(
 }
 
 /// A rigid body's keys on its `[[bodies]]` table.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::live::Described)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::params::live::Described)]
 #[serde(default, deny_unknown_fields)]
 pub struct RigidBodyKeys {
     /// `dynamic` (default), `static` or `kinematic` (keeps its velocities).

@@ -34,13 +34,13 @@ use crate::materials::{Material, MaterialKind};
 use crate::particles::{columns, Particles, NO_BODY};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::union_find::{find, union};
-use crate::ranges::{Ranged, UnitInterval};
+use crate::params::ranges::{Ranged, UnitInterval};
 use crate::weights::BehaviourWeights;
 use crate::Real;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.rigid_transition_lenaerts2009]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct RigidTransitionParams {
     /// h′/h: particles joining together within h′ of each other form one

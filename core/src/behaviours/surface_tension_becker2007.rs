@@ -12,13 +12,13 @@ use crate::materials::Material;
 use crate::neighbours::for_each_neighbour;
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::weights::{pair_weight, BehaviourWeights};
-use crate::ranges::{NonNegative, Ranged};
+use crate::params::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.surface_tension_becker2007]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceTensionParams {
     /// Cohesion coefficient κ (m³/s²), ≥ 0.

@@ -35,13 +35,13 @@ use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::Phase;
 use crate::pipeline::{Behaviour, Stage, StepContext};
-use crate::ranges::{Fraction, NonNegative, Ranged};
+use crate::params::ranges::{Fraction, NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.thin_boundary_lenaerts2009]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ThinBoundaryParams {
     /// k_b of Eq 4.11 (N·m), ≥ 0. Default 0 (collision handling only).
@@ -58,7 +58,7 @@ impl Default for ThinBoundaryParams {
     }
 }
 
-fn zero<B: crate::ranges::Bound>() -> Ranged<B> {
+fn zero<B: crate::params::ranges::Bound>() -> Ranged<B> {
     Ranged::new(0.0)
 }
 

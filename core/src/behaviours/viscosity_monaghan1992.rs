@@ -30,13 +30,13 @@ use crate::materials::Material;
 use crate::neighbours::{for_each_neighbour, PointSet};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::weights::{pair_weight, BehaviourWeights};
-use crate::ranges::{NonNegative, Ranged};
+use crate::params::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.viscosity_monaghan1992]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct ViscosityParams {
     /// Viscosity constant α (dimensionless, called µ in Eq 3.13), ≥ 0. Default 0.02.

@@ -6,15 +6,15 @@
 //!   (Eq 3.4) of a particle inside the sampling lattice is exactly ρ0, so a
 //!   freshly sampled body starts at rest density instead of a few % off.
 //! - Walls are one layer of boundary particles dx/2 outside the wall surface
-//!   (see [`crate::boundary`]), and their box also becomes an analytic last guard.
+//!   (see [`crate::geometry::boundary`]), and their box also becomes an analytic last guard.
 
 use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
 use crate::behaviours::{BuildContext, SceneBody};
-use crate::boundary::BoundaryParticles;
-use crate::boundary::WallVolumes;
-use crate::colliders::Collider;
 use crate::emitters::{flow_template, Jet};
-use crate::lattice::{box_shell, fill_box, LatticeCalibration};
+use crate::geometry::boundary::BoundaryParticles;
+use crate::geometry::boundary::WallVolumes;
+use crate::geometry::colliders::Collider;
+use crate::geometry::lattice::{box_shell, fill_box, LatticeCalibration};
 use crate::materials::{Material, MethodTable};
 use crate::neighbours::{GridSearch, NeighbourLists, PointSet};
 use crate::particles::{NewParticle, Particles, Phase};

@@ -15,13 +15,13 @@ pub use builtin::{builtin, builtin_names, builtin_text, BUILTIN_SCENES};
 pub use error::SceneError;
 
 use crate::behaviours::body_keys::{BodyKeys, BodyTable};
-use crate::colliders::Collider;
 use crate::emitters::JetSpec;
+use crate::geometry::colliders::Collider;
+pub use crate::geometry::shapes::Shape;
 pub use crate::materials::MaterialKind;
 use crate::materials::MethodTable;
-pub use crate::ranges;
-use crate::ranges::{Finite3, NonNegative, Positive, Ranged, SmoothingRatio, UnitInterval};
-pub use crate::shapes::Shape;
+pub use crate::params::ranges;
+use crate::params::ranges::{Finite3, NonNegative, Positive, Ranged, SmoothingRatio, UnitInterval};
 use crate::Real;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -557,8 +557,8 @@ impl Scene {
     }
 
     /// The kernel sums of the scene's lattice, for its masses and volumes.
-    pub fn lattice(&self) -> crate::lattice::LatticeCalibration {
-        crate::lattice::LatticeCalibration::new(self.kernel(), self.spacing_m(), self.smoothing_length_m())
+    pub fn lattice(&self) -> crate::geometry::lattice::LatticeCalibration {
+        crate::geometry::lattice::LatticeCalibration::new(self.kernel(), self.spacing_m(), self.smoothing_length_m())
     }
 
     /// Checks what the types alone cannot: shapes, names, sizes.

@@ -61,7 +61,7 @@ fn funnel_bodies_fill_the_conical_wall() {
     let sim = Scene::parse(&text, "funnel.toml").unwrap().instantiate().unwrap();
     let (r0, r1, height, thickness, dx): (Real, Real, Real, Real, Real) = (0.1, 0.4, 0.3, 0.1, 0.02);
     for x in &sim.particles.x {
-        let (_, _, d) = crate::colliders::funnel_nearest(x, &[0.5, 0.2, 0.5], r0, r1, height);
+        let (_, _, d) = crate::geometry::colliders::funnel_nearest(x, &[0.5, 0.2, 0.5], r0, r1, height);
         assert!(d <= 0.5 * thickness + 1e-9, "particle at {x:?} is {d} m from the mid-surface");
     }
     // The shell π (r0 + r1) s t plus the rounded rims (half-discs swept around the axis).

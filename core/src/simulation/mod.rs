@@ -2,12 +2,12 @@
 //! of DESIGN.md; each stage is a short method below it.
 
 use crate::behaviours::porous_lenaerts2009::absorbed_mass_kg;
-use crate::boundary::BoundaryParticles;
-use crate::colliders::Collider;
 use crate::control::{ControlParticles, ControlPath};
 use crate::diagnostics::{StepDiagnostics, StepError};
-use crate::domain::Domain;
 use crate::emitters::Jet;
+use crate::geometry::boundary::BoundaryParticles;
+use crate::geometry::colliders::Collider;
+use crate::geometry::domain::Domain;
 use crate::materials::Material;
 use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, NeighbourSearch, PairLists, PointSet};
 use crate::particles::{Particles, PermuteScratch, Phase};
@@ -19,6 +19,7 @@ use rayon::prelude::*;
 
 mod finite;
 mod keyframes;
+mod parameters;
 
 /// Global solver settings (scene `[solver]`).
 #[derive(Clone, Debug)]
@@ -514,7 +515,7 @@ impl Simulation {
     }
 
     /// The pressure solver's live parameters.
-    pub(crate) fn solver_parameters(&self) -> Vec<crate::live::ParameterSpec> {
+    pub(crate) fn solver_parameters(&self) -> Vec<crate::params::live::ParameterSpec> {
         self.solver.parameters()
     }
 
@@ -523,7 +524,7 @@ impl Simulation {
         &mut self,
         name: &str,
         value: Real,
-    ) -> Option<Result<(), crate::live::ParameterError>> {
+    ) -> Option<Result<(), crate::params::live::ParameterError>> {
         self.solver.set_parameter(name, value)
     }
 

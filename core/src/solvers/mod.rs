@@ -3,12 +3,12 @@
 //! divergence-free DFSPH ([`dfsph_bender2017`]). A solver owns the density pass
 //! and the pressure forces.
 
-use crate::boundary::WallVolumes;
 pub use crate::diagnostics::SolverReport;
+use crate::geometry::boundary::WallVolumes;
+use crate::geometry::lattice::LatticeCalibration;
 use crate::kernels::SolverKernel;
-use crate::lattice::LatticeCalibration;
-use crate::live::ParameterSpec;
 use crate::materials::{Material, MethodTable};
+use crate::params::live::ParameterSpec;
 use crate::pipeline::StepContext;
 use crate::timestep::FlowLimits;
 use crate::Real;
@@ -55,7 +55,7 @@ pub trait RegisteredSolver: Sync {
     /// [`PressureMethod::SUMMARY`].
     fn summary(&self) -> &'static str;
     /// The keys of its table, with their defaults, ranges and descriptions.
-    fn table_keys(&self) -> Vec<crate::live::KeyDoc>;
+    fn table_keys(&self) -> Vec<crate::params::live::KeyDoc>;
     /// [`PressureMethod::TABLE`].
     fn table(&self) -> Option<&'static str>;
     /// [`PressureMethod::DEFAULT_SKIN_RATIO`].
@@ -84,8 +84,8 @@ impl<S: PressureMethod> RegisteredSolver for SolverEntry<S> {
         S::SUMMARY
     }
 
-    fn table_keys(&self) -> Vec<crate::live::KeyDoc> {
-        crate::live::key_docs::<S::Params>()
+    fn table_keys(&self) -> Vec<crate::params::live::KeyDoc> {
+        crate::params::live::key_docs::<S::Params>()
     }
 
     fn table(&self) -> Option<&'static str> {
@@ -127,7 +127,7 @@ pub trait PressureMethod: 'static {
     /// the defaults when the scene gives no table.
     type Params: Serialize
         + DeserializeOwned
-        + crate::live::Described
+        + crate::params::live::Described
         + Clone
         + Default
         + std::fmt::Debug
@@ -185,7 +185,7 @@ pub trait PressureSolver: Send + Sync {
     }
     /// Sets one of [`PressureSolver::parameters`]: `None` when the name is not
     /// the solver's, `Some(Err(reason))` when the value is refused.
-    fn set_parameter(&mut self, _name: &str, _value: Real) -> Option<Result<(), crate::live::ParameterError>> {
+    fn set_parameter(&mut self, _name: &str, _value: Real) -> Option<Result<(), crate::params::live::ParameterError>> {
         None
     }
     /// What the last step's solve did, for implicit solvers.

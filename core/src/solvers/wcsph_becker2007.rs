@@ -10,7 +10,7 @@
 //!   Spiky gradient (Eq 3.16) with Poly6 densities, the density kernel's own
 //!   gradient with the others. At the thesis' h = 1.55 dx the Spiky gradient
 //!   summed over the sampling lattice is 23 % short of the true gradient (see
-//!   [`crate::lattice::lattice_gradient_normalisation`]); measured, a resting
+//!   [`crate::geometry::lattice::lattice_gradient_normalisation`]); measured, a resting
 //!   column then sinks at 2.2 m/s² until it disorders. soak divides the pressure
 //!   gradient by that lattice constant (computed once per scene, like the mass),
 //!   which keeps every pair force antisymmetric.
@@ -52,10 +52,10 @@
 
 use crate::behaviours::porous_lenaerts2009::PorousFields;
 use super::{PressureMethod, PressureSolver, SolverBuild};
-use crate::boundary::WallVolumes;
+use crate::geometry::boundary::WallVolumes;
 use crate::behaviours::viscosity_monaghan1992::ViscosityParams;
 use crate::kernels::{averaged_gradient, averaged_w, CubicSpline, Kernel, Poly6, SolverKernel, Spiky, WendlandC2};
-use crate::lattice::lattice_gradient_normalisation;
+use crate::geometry::lattice::lattice_gradient_normalisation;
 use crate::materials::{Material, TAIT_GAMMA};
 use crate::neighbours::{for_each_neighbour, PointSet};
 use crate::particles::{bulk_rest_density, Phase};
@@ -81,7 +81,7 @@ pub struct WcsphBecker2007<D: Kernel = Poly6, G: Kernel = Spiky> {
 }
 
 impl<D: Kernel, G: Kernel> WcsphBecker2007<D, G> {
-    pub fn new(lattice: &crate::lattice::LatticeCalibration) -> Self {
+    pub fn new(lattice: &crate::geometry::lattice::LatticeCalibration) -> Self {
         let (dx, h) = (lattice.spacing_m, lattice.support_m);
         Self {
             raw_density: Vec::new(),

@@ -22,7 +22,7 @@
 
 use super::{CaseReport, Check};
 use crate::behaviours::cloth_lenaerts2009::ClothLenaerts2009;
-use crate::parameters::{ParameterBound, ParameterValue};
+use crate::params::{ParameterBound, ParameterValue};
 use crate::simulation::Simulation;
 use crate::{Real, Vec3};
 use rand::{Rng, SeedableRng};
@@ -223,7 +223,7 @@ pub fn run_one(name: &'static str, steps: u64) -> Result<HardCaseResult, String>
 /// the step rightly stops as collapsed); says which and to what when accepted.
 fn change_a_parameter(
     sim: &mut Simulation,
-    initial: &[crate::parameters::ParameterSpec],
+    initial: &[crate::params::ParameterSpec],
     rng: &mut impl Rng,
 ) -> Option<String> {
     let spec = &initial[rng.gen_range(0..initial.len())];

@@ -18,7 +18,7 @@
 //! (else the comparison says nothing).
 
 use super::{CaseReport, Check};
-use crate::live::ParameterValue;
+use crate::params::live::ParameterValue;
 use crate::simulation::Simulation;
 use crate::weights::BehaviourWeights;
 use crate::Real;

@@ -3,7 +3,7 @@
 //! live range and the field's own doc comment) and the keys it adds to bodies.
 
 use super::{LiveParameters, GENERATED};
-use soak_core::live::KeyDoc;
+use soak_core::params::live::KeyDoc;
 use soak_core::registry::{MATERIAL_METHODS, PRESSURE_SOLVERS};
 use std::fmt::Write as _;
 

@@ -152,7 +152,7 @@ impl Recorded {
 /// A recorded input, with the boundary time it was applied at.
 enum Input {
     Control(PointCloud2),
-    Parameter(String, soak_core::parameters::ParameterValue),
+    Parameter(String, soak_core::params::ParameterValue),
 }
 
 /// Every readable particle frame and input, and a note when the file ends early.

@@ -15,7 +15,7 @@ use anyhow::{anyhow, Context, Result};
 use rerun::blueprint::{Blueprint, BlueprintActivation, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
 use rerun::sink::{FileSink, GrpcSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
-use soak_core::colliders::Collider;
+use soak_core::geometry::colliders::Collider;
 use soak_core::{real_to_f64, Simulation};
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::sensor_msgs::PointCloud2;

@@ -6,7 +6,7 @@ use crate::control_input::DEFAULT_MAX_CONTROL_PARTICLES as MAX_CONTROL_POINTS;
 use crate::refusal::{Kind, Refusal};
 use anyhow::Result;
 use ros2_client::ParameterValue as RosValue;
-use soak_core::parameters::ParameterValue;
+use soak_core::params::ParameterValue;
 use soak_msgs::sensor_msgs::PointCloud2;
 use soak_msgs::BoundedCloud;
 

@@ -22,7 +22,7 @@ use crate::refusal::{self, Refusal};
 use crate::topics::{self};
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::{NodeName, NodeOptions, ParameterValue as RosValue, Publisher, Subscription};
-use soak_core::parameters::{ParameterSpec, ParameterValue};
+use soak_core::params::{ParameterSpec, ParameterValue};
 use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::rcl_interfaces::ParameterEvent;
 use soak_msgs::rosgraph_msgs::Clock;

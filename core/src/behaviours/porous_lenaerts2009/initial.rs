@@ -7,13 +7,13 @@
 use super::PorousFields;
 use super::PorousParams;
 use crate::behaviours::BuildContext;
-use crate::ranges::{Positive, Ranged, UnitInterval};
-use crate::shapes::Shape;
+use crate::params::ranges::{Positive, Ranged, UnitInterval};
+use crate::geometry::shapes::Shape;
 use crate::Real;
 use serde::{Deserialize, Serialize};
 
 /// A porous body's keys on its `[[bodies]]` table.
-#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::live::Described)]
+#[derive(Clone, Debug, Default, Deserialize, Serialize, crate::params::live::Described)]
 #[serde(default, deny_unknown_fields)]
 pub struct PorousBodyKeys {
     /// Regions with their own permeability or porosity; a later region wins where they overlap.

@@ -83,13 +83,13 @@ use crate::kernels::{averaged_laplacian, Kernel, ViscosityKernel};
 use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::pipeline::{Behaviour, Stage, StepContext};
-use crate::ranges::{Fraction, Initial, NonNegative, Positive, Ranged, UnitInterval};
+use crate::params::ranges::{Fraction, Initial, NonNegative, Positive, Ranged, UnitInterval};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.porous_lenaerts2009]`), thesis values as defaults.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct PorousParams {
     /// Rest porosity φ0, in (0, 1]. Default 0.7 (the thesis' sponge).

@@ -91,13 +91,13 @@ use super::porous_lenaerts2009::saturation_and_wetness;
 use super::rigid_bodies_baraff1997::move_rigidly;
 use super::{per_material, BuildContext, Method, Use};
 use crate::kernels::{averaged_gradient, Kernel, Spiky};
-use crate::lattice::lattice_gradient_normalisation;
+use crate::geometry::lattice::lattice_gradient_normalisation;
 use crate::materials::{Material, MaterialKind};
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{columns, Columns, Particles};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::union_find::{find, union};
-use crate::ranges::{AcuteAngle, NonNegative, OpenUnit, Ranged, UnitInterval};
+use crate::params::ranges::{AcuteAngle, NonNegative, OpenUnit, Ranged, UnitInterval};
 use crate::weights::BehaviourWeights;
 use crate::{Real, Vec3};
 use nalgebra::Matrix3;
@@ -105,7 +105,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.sand_zhu2005]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct SandParams {
     /// Internal friction angle φ (degrees) in [0, 90); µ_f = √(2/3) tan φ. Default 30.

@@ -21,7 +21,7 @@
 //! 0.02 (5.4 mm/s) only about two thirds of that pile fell asleep; with 0.05
 //! all of it, and a step at rest costs 1.29 ms against 2.66 ms flowing.
 
-use crate::boundary::BoundaryParticles;
+use crate::geometry::boundary::BoundaryParticles;
 use crate::neighbours::{for_each_neighbour, PairLists};
 use crate::particles::Particles;
 use crate::{Real, Vec3};

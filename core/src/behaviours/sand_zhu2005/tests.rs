@@ -163,7 +163,7 @@ fn a_moving_neighbour_wakes_sleeping_sand() {
 
 #[test]
 fn a_parameter_change_or_new_gravity_wakes_sleeping_sand() {
-    use crate::parameters::ParameterValue;
+    use crate::params::ParameterValue;
     let (mut sim, _) = sleeping_block();
     sim.set_parameter("materials.sand.sand_zhu2005.friction_angle_deg", ParameterValue::Double(25.0)).unwrap();
     sim.step().unwrap();

@@ -24,9 +24,9 @@
 //!   SPlisHSPlasH) for the density and every gradient, so the predicted
 //!   density is the derivative of the summed one and the system is the same
 //!   both ways. Masses, wall and solid volumes are calibrated on that
-//!   kernel's lattice sums ([`crate::lattice::LatticeCalibration`]); a
+//!   kernel's lattice sums ([`crate::geometry::lattice::LatticeCalibration`]); a
 //!   container's boundary particles take the fluid lattice's volume
-//!   ([`crate::boundary::WallVolumes::Lattice`]).
+//!   ([`crate::geometry::boundary::WallVolumes::Lattice`]).
 //! - Walls and solids mirror the pressure of the fluid particle beside them,
 //!   carried along gravity and never below 0 (Band et al. 2018's pressure
 //!   boundaries with Adami et al. 2012's hydrostatic extrapolation; see
@@ -39,7 +39,7 @@
 //!   solves; the divergence solve's impulses reach them as an acceleration
 //!   over the step's Δt.
 //! - Relaxation ω from the system's spectrum on the sampling lattice: the
-//!   Jacobi iteration diverges for ω λ_max ≥ 2 ([`crate::lattice::lattice_jacobi_spectral_radius`]:
+//!   Jacobi iteration diverges for ω λ_max ≥ 2 ([`crate::geometry::lattice::lattice_jacobi_spectral_radius`]:
 //!   λ_max = 2.82 for the cubic spline at 2 dx, 2.14 for Poly6 at 1.55 dx),
 //!   and ω is `relaxation_share` of that limit (default 0.7: ω = 0.50 for the
 //!   cubic spline at 2 dx, SPlisHSPlasH's value).
@@ -74,16 +74,16 @@ mod system;
 
 use crate::particles::columns;
 use super::{PressureMethod, PressureSolver, SolverBuild, SolverReport};
-use crate::boundary::WallVolumes;
+use crate::geometry::boundary::WallVolumes;
 use crate::kernels::{averaged_gradient_factor, averaged_w, Kernel, KernelFn, SolverKernel};
-use crate::lattice::{
+use crate::geometry::lattice::{
     lattice_gradient_normalisation, lattice_gradient_square_sum, lattice_jacobi_spectral_radius,
     lattice_neighbour_count, LatticeCalibration,
 };
-use crate::live::ParameterSpec;
+use crate::params::live::ParameterSpec;
 use crate::materials::Material;
 use crate::pipeline::StepContext;
-use crate::ranges::{IterationCount, Percent, Ranged, StableShare};
+use crate::params::ranges::{IterationCount, Percent, Ranged, StableShare};
 
 use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
@@ -99,7 +99,7 @@ columns! {
 }
 
 /// Scene parameters (`[solver.dfsph]`), also live parameters `solver.dfsph.*`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct DfsphParams {
     /// Largest mean compression the constant-density solve leaves, in percent
@@ -675,12 +675,12 @@ impl<K: Kernel> PressureSolver for DfsphBender2017<K> {
     }
 
     fn parameters(&self) -> Vec<ParameterSpec> {
-        crate::live::specs(&self.params, PARAMETER_PREFIX)
+        crate::params::live::specs(&self.params, PARAMETER_PREFIX)
     }
 
-    fn set_parameter(&mut self, name: &str, value: Real) -> Option<Result<(), crate::live::ParameterError>> {
+    fn set_parameter(&mut self, name: &str, value: Real) -> Option<Result<(), crate::params::live::ParameterError>> {
         let field = name.strip_prefix(PARAMETER_PREFIX)?;
-        match crate::live::with_value(&self.params, field, value) {
+        match crate::params::live::with_value(&self.params, field, value) {
             Ok(Some(params)) => {
                 self.params = params;
                 Some(Ok(()))

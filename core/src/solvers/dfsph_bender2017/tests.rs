@@ -139,7 +139,7 @@ fn one_and_two_threads_give_the_same_bits() {
 
 #[test]
 fn tolerances_are_live_parameters_with_ranges() {
-    use crate::parameters::ParameterValue;
+    use crate::params::ParameterValue;
     let mut s = sim(COLUMN);
     let names: Vec<String> = s.parameters().into_iter().map(|p| p.name).collect();
     assert!(names.iter().any(|n| n == "solver.dfsph.max_density_error"), "{names:?}");

@@ -129,7 +129,7 @@ impl<'de, B: Bound> Deserialize<'de> for Ranged<B> {
     }
 }
 
-/// A newtype named after its range, so that [`crate::live`] finds the
+/// A newtype named after its range, so that [`crate::params::live`] finds the
 /// live parameters in a serialised parameter table (TOML writes it as the bare number).
 impl<B: Bound> Serialize for Ranged<B> {
     fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {

@@ -18,7 +18,7 @@ pub struct LatticeCalibration {
     pub particle_volume_m3: Real,
     /// Σ_plane W / Σ_lattice W: a flat layer of boundary particles at spacing dx
     /// gets this share over its own kernel sum as volume, the volume of a
-    /// fluid particle of the same lattice ([`crate::boundary`]).
+    /// fluid particle of the same lattice ([`crate::geometry::boundary`]).
     pub planar_share: Real,
 }
 

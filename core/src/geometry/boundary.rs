@@ -31,8 +31,8 @@
 //! term −Ψ_b (P_i/ρ_i²) ∇W_ib, DFSPH with the mirrored pressure
 //! ([`crate::solvers::dfsph_bender2017`]).
 
+use crate::geometry::lattice::LatticeCalibration;
 use crate::kernels::{averaged_w, Kernel, KernelFn};
-use crate::lattice::LatticeCalibration;
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::{Real, Vec3};
 use rayon::prelude::*;
@@ -115,8 +115,8 @@ impl BoundaryParticles {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::lattice::box_shell;
     use crate::kernels::SolverKernel;
-    use crate::lattice::box_shell;
 
     #[test]
     fn flat_wall_particle_has_fluid_lattice_volume() {

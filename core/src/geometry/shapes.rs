@@ -1,8 +1,8 @@
 //! Shapes of the scene file: what bodies are filled with, what holds, regions
 //! and sources cover (`shape = { box = { min, max } }`).
 
-use crate::colliders::funnel_nearest;
-use crate::ranges::{Finite3, Positive, Ranged};
+use crate::geometry::colliders::funnel_nearest;
+use crate::params::ranges::{Finite3, Positive, Ranged};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]

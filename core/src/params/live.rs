@@ -6,7 +6,7 @@
 //! Params, and [`with_value`] changes one field by a serde round trip, so the
 //! range check is the one the scene reader uses.
 
-use crate::ranges::ParameterBound;
+use crate::params::ranges::ParameterBound;
 use crate::Real;
 use serde::de::DeserializeOwned;
 use serde::ser::{self, Serialize};
@@ -419,10 +419,10 @@ impl<'de> serde::Deserializer<'de> for FieldNames<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ranges::{Initial, NonNegative, Positive, Ranged, UnitInterval};
+    use crate::params::ranges::{Initial, NonNegative, Positive, Ranged, UnitInterval};
     use serde::{Deserialize, Serialize};
 
-    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::live::Described)]
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, crate::params::live::Described)]
     struct Example {
         /// Stiffness k (N/m),
         /// on two lines.

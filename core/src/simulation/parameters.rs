@@ -4,10 +4,10 @@
 //! accepted one takes effect at the next step.
 //!
 //! The solver's and the materials' parameters are derived from their Params
-//! types ([`crate::live`]); only the two global settings are named here.
+//! types ([`crate::params::live`]); only the two global settings are named here.
 
-pub use crate::live::{check_parameter, ParameterError, ParameterSpec, ParameterValue};
-pub use crate::ranges::ParameterBound;
+use crate::params::live::{ParameterError, ParameterSpec, ParameterValue};
+use crate::params::ranges::ParameterBound;
 use crate::simulation::Simulation;
 use crate::Real;
 
@@ -28,9 +28,9 @@ impl Simulation {
 
     /// Sets one parameter, or explains why not (unknown name, wrong type, out of range).
     pub fn set_parameter(&mut self, name: &str, value: ParameterValue) -> Result<(), ParameterError> {
-        let ParameterValue::Double(v) = value else { return Err(crate::live::wrong_type(name, value)) };
+        let ParameterValue::Double(v) = value else { return Err(crate::params::live::wrong_type(name, value)) };
         let global =
-            |bound: ParameterBound| crate::live::checked(&ParameterSpec::double(name, v, bound), v).map(|()| v);
+            |bound: ParameterBound| crate::params::live::checked(&ParameterSpec::double(name, v, bound), v).map(|()| v);
         match name {
             CFL_FACTOR => self.settings.cfl_factor = global(ParameterBound::UnitInterval)?,
             GRAVITY_Y => self.settings.gravity_m_s2.y = global(ParameterBound::AnyFinite)?,
@@ -77,13 +77,14 @@ impl Simulation {
     }
 
     fn unknown(&self, name: &str) -> ParameterError {
-        crate::live::unknown(name, &self.parameters())
+        crate::params::live::unknown(name, &self.parameters())
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::check_parameter;
 
     fn sim() -> Simulation {
         let scene = crate::Scene::parse_with_overrides(
