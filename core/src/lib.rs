@@ -10,9 +10,7 @@
 extern crate self as soak_core;
 
 pub mod behaviours;
-pub mod control;
 pub mod diagnostics;
-pub mod emitters;
 pub mod geometry;
 pub mod kernels;
 pub mod materials;
@@ -24,11 +22,10 @@ pub mod registry;
 pub mod scene;
 pub mod simulation;
 pub mod solvers;
-pub mod timeline;
+pub mod sources;
 pub mod timestep;
 pub mod union_find;
 pub mod validation;
-pub mod weights;
 
 /// Floating-point type of every simulated quantity.
 #[cfg(not(feature = "f32"))]

@@ -5,7 +5,7 @@
 use crate::params::live::{LiveParams, ParameterError, ParameterSpec};
 use crate::params::ranges::ParameterBound;
 use crate::particles::Phase;
-use crate::timeline::Track;
+use crate::sources::timeline::Track;
 use crate::Real;
 use serde::{Deserialize, Serialize};
 
@@ -142,7 +142,7 @@ impl Material {
         for t in &self.methods {
             out.extend(t.params.specs(&format!("materials.{}.{}.", self.name, t.method)));
         }
-        for (method, track) in self.weights.iter().filter(|(_, t)| t.on == crate::timeline::Dimension::TimeS) {
+        for (method, track) in self.weights.iter().filter(|(_, t)| t.on == crate::sources::timeline::Dimension::TimeS) {
             out.push(ParameterSpec::double(
                 name(&format!("weights.{method}")),
                 track.at(self.timeline_time_s),
@@ -171,8 +171,10 @@ impl Material {
             return Ok(true);
         }
         if let Some(method) = parameter.strip_prefix("weights.") {
-            let Some(slot) =
-                self.weights.iter_mut().find(|(m, t)| *m == method && t.on == crate::timeline::Dimension::TimeS)
+            let Some(slot) = self
+                .weights
+                .iter_mut()
+                .find(|(m, t)| *m == method && t.on == crate::sources::timeline::Dimension::TimeS)
             else {
                 return Ok(false);
             };

@@ -23,7 +23,7 @@ pub enum Phase {
     Cloth = 4,
     Granular = 5,
     /// Code 6 of the contract; control particles are not particles of this
-    /// set but [`crate::control::ControlParticles`].
+    /// set but [`crate::sources::control::ControlParticles`].
     Control = 6,
 }
 

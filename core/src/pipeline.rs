@@ -2,12 +2,12 @@
 //! during one ([`StepContext`]), the [`Behaviour`] trait every method
 //! implements, and the clock that books wall time to stages.
 
-use crate::control::ControlParticles;
 use crate::geometry::boundary::BoundaryParticles;
 use crate::geometry::colliders::Collider;
 use crate::materials::Material;
 use crate::neighbours::PairLists;
 use crate::particles::Particles;
+use crate::sources::control::ControlParticles;
 use crate::{Real, Vec3};
 use std::any::Any;
 use std::time::Instant;

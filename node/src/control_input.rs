@@ -7,8 +7,8 @@
 //! sender never asked for.
 
 use crate::refusal::{Kind, Refusal};
-use soak_core::control::ControlParticles;
 use soak_core::geometry::domain::Domain;
+use soak_core::sources::control::ControlParticles;
 use soak_core::{Real, Vec3};
 use soak_msgs::sensor_msgs::PointCloud2;
 use soak_msgs::CloudReader;

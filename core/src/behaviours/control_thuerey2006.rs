@@ -11,7 +11,7 @@ use super::{per_material, BuildContext, Method};
 use crate::materials::Material;
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::pipeline::{Behaviour, Stage, StepContext};
-use crate::weights::BehaviourWeights;
+use crate::sources::weights::BehaviourWeights;
 use crate::params::ranges::{NonNegative, Positive, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;

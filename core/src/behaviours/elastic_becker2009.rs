@@ -38,7 +38,7 @@ use crate::kernels::{Kernel, Spiky};
 use crate::materials::{Material, MaterialKind};
 use crate::particles::{Particles, Phase};
 use crate::pipeline::{Behaviour, Stage, StepContext};
-use crate::weights::BehaviourWeights;
+use crate::sources::weights::BehaviourWeights;
 use crate::params::ranges::{NonNegative, PoissonRatio, Positive, Ranged};
 use crate::{Real, Vec3};
 use nalgebra::Matrix3;

@@ -38,7 +38,7 @@ use crate::neighbours::for_each_neighbour;
 use crate::particles::{columns, Particles};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::params::ranges::{AnyFinite, Initial, NonNegative, Positive, Ranged};
-use crate::timeline::Dimension;
+use crate::sources::timeline::Dimension;
 use crate::geometry::shapes::Shape;
 use crate::{Real, Vec3};
 use rayon::prelude::*;

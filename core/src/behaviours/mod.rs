@@ -16,7 +16,7 @@ use crate::materials::{Material, MaterialKind, MethodTable};
 use crate::neighbours::{GridSearch, NeighbourLists, NeighbourSearch, PointSet};
 use crate::particles::Particles;
 use crate::pipeline::Behaviour;
-use crate::timeline::Dimension;
+use crate::sources::timeline::Dimension;
 use crate::{Real, Vec3};
 use body_keys::{BodyKeys, BodyTable};
 use serde::de::DeserializeOwned;
@@ -144,7 +144,7 @@ pub trait Method: 'static {
     /// Keys it adds to the `[[bodies]]` of its materials, read into one struct.
     const BODY_KEYS: Option<BodyKeys> = None;
     /// The per-particle dimensions it evolves, which weights may be keyed on
-    /// besides time ([`crate::timeline::Dimension`]).
+    /// besides time ([`crate::sources::timeline::Dimension`]).
     const EVOLVES: &'static [Dimension] = &[];
     /// The table a material of a kind in [`Use::implied_for`] gets when its scene gives none.
     fn implied_params() -> Option<Self::Params> {

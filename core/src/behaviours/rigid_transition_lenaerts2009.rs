@@ -35,7 +35,7 @@ use crate::particles::{columns, Particles, NO_BODY};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::union_find::{find, union};
 use crate::params::ranges::{Ranged, UnitInterval};
-use crate::weights::BehaviourWeights;
+use crate::sources::weights::BehaviourWeights;
 use crate::Real;
 use serde::{Deserialize, Serialize};
 

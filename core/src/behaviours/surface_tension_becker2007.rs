@@ -11,7 +11,7 @@ use crate::kernels::{averaged_w, Kernel, Poly6};
 use crate::materials::Material;
 use crate::neighbours::for_each_neighbour;
 use crate::pipeline::{Behaviour, Stage, StepContext};
-use crate::weights::{pair_weight, BehaviourWeights};
+use crate::sources::weights::{pair_weight, BehaviourWeights};
 use crate::params::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;

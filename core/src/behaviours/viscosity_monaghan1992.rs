@@ -29,7 +29,7 @@ use crate::kernels::{averaged_gradient, Kernel, Spiky};
 use crate::materials::Material;
 use crate::neighbours::{for_each_neighbour, PointSet};
 use crate::pipeline::{Behaviour, Stage, StepContext};
-use crate::weights::{pair_weight, BehaviourWeights};
+use crate::sources::weights::{pair_weight, BehaviourWeights};
 use crate::params::ranges::{NonNegative, Ranged};
 use crate::{Real, Vec3};
 use rayon::prelude::*;

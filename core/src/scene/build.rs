@@ -10,7 +10,6 @@
 
 use super::{InitialState, MaterialKind, Scene, SceneError, Shape, WallSpec};
 use crate::behaviours::{BuildContext, SceneBody};
-use crate::emitters::{flow_template, Jet};
 use crate::geometry::boundary::BoundaryParticles;
 use crate::geometry::boundary::WallVolumes;
 use crate::geometry::colliders::Collider;
@@ -21,6 +20,7 @@ use crate::particles::{NewParticle, Particles, Phase};
 use crate::registry::{self, MATERIAL_METHODS};
 use crate::simulation::{Simulation, SolverSettings};
 use crate::solvers::SolverBuild;
+use crate::sources::emitters::{flow_template, Jet};
 use crate::{Real, Vec3};
 
 /// Scenes larger than this are refused rather than exhausting memory.
@@ -303,7 +303,7 @@ fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(
             return Err(at_material(format!("weights.{method}: weights are in [0, 1], the keys reach [{lo}, {hi}]")));
         }
         let evolves = |m: &&&dyn registry::RegisteredMethod| m.evolves().contains(&track.on);
-        if track.on != crate::timeline::Dimension::TimeS
+        if track.on != crate::sources::timeline::Dimension::TimeS
             && !MATERIAL_METHODS.iter().filter(evolves).any(|m| registry::applies(*m, &material))
         {
             let methods: Vec<&str> = MATERIAL_METHODS.iter().filter(evolves).map(|m| m.name()).collect();
@@ -327,7 +327,7 @@ fn check_methods(scene: &Scene, name: &str, m: &super::MaterialSpec) -> Result<(
                     .join(", ")
             )));
         }
-        if track.on != crate::timeline::Dimension::TimeS {
+        if track.on != crate::sources::timeline::Dimension::TimeS {
             return Err(at_material(format!(
                 "properties.{property}: properties are keyed on the time line (on = \"time_s\")"
             )));

@@ -15,13 +15,13 @@ pub use builtin::{builtin, builtin_names, builtin_text, BUILTIN_SCENES};
 pub use error::SceneError;
 
 use crate::behaviours::body_keys::{BodyKeys, BodyTable};
-use crate::emitters::JetSpec;
 use crate::geometry::colliders::Collider;
 pub use crate::geometry::shapes::Shape;
 pub use crate::materials::MaterialKind;
 use crate::materials::MethodTable;
 pub use crate::params::ranges;
 use crate::params::ranges::{Finite3, NonNegative, Positive, Ranged, SmoothingRatio, UnitInterval};
+use crate::sources::emitters::JetSpec;
 use crate::Real;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -45,9 +45,9 @@ pub struct Scene {
     #[serde(default)]
     pub colliders: Vec<Spanned<Collider>>,
     #[serde(default)]
-    pub control_particles: Vec<Spanned<crate::control::ControlPath>>,
+    pub control_particles: Vec<Spanned<crate::sources::control::ControlPath>>,
     #[serde(default)]
-    pub control_animations: Vec<Spanned<crate::control::ControlAnimation>>,
+    pub control_animations: Vec<Spanned<crate::sources::control::ControlAnimation>>,
     #[serde(default)]
     pub output: OutputSpec,
     #[serde(skip)]
@@ -232,11 +232,11 @@ pub struct MaterialBase {
     /// material uses (thesis 7.2.1), on the time line or on the particle's
     /// temperature: `viscosity_monaghan1992 = { keys = [[0.0, 0.0], [1.0, 1.0]] }`.
     #[serde(default)]
-    pub weights: BTreeMap<String, crate::timeline::Track>,
+    pub weights: BTreeMap<String, crate::sources::timeline::Track>,
     /// `[materials.NAME.properties]`: keyframed live parameters of the material
     /// on the time line: `"viscosity_monaghan1992.alpha" = { keys = [[0.0, 0.02], [2.0, 0.5]] }`.
     #[serde(default)]
-    pub properties: BTreeMap<String, crate::timeline::Track>,
+    pub properties: BTreeMap<String, crate::sources::timeline::Track>,
 }
 
 impl MaterialSpec {

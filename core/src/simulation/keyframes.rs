@@ -7,8 +7,8 @@
 //! read from the field a method publishes (`temperature`).
 
 use super::Simulation;
-use crate::timeline::{Dimension, Track};
-use crate::weights::BehaviourWeights;
+use crate::sources::timeline::{Dimension, Track};
+use crate::sources::weights::BehaviourWeights;
 use crate::Real;
 use rayon::prelude::*;
 

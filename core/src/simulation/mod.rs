@@ -2,9 +2,7 @@
 //! of DESIGN.md; each stage is a short method below it.
 
 use crate::behaviours::porous_lenaerts2009::absorbed_mass_kg;
-use crate::control::{ControlParticles, ControlPath};
 use crate::diagnostics::{StepDiagnostics, StepError};
-use crate::emitters::Jet;
 use crate::geometry::boundary::BoundaryParticles;
 use crate::geometry::colliders::Collider;
 use crate::geometry::domain::Domain;
@@ -13,6 +11,8 @@ use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, Neighbou
 use crate::particles::{Particles, PermuteScratch, Phase};
 use crate::pipeline::{Behaviour, Stage, StageClock, StepContext};
 use crate::solvers::PressureSolver;
+use crate::sources::control::{ControlParticles, ControlPath};
+use crate::sources::emitters::Jet;
 use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;

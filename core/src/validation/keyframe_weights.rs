@@ -20,7 +20,7 @@
 use super::{CaseReport, Check};
 use crate::params::live::ParameterValue;
 use crate::simulation::Simulation;
-use crate::weights::BehaviourWeights;
+use crate::sources::weights::BehaviourWeights;
 use crate::Real;
 use std::time::Instant;
 

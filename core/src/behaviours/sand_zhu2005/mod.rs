@@ -98,7 +98,7 @@ use crate::particles::{columns, Columns, Particles};
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::union_find::{find, union};
 use crate::params::ranges::{AcuteAngle, NonNegative, OpenUnit, Ranged, UnitInterval};
-use crate::weights::BehaviourWeights;
+use crate::sources::weights::BehaviourWeights;
 use crate::{Real, Vec3};
 use nalgebra::Matrix3;
 use rayon::prelude::*;

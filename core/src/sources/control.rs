@@ -7,7 +7,7 @@
 //! fade in and out with a keyframed weight that scales their pull.
 
 use crate::params::ranges::{Finite3, NonNegative, Positive, Ranged};
-use crate::timeline::Track;
+use crate::sources::timeline::Track;
 use crate::{Real, Vec3};
 use serde::{Deserialize, Serialize};
 
