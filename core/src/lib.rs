@@ -25,7 +25,6 @@ pub mod solvers;
 pub mod sources;
 pub mod timestep;
 pub mod union_find;
-pub mod validation;
 
 /// Floating-point type of every simulated quantity.
 #[cfg(not(feature = "f32"))]

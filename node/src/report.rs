@@ -2,8 +2,8 @@
 
 use anyhow::{Context, Result};
 use serde::Serialize;
-use soak_core::validation::controls::ControlReport;
-use soak_core::validation::{case_names, find_case, CaseReport};
+use soak_validation::controls::ControlReport;
+use soak_validation::{case_names, find_case, CaseReport};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::ExitCode;

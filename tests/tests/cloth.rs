@@ -1,8 +1,8 @@
 //! Cloth (thesis 4.4.2): draped on a sphere it stretches less than 10 % and
 //! rests on the sphere's top; sheets are only for cloth materials.
 
-use soak_core::validation::cloth_stretch;
 use soak_core::Scene;
+use soak_validation::cloth_stretch;
 
 #[test]
 fn cloth_drapes_on_a_sphere_without_stretching() {

@@ -3,8 +3,8 @@
 //! elastic forces conserve momentum, and an elastic scene without its
 //! parameters is refused with the position.
 
-use soak_core::validation::plate;
 use soak_core::{Scene, Vec3};
+use soak_validation::plate;
 
 #[test]
 fn a_coarse_clamped_plate_swings_near_the_beam_theory_period() {

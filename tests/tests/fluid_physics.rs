@@ -2,9 +2,9 @@
 //! resolutions run in `soak validate` and `soak bench`).
 
 use soak_core::scene::builtin;
-use soak_core::validation::dam_break;
-use soak_core::validation::hydrostatic::{profile_errors, surface_height};
 use soak_core::{Scene, StepError, Vec3};
+use soak_validation::dam_break;
+use soak_validation::hydrostatic::profile_errors;
 
 fn dam_break_at(dx: f64) -> soak_core::Simulation {
     dam_break::scene(dx, &[]).unwrap().instantiate().unwrap()
@@ -39,11 +39,11 @@ fn resting_column_stays_at_rest_density() {
     while sim.time_s() < 1.0 {
         sim.step().unwrap();
     }
-    let h1 = surface_height(&sim);
+    let h1 = sim.surface_height();
     while sim.time_s() < 1.5 {
         sim.step().unwrap();
     }
-    let h2 = surface_height(&sim);
+    let h2 = sim.surface_height();
     let e = profile_errors(&sim, h2);
     // Measured at 0.05 m (20 layers, DFSPH): mean density error 0.0038, per-particle
     // pressure L2 0.073, surface moved 1.7 mm, largest speed 0.015 m/s.

@@ -5,8 +5,8 @@
 //! refused with their position in the scene.
 
 use soak_core::scene::builtin_text;
-use soak_core::validation::rigid_free_flight;
 use soak_core::{Scene, Vec3};
+use soak_validation::rigid_free_flight;
 
 #[test]
 fn free_flight_conserves_momentum_and_angular_momentum() {
@@ -35,7 +35,7 @@ fn light_boxes_float_and_a_heavy_one_sinks() {
     let rigid = sim.behaviour::<soak_core::behaviours::rigid_bodies_baraff1997::RigidBodiesBaraff1997>().unwrap();
     // Bodies in scene order: pine (300), oak (700), brick.
     let height = |k: usize| rigid.bodies[k].x_cm.y;
-    let surface = soak_core::validation::hydrostatic::surface_height_where(&sim, |x| x.x > 0.36 && x.x < 0.46);
+    let surface = sim.surface_height_where(|x| x.x > 0.36 && x.x < 0.46);
     assert!(height(0) > surface, "pine's centre {} should ride above the surface {surface}", height(0));
     assert!(height(1) < surface + 0.03 && height(1) > surface - 0.06, "oak at {} against surface {surface}", height(1));
     assert!(height(2) < 0.1, "the brick should rest near the floor, its centre is at {}", height(2));

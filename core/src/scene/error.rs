@@ -37,7 +37,8 @@ impl SceneError {
         Self { file: file.to_string(), line, column, message }
     }
 
-    pub(crate) fn unlocated(file: &str, message: String) -> Self {
+    /// An error about the file as a whole (no line to point at).
+    pub fn unlocated(file: &str, message: String) -> Self {
         Self { file: file.to_string(), line: 0, column: 0, message }
     }
 }

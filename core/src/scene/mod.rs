@@ -52,11 +52,9 @@ pub struct Scene {
     pub output: OutputSpec,
     #[serde(skip)]
     source: Source,
-    /// Methods built but left out of the pipeline: a validation case's
-    /// negative control ([`crate::validation::controls`]); empty in every scene
-    /// a user writes.
+    /// Methods built but left out of the pipeline ([`Scene::leave_out_method`]).
     #[serde(skip)]
-    pub(crate) skipped_methods: Vec<&'static str>,
+    skipped_methods: Vec<&'static str>,
 }
 
 /// Where a scene came from.
@@ -511,6 +509,13 @@ impl Scene {
         let patched = toml::to_string(&table).map_err(|e| SceneError::unlocated(file, e.to_string()))?;
         let name = format!("{file} (with --set)");
         Scene::parse(&patched, &name)
+    }
+
+    /// Builds the method `name` but leaves it out of the pipeline: a
+    /// validation case's negative control (soak-validation's `controls`), a
+    /// model whose key term never runs. No scene file can ask for it.
+    pub fn leave_out_method(&mut self, name: &'static str) {
+        self.skipped_methods.push(name);
     }
 
     /// The TOML text the scene was read from.

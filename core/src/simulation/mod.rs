@@ -20,6 +20,7 @@ use rayon::prelude::*;
 mod finite;
 mod keyframes;
 mod parameters;
+mod surface;
 
 /// Global solver settings (scene `[solver]`).
 #[derive(Clone, Debug)]

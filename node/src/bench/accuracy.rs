@@ -7,8 +7,8 @@
 use crate::plot::{self, Series};
 use crate::report::{format_value, CaseJson};
 use anyhow::{anyhow, Context, Result};
-use soak_core::validation::accuracy::{needed, observed_order, Needed, Sample, Study, STUDIES};
 use soak_core::{real_to_f64, Real};
+use soak_validation::accuracy::{needed, observed_order, Needed, Sample, Study, STUDIES};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -26,7 +26,7 @@ pub struct StudyRuns {
 /// Runs the studies named in `only` (all when empty).
 pub fn run(only: &[String]) -> Result<Vec<StudyRuns>> {
     for name in only {
-        soak_core::validation::accuracy::find_study(name).map_err(anyhow::Error::msg)?;
+        soak_validation::accuracy::find_study(name).map_err(anyhow::Error::msg)?;
     }
     let mut all = Vec::new();
     for study in STUDIES.iter().filter(|s| only.is_empty() || only.iter().any(|n| n == s.name)) {

@@ -7,8 +7,8 @@ use crate::report::CaseJson;
 use anyhow::{anyhow, Result};
 use soak_core::behaviours::sand_zhu2005::SandZhu2005;
 use soak_core::pipeline::Stage;
-use soak_core::validation::granular_collapse::{self, collapse_scene};
 use soak_core::{real_to_f64, Real};
+use soak_validation::granular_collapse::{self, collapse_scene};
 use std::collections::BTreeMap;
 use std::time::Instant;
 

@@ -18,9 +18,9 @@ use crate::report::{CaseJson, CasesJson};
 use anyhow::{anyhow, Context, Result};
 use clap::Args;
 use race::PeerRun;
-use soak_core::validation::dam_break::{self, DamBreakRun};
-use soak_core::validation::{Case, Group, CASES};
 use soak_core::Simulation;
+use soak_validation::dam_break::{self, DamBreakRun};
+use soak_validation::{Case, Group, CASES};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -224,7 +224,7 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     }
     for name in CASES.iter().filter(timed).map(|c| c.name) {
         eprintln!("soak bench: {name} …");
-        let report = soak_core::validation::run_case(name).map_err(|e| anyhow!("{name}: {e}"))?;
+        let report = soak_validation::run_case(name).map_err(|e| anyhow!("{name}: {e}"))?;
         eprintln!("  {:.1} s wall, {}", report.wall_s, if report.passed { "pass" } else { "FAIL" });
         cases.push(CaseJson::from(&report));
     }

@@ -7,10 +7,8 @@ use crate::report::CaseJson;
 use anyhow::{anyhow, Context, Result};
 use serde::Deserialize;
 use soak_core::pipeline::Stage;
-use soak_core::validation::dam_break::{
-    self, DamBreakRun, FRONT_RMS_BOUND, FRONT_RMS_BOUND_KO, KOSHIZUKA_OKA, MARTIN_MOYCE,
-};
 use soak_core::{real_to_f64, Real};
+use soak_validation::dam_break::{self, DamBreakRun, FRONT_RMS_BOUND, FRONT_RMS_BOUND_KO, KOSHIZUKA_OKA, MARTIN_MOYCE};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::process::Command;

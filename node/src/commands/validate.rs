@@ -8,7 +8,7 @@ use std::process::ExitCode;
 #[derive(Args, Debug)]
 pub struct ValidateArgs {
     /// Cases to run (all when none is named).
-    #[arg(value_parser = clap::builder::PossibleValuesParser::new(soak_core::validation::case_names()))]
+    #[arg(value_parser = clap::builder::PossibleValuesParser::new(soak_validation::case_names()))]
     cases: Vec<String>,
     /// Write the results as JSON.
     #[arg(long)]

@@ -193,7 +193,7 @@ fn validation_page() -> String {
          counts as caught), and exits 1 when a broken variant passes or does not run.\n\n",
     );
     out.push_str("| case | group | negative controls |\n|---|---|---|\n");
-    for case in soak_core::validation::CASES {
+    for case in soak_validation::CASES {
         let controls: Vec<String> = case.controls.iter().map(|c| format!("`{}`: {}", c.name, c.what)).collect();
         let controls = match (controls.is_empty(), case.controls_in_tests) {
             (false, _) => controls.join("; "),

@@ -1,6 +1,5 @@
 use crate::particles::Phase;
 use crate::scene::Scene;
-use crate::validation::hydrostatic::{profile_errors, surface_height};
 use crate::{Real, Simulation, Vec3};
 
 fn sim(text: &str) -> Simulation {
@@ -41,13 +40,13 @@ container = { min = [0.0, 0.0, 0.0], max = [0.2, 0.6, 0.2], open_top = true }
 fn resting_column_keeps_rest_density_and_stands() {
     let mut s = sim(COLUMN);
     run_until(&mut s, 0.3);
-    let settled = surface_height(&s);
+    let settled = s.surface_height();
     let mut worst_compression: Real = 0.0;
     while s.time_s() < 1.0 {
         s.step().unwrap();
         worst_compression = worst_compression.max(s.diagnostics().mean_density_error);
     }
-    let surface = surface_height(&s);
+    let surface = s.surface_height();
     // The solve stops at a mean error of 0.05 %; what integration adds stays within twice that.
     assert!(worst_compression < 0.001, "mean compression {worst_compression}");
     // The top layer carries no pressure of its own (its raw density is short
@@ -59,8 +58,14 @@ fn resting_column_keeps_rest_density_and_stands() {
     assert!(report.density.iterations >= 2 && report.density.error <= 0.0005, "{report:?}");
     // Steps follow the flow and the sag bound (2.0 ms at 0.04 m), not the speed of sound (WCSPH: 0.35 ms here).
     assert!(s.diagnostics().dt_s > 1.5e-3, "dt {}", s.diagnostics().dt_s);
-    let e = profile_errors(&s, surface);
-    assert!(e.mean_density < 0.02, "density error {}", e.mean_density);
+    // Near rest density, the under-dense top layer included (the solve bounds only compression).
+    let p = &s.particles;
+    let off: Vec<Real> = (0..p.len())
+        .filter(|&i| p.phase[i] == Phase::Fluid)
+        .map(|i| (p.density[i] / s.materials[p.material[i] as usize].rest_density_kg_m3 - 1.0).abs())
+        .collect();
+    let mean_density_error = off.iter().sum::<Real>() / off.len() as Real;
+    assert!(mean_density_error < 0.02, "density error {mean_density_error}");
 }
 
 const COLLISION: &str = r#"
