@@ -14,7 +14,8 @@
 
 use super::porous_mass::smallest_fluid_share;
 use super::{CaseReport, Check};
-use soak_core::behaviours::porous_lenaerts2009::PorousFields;
+use soak_core::behaviours::porous_lenaerts2009::{PorousFields, PorousLenaerts2009};
+use soak_core::behaviours::Method;
 use soak_core::particles::Phase;
 use soak_core::scene::{builtin_text, Shape};
 use soak_core::{Real, Simulation};
@@ -80,7 +81,7 @@ pub fn run() -> Result<CaseReport, String> {
     let mut dry = wet.clone();
     dry.emitters.clear();
     let mut unsoaked = wet.clone();
-    unsoaked.leave_out_method("porous_lenaerts2009");
+    unsoaked.leave_out_method(PorousLenaerts2009::NAME);
     let start = Instant::now();
     let wet = wet.instantiate().map_err(|e| e.to_string())?;
     let particles = wet.particles.len();
