@@ -185,18 +185,30 @@ fn default_effective_stress() -> Initial<NonNegative> {
 /// Saturation S (Eq 6.1) and wetness S·φ (Eq 6.13) of particle `i`; 0 for
 /// particles that are not porous.
 pub fn saturation_and_wetness(p: &crate::particles::Particles, materials: &[Material], i: usize) -> (Real, Real) {
-    let capacity = pore_capacity_kg(p, materials, i);
-    let Some(porous) = p.optional.block::<PorousFields>().filter(|_| capacity > 0.0) else { return (0.0, 0.0) };
-    let s = (porous.absorbed_mass_kg[i] / capacity).clamp(0.0, 1.0);
-    (s, s * porous.porosity[i])
+    let Some(porous) = p.optional.block::<PorousFields>() else { return (0.0, 0.0) };
+    let capacity = capacity_in(porous, p, materials, i);
+    if capacity > 0.0 {
+        let s = (porous.absorbed_mass_kg[i] / capacity).clamp(0.0, 1.0);
+        (s, s * porous.porosity[i])
+    } else {
+        (0.0, 0.0)
+    }
 }
 
 /// Fluid mass the rest pores of particle `i` hold when full, ρ_f φ0 V (kg); 0 if not porous.
 pub fn pore_capacity_kg(p: &crate::particles::Particles, materials: &[Material], i: usize) -> Real {
-    let Some(porous) = p.optional.block::<PorousFields>().filter(|q| q.porosity[i] > 0.0) else { return 0.0 };
-    materials[p.material[i] as usize]
-        .params::<PorousParams>()
-        .map_or(0.0, |params| params.fluid_density_kg_m3.get() * porous.pore_volume_m3(i))
+    p.optional.block::<PorousFields>().map_or(0.0, |porous| capacity_in(porous, p, materials, i))
+}
+
+/// [`pore_capacity_kg`] with the porous block already found (it is looked up once per call).
+fn capacity_in(porous: &PorousFields, p: &crate::particles::Particles, materials: &[Material], i: usize) -> Real {
+    if porous.porosity[i] > 0.0 {
+        materials[p.material[i] as usize]
+            .params::<PorousParams>()
+            .map_or(0.0, |params| params.fluid_density_kg_m3.get() * porous.pore_volume_m3(i))
+    } else {
+        0.0
+    }
 }
 
 /// The wet look of Eq 6.13 applied to a colour: w δ c + (1 − w) c for wetness w.
