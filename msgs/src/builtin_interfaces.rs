@@ -32,6 +32,15 @@ impl Time {
 
 pub const TIME_MSG: &str = "int32 sec\nuint32 nanosec\n";
 
+/// builtin_interfaces/msg/Duration
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Duration {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+pub const DURATION_MSG: &str = "int32 sec\nuint32 nanosec\n";
+
 #[cfg(test)]
 mod tests {
     use super::*;

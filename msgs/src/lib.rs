@@ -6,6 +6,7 @@
 pub mod bounded_cloud;
 pub mod builtin_interfaces;
 pub mod diagnostic_msgs;
+pub mod geometry_msgs;
 pub mod pointcloud;
 pub mod rcl_interfaces;
 pub mod rosgraph_msgs;
@@ -13,6 +14,7 @@ pub mod schema;
 pub mod sensor_msgs;
 mod seq_bytes;
 pub mod std_msgs;
+pub mod visualization_msgs;
 
 pub use bounded_cloud::BoundedCloud;
 pub use pointcloud::{CloudError, CloudReader, CloudWriter, FieldType};

@@ -132,7 +132,7 @@ fn fill_rows<const STEP: usize>(
                     r
                 }
             };
-            let look = Look { colour: shown_colour(material, wetness), radius, saturation, wetness };
+            let look = Look { colour: porous::shown_colour(material, wetness), radius, saturation, wetness };
             let mut bytes = [0u8; STEP];
             row(i, &look, &mut bytes);
             out.copy_from_slice(&bytes);
@@ -224,14 +224,6 @@ pub fn live_cloud(sim: &Simulation) -> PointCloud2 {
 }
 
 /// A material's colour as shown: darkened by the particle's wetness (Eq 6.13).
-fn shown_colour(material: &soak_core::materials::Material, wetness: soak_core::Real) -> [u8; 3] {
-    // Only a wet particle looks up its material's porous table.
-    match (wetness > 0.0).then(|| material.params::<porous::PorousParams>()).flatten() {
-        Some(params) => porous::wet_colour(material.colour_rgb, wetness, params.wet_darkening.get()),
-        None => material.colour_rgb,
-    }
-}
-
 /// The wetness cloud of `/soak/wetness`: the wetness field of Eq 6.14 sampled
 /// half a spacing outside the surface particles of every porous body, with S,
 /// S·φ, the absorbed mass per particle there, and the darkened colour.
@@ -248,7 +240,7 @@ pub fn wetness_cloud(sim: &Simulation) -> PointCloud2 {
     w.column_f32("saturation", samples.iter().map(|s| f(s.saturation)));
     w.column_f32("wetness", samples.iter().map(|s| f(s.wetness)));
     w.column_f32("absorbed_mass", samples.iter().map(|s| f(s.absorbed_mass_kg)));
-    w.column_u32("colors", samples.iter().map(|s| colour_rgba(shown_colour(material(s.particle), s.wetness))));
+    w.column_u32("colors", samples.iter().map(|s| colour_rgba(porous::shown_colour(material(s.particle), s.wetness))));
     w.column_f32(
         "radii",
         samples.iter().map(|s| {

@@ -272,6 +272,7 @@ fn small_recording(scene: &soak_core::Scene, mut sim: soak_core::Simulation) -> 
         ros: None,
         rerun: Default::default(),
         grains: 0,
+        surface: Default::default(),
         frame_interval_s: 0.0,
         live_hz: 0.0,
     };

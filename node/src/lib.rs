@@ -23,4 +23,5 @@ pub mod ros;
 pub mod run;
 pub mod scene_arg;
 pub mod stats;
+pub mod surface;
 pub mod topics;

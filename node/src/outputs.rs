@@ -4,11 +4,13 @@
 
 use crate::frame::Frame;
 use crate::live_schedule::LiveSchedule;
-use crate::mcap::write::{Recorder, CONTROL_TOPIC, FRAME_MESSAGES, PARAMETERS_TOPIC};
+use crate::mcap::write::{Recorder, CONTROL_TOPIC, FRAME_MESSAGES, PARAMETERS_TOPIC, SURFACE_TOPIC};
 use crate::refusal::{check_parameter_change, Input};
 use crate::rerun_view::{self, RerunTargets, RerunView};
 use crate::ros::{RosEnvironment, RosOutputs};
 use crate::stats::NodeCounters;
+use crate::surface::worker::{SurfaceCounters, SurfaceJob, SurfaceSinks, SurfaceWorker};
+use crate::surface::{self, SurfaceArgs};
 use crate::{cdr, cloud, control_input, grains, ply, stats};
 use anyhow::{Context, Result};
 use soak_core::params::{ParameterSpec, ParameterValue};
@@ -40,6 +42,8 @@ pub struct OutputOptions<'a> {
     pub rerun: RerunTargets,
     /// Grains per granular particle, for Rerun and `/soak/grains` (`--grains`), 0: none.
     pub grains: u32,
+    /// Surface meshes: where to, and whether at all.
+    pub surface: SurfaceArgs,
     /// Simulated time between frames (PLY, recording, Rerun, ROS), the scene's `output.interval_s`.
     pub frame_interval_s: f64,
     /// `/soak/particles/live` is published at up to this rate of wall time while
@@ -49,6 +53,9 @@ pub struct OutputOptions<'a> {
 
 pub struct Outputs {
     export_dir: Option<PathBuf>,
+    /// The mesher's thread, if surfaces are made (stopped before the ROS node:
+    /// it holds a way to the node's publisher).
+    surface: Option<SurfaceWorker>,
     recorder: Option<Recorder>,
     on_record_error: OnRecordError,
     ros: Option<RosOutputs>,
@@ -79,20 +86,46 @@ impl Outputs {
                 Some(r)
             }
         };
+        let args = &options.surface;
+        let could_show =
+            options.rerun.any() || options.ros.is_some() || args.export_mesh.is_some() || args.record_surface;
+        let mesher = (!args.no_surface && could_show).then(|| surface::mesher(&scene.output.surface, sim)).flatten();
+        let wrapped = mesher.as_ref().map(surface::wrapped_materials).unwrap_or_default();
         let rerun = if options.rerun.any() {
             let materials: Vec<String> = sim.materials.iter().map(|m| m.name.clone()).collect();
-            let view = RerunView::open(&options.rerun, options.grains, &scene.name, &materials)?;
+            let view = RerunView::open(&options.rerun, options.grains, &scene.name, &materials, &wrapped)?;
             view.log_scene(sim)?;
             Some(view)
         } else {
             None
         };
         let ros = options.ros.and_then(|env| start_ros(&env, &sim.parameters()));
+        if let Some(dir) = &args.export_mesh {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating mesh directory {}", dir.display()))?;
+        }
+        let surface = match mesher {
+            Some(mesher) => {
+                let sinks = SurfaceSinks {
+                    rerun: rerun.as_ref().map(RerunView::surfaces),
+                    ros: ros.as_ref().and_then(RosOutputs::surface_outlet),
+                    export_dir: args.export_mesh.clone(),
+                    record: args.record_surface && recorder.is_some(),
+                };
+                Some(SurfaceWorker::start(mesher, sinks, args.mesh_threads as usize)?)
+            }
+            None => {
+                if args.export_mesh.is_some() || args.record_surface {
+                    eprintln!("soak: no surface to make: the scene has no fluid, granular or porous material, or [output.surface] enabled = false");
+                }
+                None
+            }
+        };
         let grains = options.grains;
         let live = (options.live_hz > 0.0)
             .then(|| LiveSchedule::new(Duration::from_secs_f64(1.0 / options.live_hz), Instant::now()));
         Ok(Self {
             export_dir: options.export_dir.map(Path::to_path_buf),
+            surface,
             recorder,
             on_record_error: options.on_record_error,
             ros,
@@ -231,7 +264,12 @@ impl Outputs {
         if let Some(dir) = &self.export_dir {
             ply::write_frame(dir, self.frames, sim)?;
         }
-        if self.recorder.is_some() || self.ros.is_some() || self.rerun.is_some() {
+        let surfaced = self.surface.as_ref().filter(|worker| worker.wanted());
+        if self.recorder.is_some() || self.ros.is_some() || self.rerun.is_some() || surfaced.is_some() {
+            self.record_surfaces()?;
+            if let Some(worker) = &self.surface {
+                self.counters.surface = worker.counters();
+            }
             if let Some(r) = &self.recorder {
                 // The stats report the messages recorded, themselves included.
                 self.counters.recorded_messages = r.messages() + FRAME_MESSAGES;
@@ -242,6 +280,10 @@ impl Outputs {
                 self.counters.failed_publishes = node.failed_publishes();
             }
             let mut frame = build_frame(sim, &self.counters);
+            if let Some(worker) = self.surface.as_ref().filter(|worker| worker.wanted()) {
+                let step = Some(sim.step_count() as i64);
+                worker.offer(SurfaceJob { particles: frame.particles.clone(), frame: self.frames, step });
+            }
             if self.grains > 0 && self.ros.as_ref().is_some_and(RosOutputs::has_grain_listeners) {
                 frame.grains = Some(grains::grains_cloud(&frame.particles, self.grains)?);
             }
@@ -254,6 +296,16 @@ impl Outputs {
             }
         }
         self.frames += 1;
+        Ok(())
+    }
+
+    /// Writes the markers the mesher finished since the last frame into the
+    /// recording, each at its own frame's time (`--record-surface`).
+    fn record_surfaces(&mut self) -> Result<()> {
+        let Some(worker) = &self.surface else { return Ok(()) };
+        for (time_ns, markers) in worker.take_recorded() {
+            self.record(|r| r.write(SURFACE_TOPIC, time_ns, &markers))?;
+        }
         Ok(())
     }
 
@@ -286,6 +338,13 @@ impl Outputs {
 
     /// Finishes the recording (also after a failed step) and stops the node.
     pub fn close(mut self) -> Result<Option<PathBuf>> {
+        if let Some(worker) = self.surface.take() {
+            let (counters, recorded) = worker.finish();
+            for (time_ns, markers) in recorded {
+                self.record(|r| r.write(SURFACE_TOPIC, time_ns, &markers))?;
+            }
+            say_surfaces(&counters);
+        }
         if let Some(view) = self.rerun.take() {
             view.finish();
         }
@@ -325,6 +384,17 @@ fn log_to_rerun(view: &RerunView, sim: &Simulation, frame: &Frame) -> Result<()>
     view.log_frame(&frame.particles, &frame.stats)?;
     let spacing = soak_core::real_to_f64(sim.settings.particle_spacing_m) as f32;
     view.log_control(&rerun_view::control_positions(sim), spacing)
+}
+
+/// What the mesher did, in one line.
+fn say_surfaces(c: &SurfaceCounters) {
+    eprintln!(
+        "soak: meshed {} frames ({} skipped while the mesher was busy{}), the last in {:.0} ms",
+        c.meshed_frames,
+        c.dropped_frames,
+        if c.failures > 0 { format!(", {} failed", c.failures) } else { String::new() },
+        c.last_ms
+    );
 }
 
 /// Starts the ROS 2 node; without a usable network the run goes on without it.

@@ -1,12 +1,17 @@
 //! `soak play FILE.mcap`: republish a recording's frames at real time (or
 //! scaled) to ROS 2 as the node would have published them live, and/or to
 //! Rerun (`--rerun [URL]`, `--rrd FILE`) with the same entities as `soak run`.
+//! The surfaces are meshed again from the recorded clouds with the recorded
+//! scene's `[output.surface]`, by the same mesher thread as a run's, so a run
+//! and its replay show the same surface (into an `.rrd` file every frame is
+//! meshed; live, the mesher skips frames while busy, as in a run).
 
 use crate::frame::Frame;
 use crate::mcap::replay;
 use crate::mcap::write::{CLOCK_TOPIC, CONTROL_TOPIC, PARTICLES_TOPIC, STATS_TOPIC, WETNESS_TOPIC};
 use crate::rerun_view::{RerunTargets, RerunView};
 use crate::ros::{RosEnvironment, RosOutputs};
+use crate::surface::worker::{SurfaceJob, SurfaceSinks, SurfaceWorker};
 use crate::{cdr, control_input};
 use anyhow::{anyhow, Context, Result};
 use soak_core::Scene;
@@ -23,6 +28,8 @@ pub struct PlayTargets {
     pub rerun: RerunTargets,
     /// Grains per granular particle, for Rerun and `/soak/grains`, 0: none.
     pub grains: u32,
+    /// Make no surfaces (`--no-surface`).
+    pub no_surface: bool,
 }
 
 /// The messages of one recorded frame (same log time).
@@ -56,7 +63,32 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
     } else {
         None
     };
-    let view = if targets.rerun.any() { Some(open_view(&bytes, &targets.rerun, targets.grains)?) } else { None };
+    let scene = replay::recorded_scene(&bytes).and_then(|(text, file)| Scene::parse(&text, &file).ok());
+    let sim = scene.as_ref().and_then(|s| s.instantiate().ok());
+    let mesher = match (&scene, &sim) {
+        (Some(scene), Some(sim)) if !targets.no_surface => crate::surface::mesher(&scene.output.surface, sim),
+        _ => None,
+    };
+    let wrapped = mesher.as_ref().map(crate::surface::wrapped_materials).unwrap_or_default();
+    let view = if targets.rerun.any() {
+        Some(open_view(scene.as_ref(), sim.as_ref(), &targets.rerun, targets.grains, &wrapped)?)
+    } else {
+        None
+    };
+    let surface = match mesher {
+        Some(mesher) if view.is_some() || node.is_some() => {
+            let sinks = SurfaceSinks {
+                rerun: view.as_ref().map(RerunView::surfaces),
+                ros: node.as_ref().and_then(RosOutputs::surface_outlet),
+                // A file keeps every frame, so every frame is meshed for it.
+                export_dir: None,
+                record: false,
+            };
+            let lossless = targets.rerun.rrd.is_some() && targets.rerun.url.is_none();
+            Some(SurfaceWorker::start_with(mesher, sinks, 1, lossless)?)
+        }
+        _ => None,
+    };
     let mut played = 0;
     loop {
         let start = Instant::now();
@@ -67,6 +99,10 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
             }
             let Some(particles) = &f.particles else { continue };
             let stats = f.stats.clone().unwrap_or_default();
+            if let Some(worker) = surface.as_ref().filter(|w| w.wanted()) {
+                let step = stats_step(&stats);
+                worker.offer(SurfaceJob { particles: particles.clone(), frame: played, step });
+            }
             if let Some(view) = &view {
                 view.log_frame(particles, &stats)?;
                 if let Some(control) = &f.control {
@@ -88,12 +124,20 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
         }
         if !repeat || view.is_some() && node.is_none() {
             // A Rerun file or viewer has the whole recording after one pass.
+            if let Some(worker) = surface {
+                worker.finish();
+            }
             if let Some(view) = view {
                 view.finish();
             }
             return Ok(played);
         }
     }
+}
+
+/// The particle clouds of a recording's frames, in time order.
+pub fn recorded_clouds(bytes: &[u8]) -> Result<Vec<std::sync::Arc<PointCloud2>>> {
+    Ok(read_frames(bytes)?.into_values().filter_map(|f| f.particles).collect())
 }
 
 /// The recorded frames by log time; a truncated file plays as far as it goes.
@@ -130,17 +174,28 @@ fn read_frames(bytes: &[u8]) -> Result<BTreeMap<u64, Recorded>> {
     Ok(frames)
 }
 
+/// The step of a frame's stats, for Rerun's `step` timeline.
+fn stats_step(stats: &DiagnosticArray) -> Option<i64> {
+    let values = stats.status.first()?.values.iter();
+    values.into_iter().find(|kv| kv.key == "step").and_then(|kv| kv.value.parse().ok())
+}
+
 /// The Rerun view, with the recorded scene's materials and colliders when the
 /// recording carries its scene (any recording by `soak run` does).
-fn open_view(bytes: &[u8], targets: &RerunTargets, grains: u32) -> Result<RerunView> {
-    let scene = replay::recorded_scene(bytes).and_then(|(text, file)| Scene::parse(&text, &file).ok());
-    let (name, materials) = match &scene {
+fn open_view(
+    scene: Option<&Scene>,
+    sim: Option<&soak_core::Simulation>,
+    targets: &RerunTargets,
+    grains: u32,
+    wrapped: &[String],
+) -> Result<RerunView> {
+    let (name, materials) = match scene {
         Some(s) => (s.name.clone(), s.materials.keys().cloned().collect()),
         None => ("recording".to_string(), vec!["particles".to_string()]),
     };
-    let view = RerunView::open(targets, grains, &name, &materials)?;
-    if let Some(sim) = scene.and_then(|s| s.instantiate().ok()) {
-        view.log_scene(&sim)?;
+    let view = RerunView::open(targets, grains, &name, &materials, wrapped)?;
+    if let Some(sim) = sim {
+        view.log_scene(sim)?;
     }
     Ok(view)
 }

@@ -6,6 +6,7 @@ use crate::outputs::{OnRecordError, OutputOptions, Outputs};
 use crate::rerun_view::RerunTargets;
 use crate::ros::RosEnvironment;
 use crate::scene_arg;
+use crate::surface::SurfaceArgs;
 use anyhow::{anyhow, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -49,6 +50,8 @@ pub struct RunArgs {
     pub rerun: RerunTargets,
     #[command(flatten)]
     pub grains: GrainArgs,
+    #[command(flatten)]
+    pub surface: SurfaceArgs,
     /// Print a diagnostics line every this many simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     pub log_interval: Option<f64>,
@@ -139,6 +142,7 @@ fn open_outputs(args: &RunArgs, scene: &Scene, sim: &Simulation) -> Result<Outpu
         ros,
         rerun: args.rerun.clone(),
         grains: args.grains.grains,
+        surface: args.surface.clone(),
         frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
         live_hz: args.publish_hz,
     };

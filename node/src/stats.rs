@@ -19,6 +19,8 @@ pub struct NodeCounters {
     pub failed_publishes: u64,
     /// Live clouds published.
     pub live_clouds: u64,
+    /// What the mesher's thread has done (zeros when no surface is made).
+    pub surface: crate::surface::worker::SurfaceCounters,
 }
 
 pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray {
@@ -45,6 +47,10 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
         kv("ros.dropped_live_clouds", counters.dropped_live_clouds),
         kv("ros.failed_publishes", counters.failed_publishes),
         kv("ros.live_clouds", counters.live_clouds),
+        kv("surface.meshed_frames", counters.surface.meshed_frames),
+        kv("surface.dropped_frames", counters.surface.dropped_frames),
+        kv("surface.ms", counters.surface.last_ms),
+        kv("surface.failures", counters.surface.failures),
     ];
     for input in Input::ALL {
         values.push(kv(&format!("rejected_inputs.{}", input.name()), counters.refused.total(input)));

@@ -95,6 +95,13 @@ pub const GRAINS: Topic = Topic {
     qos: Qos::Clouds,
     when: "with --grains N: every output frame, N grains per granular particle (thesis 5.3.2), only while some node subscribes; not recorded",
 };
+pub const SURFACE: Topic = Topic {
+    name: "/soak/surface",
+    message: ("visualization_msgs", "MarkerArray"),
+    inbound: false,
+    qos: Qos::Clouds,
+    when: "every output frame the mesher finishes (it skips frames while busy), one TRIANGLE_LIST marker per fluid, granular and porous material (ns = material), only while some node subscribes; recorded with --record-surface",
+};
 pub const STATS: Topic = Topic {
     name: "/soak/stats",
     message: ("diagnostic_msgs", "DiagnosticArray"),
@@ -125,7 +132,7 @@ pub const PARAMETER_UPDATES: Topic = Topic {
 };
 
 /// Every topic of the node.
-pub const ALL: [Topic; 8] = [PARTICLES, LIVE, WETNESS, GRAINS, STATS, CLOCK, CONTROL, PARAMETER_UPDATES];
+pub const ALL: [Topic; 9] = [PARTICLES, LIVE, WETNESS, GRAINS, SURFACE, STATS, CLOCK, CONTROL, PARAMETER_UPDATES];
 
 #[cfg(test)]
 mod tests {

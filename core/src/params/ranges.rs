@@ -95,6 +95,8 @@ bounds! {
     AnyFinite: Real::NEG_INFINITY, Real::INFINITY, lo_open true, hi_open true, whole false, "any finite number";
     /// An iteration count: a whole number in [1, 10000].
     IterationCount: 1.0, 10000.0, lo_open false, hi_open false, whole true, "whole numbers in [1, 10000]";
+    /// A count that may be zero: a whole number in [0, 1000].
+    SmallCount: 0.0, 1000.0, lo_open false, hi_open false, whole true, "whole numbers in [0, 1000]";
 }
 
 /// A `Real` that deserialises only inside the range `B`.

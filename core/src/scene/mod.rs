@@ -10,9 +10,11 @@ mod build;
 mod builtin;
 mod claimed;
 mod error;
+mod surface;
 
 pub use builtin::{builtin, builtin_names, builtin_text, BUILTIN_SCENES};
 pub use error::SceneError;
+pub use surface::SurfaceSpec;
 
 use crate::behaviours::body_keys::{BodyKeys, BodyTable};
 use crate::geometry::colliders::Collider;
@@ -456,11 +458,14 @@ pub struct OutputSpec {
     /// Simulated time between output frames (s), > 0. Default 1/30.
     #[serde(default = "default_output_interval")]
     pub interval_s: Ranged<Positive>,
+    /// `[output.surface]`: how the surface meshes are made from the clouds.
+    #[serde(default)]
+    pub surface: SurfaceSpec,
 }
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        Self { interval_s: default_output_interval() }
+        Self { interval_s: default_output_interval(), surface: SurfaceSpec::default() }
     }
 }
 

@@ -109,6 +109,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
             ros: Some(ros.clone()),
             rerun: Default::default(),
             grains: 0,
+            surface: crate::surface::SurfaceArgs { no_surface: true, ..Default::default() },
             frame_interval_s: soak_core::real_to_f64(scene.output.interval_s.get()),
             live_hz: 30.0,
         };

@@ -5,6 +5,7 @@
 
 mod docs;
 mod fuzz;
+mod mesh;
 mod play;
 mod recover;
 mod replay;
@@ -52,6 +53,8 @@ pub enum Command {
     Recover(recover::RecoverArgs),
     /// Republish a recording's frames to ROS 2 and/or Rerun at real time (or scaled).
     Play(play::PlayArgs),
+    /// Mesh a recording's frames into PLY surfaces, at any [output.surface] setting.
+    Mesh(mesh::MeshArgs),
 }
 
 /// The whole program: parse the command line, run, report an error once.
@@ -86,6 +89,7 @@ pub fn execute(cli: Cli) -> Result<ExitCode> {
         Command::Fuzz(args) => fuzz::run(args),
         Command::Recover(args) => recover::run(args),
         Command::Play(args) => play::run(args),
+        Command::Mesh(args) => mesh::run(args),
     }
 }
 

@@ -22,10 +22,18 @@ pub struct PlayArgs {
     rerun: crate::rerun_view::RerunTargets,
     #[command(flatten)]
     grains: crate::grains::GrainArgs,
+    /// Make no surfaces from the recorded clouds.
+    #[arg(long)]
+    no_surface: bool,
 }
 
 pub fn run(args: PlayArgs) -> Result<ExitCode> {
-    let targets = crate::play::PlayTargets { ros: !args.no_ros, rerun: args.rerun, grains: args.grains.grains };
+    let targets = crate::play::PlayTargets {
+        ros: !args.no_ros,
+        rerun: args.rerun,
+        grains: args.grains.grains,
+        no_surface: args.no_surface,
+    };
     let frames = crate::play::play(&args.file, args.speed, args.repeat, targets)?;
     eprintln!("soak: played {frames} frames");
     Ok(ExitCode::SUCCESS)

@@ -36,6 +36,8 @@ pub const CLOCK_TOPIC: &str = crate::topics::CLOCK.name;
 pub const CONTROL_TOPIC: &str = crate::topics::CONTROL.name;
 /// Accepted parameter changes (rcl_interfaces/ParameterEvent), at the boundary they were applied at.
 pub const PARAMETERS_TOPIC: &str = crate::topics::PARAMETER_UPDATES.name;
+/// The surface meshes (`--record-surface`), at the time of the frame they were made from.
+pub const SURFACE_TOPIC: &str = crate::topics::SURFACE.name;
 
 /// The channels every output frame records one message on, in the order
 /// [`Recorder::write_frame`] writes them.
@@ -49,6 +51,8 @@ pub const FRAME_CHANNELS: [(&str, &MessageSchema); 4] = [
 /// The channels of the inputs applied at step boundaries.
 const INPUT_CHANNELS: [(&str, &MessageSchema); 2] =
     [(CONTROL_TOPIC, &schema::POINT_CLOUD2), (PARAMETERS_TOPIC, &schema::PARAMETER_EVENT)];
+/// Channels made at their first message: `/soak/surface` with `--record-surface`.
+const OPTIONAL_CHANNELS: [(&str, &MessageSchema); 1] = [(SURFACE_TOPIC, &schema::MARKER_ARRAY)];
 /// Messages one output frame records.
 pub const FRAME_MESSAGES: u64 = FRAME_CHANNELS.len() as u64;
 
@@ -368,6 +372,11 @@ impl McapFile {
     }
 
     fn write(&mut self, entry: Entry) -> Result<()> {
+        if !self.channels.contains_key(entry.topic) {
+            if let Some((topic, schema)) = OPTIONAL_CHANNELS.into_iter().find(|(t, _)| *t == entry.topic) {
+                self.add_channel(topic, schema)?;
+            }
+        }
         let (channel_id, sequence) =
             self.channels.get_mut(entry.topic).with_context(|| format!("no channel {}", entry.topic))?;
         *sequence += 1;

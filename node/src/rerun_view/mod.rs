@@ -8,7 +8,7 @@ use std::path::PathBuf;
 #[cfg(feature = "rerun")]
 mod stream;
 #[cfg(feature = "rerun")]
-pub use stream::{control_positions, RerunView};
+pub use stream::{control_positions, RerunSurfaces, RerunView};
 
 /// Where `--rerun` connects when given without a URL.
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
@@ -48,7 +48,7 @@ mod stub {
     pub enum RerunView {}
 
     impl RerunView {
-        pub fn open(_: &RerunTargets, _: u32, _: &str, _: &[String]) -> Result<Self> {
+        pub fn open(_: &RerunTargets, _: u32, _: &str, _: &[String], _: &[String]) -> Result<Self> {
             Err(anyhow!("this soak was built without the `rerun` feature: --rerun and --rrd are not available"))
         }
         pub fn log_scene(&self, _: &Simulation) -> Result<()> {
@@ -60,8 +60,20 @@ mod stub {
         pub fn log_control(&self, _: &[[f32; 3]], _: f32) -> Result<()> {
             match *self {}
         }
+        pub fn surfaces(&self) -> RerunSurfaces {
+            match *self {}
+        }
         pub fn finish(self) {
             match self {}
+        }
+    }
+
+    /// Stands in for the surfaces' stream: never made.
+    pub enum RerunSurfaces {}
+
+    impl RerunSurfaces {
+        pub fn log(&self, _: &[soak_surface::SurfaceMesh], _: f64, _: Option<i64>) -> Result<()> {
+            match *self {}
         }
     }
 
@@ -70,4 +82,4 @@ mod stub {
     }
 }
 #[cfg(not(feature = "rerun"))]
-pub use stub::{control_positions, RerunView};
+pub use stub::{control_positions, RerunSurfaces, RerunView};

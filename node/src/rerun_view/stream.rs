@@ -3,8 +3,11 @@
 //! `world/control_particles`, `world/colliders` (the analytic colliders, static,
 //! and the boundary particles under `world/colliders/boundary_particles`), and every
 //! numeric value of `/soak/stats` as a `stats/<name>` scalar; with `--grains N`,
-//! the grains of the granular particles as `world/grains/<material>`. Timelines
-//! `sim_time` (seconds) and `step`.
+//! the grains of the granular particles as `world/grains/<material>`; the
+//! surface meshes as `world/surface/<material>` Mesh3D (from the mesher's
+//! thread, [`RerunSurfaces`]). Timelines `sim_time` (seconds) and `step`.
+//! The default blueprint has two tabs on the left: "surface" (the meshes, with
+//! the particles they wrap hidden) and "particles" (every particle, no mesh).
 //!
 //! A frame is logged from the same PointCloud2 and DiagnosticArray that go to
 //! ROS and the recording, so `soak run` and `soak play` show the same thing.
@@ -12,7 +15,7 @@
 use super::{RerunTargets, DEFAULT_URL};
 use crate::grains::Grains;
 use anyhow::{anyhow, Context, Result};
-use rerun::blueprint::{Blueprint, BlueprintActivation, Horizontal, Spatial3DView, TimeSeriesView, Vertical};
+use rerun::blueprint::{Blueprint, BlueprintActivation, Horizontal, Spatial3DView, Tabs, TimeSeriesView, Vertical};
 use rerun::sink::{FileSink, GrpcSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use soak_core::geometry::colliders::Collider;
@@ -39,7 +42,15 @@ impl RerunView {
     /// Opens the stream; `material_names` in the scene's material order (the
     /// cloud's `material` field indexes it).
     /// `grains`: grains drawn per granular particle ([`crate::grains`]), 0: none.
-    pub fn open(targets: &RerunTargets, grains: u32, recording_name: &str, material_names: &[String]) -> Result<Self> {
+    /// `surfaced`: the materials whose particles a surface wraps whole, hidden
+    /// in the blueprint's surface tab (none when no surface is made).
+    pub fn open(
+        targets: &RerunTargets,
+        grains: u32,
+        recording_name: &str,
+        material_names: &[String],
+        surfaced: &[String],
+    ) -> Result<Self> {
         let builder = RecordingStreamBuilder::new("soak").recording_name(recording_name);
         let stream = match (&targets.url, &targets.rrd) {
             (Some(url), Some(rrd)) => builder.set_sinks((grpc_sink(url)?, file_sink(rrd)?)),
@@ -54,7 +65,7 @@ impl RerunView {
         if let Some(rrd) = &targets.rrd {
             eprintln!("soak: saving Rerun data to {}", rrd.display());
         }
-        default_blueprint()
+        default_blueprint(surfaced)
             .send(&stream, BlueprintActivation { make_active: true, make_default: true })
             .context("sending the Rerun blueprint")?;
         let material_paths = material_names.iter().map(|m| format!("world/particles/{}", entity_part(m))).collect();
@@ -180,6 +191,11 @@ impl RerunView {
         Ok(())
     }
 
+    /// A handle for the mesher's thread to log the surfaces with.
+    pub fn surfaces(&self) -> RerunSurfaces {
+        RerunSurfaces { stream: self.stream.clone() }
+    }
+
     /// Sends everything still buffered (the file sink finishes its file on drop).
     pub fn finish(self) {
         if let Err(e) = self.stream.flush_blocking() {
@@ -224,6 +240,37 @@ impl Points {
     }
 }
 
+/// The surfaces' way into the stream, from the mesher's thread (Rerun's times
+/// are per thread: each batch of meshes sets its frame's own).
+pub struct RerunSurfaces {
+    stream: RecordingStream,
+}
+
+impl RerunSurfaces {
+    /// The meshes of the frame stamped `sim_time_s` (and `step`), each at
+    /// `world/surface/<material>`; an empty one clears its entity.
+    pub fn log(&self, meshes: &[soak_surface::SurfaceMesh], sim_time_s: f64, step: Option<i64>) -> Result<()> {
+        self.stream.set_duration_secs("sim_time", sim_time_s);
+        if let Some(step) = step {
+            self.stream.set_time_sequence("step", step);
+        }
+        for mesh in meshes {
+            let path = format!("world/surface/{}", entity_part(&mesh.material));
+            if mesh.is_empty() {
+                self.stream.log(path, &rerun::Clear::flat())?;
+                continue;
+            }
+            let colours = mesh.colours.iter().map(|&[r, g, b, a]| rerun::Color::from_unmultiplied_rgba(r, g, b, a));
+            let archetype = rerun::Mesh3D::new(mesh.vertices.iter().copied())
+                .with_triangle_indices(mesh.triangles.iter().copied())
+                .with_vertex_normals(mesh.normals.iter().copied())
+                .with_vertex_colors(colours);
+            self.stream.log(path, &archetype)?;
+        }
+        Ok(())
+    }
+}
+
 fn grpc_sink(url: &str) -> Result<GrpcSink> {
     match url.parse::<rerun::external::re_uri::RedapUri>() {
         Ok(rerun::external::re_uri::RedapUri::Proxy(uri)) => Ok(GrpcSink::new(uri)),
@@ -241,9 +288,11 @@ fn entity_part(name: &str) -> String {
     name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '_' || c == '-' { c } else { '_' }).collect()
 }
 
-/// The first view of a soak stream: a large 3D view of `world/` on the left,
-/// and the statistics grouped in four time-series panels on the right.
-fn default_blueprint() -> Blueprint {
+/// The first view of a soak stream: the 3D views of `world/` on the left (a
+/// "surface" tab, where the particles of the `surfaced` materials are hidden
+/// behind their meshes, and a "particles" tab without meshes), and the
+/// statistics grouped in four time-series panels on the right.
+fn default_blueprint(surfaced: &[String]) -> Blueprint {
     let series = |name: &str, contents: &[&str]| TimeSeriesView::new(name).with_contents(contents.iter().copied());
     let panels = Vertical::new([
         series(
@@ -283,10 +332,19 @@ fn default_blueprint() -> Blueprint {
     ]);
     // The boundary particles stay in the recording but out of the first view: drawn,
     // they hide what is inside the container (its outline shows where the walls are).
-    let world = Spatial3DView::new("world")
-        .with_origin("/world")
-        .with_contents(["+ /world/**", "- /world/colliders/boundary_particles"]);
-    Blueprint::new(Horizontal::new([world.into(), panels.into()]).with_column_shares([3.0, 2.0]))
+    let view = |name: &str, hidden: Vec<String>| {
+        let contents = ["+ /world/**".to_string(), "- /world/colliders/boundary_particles".to_string()];
+        Spatial3DView::new(name).with_origin("/world").with_contents(
+            contents.into_iter().chain(hidden.into_iter().map(|path| format!("- /{path}"))).collect::<Vec<_>>(),
+        )
+    };
+    let world = if surfaced.is_empty() {
+        view("world", Vec::new()).into()
+    } else {
+        let wrapped = surfaced.iter().map(|m| format!("world/particles/{}", entity_part(m))).collect();
+        Tabs::new([view("surface", wrapped).into(), view("particles", vec!["world/surface/**".into()]).into()]).into()
+    };
+    Blueprint::new(Horizontal::new([world, panels.into()]).with_column_shares([3.0, 2.0]))
 }
 
 /// `stats/<name>`, a dotted name as a hierarchy (`stage_s.density` → `stats/stage_s/density`).

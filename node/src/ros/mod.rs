@@ -13,7 +13,7 @@ mod node;
 
 pub use inputs::from_message;
 pub use listener::CloudListener;
-pub use node::{Dropped, RosOutputs};
+pub use node::{Dropped, RosOutputs, SurfaceOutlet};
 
 use crate::topics::{Qos, Topic};
 use anyhow::{anyhow, Result};

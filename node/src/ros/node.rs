@@ -27,6 +27,7 @@ use soak_msgs::diagnostic_msgs::DiagnosticArray;
 use soak_msgs::rcl_interfaces::ParameterEvent;
 use soak_msgs::rosgraph_msgs::Clock;
 use soak_msgs::sensor_msgs::PointCloud2;
+use soak_msgs::visualization_msgs::MarkerArray;
 use soak_msgs::BoundedCloud;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{channel, sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
@@ -39,6 +40,8 @@ enum Outgoing {
     Frame(Frame),
     /// A light cloud for `/soak/particles/live`.
     Live(PointCloud2),
+    /// The meshes of `/soak/surface`, from the mesher's thread.
+    Surface(MarkerArray),
 }
 
 /// A cloud shared with the other consumers of a frame, serialised as the cloud itself.
@@ -85,6 +88,8 @@ pub struct RosOutputs {
     live_listeners: Arc<AtomicBool>,
     /// Whether any reader is matched on /soak/grains.
     grain_listeners: Arc<AtomicBool>,
+    /// Whether any reader is matched on /soak/surface.
+    surface_listeners: Arc<AtomicBool>,
     dropped: Dropped,
     /// Messages whose publish failed (reported in `/soak/stats`).
     failed_publishes: Arc<AtomicU64>,
@@ -95,6 +100,7 @@ struct Publishers {
     wetness: Publisher<SharedCloud>,
     live: Publisher<PointCloud2>,
     grains: Publisher<PointCloud2>,
+    surface: Publisher<MarkerArray>,
     stats: Publisher<DiagnosticArray>,
     clock: Publisher<Clock>,
 }
@@ -147,6 +153,7 @@ impl RosOutputs {
             wetness: publisher(&mut node, &topics::WETNESS)?,
             live: publisher(&mut node, &topics::LIVE)?,
             grains: publisher(&mut node, &topics::GRAINS)?,
+            surface: publisher(&mut node, &topics::SURFACE)?,
             stats: publisher(&mut node, &topics::STATS)?,
             clock: publisher(&mut node, &topics::CLOCK)?,
         };
@@ -157,9 +164,9 @@ impl RosOutputs {
         let queued = Arc::new(AtomicU64::new(0));
         let publishing = queued.clone();
         let (listeners, live_listeners) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
-        let grain_listeners = Arc::new(AtomicBool::new(false));
-        let (listened, live_listened, grains_listened) =
-            (listeners.clone(), live_listeners.clone(), grain_listeners.clone());
+        let (grain_listeners, surface_listeners) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
+        let (listened, live_listened, grains_listened, surface_listened) =
+            (listeners.clone(), live_listeners.clone(), grain_listeners.clone(), surface_listeners.clone());
         let failed_publishes = Arc::new(AtomicU64::new(0));
         let failures = FailedPublishes(failed_publishes.clone());
         let thread = std::thread::Builder::new()
@@ -192,6 +199,9 @@ impl RosOutputs {
                             failures.note(topics::LIVE.name, publishers.live.publish(cloud));
                             publishing.fetch_sub(1, Ordering::AcqRel);
                         }
+                        Ok(Outgoing::Surface(markers)) => {
+                            failures.note(topics::SURFACE.name, publishers.surface.publish(markers));
+                        }
                         Err(RecvTimeoutError::Timeout) => {}
                         Err(RecvTimeoutError::Disconnected) => break,
                     }
@@ -200,6 +210,7 @@ impl RosOutputs {
                     listened.store(watched, Ordering::Release);
                     live_listened.store(publishers.live.get_subscription_count(&node) > 0, Ordering::Release);
                     grains_listened.store(publishers.grains.get_subscription_count(&node) > 0, Ordering::Release);
+                    surface_listened.store(publishers.surface.get_subscription_count(&node) > 0, Ordering::Release);
                 }
             })
             .context("starting the ROS publisher thread")?;
@@ -213,6 +224,7 @@ impl RosOutputs {
             listeners,
             live_listeners,
             grain_listeners,
+            surface_listeners,
             dropped: Dropped::default(),
             failed_publishes,
         })
@@ -272,6 +284,12 @@ impl RosOutputs {
         self.grain_listeners.load(Ordering::Acquire)
     }
 
+    /// Where the mesher's thread hands its `/soak/surface` messages.
+    pub fn surface_outlet(&self) -> Option<SurfaceOutlet> {
+        let sender = self.sender.clone()?;
+        Some(SurfaceOutlet { sender, listeners: self.surface_listeners.clone() })
+    }
+
     /// Message sets dropped so far because the publisher was busy.
     pub fn dropped(&self) -> Dropped {
         self.dropped
@@ -280,6 +298,29 @@ impl RosOutputs {
     /// Messages whose publish failed so far.
     pub fn failed_publishes(&self) -> u64 {
         self.failed_publishes.load(Ordering::Acquire)
+    }
+}
+
+/// The mesher's way to `/soak/surface`: through the publisher thread, never waiting.
+pub struct SurfaceOutlet {
+    sender: SyncSender<Outgoing>,
+    listeners: Arc<AtomicBool>,
+}
+
+impl SurfaceOutlet {
+    /// Whether another node subscribes to `/soak/surface` (no marker is built to go unread).
+    pub fn has_listeners(&self) -> bool {
+        self.listeners.load(Ordering::Acquire)
+    }
+
+    /// The flag behind [`Self::has_listeners`], for another thread to read.
+    pub fn listener_flag(&self) -> Arc<AtomicBool> {
+        self.listeners.clone()
+    }
+
+    /// Hands the markers to the publisher; false (dropped) when it is busy.
+    pub fn offer(&self, markers: MarkerArray) -> bool {
+        self.sender.try_send(Outgoing::Surface(markers)).is_ok()
     }
 }
 

@@ -217,6 +217,16 @@ pub fn wet_colour(rgb: [u8; 3], wetness: Real, darkening: Real) -> [u8; 3] {
     rgb.map(|c| (c as Real * factor).round().clamp(0.0, 255.0) as u8)
 }
 
+/// How a particle of `material` with wetness S·φ is shown: its material's
+/// colour, darkened by Eq 6.13 with the material's δ where it is porous and wet.
+pub fn shown_colour(material: &crate::materials::Material, wetness: Real) -> [u8; 3] {
+    // Only a wet particle looks up its material's porous table.
+    match (wetness > 0.0).then(|| material.params::<PorousParams>()).flatten() {
+        Some(params) => wet_colour(material.colour_rgb, wetness, params.wet_darkening.get()),
+        None => material.colour_rgb,
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Coefficients {
     pore_pressure: Real,
