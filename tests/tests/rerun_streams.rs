@@ -18,6 +18,10 @@ const ENTITY_COLUMNS: &[&str] = &[
     "/world/colliders/0@Boxes3D:half_sizes",
     "/world/colliders/boundary_particles@Points3D:positions",
     "/world/control_particles@Points3D:positions",
+    "/world/surface/water@Mesh3D:vertex_positions",
+    "/world/surface/water@Mesh3D:vertex_normals",
+    "/world/surface/water@Mesh3D:vertex_colors",
+    "/world/surface/water@Mesh3D:triangle_indices",
     "/stats/kinetic_energy_j@Scalars:scalars",
     "/stats/stage_s/density@Scalars:scalars",
 ];
@@ -27,11 +31,12 @@ fn assert_entities(rrd: &Path, columns: &[&str]) {
     for column in columns {
         assert!(printed.contains(column), "{column} missing from {}", rrd.display());
     }
-    // The default blueprint: one 3D view and four time-series panels (counts,
-    // energies and mass, step and accuracy, stage times).
+    // The default blueprint: two 3D views (the surface tab and the particles
+    // tab) and four time-series panels (counts, energies and mass, step and
+    // accuracy, stage times).
     let blueprint_views = printed.lines().filter(|l| l.contains("ViewBlueprint:class_identifier")).count();
     assert!(
-        printed.contains("Blueprint") && blueprint_views == 5,
+        printed.contains("Blueprint") && blueprint_views == 6,
         "{blueprint_views} blueprint views in {}",
         rrd.display()
     );
@@ -107,6 +112,10 @@ fn play_turns_a_recording_into_the_same_entities() {
             "/world/particles/water@Points3D:colors",
             "/world/particles/water@Points3D:radii",
             "/world/control_particles@Points3D:positions",
+            "/world/surface/water@Mesh3D:vertex_positions",
+            "/world/surface/water@Mesh3D:vertex_normals",
+            "/world/surface/water@Mesh3D:vertex_colors",
+            "/world/surface/water@Mesh3D:triangle_indices",
             "/stats/kinetic_energy_j@Scalars:scalars",
         ],
     );

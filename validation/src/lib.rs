@@ -39,6 +39,7 @@ pub mod sand_mass;
 pub mod sinking_box;
 pub mod sponge_ordering;
 pub mod stiff_elastic;
+pub mod surfaces;
 
 pub(crate) use controls::{parse_scene, parse_scene_with};
 use controls::{Control, ControlReport, Edit};
@@ -118,6 +119,8 @@ pub enum Group {
     /// Granular matter (ch. 5, 6.6.2).
     Granular,
     Hard,
+    /// Surface meshes and the wet look (2.4.1, 6.7).
+    Surfaces,
 }
 
 /// One validation case: its name, its group, how it runs and its broken
@@ -292,6 +295,31 @@ const NO_WALLS: Control = Control {
     edits: &[Edit::Remove("walls")],
 };
 
+/// The surface drawn where the colour field is 95 % of ρ0: deep inside the water.
+const ISO_TOO_HIGH: Control = Control {
+    name: "iso_0.95",
+    what: "iso threshold 0.95 of ρ0: the surface is drawn deep inside the water",
+    edits: &[Edit::Set("output.surface.iso_threshold=0.95")],
+};
+/// The surface drawn where the colour field is 5 % of ρ0: far outside the particles.
+const ISO_TOO_LOW: Control = Control {
+    name: "iso_0.05",
+    what: "iso threshold 0.05 of ρ0: the surface floats far outside the particles",
+    edits: &[Edit::Set("output.surface.iso_threshold=0.05")],
+};
+/// The thesis' WCSPH with a tenth of its speed of sound: the column sloshes and never rests.
+const SLOSHING_WATER: Control = Control {
+    name: "soft_wcsph",
+    what: "WCSPH at a tenth of the speed of sound: the column keeps oscillating, and so does its surface",
+    edits: &[Edit::Set("solver.pressure=\"wcsph_becker2007\""), Edit::Set("materials.water.speed_of_sound_m_s=4.43")],
+};
+/// Eq 6.14 without Shepard's normalisation: every vertex darkened by its missing neighbours.
+const NO_SHEPARD: Control = Control {
+    name: "no_shepard",
+    what: "Eq 6.14 as written (Σ V_j c_j W, no division by Σ V_j W): the surface is darker than its particles",
+    edits: &[Edit::Set("output.surface.shepard=false")],
+};
+
 /// All validation cases, in the order `soak validate` runs them.
 pub const CASES: &[Case] = &[
     case("kernels", Group::Fluid, || Ok(kernels::run())).with_tests(
@@ -336,6 +364,14 @@ pub const CASES: &[Case] = &[
     case("sand_mass", Group::Granular, sand_mass::run).with(&[NO_ABSORPTION]),
     case("granular_stability", Group::Granular, granular_stability::run).with(&[NO_WALLS]),
     case("hard_cases", Group::Hard, hard_cases::run).with(&[NO_WALLS]),
+    case("surface_manifold", Group::Surfaces, surfaces::run_manifold).with_tests(
+        "unit tests `soak_surface::topology::tests`: a cube missing a triangle has 3 boundary edges, \
+         two cubes touching at a corner have a non-manifold vertex",
+    ),
+    case("surface_volume", Group::Surfaces, surfaces::run_volume).with(&[ISO_TOO_HIGH]),
+    case("surface_placement", Group::Surfaces, surfaces::run_placement).with(&[ISO_TOO_LOW]),
+    case("surface_colour", Group::Surfaces, surfaces::run_colour).with(&[NO_SHEPARD]),
+    case("surface_steadiness", Group::Surfaces, surfaces::run_steadiness).with(&[SLOSHING_WATER]),
 ];
 
 /// The names of all cases, in [`CASES`] order.

@@ -8,7 +8,7 @@ use crate::params::ranges::{Fraction, OpenUnit, Positive, Ranged, SmallCount, Sm
 use serde::{Deserialize, Serialize};
 
 /// `[output.surface]`
-#[derive(Clone, Debug, PartialEq, Deserialize, Serialize)]
+#[derive(Clone, Debug, PartialEq, Deserialize, Serialize, crate::params::live::Described)]
 #[serde(deny_unknown_fields)]
 pub struct SurfaceSpec {
     /// Whether surfaces are made at all (only when an output asks for them:
@@ -23,7 +23,7 @@ pub struct SurfaceSpec {
     #[serde(default = "default_kernel_radius")]
     pub kernel_radius: Ranged<SmoothingRatio>,
     /// The iso value: the share of the rest density at which the surface
-    /// lies, in (0, 1). Default 0.6.
+    /// lies, in (0, 1). Default 0.55.
     #[serde(default = "default_iso_threshold")]
     pub iso_threshold: Ranged<OpenUnit>,
     /// Weighted Laplacian smoothing passes over the mesh (splashsurf's feature
@@ -69,7 +69,7 @@ fn default_kernel_radius() -> Ranged<SmoothingRatio> {
     Ranged::new(2.0)
 }
 fn default_iso_threshold() -> Ranged<OpenUnit> {
-    Ranged::new(0.6)
+    Ranged::new(0.55)
 }
 fn default_smoothing_iterations() -> Ranged<SmallCount> {
     Ranged::new(5.0)

@@ -12,6 +12,7 @@ mod cpu;
 mod granular;
 mod node_overhead;
 mod race;
+mod surfaces;
 
 use crate::plot::{self, Series};
 use crate::report::{CaseJson, CasesJson};
@@ -109,6 +110,9 @@ pub enum BenchPart {
     /// Every model's error against its reference at three spacings, with its
     /// cost, observed order and the spacing 10 % and 3 % ask for.
     Accuracy,
+    /// Surface meshes: time per frame at 16k and 100k particles, and the
+    /// simulation's cost with surfaces on against off.
+    Surfaces,
 }
 
 pub fn bench(args: BenchArgs) -> Result<ExitCode> {
@@ -210,6 +214,11 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
         cases.push(node_overhead::case(args.node_steps, &args.out)?);
     }
 
+    // 7b. What the surfaces cost.
+    if wants(BenchPart::Surfaces) {
+        cases.extend(surfaces::cases(&args.out)?);
+    }
+
     // 8–10. Solids, porous flow and behaviours: their validation cases, with error and wall time.
     let timed = |c: &&Case| match c.group {
         Group::Solids => wants(BenchPart::Solids),
@@ -217,7 +226,7 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
         Group::Behaviours => wants(BenchPart::Behaviours),
         // The collapse runs below at two spacings.
         Group::Granular => wants(BenchPart::Granular) && c.name != "granular_collapse",
-        Group::Fluid | Group::Hard => false,
+        Group::Fluid | Group::Hard | Group::Surfaces => false,
     };
     if wants(BenchPart::Granular) {
         cases.extend(granular::cases(&args.granular_spacings)?);

@@ -177,7 +177,21 @@ fn scenes_page() -> String {
         let description = soak_core::Scene::parse(text, name).map(|s| s.description).unwrap_or_default();
         let _ = writeln!(out, "| `{name}` | {} |", description.replace('|', "\\|").replace('\n', " "));
     }
+    surface_keys(&mut out);
     out
+}
+
+/// The keys of `[output.surface]`, with their defaults (docs/models.md says how they were chosen).
+fn surface_keys(out: &mut String) {
+    use soak_core::params::live::Described;
+    use soak_core::scene::SurfaceSpec;
+    out.push_str("\n## `[output.surface]`\n\nHow the surface meshes are made ([models.md](models.md#surfaces-and-the-wet-look)).\n\n");
+    out.push_str("| key | default | description |\n|---|---|---|\n");
+    let defaults = serde_json::to_value(SurfaceSpec::default()).unwrap_or_default();
+    for (key, description) in SurfaceSpec::field_docs() {
+        let default = defaults.get(*key).map(|v| v.to_string()).unwrap_or_default();
+        let _ = writeln!(out, "| `{key}` | {default} | {} |", description.replace('|', "\\|").replace('\n', " "));
+    }
 }
 
 fn validation_page() -> String {

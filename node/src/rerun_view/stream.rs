@@ -15,7 +15,10 @@
 use super::{RerunTargets, DEFAULT_URL};
 use crate::grains::Grains;
 use anyhow::{anyhow, Context, Result};
-use rerun::blueprint::{Blueprint, BlueprintActivation, Horizontal, Spatial3DView, Tabs, TimeSeriesView, Vertical};
+use rerun::blueprint::components::PlayState;
+use rerun::blueprint::{
+    Blueprint, BlueprintActivation, Horizontal, Spatial3DView, Tabs, TimePanel, TimeSeriesView, Vertical,
+};
 use rerun::sink::{FileSink, GrpcSink};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 use soak_core::geometry::colliders::Collider;
@@ -344,7 +347,10 @@ fn default_blueprint(surfaced: &[String]) -> Blueprint {
         let wrapped = surfaced.iter().map(|m| format!("world/particles/{}", entity_part(m))).collect();
         Tabs::new([view("surface", wrapped).into(), view("particles", vec!["world/surface/**".into()]).into()]).into()
     };
-    Blueprint::new(Horizontal::new([world, panels.into()]).with_column_shares([3.0, 2.0]))
+    // On the simulation's time, following the newest frame: a live viewer shows
+    // the run as it goes, a file opens at its last frame.
+    let time = TimePanel::new().with_timeline("sim_time").with_play_state(PlayState::Following);
+    Blueprint::new(Horizontal::new([world, panels.into()]).with_column_shares([3.0, 2.0])).with_time_panel(time)
 }
 
 /// `stats/<name>`, a dotted name as a hierarchy (`stage_s.density` → `stats/stage_s/density`).

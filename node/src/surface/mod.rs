@@ -28,7 +28,7 @@ pub struct SurfaceArgs {
     /// every frame is meshed. Off by default: the meshes follow from the clouds.
     #[arg(long)]
     pub record_surface: bool,
-    /// Threads of the mesher's own pool (it runs at the lowest CPU priority).
+    /// Threads of the mesher's own pool (it runs on idle CPU time only).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     pub mesh_threads: u16,
     /// Make no surfaces, whatever the scene's [output.surface] says.

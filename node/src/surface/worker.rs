@@ -1,5 +1,5 @@
 //! The mesher's thread: it takes frames' particle clouds, meshes them with its
-//! own small rayon pool (at low CPU priority, so the simulation keeps its
+//! own small rayon pool (on idle CPU time only, so the simulation keeps its
 //! cores) and hands the meshes to Rerun, `/soak/surface`, PLY files and the
 //! recording. The simulation never waits for it: a frame offered while it is
 //! busy replaces the one waiting, and the replaced one is counted as dropped
@@ -245,13 +245,19 @@ fn mesh_and_send(mesher: &mut Mesher, sinks: &SurfaceSinks, job: &SurfaceJob) ->
     Ok(sinks.record.then_some(markers))
 }
 
-/// Runs the calling thread at the lowest CPU priority (nice 19 on Linux), so
-/// the mesher takes what the simulation leaves; elsewhere it runs as it is.
+/// Runs the calling thread only on CPU time nothing else wants: Linux's
+/// SCHED_IDLE policy, which a waking simulation thread preempts at once (a
+/// nice value is not enough: at nice 19 the mesher still held each core for a
+/// scheduler slice whenever the simulation's threads woke, and the 16k dam
+/// break ran 34 % slower). Where that is refused, nice 19; elsewhere as it is.
 fn lower_priority() {
     #[cfg(target_os = "linux")]
-    // SAFETY: setpriority on the calling thread's id changes only that thread's nice value.
+    // SAFETY: both calls change only the scheduling of the calling thread (pid 0, its own tid).
     unsafe {
-        let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
-        libc::setpriority(libc::PRIO_PROCESS, tid, 19);
+        let param = libc::sched_param { sched_priority: 0 };
+        if libc::sched_setscheduler(0, libc::SCHED_IDLE, &param) != 0 {
+            let tid = libc::syscall(libc::SYS_gettid) as libc::id_t;
+            libc::setpriority(libc::PRIO_PROCESS, tid, 19);
+        }
     }
 }
