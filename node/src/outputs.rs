@@ -111,7 +111,7 @@ impl Outputs {
                     export_dir: args.export_mesh.clone(),
                     record: args.record_surface && recorder.is_some(),
                 };
-                Some(SurfaceWorker::start(mesher, sinks, args.mesh_threads as usize)?)
+                Some(SurfaceWorker::start(mesher, sinks, args.mesh_threads as usize, args.mesh_share)?)
             }
             None => {
                 if args.export_mesh.is_some() || args.record_surface {

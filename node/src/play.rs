@@ -85,7 +85,7 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
                 record: false,
             };
             let lossless = targets.rerun.rrd.is_some() && targets.rerun.url.is_none();
-            Some(SurfaceWorker::start_with(mesher, sinks, 1, lossless)?)
+            Some(SurfaceWorker::start_with(mesher, sinks, 1, lossless, crate::surface::DEFAULT_MESH_SHARE)?)
         }
         _ => None,
     };

@@ -216,6 +216,26 @@ mod tests {
     }
 
     #[test]
+    fn particles_at_no_finite_place_are_left_out() {
+        let (n, dx) = (6, 0.02);
+        let mut particles = lattice_cube(n, dx, 0x3366ccff);
+        let whole = Mesher::new(SurfaceSpec::default(), dx as f64, vec![water()]).mesh(&particles).unwrap().remove(0);
+        for bad in [[f32::NAN, 0.0, 0.0], [0.0, f32::INFINITY, 0.0]] {
+            particles.positions.push(bad);
+            particles.colours.push(0x3366ccff);
+            particles.saturation.push(0.0);
+            particles.material.push(0);
+        }
+        let mut mesher = Mesher::new(SurfaceSpec::default(), dx as f64, vec![water()]);
+        let mesh = mesher.mesh(&particles).unwrap().remove(0);
+        assert!(
+            (mesh.enclosed_volume() - whole.enclosed_volume()).abs() < 1e-9,
+            "the non-finite particles changed the mesh"
+        );
+        assert!(mesh.vertices.iter().flatten().all(|c| c.is_finite()));
+    }
+
+    #[test]
     fn a_lattice_cube_meshes_closed_with_its_volume_and_colour() {
         let (n, dx) = (12, 0.02);
         let particles = lattice_cube(n, dx, 0x3366ccff);

@@ -110,10 +110,12 @@ pub fn surface_materials(materials: &[Material], spec: &SurfaceSpec) -> Vec<Surf
 }
 
 impl SurfaceMaterial {
-    /// The indices of the frame's particles this surface wraps.
+    /// The indices of the frame's particles this surface wraps (those at a
+    /// finite position: a damaged recording's NaN is left out, not meshed).
     pub fn covered(&self, particles: &SurfaceParticles) -> Vec<usize> {
         (0..particles.len())
             .filter(|&i| particles.material[i] == self.index)
+            .filter(|&i| particles.positions[i].iter().all(|c| c.is_finite()))
             .filter(|&i| match self.covers {
                 Covers::All => true,
                 Covers::WetterThan(s) => particles.saturation[i] > s,

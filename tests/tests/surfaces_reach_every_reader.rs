@@ -107,5 +107,36 @@ fn meshes_go_to_ply_files_and_the_recording_and_soak_mesh_makes_them_again() {
     ]);
     assert!(!bad.status.success());
     let said = String::from_utf8_lossy(&bad.stderr);
-    assert!(said.contains("iso_threshold") && said.contains("(0, 1)"), "{said}");
+    assert!(said.contains("out of range") && said.contains("(0, 1)"), "{said}");
+}
+
+/// A Cyclone DDS node subscribed to `/soak/surface` gets the water's
+/// TRIANGLE_LIST marker, decoded with the Marker type of Humble and later.
+#[test]
+fn cyclone_dds_receives_the_surface_markers() {
+    common::ensure_python_package("cyclonedds", "cyclonedds");
+    let domain = common::private_domain(61);
+    let soak = common::spawn_node(
+        &["run", "dam_break", "--until", "60", "--set", "solver.particle_spacing_m=0.05", "--no-record"],
+        &domain,
+    );
+    let script = common::in_package("peers/cyclone_surface_listener.py");
+    let listener = std::process::Command::new("python3").arg(&script).args([&domain, "40"]).output().unwrap();
+    let soak_out = common::stop(soak);
+    let stdout = String::from_utf8_lossy(&listener.stdout);
+    assert!(
+        listener.status.success(),
+        "listener: {stdout}{}\nsoak: {}",
+        String::from_utf8_lossy(&listener.stderr),
+        String::from_utf8_lossy(&soak_out.stderr)
+    );
+    let f: Vec<&str> = stdout.lines().next().unwrap_or_default().split_whitespace().collect();
+    assert_eq!(&f[..4], &["marker", "water", "11", "0"], "{stdout}");
+    let (points, colours): (usize, usize) = (f[4].parse().unwrap(), f[5].parse().unwrap());
+    assert!(points > 0 && points % 3 == 0 && colours == points, "{stdout}");
+    assert_eq!(f[6], "world", "{stdout}");
+    let value = |key: &str| -> f64 { f.iter().find_map(|w| w.strip_prefix(key)).and_then(|v| v.parse().ok()).unwrap() };
+    // A vertex of the water, in the tank; opaque.
+    assert!((-0.1..=2.1).contains(&value("x=")) && (-0.1..=1.6).contains(&value("y=")), "{stdout}");
+    assert!((value("a=") - 1.0).abs() < 1e-6, "{stdout}");
 }

@@ -3,6 +3,7 @@
 //! thresholds, smoothing passes and cube sizes, each with its volume error
 //! against Σ m/ρ0 and its mesh time:
 //! `cargo run --release -p soak-validation --example surface_sweep`.
+use soak_core::scene::ranges::Ranged;
 use soak_core::scene::SurfaceSpec;
 use soak_core::{real_to_f64, Scene};
 use soak_surface::{surface_materials, Mesher, SurfaceParticles};
@@ -27,10 +28,12 @@ fn main() {
     for iso in [0.5, 0.55, 0.6] {
         for smoothing in [0.0, 5.0, 15.0] {
             for cube in [0.5, 0.75] {
-                let mut spec = SurfaceSpec::default();
-                spec.iso_threshold = soak_core::scene::ranges::Ranged::new(iso);
-                spec.smoothing_iterations = soak_core::scene::ranges::Ranged::new(smoothing);
-                spec.cube_size = soak_core::scene::ranges::Ranged::new(cube);
+                let spec = SurfaceSpec {
+                    iso_threshold: Ranged::new(iso),
+                    smoothing_iterations: Ranged::new(smoothing),
+                    cube_size: Ranged::new(cube),
+                    ..SurfaceSpec::default()
+                };
                 let mut row = format!("{iso:.2} {smoothing:>6} {cube:>4} |");
                 let mut times = String::new();
                 for (particles, volume, dx, materials) in &frames {

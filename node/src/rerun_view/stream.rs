@@ -71,6 +71,8 @@ impl RerunView {
         default_blueprint(surfaced)
             .send(&stream, BlueprintActivation { make_active: true, make_default: true })
             .context("sending the Rerun blueprint")?;
+        // soak's y is up (gravity along −y): the viewer's camera and grid follow.
+        stream.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Y_UP()).context("logging the axes")?;
         let material_paths = material_names.iter().map(|m| format!("world/particles/{}", entity_part(m))).collect();
         Ok(Self { stream, material_paths, colour_by: targets.colour_by.clone(), grains })
     }

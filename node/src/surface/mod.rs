@@ -17,7 +17,7 @@ use soak_surface::{surface_materials, Covers, Mesher};
 use std::path::PathBuf;
 
 /// The surface options of `soak run` and `soak play`.
-#[derive(Args, Clone, Debug, Default)]
+#[derive(Args, Clone, Debug)]
 pub struct SurfaceArgs {
     /// Write each output frame's surface of every fluid, granular and porous
     /// material as DIR/<material>_<frame, 6 digits>.ply (binary PLY, the
@@ -31,9 +31,36 @@ pub struct SurfaceArgs {
     /// Threads of the mesher's own pool (it runs on idle CPU time only).
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=256))]
     pub mesh_threads: u16,
+    /// The share of the wall time the mesher may be busy, in (0, 1], when it
+    /// may skip frames (live outputs): it rests between frames to keep to it.
+    #[arg(long, value_name = "SHARE", default_value_t = DEFAULT_MESH_SHARE, value_parser = mesh_share)]
+    pub mesh_share: f64,
     /// Make no surfaces, whatever the scene's [output.surface] says.
     #[arg(long)]
     pub no_surface: bool,
+}
+
+/// The mesher's default share of the wall time (`--mesh-share`), chosen by
+/// `soak bench --only surfaces`: docs/models.md.
+pub const DEFAULT_MESH_SHARE: f64 = 0.15;
+
+fn mesh_share(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 1.0 => Ok(v),
+        _ => Err(format!("{text}: the mesher's share of the wall time is a number in (0, 1]")),
+    }
+}
+
+impl Default for SurfaceArgs {
+    fn default() -> Self {
+        Self {
+            export_mesh: None,
+            record_surface: false,
+            mesh_threads: 1,
+            mesh_share: DEFAULT_MESH_SHARE,
+            no_surface: false,
+        }
+    }
 }
 
 /// The mesher for a simulation's surface materials, or `None` when the scene

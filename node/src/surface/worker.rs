@@ -94,13 +94,17 @@ pub struct SurfaceWorker {
 impl SurfaceWorker {
     /// Starts the mesher's thread with a pool of `threads`; every frame is
     /// meshed when the sinks keep files or a recording.
-    pub fn start(mesher: Mesher, sinks: SurfaceSinks, threads: usize) -> Result<Self> {
+    pub fn start(mesher: Mesher, sinks: SurfaceSinks, threads: usize, share: f64) -> Result<Self> {
         let lossless = sinks.lossless();
-        Self::start_with(mesher, sinks, threads, lossless)
+        Self::start_with(mesher, sinks, threads, lossless, share)
     }
 
-    /// [`Self::start`], with every frame meshed if `lossless`.
-    pub fn start_with(mesher: Mesher, sinks: SurfaceSinks, threads: usize, lossless: bool) -> Result<Self> {
+    /// [`Self::start`], with every frame meshed if `lossless`. Otherwise the
+    /// mesher is busy at most `share` of the wall time (in (0, 1]): after a
+    /// frame that took t it rests t (1/share − 1), and frames offered
+    /// meanwhile replace each other. Even on idle CPU time alone its work slowed
+    /// the 16k dam break by a third on this 2-core machine (docs/models.md).
+    pub fn start_with(mesher: Mesher, sinks: SurfaceSinks, threads: usize, lossless: bool, share: f64) -> Result<Self> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
             .thread_name(|i| format!("soak-mesher-{i}"))
@@ -115,7 +119,8 @@ impl SurfaceWorker {
             .name("soak-mesher".into())
             .spawn(move || {
                 lower_priority();
-                run(&worker_shared, mesher, sinks, &pool)
+                let rest_per_busy = if lossless { 0.0 } else { 1.0 / share.clamp(1e-3, 1.0) - 1.0 };
+                run(&worker_shared, mesher, sinks, &pool, rest_per_busy)
             })
             .context("starting the mesher's thread")?;
         Ok(Self { shared, thread: Some(thread), lossless, wants_always, ros_listeners })
@@ -182,12 +187,19 @@ impl Drop for SurfaceWorker {
     }
 }
 
-/// The mesher's loop: one job at a time until closed and empty.
-fn run(shared: &Shared, mut mesher: Mesher, sinks: SurfaceSinks, pool: &rayon::ThreadPool) {
+/// The mesher's loop: one job at a time until closed and empty, resting
+/// `rest_per_busy` seconds for each second of meshing.
+fn run(shared: &Shared, mut mesher: Mesher, sinks: SurfaceSinks, pool: &rayon::ThreadPool, rest_per_busy: f64) {
+    let mut rest_until = Instant::now();
     loop {
         let job = {
             let mut queue = shared.lock();
             loop {
+                let resting = rest_until.checked_duration_since(Instant::now()).filter(|_| !queue.closed);
+                if let Some(rest) = resting {
+                    queue = shared.changed.wait_timeout(queue, rest).unwrap_or_else(|p| p.into_inner()).0;
+                    continue;
+                }
                 if let Some(job) = queue.jobs.pop_front() {
                     shared.changed.notify_all();
                     break job;
@@ -200,6 +212,7 @@ fn run(shared: &Shared, mut mesher: Mesher, sinks: SurfaceSinks, pool: &rayon::T
         };
         let started = Instant::now();
         let outcome = pool.install(|| mesh_and_send(&mut mesher, &sinks, &job));
+        rest_until = Instant::now() + started.elapsed().mul_f64(rest_per_busy);
         let mut queue = shared.lock();
         match outcome {
             Ok(recorded) => {
