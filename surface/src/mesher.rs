@@ -215,6 +215,31 @@ mod tests {
         SurfaceMaterial { name: "water".into(), index: 0, covers: Covers::All, alpha_by_saturation: false }
     }
 
+    /// Fig 6.5: sand's mesh covers its wet part only, fading in with saturation.
+    #[test]
+    fn sand_is_meshed_where_wet_with_its_saturation_as_alpha() {
+        let (n, dx) = (8, 0.02);
+        let mut particles = lattice_cube(n, dx, 0xc8aa73ff);
+        // The upper half at S = 0.5, the lower half dry.
+        for (p, s) in particles.positions.iter().zip(&mut particles.saturation) {
+            *s = if p[1] > 0.5 * n as f32 * dx { 0.5 } else { 0.0 };
+        }
+        let sand = SurfaceMaterial {
+            name: "sand".into(),
+            index: 0,
+            covers: Covers::WetterThan(0.05),
+            alpha_by_saturation: true,
+        };
+        let mesh = Mesher::new(SurfaceSpec::default(), dx as f64, vec![sand]).mesh(&particles).unwrap().remove(0);
+        assert!(Topology::of(&mesh).is_closed_manifold());
+        let lowest = mesh.vertices.iter().map(|v| v[1]).fold(f32::INFINITY, f32::min);
+        assert!(lowest > 0.5 * n as f32 * dx - dx, "the mesh reaches down to {lowest} m, into the dry half");
+        for c in &mesh.colours {
+            assert!(c[3].abs_diff(128) <= 1, "alpha {} for S = 0.5", c[3]);
+            assert!(c[0].abs_diff(0xc8) <= 1, "colour {c:?}");
+        }
+    }
+
     #[test]
     fn particles_at_no_finite_place_are_left_out() {
         let (n, dx) = (6, 0.02);

@@ -123,3 +123,49 @@ impl SurfaceMaterial {
             .collect()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fluids_sand_and_porous_bodies_get_surfaces_and_other_solids_do_not() {
+        let scene = soak_core::Scene::parse(
+            r#"
+name = "kinds"
+[solver]
+particle_spacing_m = 0.05
+[materials.water]
+kind = "fluid"
+[materials.sand]
+kind = "granular"
+[materials.sand.sand_zhu2005]
+friction_angle_deg = 30.0
+[materials.sponge]
+kind = "rigid"
+rest_density_kg_m3 = 400.0
+[materials.sponge.porous_lenaerts2009]
+porosity = 0.7
+[materials.brick]
+kind = "rigid"
+rest_density_kg_m3 = 2000.0
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.2, 0.2, 0.2] } }
+"#,
+            "kinds",
+        )
+        .unwrap();
+        let sim = scene.instantiate().unwrap();
+        let spec = SurfaceSpec::default();
+        let surfaced = surface_materials(&sim.materials, &spec);
+        let named = |n: &str| surfaced.iter().find(|m| m.name == n);
+        assert_eq!(named("water").map(|m| (m.covers, m.alpha_by_saturation)), Some((Covers::All, false)));
+        assert_eq!(named("sponge").map(|m| (m.covers, m.alpha_by_saturation)), Some((Covers::All, false)));
+        assert_eq!(named("sand").map(|m| (m.covers, m.alpha_by_saturation)), Some((Covers::WetterThan(0.05), true)));
+        assert!(named("brick").is_none());
+        for m in &surfaced {
+            assert_eq!(sim.materials[m.index as usize].name, m.name, "the index is the cloud's material field");
+        }
+    }
+}
