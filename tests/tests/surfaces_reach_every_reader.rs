@@ -2,8 +2,8 @@
 //! writes one watertight binary PLY per material and frame, numbered as
 //! `--export` numbers its frames, which trimesh reads with the water's volume
 //! and colour; `--record-surface` records `/soak/surface` as a MarkerArray
-//! that mcap-ros2-support decodes; and `soak mesh` makes the same files from
-//! the recording.
+//! that mcap-ros2-support and rosbags decode; and `soak mesh` makes the same
+//! files from the recording.
 
 mod common;
 
@@ -32,6 +32,7 @@ fn files(dir: &Path) -> Vec<String> {
 fn read(kind: &str, paths: &[String]) -> Vec<String> {
     common::ensure_python_package("trimesh", "trimesh");
     common::ensure_python_package("mcap_ros2", "mcap-ros2-support");
+    common::ensure_python_package("rosbags", "rosbags");
     let out = std::process::Command::new("python3")
         .arg(common::in_package("peers/read_surfaces.py"))
         .arg(kind)
@@ -82,9 +83,10 @@ fn meshes_go_to_ply_files_and_the_recording_and_soak_mesh_makes_them_again() {
         }
     }
 
-    // The recording's /soak/surface, through mcap-ros2-support.
+    // The recording's /soak/surface, through mcap-ros2-support and through rosbags.
     let markers = read("mcap", &[recording.to_string_lossy().into_owned()]);
     assert_eq!(markers.len(), frame_files.len(), "{markers:?}");
+    assert_eq!(read("rosbags", &[recording.to_string_lossy().into_owned()]), markers, "rosbags reads another surface");
     for line in &markers {
         let f: Vec<&str> = line.split_whitespace().collect();
         assert_eq!((f[2], f[3], f[4]), ("water", "11", "0"), "{line}");
