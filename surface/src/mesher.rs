@@ -240,6 +240,27 @@ mod tests {
         }
     }
 
+    /// A damaged recording may put a particle anywhere: far-flung ones give
+    /// an error or a small mesh, never a panic or a grid the size of the span.
+    #[test]
+    fn far_flung_particles_mesh_or_fail_without_panicking() {
+        let (n, dx) = (4, 0.02);
+        for far in [1.0e4f32, 1.0e30] {
+            let mut particles = lattice_cube(n, dx, 0x3366ccff);
+            particles.positions.push([far, 0.0, 0.0]);
+            particles.colours.push(0x3366ccff);
+            particles.saturation.push(0.0);
+            particles.material.push(0);
+            let mut mesher = Mesher::new(SurfaceSpec::default(), dx as f64, vec![water()]);
+            let started = std::time::Instant::now();
+            match mesher.mesh(&particles) {
+                Ok(meshes) => assert!(meshes[0].vertices.len() < 100_000, "{} vertices", meshes[0].vertices.len()),
+                Err(e) => eprintln!("a particle at {far} m: {e:#}"),
+            }
+            assert!(started.elapsed().as_secs_f64() < 10.0, "a particle at {far} m took {:?}", started.elapsed());
+        }
+    }
+
     #[test]
     fn particles_at_no_finite_place_are_left_out() {
         let (n, dx) = (6, 0.02);
