@@ -146,7 +146,14 @@ fn reconstruct(
     }
 
     let vertices = workspace.mesh.vertices();
-    let colours = interpolator.interpolate_vector_quantity(&wrapped.colours, vertices, spec.shepard);
+    // Shepard's interpolation of one colour is that colour: a material shown in
+    // one colour (dry, or evenly wet) skips the kernel sums (a quarter of the
+    // time of a 16k frame).
+    let uniform = wrapped.colours.first().filter(|&&c| spec.shepard && wrapped.colours.iter().all(|&d| d == c));
+    let colours = match uniform {
+        Some(&c) => vec![c; vertices.len()],
+        None => interpolator.interpolate_vector_quantity(&wrapped.colours, vertices, spec.shepard),
+    };
     let alpha = alpha_by_saturation
         .then(|| interpolator.interpolate_scalar_quantity(&wrapped.saturation, vertices, spec.shepard));
     let byte = |c: f32| c.round().clamp(0.0, 255.0) as u8;

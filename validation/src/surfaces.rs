@@ -292,7 +292,7 @@ pub fn run_colour() -> Result<CaseReport, String> {
     ];
     let reference = format!(
         "vertex colours (Eq 6.14): the column's water colour {water:?} within 1/255; the saturated block \
-         (S = 1, φ = 0.999) at δ × dry = {wet:?} within 1/255"
+         (S = 1, φ = 0.999, one dry particle deep inside) at δ × dry = {wet:?} within 1/255"
     );
     Ok(CaseReport::from_checks(
         "surface_colour",
@@ -304,12 +304,20 @@ pub fn run_colour() -> Result<CaseReport, String> {
     ))
 }
 
-/// Fills every pore of the scene's porous particles: S = 1.
+/// Fills every pore of the scene's porous particles (S = 1) but the one
+/// nearest their centre, which stays dry: it lies farther than a kernel
+/// support inside, so no vertex sees it, but the colours are then not all
+/// one and the mesher really interpolates them (Eq 6.14) rather than copy one.
 fn saturate(sim: &mut Simulation) -> Result<(), String> {
-    let capacities: Vec<Real> =
-        (0..sim.particles.len()).map(|i| pore_capacity_kg(&sim.particles, &sim.materials, i)).collect();
+    let p = &sim.particles;
+    let capacities: Vec<Real> = (0..p.len()).map(|i| pore_capacity_kg(p, &sim.materials, i)).collect();
+    let centre = (0..p.len()).fold(soak_core::Vec3::zeros(), |c, i| c + p.x[i]) / p.len().max(1) as Real;
+    let dry = (0..p.len()).min_by(|&a, &b| (p.x[a] - centre).norm().total_cmp(&(p.x[b] - centre).norm()));
     let fields = sim.particles.optional.block_mut::<PorousFields>().ok_or("no porous particles")?;
     fields.absorbed_mass_kg.copy_from_slice(&capacities);
+    if let Some(i) = dry {
+        fields.absorbed_mass_kg[i] = 0.0;
+    }
     Ok(())
 }
 
