@@ -343,7 +343,9 @@ impl Outputs {
             for (time_ns, markers) in recorded {
                 self.record(|r| r.write(SURFACE_TOPIC, time_ns, &markers))?;
             }
-            say_surfaces(&counters);
+            if counters.meshed_frames + counters.dropped_frames + counters.failures > 0 {
+                say_surfaces(&counters);
+            }
         }
         if let Some(view) = self.rerun.take() {
             view.finish();
