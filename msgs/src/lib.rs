@@ -14,6 +14,7 @@ pub mod schema;
 pub mod sensor_msgs;
 mod seq_bytes;
 pub mod std_msgs;
+pub mod type_hash;
 pub mod visualization_msgs;
 
 pub use bounded_cloud::BoundedCloud;
