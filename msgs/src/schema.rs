@@ -91,13 +91,21 @@ pub const MARKER_ARRAY: MessageSchema = MessageSchema {
     ],
 };
 
+/// Every message type soak speaks.
+pub const ALL: [&MessageSchema; 5] = [&POINT_CLOUD2, &CLOCK, &DIAGNOSTIC_ARRAY, &PARAMETER_EVENT, &MARKER_ARRAY];
+
+/// The schema of `pkg/msg/Type`, if soak speaks it.
+pub fn named(name: &str) -> Option<&'static MessageSchema> {
+    ALL.into_iter().find(|s| s.name == name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn every_type_a_schema_mentions_is_defined_in_it() {
-        for schema in [&POINT_CLOUD2, &CLOCK, &DIAGNOSTIC_ARRAY, &PARAMETER_EVENT, &MARKER_ARRAY] {
+        for schema in ALL {
             let text = schema.full_text();
             for line in text.lines() {
                 let Some(ty) = line.split_whitespace().next() else { continue };

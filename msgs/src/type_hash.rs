@@ -197,6 +197,7 @@ mod tests {
         ] {
             assert_eq!(rihs01(schema).unwrap(), expected, "{}", schema.name);
         }
+        assert!(schema::ALL.iter().all(|s| rihs01(s).is_ok()), "every schema soak speaks hashes");
     }
 
     #[test]

@@ -91,6 +91,7 @@ fn topics_page() -> Result<String> {
         "Node `/soak`, frame `world`, stamps in simulation time. See the README for when each is published.\n\n",
     );
     out.push_str("| topic | type | direction | QoS | when |\n|---|---|---|---|---|\n");
+    let mut types = std::collections::BTreeSet::new();
     for t in topics::ALL {
         let (package, message) = t.message;
         let direction = if t.inbound { "in" } else { "out" };
@@ -101,6 +102,17 @@ fn topics_page() -> Result<String> {
             t.qos.describe(),
             t.when
         );
+        types.insert(format!("{package}/msg/{message}"));
+    }
+    out.push_str(
+        "\nType hashes (RIHS01, REP 2011), computed from the message definitions soak carries; \
+         rmw_zenoh names topics `<domain>/<topic>/<pkg>::msg::dds_::<Type>_/<hash>` with them:\n\n\
+         | type | RIHS01 |\n|---|---|\n",
+    );
+    for name in types {
+        let schema = soak_msgs::schema::named(&name).ok_or_else(|| anyhow!("no schema for {name}"))?;
+        let hash = soak_msgs::type_hash::rihs01(schema).map_err(|e| anyhow!("{e}"))?;
+        let _ = writeln!(out, "| {name} | `{hash}` |");
     }
     let _ = writeln!(out, "\n## `{}`\n\n{}", write::PARTICLES_TOPIC, fields_table(cloud::PARTICLE_FIELDS));
     out.push_str(
