@@ -264,8 +264,8 @@ impl Outputs {
         if let Some(dir) = &self.export_dir {
             ply::write_frame(dir, self.frames, sim)?;
         }
-        let surfaced = self.surface.as_ref().filter(|worker| worker.wanted());
-        if self.recorder.is_some() || self.ros.is_some() || self.rerun.is_some() || surfaced.is_some() {
+        let meshed = self.surface.as_ref().is_some_and(SurfaceWorker::wanted);
+        if self.recorder.is_some() || self.ros.is_some() || self.rerun.is_some() || meshed {
             self.record_surfaces()?;
             if let Some(worker) = &self.surface {
                 self.counters.surface = worker.counters();
@@ -280,7 +280,7 @@ impl Outputs {
                 self.counters.failed_publishes = node.failed_publishes();
             }
             let mut frame = build_frame(sim, &self.counters);
-            if let Some(worker) = self.surface.as_ref().filter(|worker| worker.wanted()) {
+            if let Some(worker) = self.surface.as_ref().filter(|_| meshed) {
                 let step = Some(sim.step_count() as i64);
                 worker.offer(SurfaceJob { particles: frame.particles.clone(), frame: self.frames, step });
             }

@@ -100,7 +100,7 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
             let Some(particles) = &f.particles else { continue };
             let stats = f.stats.clone().unwrap_or_default();
             if let Some(worker) = surface.as_ref().filter(|w| w.wanted()) {
-                let step = stats_step(&stats);
+                let step = crate::stats::value(&stats, "step").map(|s| s as i64);
                 worker.offer(SurfaceJob { particles: particles.clone(), frame: played, step });
             }
             if let Some(view) = &view {
@@ -172,12 +172,6 @@ fn read_frames(bytes: &[u8]) -> Result<BTreeMap<u64, Recorded>> {
     }
     frames.retain(|_, f| f.particles.is_some());
     Ok(frames)
-}
-
-/// The step of a frame's stats, for Rerun's `step` timeline.
-fn stats_step(stats: &DiagnosticArray) -> Option<i64> {
-    let values = stats.status.first()?.values.iter();
-    values.into_iter().find(|kv| kv.key == "step").and_then(|kv| kv.value.parse().ok())
 }
 
 /// The Rerun view, with the recorded scene's materials and colliders when the

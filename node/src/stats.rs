@@ -87,6 +87,11 @@ pub fn diagnostics(sim: &Simulation, counters: &NodeCounters) -> DiagnosticArray
     }
 }
 
+/// The number a stats message carries under `key` (its values are text), if any.
+pub fn value(stats: &DiagnosticArray, key: &str) -> Option<f64> {
+    stats.status.iter().flat_map(|s| &s.values).find(|kv| kv.key == key)?.value.parse().ok()
+}
+
 fn kv(key: &str, value: impl ToString) -> KeyValue {
     KeyValue { key: key.into(), value: value.to_string() }
 }

@@ -44,6 +44,12 @@ impl Mesher {
         Self { spec, spacing_m: spacing_m as f32, materials, workspaces }
     }
 
+    /// The mesher of a simulation: its surface materials at its particle spacing.
+    pub fn of_simulation(spec: &SurfaceSpec, sim: &soak_core::Simulation) -> Self {
+        let spacing = soak_core::real_to_f64(sim.settings.particle_spacing_m);
+        Self::new(spec.clone(), spacing, crate::particles::surface_materials(&sim.materials, spec))
+    }
+
     pub fn materials(&self) -> &[SurfaceMaterial] {
         &self.materials
     }

@@ -7,22 +7,12 @@ use std::process::Command;
 
 #[test]
 fn cyclone_dds_receives_particles_on_loopback() {
-    common::ensure_python_package("cyclonedds", "cyclonedds");
     // A domain of our own, so parallel runs do not see each other.
-    let domain = common::private_domain(0);
-    let soak = common::spawn_node(
+    let (stdout, soak_out) = common::cyclone_peer_beside_node(
         &["run", "dam_break", "--until", "60", "--set", "solver.particle_spacing_m=0.05", "--no-record"],
-        &domain,
-    );
-    let script = common::in_package("peers/cyclone_listener.py");
-    let listener = Command::new("python3").arg(&script).args([&domain, "40"]).output().unwrap();
-    let soak_out = common::stop(soak);
-    let stdout = String::from_utf8_lossy(&listener.stdout);
-    assert!(
-        listener.status.success(),
-        "listener: {stdout}{}\nsoak: {}",
-        String::from_utf8_lossy(&listener.stderr),
-        String::from_utf8_lossy(&soak_out.stderr)
+        0,
+        "cyclone_listener.py",
+        &["40"],
     );
     // "received 2000 points x=… y=… z=… frame=world stamp=…"
     assert!(stdout.starts_with("received 2000 points"), "{stdout}");
@@ -40,9 +30,7 @@ fn cyclone_dds_receives_particles_on_loopback() {
 /// particle (thesis 5.3.2) with what a viewer draws.
 #[test]
 fn cyclone_dds_receives_the_grains_of_sand() {
-    common::ensure_python_package("cyclonedds", "cyclonedds");
-    let domain = common::private_domain(43);
-    let soak = common::spawn_node(
+    let (stdout, _) = common::cyclone_peer_beside_node(
         &[
             "run",
             "sand_collapse",
@@ -54,13 +42,10 @@ fn cyclone_dds_receives_the_grains_of_sand() {
             "6",
             "--no-record",
         ],
-        &domain,
+        43,
+        "cyclone_listener.py",
+        &["40", "/soak/grains"],
     );
-    let script = common::in_package("peers/cyclone_listener.py");
-    let listener = Command::new("python3").arg(&script).args([&domain, "40", "/soak/grains"]).output().unwrap();
-    let soak_out = common::stop(soak);
-    let stdout = String::from_utf8_lossy(&listener.stdout);
-    assert!(listener.status.success(), "listener: {stdout}\nsoak: {}", String::from_utf8_lossy(&soak_out.stderr));
     // sand_collapse at 0.02 m: a 0.1 × 0.2 × 0.05 m column of 5 × 10 × 2 or 3 particles.
     let points: usize = stdout.split_whitespace().nth(1).and_then(|w| w.parse().ok()).unwrap();
     assert!(points.is_multiple_of(6) && (6 * 50..=6 * 200).contains(&points), "{stdout}");
@@ -178,15 +163,9 @@ fn parameter_updates_from_another_node_are_checked_applied_and_replayed() {
 /// `soak play` republishes a checked-in recording; Cyclone DDS receives its clouds.
 #[test]
 fn play_republishes_a_recording_to_ros() {
-    common::ensure_python_package("cyclonedds", "cyclonedds");
-    let domain = common::private_domain(97);
     let recording = common::in_package("../recordings/dam_break_coarse.mcap");
     let recording = recording.to_str().expect("a UTF-8 path");
-    let player = common::spawn_node(&["play", recording, "--loop"], &domain);
-    let script = common::in_package("peers/cyclone_listener.py");
-    let listener = Command::new("python3").arg(&script).args([&domain, "40"]).output().unwrap();
-    common::stop(player);
-    let stdout = String::from_utf8_lossy(&listener.stdout);
-    assert!(listener.status.success(), "{stdout}{}", String::from_utf8_lossy(&listener.stderr));
+    let (stdout, _) =
+        common::cyclone_peer_beside_node(&["play", recording, "--loop"], 97, "cyclone_listener.py", &["40"]);
     assert!(stdout.starts_with("received 250 points") && stdout.contains("frame=world"), "{stdout}");
 }

@@ -116,21 +116,11 @@ fn meshes_go_to_ply_files_and_the_recording_and_soak_mesh_makes_them_again() {
 /// TRIANGLE_LIST marker, decoded with the Marker type of Humble and later.
 #[test]
 fn cyclone_dds_receives_the_surface_markers() {
-    common::ensure_python_package("cyclonedds", "cyclonedds");
-    let domain = common::private_domain(61);
-    let soak = common::spawn_node(
+    let (stdout, _) = common::cyclone_peer_beside_node(
         &["run", "dam_break", "--until", "60", "--set", "solver.particle_spacing_m=0.05", "--no-record"],
-        &domain,
-    );
-    let script = common::in_package("peers/cyclone_surface_listener.py");
-    let listener = std::process::Command::new("python3").arg(&script).args([&domain, "40"]).output().unwrap();
-    let soak_out = common::stop(soak);
-    let stdout = String::from_utf8_lossy(&listener.stdout);
-    assert!(
-        listener.status.success(),
-        "listener: {stdout}{}\nsoak: {}",
-        String::from_utf8_lossy(&listener.stderr),
-        String::from_utf8_lossy(&soak_out.stderr)
+        61,
+        "cyclone_surface_listener.py",
+        &["40"],
     );
     let f: Vec<&str> = stdout.lines().next().unwrap_or_default().split_whitespace().collect();
     assert_eq!(&f[..4], &["marker", "water", "11", "0"], "{stdout}");

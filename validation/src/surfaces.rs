@@ -18,7 +18,7 @@
 use super::{parse_scene, parse_scene_with, CaseReport, Check};
 use soak_core::behaviours::porous_lenaerts2009::{pore_capacity_kg, PorousFields, PorousParams};
 use soak_core::{real_to_f64, Real, Simulation};
-use soak_surface::{surface_materials, Mesher, SurfaceMesh, SurfaceParticles, Topology};
+use soak_surface::{Mesher, SurfaceMesh, SurfaceParticles, Topology};
 use std::time::Instant;
 
 /// The resting column's frames: after `COLUMN_SETTLE_S`, every `COLUMN_FRAME_S`.
@@ -83,8 +83,7 @@ struct Meshed {
 fn meshed_frames(scene: &soak_core::Scene, times_s: &[Real]) -> Result<(Vec<Meshed>, u64, usize), String> {
     let mut sim = scene.instantiate().map_err(|e| e.to_string())?;
     let spacing_m = real_to_f64(sim.settings.particle_spacing_m);
-    let mut mesher =
-        Mesher::new(scene.output.surface.clone(), spacing_m, surface_materials(&sim.materials, &scene.output.surface));
+    let mut mesher = Mesher::of_simulation(&scene.output.surface, &sim);
     let mut frames = Vec::new();
     for &t in times_s {
         while sim.time_s() < t {
@@ -275,9 +274,7 @@ pub fn run_colour() -> Result<CaseReport, String> {
     let delta = sponge.params::<PorousParams>().map(|p| p.wet_darkening.get()).ok_or("the block is not porous")?;
     let wet = sponge.colour_rgb.map(|c| (c as Real * delta).round() as u8);
     let particles = SurfaceParticles::of_simulation(&sim);
-    let spacing = real_to_f64(sim.settings.particle_spacing_m);
-    let mut mesher =
-        Mesher::new(scene.output.surface.clone(), spacing, surface_materials(&sim.materials, &scene.output.surface));
+    let mut mesher = Mesher::of_simulation(&scene.output.surface, &sim);
     let block = mesher.mesh(&particles).map_err(|e| format!("{e:#}"))?;
     let block_error = colour_error(&block, wet);
     let checks = vec![

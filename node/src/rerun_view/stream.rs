@@ -126,7 +126,7 @@ impl RerunView {
     pub fn log_frame(&self, particles: &PointCloud2, stats: &DiagnosticArray) -> Result<()> {
         let stamp = particles.header.stamp;
         self.stream.set_duration_secs("sim_time", stamp.sec as f64 + 1e-9 * stamp.nanosec as f64);
-        if let Some(step) = stat(stats, "step") {
+        if let Some(step) = crate::stats::value(stats, "step") {
             self.stream.set_time_sequence("step", step as i64);
         }
         let cloud = CloudReader::new(particles, MAX_POINTS).context("reading the particle cloud")?;
@@ -358,10 +358,6 @@ fn default_blueprint(surfaced: &[String]) -> Blueprint {
 /// `stats/<name>`, a dotted name as a hierarchy (`stage_s.density` → `stats/stage_s/density`).
 fn stats_path(key: &str) -> String {
     std::iter::once("stats".to_string()).chain(key.split('.').map(entity_part)).collect::<Vec<_>>().join("/")
-}
-
-fn stat(stats: &DiagnosticArray, key: &str) -> Option<f64> {
-    stats.status.iter().flat_map(|s| &s.values).find(|kv| kv.key == key)?.value.parse().ok()
 }
 
 /// A 2 m square in the plane, to draw it.

@@ -13,7 +13,7 @@ pub mod worker;
 use clap::Args;
 use soak_core::scene::SurfaceSpec;
 use soak_core::Simulation;
-use soak_surface::{surface_materials, Covers, Mesher};
+use soak_surface::{Covers, Mesher};
 use std::path::PathBuf;
 
 /// The surface options of `soak run` and `soak play`.
@@ -66,12 +66,8 @@ impl Default for SurfaceArgs {
 /// The mesher for a simulation's surface materials, or `None` when the scene
 /// turns surfaces off or has nothing to wrap.
 pub fn mesher(spec: &SurfaceSpec, sim: &Simulation) -> Option<Mesher> {
-    let materials = surface_materials(&sim.materials, spec);
-    if !spec.enabled || materials.is_empty() {
-        return None;
-    }
-    let spacing = soak_core::real_to_f64(sim.settings.particle_spacing_m);
-    Some(Mesher::new(spec.clone(), spacing, materials))
+    let mesher = Mesher::of_simulation(spec, sim);
+    (spec.enabled && !mesher.materials().is_empty()).then_some(mesher)
 }
 
 /// The materials whose particles their surface wraps whole (hidden behind it

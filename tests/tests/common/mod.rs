@@ -67,6 +67,31 @@ pub fn stop(child: std::process::Child) -> Output {
     child.wait_with_output().expect("waiting for soak")
 }
 
+/// Runs the Cyclone DDS peer `peers/SCRIPT DOMAIN PEER_ARGS…` (installing
+/// `cyclonedds` when missing) beside the node `soak NODE_ARGS` on a private
+/// domain (from `salt`), and stops the node when the peer is done. Returns what
+/// the peer printed and the node's output; a failing peer fails the test with both.
+pub fn cyclone_peer_beside_node(node_args: &[&str], salt: u32, script: &str, peer_args: &[&str]) -> (String, Output) {
+    ensure_python_package("cyclonedds", "cyclonedds");
+    let domain = private_domain(salt);
+    let node = spawn_node(node_args, &domain);
+    let peer = Command::new("python3")
+        .arg(in_package(&format!("peers/{script}")))
+        .arg(&domain)
+        .args(peer_args)
+        .output()
+        .unwrap();
+    let node = stop(node);
+    let stdout = String::from_utf8_lossy(&peer.stdout).into_owned();
+    assert!(
+        peer.status.success(),
+        "{script}: {stdout}{}\nsoak: {}",
+        String::from_utf8_lossy(&peer.stderr),
+        String::from_utf8_lossy(&node.stderr)
+    );
+    (stdout, node)
+}
+
 /// Runs Rerun's own command line (PyPI `rerun-sdk`, installed when missing) and
 /// returns what it printed; a failure fails the test with its stderr.
 pub fn rerun_cli(args: &[&str]) -> String {
