@@ -403,11 +403,7 @@ fn say_surfaces(c: &SurfaceCounters) {
 fn start_ros(env: &RosEnvironment, parameters: &[ParameterSpec]) -> Option<RosOutputs> {
     match RosOutputs::start(env, parameters) {
         Ok(node) => {
-            eprintln!(
-                "soak: ROS 2 node /soak on domain {}{}",
-                env.domain_id,
-                if env.localhost_only { " (localhost only)" } else { "" }
-            );
+            eprintln!("soak: ROS 2 node /soak {}", env.describe());
             Some(node)
         }
         Err(e) => {

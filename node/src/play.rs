@@ -24,7 +24,8 @@ use std::time::{Duration, Instant};
 
 /// Where `soak play` sends the frames.
 pub struct PlayTargets {
-    pub ros: bool,
+    /// Where to publish; `None`: not to ROS 2.
+    pub ros: Option<RosEnvironment>,
     pub rerun: RerunTargets,
     /// Grains per granular particle, for Rerun and `/soak/grains`, 0: none.
     pub grains: u32,
@@ -49,19 +50,19 @@ pub fn play(path: &Path, speed: f64, repeat: bool, targets: PlayTargets) -> Resu
     if !(speed.is_finite() && speed > 0.0) {
         return Err(anyhow!("--speed {speed}: must be a positive number"));
     }
-    if !targets.ros && !targets.rerun.any() {
+    if targets.ros.is_none() && !targets.rerun.any() {
         return Err(anyhow!("nothing to play to: --no-ros without --rerun or --rrd"));
     }
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     let frames = read_frames(&bytes).with_context(|| format!("reading {}", path.display()))?;
     let first =
         *frames.keys().next().ok_or_else(|| anyhow!("{} holds no /soak/particles frame to play", path.display()))?;
-    let mut node = if targets.ros {
-        let env = RosEnvironment::from_env()?;
-        eprintln!("soak: playing {} frames of {} on ROS 2 domain {}", frames.len(), path.display(), env.domain_id);
-        Some(RosOutputs::start(&env, &[])?)
-    } else {
-        None
+    let mut node = match &targets.ros {
+        Some(env) => {
+            eprintln!("soak: playing {} frames of {} to ROS 2 {}", frames.len(), path.display(), env.describe());
+            Some(RosOutputs::start(env, &[])?)
+        }
+        None => None,
     };
     let scene = replay::recorded_scene(&bytes).and_then(|(text, file)| Scene::parse(&text, &file).ok());
     let sim = scene.as_ref().and_then(|s| s.instantiate().ok());

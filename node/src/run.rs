@@ -4,7 +4,7 @@
 use crate::grains::GrainArgs;
 use crate::outputs::{OnRecordError, OutputOptions, Outputs};
 use crate::rerun_view::RerunTargets;
-use crate::ros::RosEnvironment;
+use crate::ros::{RosEnvironment, TransportArgs};
 use crate::scene_arg;
 use crate::surface::SurfaceArgs;
 use anyhow::{anyhow, Result};
@@ -42,6 +42,8 @@ pub struct RunArgs {
     /// Do not start the ROS 2 node.
     #[arg(long)]
     pub no_ros: bool,
+    #[command(flatten)]
+    pub transport: TransportArgs,
     /// Publish the light cloud /soak/particles/live at up to this many clouds
     /// per second of wall time, while some node subscribes to it (0: never).
     #[arg(long, value_name = "HZ", default_value_t = 30.0)]
@@ -133,7 +135,12 @@ fn open_outputs(args: &RunArgs, scene: &Scene, sim: &Simulation) -> Result<Outpu
     let ros = if args.no_ros {
         None
     } else {
-        RosEnvironment::from_env().map_err(|e| eprintln!("soak: running without ROS 2: {e:#}")).ok()
+        // A middleware asked for and not to be had is an error; a bad environment is said and run without.
+        let transport = args.transport.transport()?;
+        RosEnvironment::from_env()
+            .map(|env| RosEnvironment { transport, ..env })
+            .map_err(|e| eprintln!("soak: running without ROS 2: {e:#}"))
+            .ok()
     };
     let options = OutputOptions {
         export_dir: args.export.as_deref(),

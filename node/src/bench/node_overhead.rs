@@ -79,7 +79,7 @@ fn node_overhead(steps: u64, out: &std::path::Path) -> Result<Vec<Variant>> {
     let path = out.join("node_overhead.mcap");
     let scene =
         dam_break::scene(spacing, &["solver.pressure=\"wcsph_becker2007\"".into()]).map_err(|e| anyhow!("{e}"))?;
-    let ros = RosEnvironment { domain_id: 231, localhost_only: true };
+    let ros = RosEnvironment { domain_id: 231, localhost_only: true, transport: crate::ros::Transport::Dds };
     let fresh = || -> Result<Simulation> {
         let mut sim = scene.instantiate().map_err(|e| anyhow!("{e}"))?;
         sim.step().map_err(|e| anyhow!("{e}"))?;

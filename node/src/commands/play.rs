@@ -19,6 +19,8 @@ pub struct PlayArgs {
     #[arg(long)]
     no_ros: bool,
     #[command(flatten)]
+    transport: crate::ros::TransportArgs,
+    #[command(flatten)]
     rerun: crate::rerun_view::RerunTargets,
     #[command(flatten)]
     grains: crate::grains::GrainArgs,
@@ -29,7 +31,7 @@ pub struct PlayArgs {
 
 pub fn run(args: PlayArgs) -> Result<ExitCode> {
     let targets = crate::play::PlayTargets {
-        ros: !args.no_ros,
+        ros: (!args.no_ros).then(|| crate::ros::RosEnvironment::from_env_and(&args.transport)).transpose()?,
         rerun: args.rerun,
         grains: args.grains.grains,
         no_surface: args.no_surface,

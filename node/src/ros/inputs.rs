@@ -16,17 +16,17 @@ impl RosOutputs {
     pub fn take_control(&self) -> Vec<Result<PointCloud2, Refusal>> {
         let mut out = Vec::new();
         loop {
-            match self.control.take() {
-                Ok(Some((BoundedCloud::Kept(cloud), _info))) => out.push(Ok(cloud)),
-                Ok(Some((BoundedCloud::Oversized { points, data_bytes }, _info))) => out.push(Err(Refusal::new(
+            match self.inlet.take_control() {
+                Some(Ok(BoundedCloud::Kept(cloud))) => out.push(Ok(cloud)),
+                Some(Ok(BoundedCloud::Oversized { points, data_bytes })) => out.push(Err(Refusal::new(
                     Kind::TooManyPoints,
                     format!(
                         "a cloud of {points} points ({data_bytes} data bytes) exceeds the maximum of {MAX_CONTROL_POINTS} points; its data was not read"
                     ),
                 ))),
-                Ok(None) => return out,
-                Err(e) => {
-                    out.push(Err(Refusal::new(Kind::Undecodable, format!("undecodable message: {e:?}"))));
+                None => return out,
+                Some(Err(e)) => {
+                    out.push(Err(Refusal::new(Kind::Undecodable, format!("undecodable message: {e}"))));
                     return out;
                 }
             }
@@ -40,19 +40,19 @@ impl RosOutputs {
     pub fn take_parameter_changes(&self) -> Vec<Result<(String, ParameterValue), Refusal>> {
         let mut out: Vec<_> = self.parameter_changes.try_iter().collect();
         loop {
-            match self.parameter_updates.take() {
-                Ok(Some((event, _))) => {
+            match self.inlet.take_parameter_update() {
+                Some(Ok(event)) => {
                     for p in event.new_parameters.iter().chain(&event.changed_parameters) {
                         out.push(from_message(&p.value).map(|v| (p.name.clone(), v)).map_err(|e| {
                             Refusal::new(Kind::WrongType, format!("/soak/parameter_updates {:?}: {e}", p.name))
                         }));
                     }
                 }
-                Ok(None) => return out,
-                Err(e) => {
+                None => return out,
+                Some(Err(e)) => {
                     out.push(Err(Refusal::new(
                         Kind::Undecodable,
-                        format!("undecodable /soak/parameter_updates message: {e:?}"),
+                        format!("undecodable /soak/parameter_updates message: {e}"),
                     )));
                     return out;
                 }

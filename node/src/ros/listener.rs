@@ -1,6 +1,7 @@
 //! A listener node for the benchmark.
 
-use super::{ros_context, subscription, RosEnvironment};
+use super::dds::{ros_context, subscription};
+use super::RosEnvironment;
 use crate::topics::{Qos, Topic};
 use anyhow::{anyhow, Context as _, Result};
 use ros2_client::{NodeName, NodeOptions};

@@ -1,35 +1,110 @@
-//! The ROS 2 side of `soak run` (ros2-client on RustDDS, no ROS install):
-//! the node and its publisher thread ([`node`]), what it takes in ([`inputs`]:
-//! control particles and parameter changes), and a listener the benchmark
-//! uses as a viewer ([`listener`]). Here: where the node connects
-//! ([`RosEnvironment`]) and the topic helpers the three share.
+//! The ROS 2 side of `soak run`: the node and its publisher thread ([`node`]),
+//! what it takes in ([`inputs`]: control particles and parameter changes), and
+//! a listener the benchmark uses as a viewer ([`listener`]). The node speaks
+//! one of two middlewares ([`wire`]): DDS ([`dds`], ros2-client on RustDDS, no
+//! ROS install; the default), or Zenoh as rmw_zenoh does ([`zenoh`], with the
+//! cargo feature `zenoh`). Here: where the node connects ([`RosEnvironment`]).
 //!
-//! The node honours `ROS_DOMAIN_ID` and `ROS_LOCALHOST_ONLY=1` /
+//! The node honours `ROS_DOMAIN_ID` and, over DDS, `ROS_LOCALHOST_ONLY=1` /
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` (loopback only).
 
+mod dds;
 mod inputs;
 mod listener;
 mod node;
+mod wire;
+#[cfg(feature = "zenoh")]
+pub mod zenoh;
 
 pub use inputs::from_message;
 pub use listener::CloudListener;
 pub use node::{Dropped, RosOutputs, SurfaceOutlet};
 
-use crate::topics::{Qos, Topic};
 use anyhow::{anyhow, Result};
-use ros2_client::dds::rustdds::DomainParticipantBuilder;
-use ros2_client::{Context, MessageTypeName, Name, Node, Publisher, Subscription};
+
+/// The middleware the node speaks (`--transport`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum TransportKind {
+    /// DDS (RTPS), as the ROS 2 default middlewares: discovery by multicast on the local network.
+    #[default]
+    Dds,
+    /// Zenoh, as rmw_zenoh (ROS 2 Kilted's tier-1 middleware): through a Zenoh router, across routed networks.
+    Zenoh,
+}
+
+/// Where the node connects: the middleware and, for Zenoh, the router.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Transport {
+    Dds,
+    /// A Zenoh session in peer mode that connects to this router endpoint.
+    Zenoh {
+        router: String,
+    },
+}
+
+/// The middleware options of `soak run` and `soak play`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct TransportArgs {
+    /// The middleware of the ROS 2 node (zenoh needs a soak built with the cargo feature `zenoh`).
+    #[arg(long, value_enum, default_value_t = TransportKind::Dds)]
+    pub transport: TransportKind,
+    /// The Zenoh router the node connects to, as rmw_zenoh's sessions do (with --transport zenoh).
+    #[arg(long, value_name = "ENDPOINT", default_value = DEFAULT_ZENOH_ROUTER)]
+    pub zenoh_endpoint: String,
+}
+
+/// Where rmw_zenoh's router (`ros2 run rmw_zenoh_cpp rmw_zenohd`) listens by default.
+pub const DEFAULT_ZENOH_ROUTER: &str = "tcp/localhost:7447";
+
+impl TransportArgs {
+    pub fn transport(&self) -> Result<Transport> {
+        match self.transport {
+            TransportKind::Dds => Ok(Transport::Dds),
+            TransportKind::Zenoh if cfg!(feature = "zenoh") => {
+                check_endpoint(&self.zenoh_endpoint)?;
+                Ok(Transport::Zenoh { router: self.zenoh_endpoint.clone() })
+            }
+            TransportKind::Zenoh => Err(anyhow!(
+                "--transport zenoh: this soak was built without Zenoh; build it with \
+                 `cargo build --release -p soak-node --features zenoh`"
+            )),
+        }
+    }
+}
+
+/// A Zenoh endpoint as `PROTOCOL/HOST:PORT`; this build speaks TCP only.
+fn check_endpoint(endpoint: &str) -> Result<()> {
+    let bad = |why: &str| {
+        anyhow!("--zenoh-endpoint {endpoint:?}: {why}; expected tcp/HOST:PORT, e.g. {DEFAULT_ZENOH_ROUTER}")
+    };
+    let address = endpoint.strip_prefix("tcp/").ok_or_else(|| bad("not a TCP endpoint"))?;
+    let (host, port) = address.rsplit_once(':').ok_or_else(|| bad("no port"))?;
+    if host.trim_matches(['[', ']']).is_empty() {
+        return Err(bad("no host"));
+    }
+    match port.parse::<u16>() {
+        Ok(p) if p > 0 => Ok(()),
+        _ => Err(bad("the port is not in 1..=65535")),
+    }
+}
 
 /// Where the node connects, from the ROS environment variables.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RosEnvironment {
     pub domain_id: u16,
     pub localhost_only: bool,
+    pub transport: Transport,
 }
 
 impl RosEnvironment {
+    /// The environment's domain, over DDS.
     pub fn from_env() -> Result<Self> {
         Self::parse(|k| std::env::var(k).ok())
+    }
+
+    /// The environment's domain, over the middleware the arguments ask for.
+    pub fn from_env_and(args: &TransportArgs) -> Result<Self> {
+        Ok(Self { transport: args.transport()?, ..Self::from_env()? })
     }
 
     pub fn parse(get: impl Fn(&str) -> Option<String>) -> Result<Self> {
@@ -42,44 +117,20 @@ impl RosEnvironment {
         };
         let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|v| v.trim() == "1")
             || get("ROS_AUTOMATIC_DISCOVERY_RANGE").is_some_and(|v| v.trim().eq_ignore_ascii_case("LOCALHOST"));
-        Ok(Self { domain_id, localhost_only })
+        Ok(Self { domain_id, localhost_only, transport: Transport::Dds })
     }
-}
 
-/// A DDS participant on the environment's domain and networks.
-pub(super) fn ros_context(env: &RosEnvironment) -> Result<Context> {
-    let mut builder = DomainParticipantBuilder::new(env.domain_id);
-    if env.localhost_only {
-        builder = builder.with_only_networks([std::net::Ipv4Addr::LOCALHOST]);
+    /// How the node is reached, for its start-up line.
+    pub fn describe(&self) -> String {
+        match &self.transport {
+            Transport::Dds => format!(
+                "on DDS domain {}{}",
+                self.domain_id,
+                if self.localhost_only { " (localhost only)" } else { "" }
+            ),
+            Transport::Zenoh { router } => format!("over Zenoh on domain {}, router {router}", self.domain_id),
+        }
     }
-    let participant = builder.build().map_err(|e| anyhow!("starting DDS on domain {}: {e:?}", env.domain_id))?;
-    Context::from_domain_participant(participant).map_err(|e| anyhow!("ROS 2 context: {e:?}"))
-}
-
-/// A subscription to `topic`, with its own QoS or `qos`.
-pub(super) fn subscription<M: serde::de::DeserializeOwned + 'static>(
-    node: &mut Node,
-    topic: &Topic,
-    qos: Option<Qos>,
-) -> Result<Subscription<M>> {
-    let dds_topic = create_topic(node, topic, qos.unwrap_or(topic.qos))?;
-    node.create_subscription::<M>(&dds_topic, None).map_err(|e| anyhow!("subscribing {}: {e:?}", topic.name))
-}
-
-pub(super) fn publisher<M: serde::Serialize>(node: &mut Node, topic: &Topic) -> Result<Publisher<M>> {
-    let dds_topic = create_topic(node, topic, topic.qos)?;
-    node.create_publisher::<M>(&dds_topic, None).map_err(|e| anyhow!("creating publisher {}: {e:?}", topic.name))
-}
-
-fn create_topic(node: &mut Node, topic: &Topic, qos: Qos) -> Result<ros2_client::dds::rustdds::Topic> {
-    let (namespace, base) = topic.split();
-    let (package, type_name) = topic.message;
-    node.create_topic(
-        &Name::new(namespace, base).map_err(|e| anyhow!("topic name {}: {e:?}", topic.name))?,
-        MessageTypeName::new(package, type_name),
-        &qos.profile(),
-    )
-    .map_err(|e| anyhow!("creating topic {}: {e:?}", topic.name))
 }
 
 #[cfg(test)]
@@ -91,11 +142,38 @@ mod tests {
         let env = |pairs: &'static [(&'static str, &'static str)]| {
             RosEnvironment::parse(|k| pairs.iter().find(|(n, _)| *n == k).map(|(_, v)| v.to_string()))
         };
-        assert_eq!(env(&[]).unwrap(), RosEnvironment { domain_id: 0, localhost_only: false });
+        let default = RosEnvironment { domain_id: 0, localhost_only: false, transport: Transport::Dds };
+        assert_eq!(env(&[]).unwrap(), default);
         assert_eq!(env(&[("ROS_DOMAIN_ID", "42"), ("ROS_LOCALHOST_ONLY", "1")]).unwrap().domain_id, 42);
         assert!(env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "localhost")]).unwrap().localhost_only);
         let e = env(&[("ROS_DOMAIN_ID", "banana")]).unwrap_err().to_string();
         assert!(e.contains("0..=232"), "{e}");
         assert!(env(&[("ROS_DOMAIN_ID", "300")]).is_err());
+    }
+
+    #[test]
+    fn zenoh_endpoints_are_checked() {
+        for good in ["tcp/localhost:7447", "tcp/10.0.0.2:7447", "tcp/[::1]:7447"] {
+            assert!(check_endpoint(good).is_ok(), "{good}");
+        }
+        for (bad, why) in [
+            ("udp/localhost:7447", "not a TCP endpoint"),
+            ("tcp/localhost", "no port"),
+            ("tcp/:7447", "no host"),
+            ("tcp/localhost:70000", "1..=65535"),
+            ("tcp/localhost:0", "1..=65535"),
+        ] {
+            let e = check_endpoint(bad).unwrap_err().to_string();
+            assert!(e.contains(why) && e.contains("tcp/HOST:PORT"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn zenoh_needs_the_feature_or_is_taken() {
+        let args = TransportArgs { transport: TransportKind::Zenoh, zenoh_endpoint: DEFAULT_ZENOH_ROUTER.into() };
+        match args.transport() {
+            Ok(t) => assert!(cfg!(feature = "zenoh") && t == Transport::Zenoh { router: DEFAULT_ZENOH_ROUTER.into() }),
+            Err(e) => assert!(!cfg!(feature = "zenoh") && e.to_string().contains("--features zenoh"), "{e}"),
+        }
     }
 }

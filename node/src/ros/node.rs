@@ -1,6 +1,7 @@
 //! The node `/soak`: publishes `/soak/particles`, `/soak/wetness`,
 //! `/soak/stats` and `/clock` at output frames (and `/soak/grains` with
-//! `--grains N`), and the light `/soak/particles/live` between them.
+//! `--grains N`), and the light `/soak/particles/live` between them, over
+//! whichever middleware it was started on ([`super::wire`]).
 //!
 //! Publishing never stalls the simulation: the simulation hands each message
 //! set to a publisher thread through a channel of two slots and drops it (and
@@ -8,30 +9,22 @@
 //! subscriber never holds the simulation up (clouds are best effort, keep
 //! last 1, anyway). Frame clouds are shared (`Arc`) with the recording and Rerun:
 //! built once, serialised by each consumer.
-//! It subscribes `/soak/control_particles` and `/soak/parameter_updates`
-//! (reliable) and serves the six standard parameter services (ros2-client, which
-//! also publishes `/parameter_events`): every simulation parameter is declared
-//! with its range; a bad value is refused with the reason; an accepted one goes
-//! to the simulation thread, which applies it at the next step boundary.
+//! It takes `/soak/control_particles` and `/soak/parameter_updates`, and the
+//! parameter changes of its parameter services ([`super::dds`]), at the
+//! simulation's step boundaries ([`super::inputs`]).
 
-use super::inputs::to_core;
-use super::{publisher, ros_context, subscription, RosEnvironment};
-use crate::control_input::DEFAULT_MAX_CONTROL_PARTICLES as MAX_CONTROL_POINTS;
+use super::wire::{Inlet, Message, Started};
+use super::{RosEnvironment, Transport};
 use crate::frame::Frame;
-use crate::refusal::{self, Refusal};
-use crate::topics::{self};
-use anyhow::{anyhow, Context as _, Result};
-use ros2_client::{NodeName, NodeOptions, ParameterValue as RosValue, Publisher, Subscription};
+use crate::refusal::Refusal;
+use crate::topics::{self, Topic};
+use anyhow::{Context as _, Result};
 use soak_core::params::{ParameterSpec, ParameterValue};
-use soak_msgs::diagnostic_msgs::DiagnosticArray;
-use soak_msgs::rcl_interfaces::ParameterEvent;
-use soak_msgs::rosgraph_msgs::Clock;
 use soak_msgs::sensor_msgs::PointCloud2;
 use soak_msgs::visualization_msgs::MarkerArray;
-use soak_msgs::BoundedCloud;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{channel, sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
-use std::sync::{Arc, Mutex};
+use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -42,15 +35,6 @@ enum Outgoing {
     Live(PointCloud2),
     /// The meshes of `/soak/surface`, from the mesher's thread.
     Surface(MarkerArray),
-}
-
-/// A cloud shared with the other consumers of a frame, serialised as the cloud itself.
-struct SharedCloud(Arc<PointCloud2>);
-
-impl serde::Serialize for SharedCloud {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.0.serialize(serializer)
-    }
 }
 
 /// Counts the publisher thread's failed publishes; the first is said on stderr.
@@ -76,8 +60,7 @@ pub struct Dropped {
 pub struct RosOutputs {
     sender: Option<SyncSender<Outgoing>>,
     thread: Option<JoinHandle<()>>,
-    pub(super) control: Subscription<BoundedCloud<MAX_CONTROL_POINTS>>,
-    pub(super) parameter_updates: Subscription<ParameterEvent>,
+    pub(super) inlet: Box<dyn Inlet>,
     /// Parameter changes the parameter services accepted, and the ones they refused.
     pub(super) parameter_changes: Receiver<Result<(String, ParameterValue), Refusal>>,
     /// Message sets handed to the publisher thread and not sent yet.
@@ -95,130 +78,80 @@ pub struct RosOutputs {
     failed_publishes: Arc<AtomicU64>,
 }
 
-struct Publishers {
-    particles: Publisher<SharedCloud>,
-    wetness: Publisher<SharedCloud>,
-    live: Publisher<PointCloud2>,
-    grains: Publisher<PointCloud2>,
-    surface: Publisher<MarkerArray>,
-    stats: Publisher<DiagnosticArray>,
-    clock: Publisher<Clock>,
+impl Outgoing {
+    /// The message set as topic and message pairs, in publishing order.
+    fn messages(self) -> Vec<(&'static Topic, Message)> {
+        match self {
+            Outgoing::Frame(frame) => {
+                let mut out = vec![
+                    (&topics::CLOCK, Message::Clock(frame.clock)),
+                    (&topics::PARTICLES, Message::Cloud(frame.particles)),
+                    (&topics::WETNESS, Message::Cloud(frame.wetness)),
+                ];
+                out.extend(frame.grains.map(|g| (&topics::GRAINS, Message::Cloud(Arc::new(g)))));
+                out.push((&topics::STATS, Message::Stats(frame.stats)));
+                out
+            }
+            Outgoing::Live(cloud) => vec![(&topics::LIVE, Message::Cloud(Arc::new(cloud)))],
+            Outgoing::Surface(markers) => vec![(&topics::SURFACE, Message::Markers(markers))],
+        }
+    }
 }
 
 impl RosOutputs {
     /// Parameter of the node itself (not of the simulation): stop stepping while true.
-    pub const PAUSED: &'static str = "solver.paused";
+    pub const PAUSED: &'static str = super::dds::PAUSED;
 
+    /// Starts the node on the environment's middleware.
     pub fn start(env: &RosEnvironment, parameters: &[ParameterSpec]) -> Result<Self> {
-        let context = ros_context(env)?;
-        let (changes, parameter_changes) = channel();
-        let mut options = NodeOptions::new().enable_rosout(false).start_parameter_services(true);
-        options = options.declare_parameter(Self::PAUSED, RosValue::Boolean(false));
-        for p in parameters {
-            if let ParameterValue::Double(v) = p.value {
-                options = options.declare_parameter(&p.name, RosValue::Double(soak_core::real_to_f64(v)));
-            }
-        }
-        let specs = parameters.to_vec();
-        let refusals = Mutex::new(changes.clone());
-        options = options.parameter_validator(Box::new(move |name, value| {
-            if name == Self::PAUSED {
-                return match value {
-                    RosValue::Boolean(_) => Ok(()),
-                    other => Err(format!("{name} takes a bool, got {other:?}")),
-                };
-            }
-            let checked = to_core(value).and_then(|v| refusal::check_parameter_change(&specs, name, v));
-            checked.map_err(|refused| {
-                let reason = refused.to_string();
-                // Counted by the simulation thread, like refusals from /soak/parameter_updates.
-                // A send fails only once the run is over and nobody counts any more.
-                if let Ok(sender) = refusals.lock() {
-                    let _ = sender.send(Err(refused));
-                }
-                reason
-            })
-        }));
-        let changes = Mutex::new(changes);
-        options = options.parameter_set_action(Box::new(move |name, value| {
-            let sender = changes.lock().map_err(|_| "parameter channel poisoned".to_string())?;
-            let value = to_core(value).map_err(|e| e.to_string())?;
-            sender.send(Ok((name.to_string(), value))).map_err(|_| "the simulation has stopped".to_string())
-        }));
-        let mut node = context
-            .new_node(NodeName::new("/", "soak").map_err(|e| anyhow!("{e:?}"))?, options)
-            .map_err(|e| anyhow!("creating node /soak: {e:?}"))?;
-        let publishers = Publishers {
-            particles: publisher(&mut node, &topics::PARTICLES)?,
-            wetness: publisher(&mut node, &topics::WETNESS)?,
-            live: publisher(&mut node, &topics::LIVE)?,
-            grains: publisher(&mut node, &topics::GRAINS)?,
-            surface: publisher(&mut node, &topics::SURFACE)?,
-            stats: publisher(&mut node, &topics::STATS)?,
-            clock: publisher(&mut node, &topics::CLOCK)?,
+        let started = match &env.transport {
+            Transport::Dds => super::dds::start(env, parameters)?,
+            #[cfg(feature = "zenoh")]
+            Transport::Zenoh { router } => super::zenoh::start(env.domain_id, router)?,
+            #[cfg(not(feature = "zenoh"))]
+            Transport::Zenoh { .. } => anyhow::bail!("this soak was built without the cargo feature zenoh"),
         };
-        let control = subscription(&mut node, &topics::CONTROL, None)?;
-        let parameter_updates = subscription(&mut node, &topics::PARAMETER_UPDATES, None)?;
-        let spinner = node.spinner().map_err(|e| anyhow!("node spinner: {e:?}"))?;
+        let Started { mut wire, inlet, parameter_changes } = started;
         let (sender, receiver) = sync_channel::<Outgoing>(2);
         let queued = Arc::new(AtomicU64::new(0));
         let publishing = queued.clone();
-        let (listeners, live_listeners) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
-        let (grain_listeners, surface_listeners) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
-        let (listened, live_listened, grains_listened, surface_listened) =
-            (listeners.clone(), live_listeners.clone(), grain_listeners.clone(), surface_listeners.clone());
+        let flag = || Arc::new(AtomicBool::new(false));
+        let (listeners, live_listeners, grain_listeners, surface_listeners) = (flag(), flag(), flag(), flag());
+        let watched: [(Arc<AtomicBool>, &[&'static Topic]); 4] = [
+            (listeners.clone(), &[&topics::PARTICLES, &topics::WETNESS]),
+            (live_listeners.clone(), &[&topics::LIVE]),
+            (grain_listeners.clone(), &[&topics::GRAINS]),
+            (surface_listeners.clone(), &[&topics::SURFACE]),
+        ];
         let failed_publishes = Arc::new(AtomicU64::new(0));
         let failures = FailedPublishes(failed_publishes.clone());
         let thread = std::thread::Builder::new()
             .name("soak-ros".into())
-            .spawn(move || {
-                // The spinner runs the node's background work (discovery, graph).
-                std::thread::spawn(move || {
-                    if let Err(e) = futures::executor::block_on(spinner.spin()) {
-                        eprintln!("soak: the ROS 2 node's spinner stopped: {e:?}");
-                    }
-                });
-                let _keep = context;
-                loop {
-                    match receiver.recv_timeout(Duration::from_millis(200)) {
-                        // Best effort by design: a failed publish does not stop the
-                        // simulation, but it is counted and the first one is said.
-                        Ok(Outgoing::Frame(frame)) => {
-                            failures.note(topics::CLOCK.name, publishers.clock.publish(frame.clock));
-                            let particles = publishers.particles.publish(SharedCloud(frame.particles));
-                            failures.note(topics::PARTICLES.name, particles);
-                            let wetness = publishers.wetness.publish(SharedCloud(frame.wetness));
-                            failures.note(topics::WETNESS.name, wetness);
-                            if let Some(grains) = frame.grains {
-                                failures.note(topics::GRAINS.name, publishers.grains.publish(grains));
-                            }
-                            failures.note(topics::STATS.name, publishers.stats.publish(frame.stats));
+            .spawn(move || loop {
+                match receiver.recv_timeout(Duration::from_millis(200)) {
+                    // Best effort by design: a failed publish does not stop the
+                    // simulation, but it is counted and the first one is said.
+                    Ok(outgoing) => {
+                        let counted = !matches!(outgoing, Outgoing::Surface(_));
+                        for (topic, message) in outgoing.messages() {
+                            failures.note(topic.name, wire.publish(topic, message));
+                        }
+                        if counted {
                             publishing.fetch_sub(1, Ordering::AcqRel);
                         }
-                        Ok(Outgoing::Live(cloud)) => {
-                            failures.note(topics::LIVE.name, publishers.live.publish(cloud));
-                            publishing.fetch_sub(1, Ordering::AcqRel);
-                        }
-                        Ok(Outgoing::Surface(markers)) => {
-                            failures.note(topics::SURFACE.name, publishers.surface.publish(markers));
-                        }
-                        Err(RecvTimeoutError::Timeout) => {}
-                        Err(RecvTimeoutError::Disconnected) => break,
                     }
-                    let watched = publishers.particles.get_subscription_count(&node) > 0
-                        || publishers.wetness.get_subscription_count(&node) > 0;
-                    listened.store(watched, Ordering::Release);
-                    live_listened.store(publishers.live.get_subscription_count(&node) > 0, Ordering::Release);
-                    grains_listened.store(publishers.grains.get_subscription_count(&node) > 0, Ordering::Release);
-                    surface_listened.store(publishers.surface.get_subscription_count(&node) > 0, Ordering::Release);
+                    Err(RecvTimeoutError::Timeout) => {}
+                    Err(RecvTimeoutError::Disconnected) => break,
+                }
+                for (flag, topics) in &watched {
+                    flag.store(topics.iter().any(|t| wire.has_subscribers(t)), Ordering::Release);
                 }
             })
             .context("starting the ROS publisher thread")?;
         Ok(Self {
             sender: Some(sender),
             thread: Some(thread),
-            control,
-            parameter_updates,
+            inlet,
             parameter_changes,
             queued,
             listeners,
