@@ -49,6 +49,8 @@ pub enum StepError {
     NonFinite { field: &'static str, id: u32, stage: &'static str, step: u64, time_s: Real },
     #[error("time step collapsed to {dt_s:e} s at step {step} (t = {time_s} s); the simulation is unstable")]
     TimeStepCollapsed { dt_s: Real, step: u64, time_s: Real },
+    #[error("rank {rank} received a damaged particle at step {step}: {reason}")]
+    Decomposition { rank: usize, step: u64, reason: String },
 }
 
 /// Iterations and errors of an implicit solver's last step (diagnostics, `/soak/stats`).

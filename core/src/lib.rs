@@ -10,6 +10,7 @@
 extern crate self as soak_core;
 
 pub mod behaviours;
+pub mod decomposition;
 pub mod diagnostics;
 pub mod geometry;
 pub mod kernels;

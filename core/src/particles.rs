@@ -28,6 +28,9 @@ pub enum Phase {
 }
 
 impl Phase {
+    pub const ALL: [Phase; 7] =
+        [Phase::Fluid, Phase::Boundary, Phase::Rigid, Phase::Elastic, Phase::Cloth, Phase::Granular, Phase::Control];
+
     /// Whether the pressure solver gives the particle a pressure of its own
     /// (fluid and granular matter flow; the others are boundary volumes to them).
     pub fn flows(self) -> bool {
@@ -71,6 +74,21 @@ macro_rules! columns {
             fn has_len(&self, n: usize) -> bool {
                 true $( && self.$field.len() == n )*
             }
+
+            fn encode_entry(&self, k: usize, out: &mut Vec<u8>) {
+                $( $crate::particles::ColumnValue::put(&self.$field[k], out); )*
+            }
+
+            fn decode_push(&mut self, bytes: &mut &[u8]) -> Result<(), $crate::particles::WireError> {
+                $( let $field = <$ty as $crate::particles::ColumnValue>::get(bytes)?; )*
+                $( self.$field.push($field); )*
+                Ok(())
+            }
+
+            fn decode_into(&mut self, k: usize, bytes: &mut &[u8]) -> Result<(), $crate::particles::WireError> {
+                $( self.$field[k] = <$ty as $crate::particles::ColumnValue>::get(bytes)?; )*
+                Ok(())
+            }
         }
     };
 }
@@ -86,6 +104,70 @@ pub trait Columns: Clone + std::fmt::Debug + Default + Send + Sync + 'static {
     fn select(&mut self, order: &[u32], scratch: &mut PermuteScratch);
     /// Whether every column has `n` entries.
     fn has_len(&self, n: usize) -> bool;
+    /// Appends entry `k` of every column to `out` (a particle sent to another rank).
+    fn encode_entry(&self, k: usize, out: &mut Vec<u8>);
+    /// Appends an entry read from the front of `bytes` (which it advances) to every column.
+    fn decode_push(&mut self, bytes: &mut &[u8]) -> Result<(), WireError>;
+    /// Overwrites entry `k` of every column with one read from the front of `bytes`.
+    fn decode_into(&mut self, k: usize, bytes: &mut &[u8]) -> Result<(), WireError>;
+}
+
+/// A particle's bytes ended early (they come from another rank of the same run).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct WireError;
+
+impl std::fmt::Display for WireError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "a particle's bytes ended early or held an unknown phase code")
+    }
+}
+
+/// A column's element as bytes (native little-endian layout of the run's ranks).
+pub trait ColumnValue: Copy {
+    fn put(&self, out: &mut Vec<u8>);
+    fn get(bytes: &mut &[u8]) -> Result<Self, WireError>;
+}
+
+fn take<const N: usize>(bytes: &mut &[u8]) -> Result<[u8; N], WireError> {
+    let (head, rest) = bytes.split_first_chunk::<N>().ok_or(WireError)?;
+    *bytes = rest;
+    Ok(*head)
+}
+
+macro_rules! column_numbers {
+    ($($ty:ty),*) => {
+        $(impl ColumnValue for $ty {
+            fn put(&self, out: &mut Vec<u8>) {
+                out.extend_from_slice(&self.to_le_bytes());
+            }
+            fn get(bytes: &mut &[u8]) -> Result<Self, WireError> {
+                Ok(<$ty>::from_le_bytes(take(bytes)?))
+            }
+        })*
+    };
+}
+
+column_numbers!(u16, u32, f32, f64);
+
+impl ColumnValue for Vec3 {
+    fn put(&self, out: &mut Vec<u8>) {
+        for c in self.iter() {
+            c.put(out);
+        }
+    }
+    fn get(bytes: &mut &[u8]) -> Result<Self, WireError> {
+        Ok(Vec3::new(Real::get(bytes)?, Real::get(bytes)?, Real::get(bytes)?))
+    }
+}
+
+impl ColumnValue for Phase {
+    fn put(&self, out: &mut Vec<u8>) {
+        out.push(*self as u8);
+    }
+    fn get(bytes: &mut &[u8]) -> Result<Self, WireError> {
+        let [code] = take::<1>(bytes)?;
+        Phase::ALL.into_iter().find(|p| *p as u8 == code).ok_or(WireError)
+    }
 }
 
 /// A method's own block of columns with its type erased (a temperature, a weight):
@@ -93,6 +175,9 @@ pub trait Columns: Clone + std::fmt::Debug + Default + Send + Sync + 'static {
 pub trait MethodColumns: std::any::Any + Send + Sync + std::fmt::Debug {
     fn push_dyn(&mut self, id: u32, new: &NewParticle);
     fn select_dyn(&mut self, order: &[u32], scratch: &mut PermuteScratch);
+    fn encode_dyn(&self, k: usize, out: &mut Vec<u8>);
+    fn decode_push_dyn(&mut self, bytes: &mut &[u8]) -> Result<(), WireError>;
+    fn decode_into_dyn(&mut self, k: usize, bytes: &mut &[u8]) -> Result<(), WireError>;
     fn clone_box(&self) -> Box<dyn MethodColumns>;
     fn as_any(&self) -> &dyn std::any::Any;
     fn as_any_mut(&mut self) -> &mut dyn std::any::Any;
@@ -105,6 +190,18 @@ impl<T: Columns> MethodColumns for T {
 
     fn select_dyn(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
         Columns::select(self, order, scratch)
+    }
+
+    fn encode_dyn(&self, k: usize, out: &mut Vec<u8>) {
+        Columns::encode_entry(self, k, out)
+    }
+
+    fn decode_push_dyn(&mut self, bytes: &mut &[u8]) -> Result<(), WireError> {
+        Columns::decode_push(self, bytes)
+    }
+
+    fn decode_into_dyn(&mut self, k: usize, bytes: &mut &[u8]) -> Result<(), WireError> {
+        Columns::decode_into(self, k, bytes)
     }
 
     fn clone_box(&self) -> Box<dyn MethodColumns> {
@@ -380,6 +477,52 @@ impl Particles {
     /// Largest support radius, or 0 without particles.
     pub fn max_h(&self) -> Real {
         self.h.iter().copied().fold(0.0, Real::max)
+    }
+
+    /// Appends particle `k`, every column and optional block, to `out`: what
+    /// another rank of the same run (the same scene, so the same blocks) reads
+    /// with [`Particles::push_encoded`] or [`Particles::overwrite_encoded`].
+    pub fn encode(&self, k: usize, out: &mut Vec<u8>) {
+        Columns::encode_entry(self, k, out);
+        let o = &self.optional;
+        if let Some(block) = &o.tint {
+            block.encode_entry(k, out);
+        }
+        if let Some(block) = &o.solid {
+            block.encode_entry(k, out);
+        }
+        for block in &o.method_blocks {
+            block.encode_dyn(k, out);
+        }
+    }
+
+    /// Appends the particle read from the front of `bytes`, with its own id.
+    pub fn push_encoded(&mut self, bytes: &mut &[u8]) -> Result<(), WireError> {
+        Columns::decode_push(self, bytes)?;
+        let id = *self.id.last().expect("just pushed");
+        self.next_id = self.next_id.max(id + 1);
+        self.version += 1;
+        self.kept_by_last_removal = None;
+        let mut result = Ok(());
+        each_optional_block!(
+            &mut self.optional,
+            |block| result = result.and_then(|()| Columns::decode_push(block, bytes)),
+            |block| result = result.and_then(|()| block.decode_push_dyn(bytes))
+        );
+        result
+    }
+
+    /// Overwrites particle `k` with the one read from the front of `bytes` (a
+    /// ghost refreshed from its owner; indices and ids stay where they are).
+    pub fn overwrite_encoded(&mut self, k: usize, bytes: &mut &[u8]) -> Result<(), WireError> {
+        Columns::decode_into(self, k, bytes)?;
+        let mut result = Ok(());
+        each_optional_block!(
+            &mut self.optional,
+            |block| result = result.and_then(|()| Columns::decode_into(block, k, bytes)),
+            |block| result = result.and_then(|()| block.decode_into_dyn(k, bytes))
+        );
+        result
     }
 }
 

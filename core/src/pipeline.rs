@@ -96,6 +96,13 @@ pub trait Behaviour: Send + Sync + AsAny {
     fn stages(&self) -> &'static [Stage];
     /// Runs the behaviour's part of `stage`: adds to accelerations, or updates fields.
     fn run(&mut self, stage: Stage, ctx: &mut StepContext);
+    /// Whether the method runs right on a rank of a split simulation
+    /// ([`crate::decomposition`]): it reads only particle fields, within
+    /// [`crate::decomposition::Decomposition::HALO_SUPPORTS`] supports, writes only
+    /// its own particles', and keeps no state beyond the particles' columns.
+    fn decomposes(&self) -> bool {
+        false
+    }
     /// Bound on the time step this behaviour needs (s), if any.
     fn max_dt_s(&self, _ctx: &StepContext) -> Option<Real> {
         None

@@ -31,9 +31,16 @@ pub struct FlowLimits {
 impl FlowLimits {
     /// The limits of `particles` with this step's `pairs` under gravity `g`.
     pub fn of(particles: &Particles, pairs: &PairLists, g: crate::Vec3) -> Self {
+        Self::of_owned(particles, pairs, g, None)
+    }
+
+    /// [`FlowLimits::of`] over the particles `owned` marks (all without it):
+    /// a rank's own particles, not its ghosts, whose accelerations are partial.
+    pub fn of_owned(particles: &Particles, pairs: &PairLists, g: crate::Vec3, owned: Option<&[bool]>) -> Self {
         let hs = &particles.h;
         let (a2h, min_h, max_v2, max_v2_h2) = (0..particles.len())
             .into_par_iter()
+            .filter(|&i| owned.is_none_or(|o| o[i]))
             .map(|i| {
                 let (js, _) = pairs.of(i);
                 let h = js.iter().map(|&j| hs[i].max(hs[j as usize])).fold(Real::INFINITY, Real::min);

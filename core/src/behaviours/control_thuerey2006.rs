@@ -98,6 +98,11 @@ impl Behaviour for ControlThuerey2006 {
         }
     }
 
+    /// Pair forces from neighbours (or control points) onto the particle itself alone.
+    fn decomposes(&self) -> bool {
+        true
+    }
+
     fn stages(&self) -> &'static [Stage] {
         &[Stage::PairForces]
     }

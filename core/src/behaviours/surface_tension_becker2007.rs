@@ -55,6 +55,11 @@ impl Behaviour for SurfaceTensionBecker2007 {
         self.kappa = Self::for_materials(materials).map_or_else(Vec::new, |b| b.kappa);
     }
 
+    /// Pair forces from neighbours (or control points) onto the particle itself alone.
+    fn decomposes(&self) -> bool {
+        true
+    }
+
     fn stages(&self) -> &'static [Stage] {
         &[Stage::PairForces]
     }

@@ -128,6 +128,11 @@ impl Behaviour for ViscosityMonaghan1992 {
         }
     }
 
+    /// Pair forces from neighbours (or control points) onto the particle itself alone.
+    fn decomposes(&self) -> bool {
+        true
+    }
+
     fn stages(&self) -> &'static [Stage] {
         &[Stage::PairForces]
     }

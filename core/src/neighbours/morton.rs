@@ -33,14 +33,17 @@ fn spread(v: u64) -> u64 {
     x
 }
 
-/// The order that sorts points by the Morton code of their cell (stable, so
-/// equal cells keep their relative order and the result is deterministic).
-pub fn zorder_permutation(x: &[Vec3], cell_size: Real) -> Vec<u32> {
+/// The order that sorts points by the Morton code of their cell, and within a
+/// cell by their ids. The key is a point's own, not its place in `x`: any
+/// subset of the points (a rank's slab and halo) comes out in the order the
+/// whole set does, which keeps every neighbour sum in the same order however
+/// the particles are split (`crate::decomposition`).
+pub fn zorder_permutation(x: &[Vec3], ids: &[u32], cell_size: Real) -> Vec<u32> {
     let inv = 1.0 / cell_size;
-    let mut keyed: Vec<(u64, u32)> =
-        x.par_iter().enumerate().map(|(i, p)| (morton(cell_of(p, inv)), i as u32)).collect();
+    let mut keyed: Vec<(u64, u32, u32)> =
+        x.par_iter().zip(ids).enumerate().map(|(i, (p, &id))| (morton(cell_of(p, inv)), id, i as u32)).collect();
     keyed.par_sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    keyed.into_iter().map(|(_, _, i)| i).collect()
 }
 
 #[cfg(test)]

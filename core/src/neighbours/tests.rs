@@ -78,10 +78,17 @@ fn cross_query_matches_oracle() {
 fn zorder_permutation_is_a_permutation_grouping_cells() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let x: Vec<Vec3> = (0..1000).map(|_| Vec3::new(rng.gen(), rng.gen(), rng.gen())).collect();
-    let order = zorder_permutation(&x, 0.1);
+    let ids: Vec<u32> = (0..1000).rev().collect();
+    let order = zorder_permutation(&x, &ids, 0.1);
     let mut seen = order.clone();
     seen.sort_unstable();
     assert_eq!(seen, (0..1000).collect::<Vec<u32>>());
+    // Any subset, in any order, comes out in the order the whole set does.
+    let subset: Vec<usize> = (0..1000).filter(|k| k % 3 != 0).rev().collect();
+    let (sx, sids): (Vec<Vec3>, Vec<u32>) = subset.iter().map(|&k| (x[k], ids[k])).unzip();
+    let sub_order: Vec<u32> = zorder_permutation(&sx, &sids, 0.1).iter().map(|&k| sids[k as usize]).collect();
+    let whole: Vec<u32> = order.iter().map(|&k| ids[k as usize]).filter(|id| sids.contains(id)).collect();
+    assert_eq!(sub_order, whole);
 }
 
 #[test]

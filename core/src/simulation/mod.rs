@@ -2,6 +2,7 @@
 //! of DESIGN.md; each stage is a short method below it.
 
 use crate::behaviours::porous_lenaerts2009::absorbed_mass_kg;
+use crate::decomposition::{Decomposition, Reduce};
 use crate::diagnostics::{StepDiagnostics, StepError};
 use crate::geometry::boundary::BoundaryParticles;
 use crate::geometry::colliders::Collider;
@@ -17,6 +18,7 @@ use crate::timestep::FlowLimits;
 use crate::{Real, Vec3};
 use rayon::prelude::*;
 
+mod decomposed;
 mod finite;
 mod keyframes;
 mod parameters;
@@ -97,6 +99,8 @@ pub struct Simulation {
     applied_properties: Vec<Vec<Real>>,
     /// One weight column's values while they are computed (reused every step).
     weight_scratch: Vec<Real>,
+    /// This rank's share, when the simulation is split over ranks ([`Simulation::decompose`]).
+    decomposition: Option<Decomposition>,
 }
 
 impl Simulation {
@@ -132,6 +136,7 @@ impl Simulation {
             domain: Domain::around([]),
             applied_properties: Vec::new(),
             weight_scratch: Vec::new(),
+            decomposition: None,
         };
         sim.start_keyframes();
         sim.domain = Domain::around(sim.scene_points());
@@ -198,7 +203,7 @@ impl Simulation {
         self.finite_guard().check(&self.particles.v, "velocity", Stage::Timeline)?;
         self.evaluate_timeline();
         clock.lap(Stage::Timeline);
-        self.find_neighbours();
+        self.find_neighbours()?;
         clock.lap(Stage::Neighbours);
         self.density_pass()?;
         clock.lap(Stage::Density);
@@ -247,34 +252,50 @@ impl Simulation {
     /// Z-order) only when some particle moved more than half the skin since the
     /// last build, so they always hold every pair within max(hi, hj); then keeps
     /// this step's exact pairs.
-    fn find_neighbours(&mut self) {
-        self.rebuild_candidates_if_stale();
+    fn find_neighbours(&mut self) -> Result<(), StepError> {
+        self.rebuild_candidates_if_stale()?;
         let nb = &mut self.neighbours;
         let fluid = PointSet { x: &self.particles.x, h: &self.particles.h };
         let walls = PointSet { x: &self.boundary.x, h: &self.boundary.h };
         nb.fluid_pairs.refresh(&nb.fluid, fluid, fluid);
         nb.wall_pairs.refresh(&nb.walls, fluid, walls);
+        Ok(())
     }
 
-    fn rebuild_candidates_if_stale(&mut self) {
-        let max_h = self.particles.max_h().max(self.boundary.h.iter().copied().fold(0.0, Real::max));
+    fn rebuild_candidates_if_stale(&mut self) -> Result<(), StepError> {
+        let local_max_h = self.particles.max_h().max(self.boundary.h.iter().copied().fold(0.0, Real::max));
+        let max_h = self.reduced(local_max_h, Reduce::Max);
         let skin = self.settings.neighbour_skin_ratio * max_h;
-        let nb = &mut self.neighbours;
-        if nb.valid {
+        if self.neighbours.valid {
+            let owned = self.decomposition.as_ref().map(Decomposition::owned);
             let moved2 = self
                 .particles
                 .x
                 .par_iter()
-                .zip(nb.x_at_build.par_iter())
-                .map(|(x, x0)| (x - x0).norm_squared())
+                .zip(self.neighbours.x_at_build.par_iter())
+                .enumerate()
+                .filter(|(i, _)| owned.is_none_or(|o| o[*i]))
+                .map(|(_, (x, x0))| (x - x0).norm_squared())
                 .reduce(|| 0.0, Real::max);
-            if moved2 < 0.25 * skin * skin {
+            if self.reduced(moved2, Reduce::Max) < 0.25 * skin * skin {
                 self.diagnostics.neighbours_rebuilt = false;
-                return;
+                return Ok(());
             }
         }
-        let order = zorder_permutation(&self.particles.x, max_h + skin);
+        let nb = &mut self.neighbours;
+        if let Some(d) = &mut self.decomposition {
+            let halo = Decomposition::halo_m(max_h, skin);
+            d.redistribute(&mut self.particles, halo, &mut nb.scratch).map_err(|e| StepError::Decomposition {
+                rank: d.rank(),
+                step: self.step,
+                reason: e.to_string(),
+            })?;
+        }
+        let order = zorder_permutation(&self.particles.x, &self.particles.id, max_h + skin);
         self.particles.permute(&order, &mut nb.scratch);
+        if let Some(d) = &mut self.decomposition {
+            d.reindex(&self.particles);
+        }
         let fluid = PointSet { x: &self.particles.x, h: &self.particles.h };
         let walls = PointSet { x: &self.boundary.x, h: &self.boundary.h };
         nb.search.search(fluid, fluid, true, skin, &mut nb.fluid);
@@ -288,6 +309,7 @@ impl Simulation {
         nb.valid = true;
         nb.rebuilds += 1;
         self.diagnostics.neighbours_rebuilt = true;
+        Ok(())
     }
 
     /// What a stage works on, and the models that work on it (borrowed apart).
@@ -372,8 +394,10 @@ impl Simulation {
         };
         self.step_dt_s = Some(dt);
         let colliders = &self.colliders;
+        let owned = self.decomposition.as_ref().map(Decomposition::owned);
         let p = &mut self.particles;
-        // One pass: integrate, collide, and find the first non-finite particle.
+        // One pass: integrate, collide, and find the first non-finite particle
+        // (of this rank's own: a ghost is its owner's to judge).
         let (corrections, first_bad) =
             p.x.par_iter_mut()
                 .zip(p.v.par_iter_mut())
@@ -386,7 +410,7 @@ impl Simulation {
                     // Rigid particles are placed by their body, which handles its contacts.
                     let collides = *phase != Phase::Rigid;
                     let hits = if collides { colliders.iter().filter(|c| c.enforce(x, v)).count() } else { 0 };
-                    let finite = x.iter().chain(v.iter()).all(|c| c.is_finite());
+                    let finite = x.iter().chain(v.iter()).all(|c| c.is_finite()) || owned.is_some_and(|o| !o[i]);
                     (hits, if finite { usize::MAX } else { i })
                 })
                 .reduce(|| (0, usize::MAX), |p, q| (p.0 + q.0, p.1.min(q.1)));
@@ -406,6 +430,13 @@ impl Simulation {
                 b.change_particles(dt, &mut ctx);
             }
             clock.lap(Stage::MassExchange);
+        }
+        if let Some(d) = &mut self.decomposition {
+            d.refresh(&mut self.particles).map_err(|e| StepError::Decomposition {
+                rank: d.rank(),
+                step: self.step,
+                reason: e.to_string(),
+            })?;
         }
         // Mass exchange may have removed or created particles: the lists follow
         // a removal alone, anything else rebuilds them.
@@ -441,7 +472,9 @@ impl Simulation {
 
     /// Δt of Eq 3.15 for the current accelerations, velocities and behaviours.
     fn next_dt_s(&mut self) -> Real {
-        let limits = FlowLimits::of(&self.particles, &self.neighbours.fluid_pairs, self.settings.gravity_m_s2);
+        let owned = self.decomposition.as_ref().map(Decomposition::owned);
+        let limits =
+            FlowLimits::of_owned(&self.particles, &self.neighbours.fluid_pairs, self.settings.gravity_m_s2, owned);
         let mut dt = self.solver.max_dt_s(&self.materials, &limits).min(limits.force_dt_s);
         let (ctx, _, behaviours) = self.split();
         for b in behaviours.iter() {
@@ -449,28 +482,32 @@ impl Simulation {
                 dt = dt.min(limit);
             }
         }
-        (self.settings.cfl_factor * dt).min(self.settings.max_dt_s)
+        let dt = (self.settings.cfl_factor * dt).min(self.settings.max_dt_s);
+        self.reduced(dt, Reduce::Min)
     }
 
     fn update_diagnostics(&mut self, stage_seconds: [f64; Stage::COUNT], collider_corrections: usize) {
         let p = &self.particles;
         let materials = &self.materials;
         let g = self.settings.gravity_m_s2;
+        let owned = self.decomposition.as_ref().map(Decomposition::owned);
+        let own = |i: usize| owned.is_none_or(|o| o[i]);
         let d = &mut self.diagnostics;
         d.step = self.step;
         d.time_s = self.time_s;
-        d.particles = p.len();
+        d.particles = (0..p.len()).filter(|&i| own(i)).count();
         d.boundary_particles = self.boundary.len();
         d.stage_seconds = stage_seconds;
         d.collider_corrections = collider_corrections;
         d.neighbour_pairs = self.neighbours.fluid_pairs.pair_count();
         d.particles_per_material.clear();
         d.particles_per_material.resize(materials.len(), 0);
-        for &m in &p.material {
-            d.particles_per_material[m as usize] += 1;
+        for (i, &m) in p.material.iter().enumerate() {
+            d.particles_per_material[m as usize] += own(i) as usize;
         }
-        let sums = (0..p.len())
+        let mut sums = (0..p.len())
             .into_par_iter()
+            .filter(|&i| own(i))
             .map(|i| {
                 let m = p.mass[i];
                 let speed2 = p.v[i].norm_squared();
@@ -488,6 +525,15 @@ impl Simulation {
                 }
             })
             .reduce(Sums::default, Sums::merge);
+        if let Some(dec) = &mut self.decomposition {
+            sums = sums.over_ranks(dec);
+            d.particles = dec.reduce(d.particles as f64, Reduce::Sum) as usize;
+            d.neighbour_pairs = dec.reduce(d.neighbour_pairs as f64, Reduce::Sum) as usize;
+            d.collider_corrections = dec.reduce(d.collider_corrections as f64, Reduce::Sum) as usize;
+            for count in &mut d.particles_per_material {
+                *count = dec.reduce(*count as f64, Reduce::Sum) as usize;
+            }
+        }
         d.fluid_mass_kg = sums.fluid_mass;
         d.absorbed_mass_kg = absorbed_mass_kg(p);
         d.kinetic_energy_j = sums.kinetic;
@@ -547,6 +593,24 @@ struct Sums {
 }
 
 impl Sums {
+    /// The sums and maxima over every rank.
+    fn over_ranks(self, d: &mut Decomposition) -> Sums {
+        let mut sum = |v: Real| d.reduce(crate::real_to_f64(v), Reduce::Sum) as Real;
+        let (fluid_mass, kinetic, potential, compression) =
+            (sum(self.fluid_mass), sum(self.kinetic), sum(self.potential), sum(self.compression));
+        let fluid_count = d.reduce(self.fluid_count as f64, Reduce::Sum) as usize;
+        let mut max = |v: Real| d.reduce(crate::real_to_f64(v), Reduce::Max) as Real;
+        Sums {
+            fluid_mass,
+            fluid_count,
+            kinetic,
+            potential,
+            compression,
+            max_compression: max(self.max_compression),
+            max_speed2: max(self.max_speed2),
+        }
+    }
+
     fn merge(a: Sums, b: Sums) -> Sums {
         Sums {
             fluid_mass: a.fluid_mass + b.fluid_mass,

@@ -5,7 +5,7 @@
 //! scales what it does to the particle by it; a method without a column acts
 //! with weight 1. Scenes without weight tracks have no weights at all.
 
-use crate::particles::{permute_field, Columns, NewParticle, PermuteScratch, ScratchBuffer};
+use crate::particles::{permute_field, ColumnValue, Columns, NewParticle, PermuteScratch, ScratchBuffer, WireError};
 use crate::Real;
 
 /// The weight columns, one per weighted method.
@@ -51,6 +51,27 @@ impl Columns for BehaviourWeights {
 
     fn has_len(&self, n: usize) -> bool {
         self.columns.iter().all(|(_, w)| w.len() == n)
+    }
+
+    fn encode_entry(&self, k: usize, out: &mut Vec<u8>) {
+        for (_, w) in &self.columns {
+            w[k].put(out);
+        }
+    }
+
+    fn decode_push(&mut self, bytes: &mut &[u8]) -> Result<(), WireError> {
+        let values = self.columns.iter().map(|_| Real::get(bytes)).collect::<Result<Vec<_>, _>>()?;
+        for ((_, w), v) in self.columns.iter_mut().zip(values) {
+            w.push(v);
+        }
+        Ok(())
+    }
+
+    fn decode_into(&mut self, k: usize, bytes: &mut &[u8]) -> Result<(), WireError> {
+        for (_, w) in &mut self.columns {
+            w[k] = Real::get(bytes)?;
+        }
+        Ok(())
     }
 }
 

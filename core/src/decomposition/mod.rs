@@ -1,0 +1,298 @@
+//! Domain decomposition: one simulation split over ranks (processes on one or
+//! many machines, or threads), the way DualSPHysics' multi-GPU version, GPUSPH
+//! and SPH-flow scale. Core knows nothing of MPI: ranks talk through an
+//! [`Exchange`] (the node's MPI ranks, or [`ThreadExchange`] in one process).
+//!
+//! - **Slabs** ([`Slabs`]) along the scene's longest axis, boundaries on
+//!   multiples of the neighbour grid's cell, each rank starting with about the
+//!   same number of particles.
+//! - **Halos.** Each rank also holds copies (ghosts) of the other ranks'
+//!   particles within [`Decomposition::halo_m`] of its slab: three supports
+//!   plus the Verlet skin. Three, because an own particle's pressure force
+//!   reads its neighbours' pressures, a pressure is WCSPH's Shepard-normalised
+//!   density ρ' (Eq 3.5), a neighbour sum of the raw densities, and a raw
+//!   density is a neighbour sum again: with ghosts three supports deep, every
+//!   value an own particle reads is computed right on its own rank, and a step
+//!   needs one exchange, not one per level (one support and an exchange after
+//!   each level would send less per rebuild and more per step).
+//! - **Migration.** When the neighbour lists are rebuilt (a decision all ranks
+//!   take together, on the largest displacement of any rank), ghosts are
+//!   dropped, particles that left a slab go to their new owner, and the halos
+//!   are sent again. Between rebuilds a particle moves less than half the
+//!   skin, which the halo's skin covers.
+//! - **Refresh.** After each step's integration every ghost is overwritten
+//!   with its owner's particle, all fields.
+//! - **Reductions.** Δt is the minimum over ranks; the diagnostics sum and take
+//!   maxima over ranks.
+//!
+//! **Results do not depend on the rank count.** A particle's every neighbour
+//! sum runs over the same neighbours in the same order on any split: the
+//! Z-order sorts by cell and then by id ([`crate::neighbours::zorder_permutation`]),
+//! so a rank's particles (own and ghosts) come out in the order the whole set
+//! does, and the grid search visits cells and their points in that order. The
+//! minimum of Δt is exact. So positions are bitwise those of one rank.
+//!
+//! Not decomposed yet, and refused with the reason by [`Simulation::decompose`]
+//! (`crate::Simulation`): implicit solvers (DFSPH's iterations would exchange
+//! their unknowns each iteration and sum their errors exactly), emitters, and
+//! the methods with non-local state (rigid bodies, clusters, porous flow).
+
+mod slabs;
+#[cfg(test)]
+mod tests;
+mod threads;
+
+pub use slabs::Slabs;
+pub use threads::ThreadExchange;
+
+use crate::particles::{Particles, PermuteScratch, WireError};
+use crate::Real;
+
+/// An associative operation over one value per rank, applied in rank order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Reduce {
+    Min,
+    Max,
+    Sum,
+}
+
+impl Reduce {
+    pub fn over(self, values: impl Iterator<Item = f64>) -> f64 {
+        match self {
+            Reduce::Min => values.fold(f64::INFINITY, f64::min),
+            Reduce::Max => values.fold(f64::NEG_INFINITY, f64::max),
+            Reduce::Sum => values.sum(),
+        }
+    }
+}
+
+/// How ranks talk: every rank calls the same methods in the same order.
+pub trait Exchange: Send {
+    fn rank(&self) -> usize;
+    fn ranks(&self) -> usize;
+    /// Sends `outgoing[r]` to every rank r (one entry per rank; this rank's own
+    /// is handed back) and returns, by rank, what each sent to this one.
+    fn all_to_all(&mut self, outgoing: Vec<Vec<u8>>) -> Vec<Vec<u8>>;
+    /// `op` over every rank's `value`, on every rank.
+    fn all_reduce(&mut self, value: f64, op: Reduce) -> f64;
+
+    /// Every rank's bytes on rank 0 (by rank), `None` elsewhere.
+    fn gather(&mut self, bytes: Vec<u8>) -> Option<Vec<Vec<u8>>> {
+        let mut outgoing = vec![Vec::new(); self.ranks()];
+        outgoing[0] = bytes;
+        let received = self.all_to_all(outgoing);
+        (self.rank() == 0).then_some(received)
+    }
+
+    /// Rank 0's bytes, on every rank.
+    fn broadcast(&mut self, bytes: Vec<u8>) -> Vec<u8> {
+        let outgoing = if self.rank() == 0 { vec![bytes; self.ranks()] } else { vec![Vec::new(); self.ranks()] };
+        self.all_to_all(outgoing).swap_remove(0)
+    }
+}
+
+/// What the exchange carried, for `soak bench --only mpi`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Traffic {
+    /// Particle bytes this rank sent to other ranks: migrants, halos, refreshes.
+    pub bytes_sent: u64,
+    /// Rebuilds (migration and new halos) so far.
+    pub redistributions: u64,
+    /// Ghosts this rank holds now.
+    pub ghosts: usize,
+    /// Particles this rank owns now.
+    pub owned: usize,
+}
+
+/// One rank's share of a decomposed simulation.
+pub struct Decomposition {
+    exchange: Box<dyn Exchange>,
+    pub slabs: Slabs,
+    /// Per local index: whether this rank owns the particle (false: a ghost).
+    owned: Vec<bool>,
+    /// Ids of own particles that are ghosts on each rank, in the order sent.
+    ghosts_sent: Vec<Vec<u32>>,
+    /// Ids of the ghosts received from each rank, in the order received.
+    ghosts_received: Vec<Vec<u32>>,
+    /// Local index by id (refreshed after each redistribution and reordering).
+    index_by_id: Vec<u32>,
+    traffic: Traffic,
+}
+
+impl Decomposition {
+    pub fn new(exchange: Box<dyn Exchange>, slabs: Slabs) -> Self {
+        let ranks = exchange.ranks();
+        Self {
+            exchange,
+            slabs,
+            owned: Vec::new(),
+            ghosts_sent: vec![Vec::new(); ranks],
+            ghosts_received: vec![Vec::new(); ranks],
+            index_by_id: Vec::new(),
+            traffic: Traffic::default(),
+        }
+    }
+
+    pub fn rank(&self) -> usize {
+        self.exchange.rank()
+    }
+
+    pub fn ranks(&self) -> usize {
+        self.exchange.ranks()
+    }
+
+    /// Neighbour levels a step reads through (module docs).
+    pub const HALO_SUPPORTS: Real = 3.0;
+
+    /// How deep the halos are for particles of support `max_h` and a Verlet skin `skin`.
+    pub fn halo_m(max_h: Real, skin: Real) -> Real {
+        Self::HALO_SUPPORTS * max_h + skin
+    }
+
+    /// Per local index: whether this rank owns the particle.
+    pub fn owned(&self) -> &[bool] {
+        &self.owned
+    }
+
+    pub fn traffic(&self) -> Traffic {
+        self.traffic
+    }
+
+    pub fn reduce(&mut self, value: f64, op: Reduce) -> f64 {
+        self.exchange.all_reduce(value, op)
+    }
+
+    pub fn exchange(&mut self) -> &mut dyn Exchange {
+        self.exchange.as_mut()
+    }
+
+    /// Keeps only this rank's particles of a simulation every rank built whole.
+    pub fn keep_own(&mut self, particles: &mut Particles, scratch: &mut PermuteScratch) {
+        let me = self.rank();
+        let doomed: Vec<bool> = particles.x.iter().map(|x| self.slabs.owner(x) != me).collect();
+        particles.remove(&doomed, scratch);
+        self.owned = vec![true; particles.len()];
+    }
+
+    /// Drops the ghosts, sends particles that left this rank's slab to their
+    /// owner, and exchanges new halos `halo_m` deep. The caller reorders the
+    /// particles afterwards and then calls [`Decomposition::reindex`].
+    pub fn redistribute(
+        &mut self,
+        particles: &mut Particles,
+        halo_m: Real,
+        scratch: &mut PermuteScratch,
+    ) -> Result<(), WireError> {
+        let (me, ranks) = (self.rank(), self.ranks());
+        let ghosts: Vec<bool> = self.owned.iter().map(|o| !o).collect();
+        particles.remove(&ghosts, scratch);
+
+        let mut outgoing = vec![Vec::new(); ranks];
+        let mut leaving = vec![false; particles.len()];
+        for (k, x) in particles.x.iter().enumerate() {
+            let owner = self.slabs.owner(x);
+            if owner != me {
+                particles.encode(k, &mut outgoing[owner]);
+                leaving[k] = true;
+            }
+        }
+        particles.remove(&leaving, scratch);
+        for bytes in self.send(outgoing) {
+            let mut rest = &bytes[..];
+            while !rest.is_empty() {
+                particles.push_encoded(&mut rest)?;
+            }
+        }
+        let owned_count = particles.len();
+
+        let mut outgoing = vec![Vec::new(); ranks];
+        for sent in &mut self.ghosts_sent {
+            sent.clear();
+        }
+        for (k, x) in particles.x.iter().enumerate() {
+            for r in self.slabs.near(x, halo_m, me) {
+                particles.encode(k, &mut outgoing[r]);
+                self.ghosts_sent[r].push(particles.id[k]);
+            }
+        }
+        for (from, bytes) in self.send(outgoing).into_iter().enumerate() {
+            self.ghosts_received[from].clear();
+            let mut rest = &bytes[..];
+            while !rest.is_empty() {
+                particles.push_encoded(&mut rest)?;
+                self.ghosts_received[from].push(*particles.id.last().expect("just pushed"));
+            }
+        }
+        self.owned = (0..particles.len()).map(|k| k < owned_count).collect();
+        self.traffic.redistributions += 1;
+        Ok(())
+    }
+
+    /// After the particles were reordered: which local indices are own.
+    pub fn reindex(&mut self, particles: &Particles) {
+        particles.index_by_id(&mut self.index_by_id);
+        let mut owned = vec![true; particles.len()];
+        for &id in self.ghosts_received.iter().flatten() {
+            owned[self.index_by_id[id as usize] as usize] = false;
+        }
+        self.owned = owned;
+        self.traffic.ghosts = self.owned.iter().filter(|o| !**o).count();
+        self.traffic.owned = self.owned.len() - self.traffic.ghosts;
+    }
+
+    /// Overwrites every ghost with its owner's particle as it is now.
+    pub fn refresh(&mut self, particles: &mut Particles) -> Result<(), WireError> {
+        let index = &self.index_by_id;
+        let outgoing: Vec<Vec<u8>> = self
+            .ghosts_sent
+            .iter()
+            .map(|ids| {
+                let mut bytes = Vec::new();
+                for &id in ids {
+                    particles.encode(index[id as usize] as usize, &mut bytes);
+                }
+                bytes
+            })
+            .collect();
+        let received = self.send(outgoing);
+        for (bytes, ids) in received.iter().zip(&self.ghosts_received) {
+            let mut rest = &bytes[..];
+            for &id in ids {
+                particles.overwrite_encoded(self.index_by_id[id as usize] as usize, &mut rest)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Every rank's own particles on rank 0, in id order (`None` on the others).
+    pub fn gather(
+        &mut self,
+        particles: &Particles,
+        scratch: &mut PermuteScratch,
+    ) -> Result<Option<Particles>, WireError> {
+        let mut bytes = Vec::new();
+        for k in (0..particles.len()).filter(|&k| self.owned[k]) {
+            particles.encode(k, &mut bytes);
+        }
+        let Some(parts) = self.exchange.gather(bytes) else { return Ok(None) };
+        let mut all = particles.clone();
+        all.remove(&vec![true; all.len()], scratch);
+        for part in parts {
+            let mut rest = &part[..];
+            while !rest.is_empty() {
+                all.push_encoded(&mut rest)?;
+            }
+        }
+        let mut order: Vec<u32> = (0..all.len() as u32).collect();
+        order.sort_unstable_by_key(|&k| all.id[k as usize]);
+        all.permute(&order, scratch);
+        Ok(Some(all))
+    }
+
+    fn send(&mut self, mut outgoing: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
+        let me = self.rank();
+        outgoing[me].clear();
+        self.traffic.bytes_sent += outgoing.iter().map(|b| b.len() as u64).sum::<u64>();
+        self.exchange.all_to_all(outgoing)
+    }
+}

@@ -1,0 +1,78 @@
+//! A split run gives the bits of the whole: the dam break (WCSPH) on one
+//! rank, and on two and three ranks as threads ([`ThreadExchange`]).
+
+use super::ThreadExchange;
+use crate::scene::Scene;
+use crate::{Real, Simulation, Vec3};
+
+const STEPS: usize = 200;
+
+fn dam_break() -> Simulation {
+    let text = crate::scene::builtin_text("dam_break").expect("built-in");
+    let overrides = ["solver.pressure=\"wcsph_becker2007\"".to_string(), "solver.particle_spacing_m=0.05".to_string()];
+    Scene::parse_with_overrides(text, "dam_break", &overrides).unwrap().instantiate().unwrap()
+}
+
+/// Positions by id after `STEPS` steps, and the number of times the lists were rebuilt.
+fn run(ranks: Option<usize>) -> (Vec<Vec3>, u64) {
+    match ranks {
+        None => {
+            let mut sim = dam_break();
+            for _ in 0..STEPS {
+                sim.step().unwrap();
+            }
+            (sim.particles.positions_by_id(), sim.neighbour_rebuilds())
+        }
+        Some(n) => {
+            let handles: Vec<_> = ThreadExchange::group(n)
+                .into_iter()
+                .map(|exchange| {
+                    std::thread::spawn(move || {
+                        let mut sim = dam_break().decompose(Box::new(exchange)).unwrap();
+                        for _ in 0..STEPS {
+                            sim.step().unwrap();
+                        }
+                        let traffic = sim.decomposition().unwrap().traffic();
+                        let all = sim.gather_particles().unwrap();
+                        (all.map(|p| p.positions_by_id()), sim.neighbour_rebuilds(), traffic)
+                    })
+                })
+                .collect();
+            let results: Vec<_> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+            assert!(results.iter().all(|r| r.2.ghosts > 0 && r.2.owned > 0), "every rank holds a share and a halo");
+            let rebuilds = results[0].1;
+            (results.into_iter().find_map(|r| r.0).expect("rank 0 gathers"), rebuilds)
+        }
+    }
+}
+
+fn same_bits(a: &[Vec3], b: &[Vec3]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (0..3).all(|k| p[k].to_bits() == q[k].to_bits()))
+}
+
+#[test]
+fn a_split_dam_break_moves_every_particle_to_the_same_bits() {
+    let (whole, rebuilds) = run(None);
+    assert!(rebuilds > 1, "the lists must be rebuilt during the run, so that particles migrate");
+    let moved = whole.iter().filter(|x| x.y < 0.9 * 1.0).count();
+    assert!(moved > 0);
+    for ranks in [2, 3, 4] {
+        let (split, split_rebuilds) = run(Some(ranks));
+        assert_eq!(split_rebuilds, rebuilds, "{ranks} ranks rebuilt the lists at other steps");
+        let worst = whole.iter().zip(&split).map(|(a, b)| (a - b).norm()).fold(0.0 as Real, Real::max);
+        assert!(same_bits(&whole, &split), "{ranks} ranks: positions differ by up to {worst:e} m");
+    }
+}
+
+#[test]
+fn what_does_not_split_yet_is_refused_with_the_reason() {
+    let text = crate::scene::builtin_text("dam_break").expect("built-in");
+    let dfsph = Scene::parse(text, "dam_break").unwrap().instantiate().unwrap();
+    let exchange = ThreadExchange::group(1).pop().unwrap();
+    let e = dfsph.decompose(Box::new(exchange)).err().expect("refused");
+    assert!(e.contains("implicit") && e.contains("wcsph_becker2007"), "{e}");
+    let text = crate::scene::builtin_text("boxes_in_tank").expect("built-in");
+    let rigid = Scene::parse_with_overrides(text, "boxes_in_tank", &["solver.pressure=\"wcsph_becker2007\"".into()]);
+    let e = rigid.unwrap().instantiate().unwrap().decompose(Box::new(ThreadExchange::group(1).pop().unwrap()));
+    assert!(e.err().expect("refused").contains("rigid_bodies_baraff1997"));
+}
