@@ -16,6 +16,8 @@ pub mod outputs;
 pub mod play;
 pub mod plot;
 pub mod ply;
+#[cfg(feature = "mpi")]
+pub mod ranks;
 pub mod refusal;
 pub mod report;
 pub mod rerun_view;

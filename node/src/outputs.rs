@@ -31,6 +31,15 @@ pub enum OnRecordError {
     Continue,
 }
 
+/// The inputs [`Outputs::apply_inputs`] applied at one step boundary: what the
+/// other ranks of a split run apply too.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Applied {
+    pub parameters: Vec<(String, ParameterValue)>,
+    /// The control cloud taken (CDR), the last of the boundary's.
+    pub control: Option<Vec<u8>>,
+}
+
 /// Where a run's frames go, and how often.
 pub struct OutputOptions<'a> {
     pub export_dir: Option<&'a Path>,
@@ -154,8 +163,9 @@ impl Outputs {
     /// Applies the inputs that arrived — control clouds and parameter changes —
     /// at this step boundary, and records each accepted one at this boundary's
     /// time so that a replay applies it here too. Refused ones are counted by kind.
-    pub fn apply_inputs(&mut self, sim: &mut Simulation) -> Result<()> {
-        let Some(node) = &self.ros else { return Ok(()) };
+    pub fn apply_inputs(&mut self, sim: &mut Simulation) -> Result<Applied> {
+        let mut applied_inputs = Applied::default();
+        let Some(node) = &self.ros else { return Ok(applied_inputs) };
         let (changes, control) = (node.take_parameter_changes(), node.take_control());
         for change in changes {
             let applied = change.and_then(|(name, value)| {
@@ -174,6 +184,7 @@ impl Outputs {
             match applied {
                 Ok(Some((name, ParameterValue::Double(v)))) => {
                     eprintln!("soak: {name} = {v} from the next step on");
+                    applied_inputs.parameters.push((name.clone(), ParameterValue::Double(v)));
                     let event = ParameterEvent {
                         stamp: cloud::header(sim).stamp,
                         node: "/soak".into(),
@@ -201,7 +212,9 @@ impl Outputs {
                 Ok((cloud, control)) => {
                     sim.set_external_control(control);
                     let time_ns = cloud::header(sim).stamp.as_nanos();
-                    self.record(|r| r.write_encoded(CONTROL_TOPIC, time_ns, cdr::encode_point_cloud(&cloud)))?;
+                    let encoded = cdr::encode_point_cloud(&cloud);
+                    applied_inputs.control = Some(encoded.clone());
+                    self.record(|r| r.write_encoded(CONTROL_TOPIC, time_ns, encoded))?;
                 }
                 Err(refused) => {
                     self.counters.refused.count(Input::ControlParticles, refused.kind);
@@ -209,7 +222,7 @@ impl Outputs {
                 }
             }
         }
-        Ok(())
+        Ok(applied_inputs)
     }
 
     /// At a step boundary: a frame when the output interval of simulated time
@@ -328,6 +341,11 @@ impl Outputs {
     }
 
     /// PLY frames written so far.
+    /// Simulated time between frames (the scene's `output.interval_s`).
+    pub fn frame_interval_s(&self) -> f64 {
+        self.frame_interval_s
+    }
+
     pub fn exported_frames(&self) -> usize {
         if self.export_dir.is_some() {
             self.frames

@@ -57,6 +57,10 @@ pub struct RunArgs {
     /// Print a diagnostics line every this many simulated seconds.
     #[arg(long, value_name = "SECONDS")]
     pub log_interval: Option<f64>,
+    /// Split the run over the ranks of `mpirun -n N soak run … --mpi` (a soak built
+    /// with the cargo feature `mpi`); rank 0 is the node and the recorder.
+    #[arg(long)]
+    pub mpi: bool,
 }
 
 /// What a run did, for the summary line and tests.
@@ -76,8 +80,13 @@ pub struct RunSummary {
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 static HANDLER: Once = Once::new();
 
+/// Whether Ctrl-C or SIGTERM asked the run to end.
+pub(crate) fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
 /// Ctrl-C and SIGTERM end the run at the next step and close the recording.
-fn watch_for_interrupts() {
+pub(crate) fn watch_for_interrupts() {
     HANDLER.call_once(|| {
         if let Err(e) = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst)) {
             eprintln!("soak: cannot watch for Ctrl-C ({e}); an interrupted recording will lack its summary");
@@ -86,16 +95,18 @@ fn watch_for_interrupts() {
 }
 
 pub fn run(args: RunArgs) -> Result<RunSummary> {
+    if args.mpi {
+        #[cfg(feature = "mpi")]
+        return crate::ranks::run_split(args);
+        #[cfg(not(feature = "mpi"))]
+        return Err(anyhow!(
+            "--mpi: this soak was built without MPI; install MPI (scripts/install-mpi.sh) and build it with \
+             `cargo build --release -p soak-node --features mpi`"
+        ));
+    }
     let name = args.scene.as_deref().unwrap_or(scene_arg::DEFAULT_SCENE);
     let scene = scene_arg::load(name, &args.set)?;
-    let until = match args.until {
-        Some(t) if t.is_finite() && t > 0.0 => t,
-        Some(t) => return Err(anyhow!("--until {t}: must be a positive number of seconds")),
-        None => soak_core::real_to_f64(scene.solver.base.end_time_s.get()),
-    };
-    if !(args.publish_hz.is_finite() && args.publish_hz >= 0.0) {
-        return Err(anyhow!("--publish-hz {}: must be a number ≥ 0", args.publish_hz));
-    }
+    let until = end_time(&args, &scene)?;
     let mut sim = scene.instantiate().map_err(|e| anyhow!("invalid scene: {e}"))?;
     let mut outputs = open_outputs(&args, &scene, &sim)?;
     watch_for_interrupts();
@@ -129,8 +140,20 @@ pub fn run(args: RunArgs) -> Result<RunSummary> {
     Ok(summary)
 }
 
+/// `--until`, or the scene's end time; and `--publish-hz` checked.
+pub(crate) fn end_time(args: &RunArgs, scene: &Scene) -> Result<f64> {
+    if !(args.publish_hz.is_finite() && args.publish_hz >= 0.0) {
+        return Err(anyhow!("--publish-hz {}: must be a number ≥ 0", args.publish_hz));
+    }
+    match args.until {
+        Some(t) if t.is_finite() && t > 0.0 => Ok(t),
+        Some(t) => Err(anyhow!("--until {t}: must be a positive number of seconds")),
+        None => Ok(soak_core::real_to_f64(scene.solver.base.end_time_s.get())),
+    }
+}
+
 /// The PLY export, the recording, the ROS 2 node and Rerun, as the arguments ask.
-fn open_outputs(args: &RunArgs, scene: &Scene, sim: &Simulation) -> Result<Outputs> {
+pub(crate) fn open_outputs(args: &RunArgs, scene: &Scene, sim: &Simulation) -> Result<Outputs> {
     let record = (!args.no_record).then(|| args.record.clone().unwrap_or_else(|| default_recording_name(&scene.name)));
     let ros = if args.no_ros {
         None
@@ -230,7 +253,7 @@ fn diagnostics_line(d: &StepDiagnostics) -> String {
 
 /// The closing lines: speed in simulated seconds per wall second and
 /// particle-steps, and the stages that took the time.
-fn print_summary(summary: &RunSummary, sim: &Simulation, stage_seconds: &[f64; Stage::COUNT]) {
+pub(crate) fn print_summary(summary: &RunSummary, sim: &Simulation, stage_seconds: &[f64; Stage::COUNT]) {
     let wall_s = summary.wall_s;
     let d = sim.diagnostics();
     eprintln!(

@@ -67,7 +67,7 @@ impl Reduce {
 }
 
 /// How ranks talk: every rank calls the same methods in the same order.
-pub trait Exchange: Send {
+pub trait Exchange: Send + Sync {
     fn rank(&self) -> usize;
     fn ranks(&self) -> usize;
     /// Sends `outgoing[r]` to every rank r (one entry per rank; this rank's own
