@@ -193,7 +193,7 @@ fn simulate(sim: &mut Simulation, outputs: &mut Outputs, until: f64, log_interva
     let mut progress = Progress { stage_seconds: [0.0; Stage::COUNT], interrupted: false };
     let mut next_log = 0.0;
     while soak_core::real_to_f64(sim.time_s()) < until {
-        if INTERRUPTED.load(Ordering::SeqCst) {
+        if interrupted() {
             progress.interrupted = true;
             eprintln!("soak: interrupted at t = {:.4} s", sim.time_s());
             break;

@@ -12,6 +12,7 @@ mod cpu;
 mod granular;
 mod node_overhead;
 mod race;
+mod ranks;
 mod surfaces;
 
 use crate::plot::{self, Series};
@@ -113,6 +114,9 @@ pub enum BenchPart {
     /// Surface meshes: time per frame at 16k and 100k particles, and the
     /// simulation's cost with surfaces on against off.
     Surfaces,
+    /// The dam break split over 2 MPI ranks against 1 rank × 2 threads, with
+    /// its communication, at 16k and 1M particles (a soak built with `--features mpi`).
+    Mpi,
 }
 
 pub fn bench(args: BenchArgs) -> Result<ExitCode> {
@@ -217,6 +221,11 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     // 7b. What the surfaces cost.
     if wants(BenchPart::Surfaces) {
         cases.extend(surfaces::cases(&args.out)?);
+    }
+
+    // 7c. The split run over MPI ranks (asked for by name: it needs MPI).
+    if args.only.contains(&BenchPart::Mpi) {
+        cases.extend(ranks::cases()?);
     }
 
     // 8–10. Solids, porous flow and behaviours: their validation cases, with error and wall time.

@@ -1,0 +1,84 @@
+//! A run split over MPI ranks (`mpirun -n N soak run … --mpi`) moves every
+//! particle to the bits of a run on one: the dam break (WCSPH) recorded on
+//! 2 and 4 ranks replays on one rank (`soak replay`, which steps the recorded
+//! scene unsplit) with a largest position difference of 0 m. Needs `mpirun`
+//! (scripts/install-mpi.sh); where it is missing the test says so and skips.
+
+mod common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+/// `soak` built with the cargo feature `mpi` (the test build has no MPI, so
+/// that a machine without it still builds and tests), or `None` without `mpirun`.
+fn mpi_soak() -> Option<PathBuf> {
+    if Command::new("mpirun").arg("--version").output().is_err() {
+        eprintln!(
+            "SKIPPED: mpirun is not installed (scripts/install-mpi.sh installs OpenMPI); no split run was tested"
+        );
+        return None;
+    }
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let out = Command::new(cargo)
+        .args(["build", "--release", "-p", "soak-node", "--features", "zenoh,mpi", "--bin", "soak"])
+        .arg("--message-format=json-render-diagnostics")
+        .current_dir(common::in_package(".."))
+        .output()
+        .expect("running cargo");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "building soak with MPI failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    let executable = stdout
+        .lines()
+        .filter(|l| l.contains("\"executable\":\"") && l.contains("\"name\":\"soak\""))
+        .find_map(|l| l.split("\"executable\":\"").nth(1)?.split('"').next().map(PathBuf::from));
+    Some(executable.expect("cargo named no soak executable"))
+}
+
+fn mpirun(soak: &PathBuf, ranks: usize, args: &[&str]) -> std::process::Output {
+    Command::new("mpirun")
+        .args(["--oversubscribe", "-n", &ranks.to_string()])
+        .arg(soak)
+        .args(args)
+        .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        .env("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+        .output()
+        .expect("running mpirun")
+}
+
+#[test]
+fn a_dam_break_on_two_and_four_ranks_replays_bitwise_on_one() {
+    let Some(soak) = mpi_soak() else { return };
+    let dir = common::temp_dir("mpi");
+    for ranks in [2, 4] {
+        let recording = dir.join(format!("dam-{ranks}.mcap"));
+        let run = mpirun(
+            &soak,
+            ranks,
+            &["run", "dam_break", "--mpi", "--until", "0.3", "--no-ros", "--record", recording.to_str().unwrap()]
+                .into_iter()
+                .chain(["--set", "solver.pressure=\"wcsph_becker2007\"", "--set", "solver.particle_spacing_m=0.05"])
+                .collect::<Vec<_>>(),
+        );
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(run.status.success(), "{ranks} ranks: {stderr}");
+        assert!(stderr.contains(&format!("split over {ranks} MPI ranks")), "{stderr}");
+        assert!(stderr.contains("redistributions"), "{stderr}");
+        let replay = common::soak(&["replay", recording.to_str().unwrap()]);
+        let replayed = String::from_utf8_lossy(&replay.stdout);
+        eprintln!("{ranks} ranks: {replayed}");
+        assert!(replay.status.success(), "{replayed}{}", String::from_utf8_lossy(&replay.stderr));
+        assert!(
+            replayed.contains("2000 particles") && replayed.contains("difference 0e0 m"),
+            "{ranks} ranks: {replayed}"
+        );
+    }
+}
+
+#[test]
+fn what_does_not_split_yet_is_refused_on_every_rank() {
+    let Some(soak) = mpi_soak() else { return };
+    let run = mpirun(&soak, 2, &["run", "porous_box_sinks", "--mpi", "--until", "0.01", "--no-ros", "--no-record"]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "{stderr}");
+    assert!(stderr.contains("--mpi: ") && stderr.contains("do not run split over ranks yet"), "{stderr}");
+}
