@@ -24,6 +24,8 @@
 //!   with its owner's particle, all fields.
 //! - **Reductions.** Δt is the minimum over ranks; the diagnostics sum and take
 //!   maxima over ranks.
+//! - **Load balance** ([`balance`]): at a redistribution the cuts move by the
+//!   ranks' measured busy time.
 //!
 //! **Results do not depend on the rank count.** A particle's every neighbour
 //! sum runs over the same neighbours in the same order on any split: the
@@ -37,6 +39,7 @@
 //! their unknowns each iteration and sum their errors exactly), emitters, and
 //! the methods with non-local state (rigid bodies, clusters, porous flow).
 
+pub mod balance;
 mod slabs;
 #[cfg(test)]
 mod tests;
@@ -47,6 +50,7 @@ pub use threads::ThreadExchange;
 
 use crate::particles::{Particles, PermuteScratch, WireError};
 use crate::Real;
+use std::time::Instant;
 
 /// An associative operation over one value per rank, applied in rank order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -102,6 +106,10 @@ pub struct Traffic {
     pub ghosts: usize,
     /// Particles this rank owns now.
     pub owned: usize,
+    /// Times the cuts moved to balance the measured load.
+    pub rebalances: u64,
+    /// Busiest over mean busy time of the ranks at the last redistribution.
+    pub imbalance: f64,
 }
 
 /// One rank's share of a decomposed simulation.
@@ -117,10 +125,18 @@ pub struct Decomposition {
     /// Local index by id (refreshed after each redistribution and reordering).
     index_by_id: Vec<u32>,
     traffic: Traffic,
+    /// The grid cell the cuts lie on.
+    cell: Real,
+    /// Since when, and how long of it this rank spent in the exchange (waiting for the others).
+    busy_since: Instant,
+    exchanging_s: f64,
+    /// Busiest over mean busy time above which the cuts move.
+    balance_limit: f64,
 }
 
 impl Decomposition {
-    pub fn new(exchange: Box<dyn Exchange>, slabs: Slabs) -> Self {
+    /// This rank's share of `slabs`, whose cuts lie on multiples of `cell`.
+    pub fn new(exchange: Box<dyn Exchange>, slabs: Slabs, cell: Real) -> Self {
         let ranks = exchange.ranks();
         Self {
             exchange,
@@ -130,7 +146,17 @@ impl Decomposition {
             ghosts_received: vec![Vec::new(); ranks],
             index_by_id: Vec::new(),
             traffic: Traffic::default(),
+            cell,
+            busy_since: Instant::now(),
+            exchanging_s: 0.0,
+            balance_limit: balance::IMBALANCE_LIMIT,
         }
+    }
+
+    /// Moves the cuts when the busiest rank works more than `limit` times the
+    /// mean (default [`balance::IMBALANCE_LIMIT`]; 0: at every redistribution).
+    pub fn set_balance_limit(&mut self, limit: f64) {
+        self.balance_limit = limit;
     }
 
     pub fn rank(&self) -> usize {
@@ -159,7 +185,10 @@ impl Decomposition {
     }
 
     pub fn reduce(&mut self, value: f64, op: Reduce) -> f64 {
-        self.exchange.all_reduce(value, op)
+        let start = Instant::now();
+        let result = self.exchange.all_reduce(value, op);
+        self.exchanging_s += start.elapsed().as_secs_f64();
+        result
     }
 
     pub fn exchange(&mut self) -> &mut dyn Exchange {
@@ -186,6 +215,7 @@ impl Decomposition {
         let (me, ranks) = (self.rank(), self.ranks());
         let ghosts: Vec<bool> = self.owned.iter().map(|o| !o).collect();
         particles.remove(&ghosts, scratch);
+        self.rebalance(particles);
 
         let mut outgoing = vec![Vec::new(); ranks];
         let mut leaving = vec![false; particles.len()];
@@ -274,7 +304,10 @@ impl Decomposition {
         for k in (0..particles.len()).filter(|&k| self.owned[k]) {
             particles.encode(k, &mut bytes);
         }
-        let Some(parts) = self.exchange.gather(bytes) else { return Ok(None) };
+        let start = Instant::now();
+        let gathered = self.exchange.gather(bytes);
+        self.exchanging_s += start.elapsed().as_secs_f64();
+        let Some(parts) = gathered else { return Ok(None) };
         let mut all = particles.clone();
         all.remove(&vec![true; all.len()], scratch);
         for part in parts {
@@ -289,10 +322,62 @@ impl Decomposition {
         Ok(Some(all))
     }
 
+    /// Moves the cuts when the ranks' busy times since the last call differ
+    /// too much ([`balance`]); `particles` are this rank's own, without ghosts.
+    fn rebalance(&mut self, particles: &Particles) {
+        let busy = (self.busy_since.elapsed().as_secs_f64() - self.exchanging_s).max(0.0);
+        let ranks = self.ranks() as f64;
+        let busiest = self.reduce(busy, Reduce::Max);
+        let mean = self.reduce(busy, Reduce::Sum) / ranks;
+        self.traffic.imbalance = if mean > 0.0 { busiest / mean } else { 1.0 };
+        if self.traffic.imbalance > self.balance_limit {
+            self.move_cuts(particles, busy);
+        }
+        self.busy_since = Instant::now();
+        self.exchanging_s = 0.0;
+    }
+
+    /// New cuts that give each rank the same share of the cost `busy` spread over this rank's `particles`.
+    fn move_cuts(&mut self, particles: &Particles, busy: f64) {
+        let axis = self.slabs.axis;
+        let along = || particles.x.iter().map(|x| crate::real_to_f64(x[axis]));
+        let lo = self.reduce(along().fold(f64::INFINITY, f64::min), Reduce::Min) as Real;
+        let hi = self.reduce(along().fold(f64::NEG_INFINITY, f64::max), Reduce::Max) as Real;
+        if !(lo <= hi) {
+            return;
+        }
+        let (n, width) = balance::bins(lo, hi, self.cell);
+        let per_particle = busy / particles.len().max(1) as f64;
+        let mut cost = vec![0.0; n];
+        for x in along() {
+            cost[(((x as Real - lo) / width) as usize).min(n - 1)] += per_particle;
+        }
+        let ranks = self.ranks();
+        let start = Instant::now();
+        let cuts = self.exchange.gather(balance::encode(&cost)).map_or_else(Vec::new, |parts| {
+            let mut total = vec![0.0; n];
+            for part in parts {
+                for (t, c) in total.iter_mut().zip(balance::decode(&part)) {
+                    *t += c;
+                }
+            }
+            let cuts: Vec<f64> =
+                balance::cuts_for(&total, lo, width, ranks).into_iter().map(crate::real_to_f64).collect();
+            balance::encode(&cuts)
+        });
+        let cuts = balance::decode(&self.exchange.broadcast(cuts));
+        self.exchanging_s += start.elapsed().as_secs_f64();
+        self.slabs.cuts = cuts.into_iter().map(|c| c as Real).collect();
+        self.traffic.rebalances += 1;
+    }
+
     fn send(&mut self, mut outgoing: Vec<Vec<u8>>) -> Vec<Vec<u8>> {
         let me = self.rank();
         outgoing[me].clear();
         self.traffic.bytes_sent += outgoing.iter().map(|b| b.len() as u64).sum::<u64>();
-        self.exchange.all_to_all(outgoing)
+        let start = Instant::now();
+        let received = self.exchange.all_to_all(outgoing);
+        self.exchanging_s += start.elapsed().as_secs_f64();
+        received
     }
 }

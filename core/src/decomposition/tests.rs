@@ -29,10 +29,15 @@ fn run(ranks: Option<usize>) -> (Vec<Vec3>, u64) {
                 .map(|exchange| {
                     std::thread::spawn(move || {
                         let mut sim = dam_break().decompose(Box::new(exchange)).unwrap();
+                        // The cuts move at every rebuild: who owns a particle must not change its bits.
+                        sim.decomposition_mut().unwrap().set_balance_limit(0.0);
+                        let first_cuts = sim.decomposition().unwrap().slabs.cuts.clone();
                         for _ in 0..STEPS {
                             sim.step().unwrap();
                         }
                         let traffic = sim.decomposition().unwrap().traffic();
+                        assert!(traffic.rebalances > 1);
+                        assert_ne!(sim.decomposition().unwrap().slabs.cuts, first_cuts, "the cuts never moved");
                         let all = sim.gather_particles().unwrap();
                         (all.map(|p| p.positions_by_id()), sim.neighbour_rebuilds(), traffic)
                     })

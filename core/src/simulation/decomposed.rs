@@ -34,7 +34,7 @@ impl Simulation {
         let extent = self.domain.max - self.domain.min;
         let axis = extent.iamax();
         let slabs = Slabs::balanced(&self.particles.x, exchange.ranks(), axis, cell);
-        let mut decomposition = Decomposition::new(exchange, slabs);
+        let mut decomposition = Decomposition::new(exchange, slabs, cell);
         decomposition.keep_own(&mut self.particles, &mut self.neighbours.scratch);
         self.neighbours.valid = false;
         self.decomposition = Some(decomposition);

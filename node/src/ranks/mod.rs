@@ -75,11 +75,13 @@ pub fn run_split(args: RunArgs) -> Result<RunSummary> {
     if rank == 0 {
         run::print_summary(&summary, &sim, &stage_seconds);
         eprintln!(
-            "soak: {ranks} ranks exchanged {:.1} MB ({:.0} bytes per step and particle), {} redistributions, {:.1} % of particles held as ghosts",
+            "soak: {ranks} ranks exchanged {:.1} MB ({:.0} bytes per step and particle), {} redistributions, {:.1} % of particles held as ghosts; the cuts moved {} times to balance the load (busiest over mean busy time at the last rebuild {:.2})",
             sent / 1e6,
             sent / (summary.steps.max(1) as f64 * summary.particles.max(1) as f64),
             traffic.redistributions,
-            100.0 * ghosts / summary.particles.max(1) as f64
+            100.0 * ghosts / summary.particles.max(1) as f64,
+            traffic.rebalances,
+            traffic.imbalance
         );
     }
     drop(sim);
