@@ -343,7 +343,8 @@ impl Decomposition {
         let along = || particles.x.iter().map(|x| crate::real_to_f64(x[axis]));
         let lo = self.reduce(along().fold(f64::INFINITY, f64::min), Reduce::Min) as Real;
         let hi = self.reduce(along().fold(f64::NEG_INFINITY, f64::max), Reduce::Max) as Real;
-        if !(lo <= hi) {
+        // No particle on any rank: nothing to balance.
+        if !(lo.is_finite() && hi.is_finite()) {
             return;
         }
         let (n, width) = balance::bins(lo, hi, self.cell);
