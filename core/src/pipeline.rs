@@ -86,6 +86,9 @@ pub struct StepContext<'a> {
     /// `particles.version()` for which `neighbours` were found: a behaviour in
     /// the last hook may use them only while the particles still have it.
     pub particles_version_at_lists: u64,
+    /// This rank's share of a split simulation: what an implicit solver
+    /// refreshes its ghosts' unknowns with and sums its errors over.
+    pub decomposition: Option<&'a mut crate::decomposition::Decomposition>,
 }
 
 /// One physical model that joins some stages of the step.

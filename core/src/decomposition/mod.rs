@@ -294,6 +294,33 @@ impl Decomposition {
         Ok(())
     }
 
+    /// Overwrites every ghost's entry of `values` (one per local particle)
+    /// with its owner's: what a solver exchanges between its iterations.
+    pub fn refresh_values(&mut self, values: &mut [Real]) {
+        let index = &self.index_by_id;
+        let outgoing: Vec<Vec<u8>> = self
+            .ghosts_sent
+            .iter()
+            .map(|ids| ids.iter().flat_map(|&id| values[index[id as usize] as usize].to_le_bytes()).collect())
+            .collect();
+        let received = self.send(outgoing);
+        for (bytes, ids) in received.iter().zip(&self.ghosts_received) {
+            for (chunk, &id) in bytes.chunks_exact(std::mem::size_of::<Real>()).zip(ids) {
+                values[self.index_by_id[id as usize] as usize] =
+                    Real::from_le_bytes(chunk.try_into().expect("one value"));
+            }
+        }
+    }
+
+    /// The sum of every rank's `value`: integers, so exact in any order.
+    pub fn sum_exact(&mut self, value: i128) -> i128 {
+        let outgoing = vec![value.to_le_bytes().to_vec(); self.ranks()];
+        let start = Instant::now();
+        let received = self.exchange.all_to_all(outgoing);
+        self.exchanging_s += start.elapsed().as_secs_f64();
+        received.iter().map(|b| b.as_slice().try_into().map_or(0, i128::from_le_bytes)).sum()
+    }
+
     /// Every rank's own particles on rank 0, in id order (`None` on the others).
     pub fn gather(
         &mut self,

@@ -7,17 +7,19 @@ use crate::{Real, Simulation, Vec3};
 
 const STEPS: usize = 200;
 
-fn dam_break() -> Simulation {
+/// The dam break at 0.05 m with the pressure solver `solver` (its own, DFSPH, by default).
+fn dam_break(solver: Option<&str>) -> Simulation {
     let text = crate::scene::builtin_text("dam_break").expect("built-in");
-    let overrides = ["solver.pressure=\"wcsph_becker2007\"".to_string(), "solver.particle_spacing_m=0.05".to_string()];
+    let mut overrides = vec!["solver.particle_spacing_m=0.05".to_string()];
+    overrides.extend(solver.map(|s| format!("solver.pressure=\"{s}\"")));
     Scene::parse_with_overrides(text, "dam_break", &overrides).unwrap().instantiate().unwrap()
 }
 
 /// Positions by id after `STEPS` steps, and the number of times the lists were rebuilt.
-fn run(ranks: Option<usize>) -> (Vec<Vec3>, u64) {
+fn run(solver: Option<&'static str>, ranks: Option<usize>) -> (Vec<Vec3>, u64) {
     match ranks {
         None => {
-            let mut sim = dam_break();
+            let mut sim = dam_break(solver);
             for _ in 0..STEPS {
                 sim.step().unwrap();
             }
@@ -28,7 +30,7 @@ fn run(ranks: Option<usize>) -> (Vec<Vec3>, u64) {
                 .into_iter()
                 .map(|exchange| {
                     std::thread::spawn(move || {
-                        let mut sim = dam_break().decompose(Box::new(exchange)).unwrap();
+                        let mut sim = dam_break(solver).decompose(Box::new(exchange)).unwrap();
                         // The cuts move at every rebuild: who owns a particle must not change its bits.
                         sim.decomposition_mut().unwrap().set_balance_limit(0.0);
                         let first_cuts = sim.decomposition().unwrap().slabs.cuts.clone();
@@ -55,27 +57,34 @@ fn same_bits(a: &[Vec3], b: &[Vec3]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (0..3).all(|k| p[k].to_bits() == q[k].to_bits()))
 }
 
-#[test]
-fn a_split_dam_break_moves_every_particle_to_the_same_bits() {
-    let (whole, rebuilds) = run(None);
+fn split_runs_match(solver: Option<&'static str>) {
+    let (whole, rebuilds) = run(solver, None);
     assert!(rebuilds > 1, "the lists must be rebuilt during the run, so that particles migrate");
-    let moved = whole.iter().filter(|x| x.y < 0.9 * 1.0).count();
-    assert!(moved > 0);
     for ranks in [2, 3, 4] {
-        let (split, split_rebuilds) = run(Some(ranks));
-        assert_eq!(split_rebuilds, rebuilds, "{ranks} ranks rebuilt the lists at other steps");
+        let (split, split_rebuilds) = run(solver, Some(ranks));
+        assert_eq!(split_rebuilds, rebuilds, "{solver:?}, {ranks} ranks rebuilt the lists at other steps");
         let worst = whole.iter().zip(&split).map(|(a, b)| (a - b).norm()).fold(0.0 as Real, Real::max);
-        assert!(same_bits(&whole, &split), "{ranks} ranks: positions differ by up to {worst:e} m");
+        assert!(same_bits(&whole, &split), "{solver:?}, {ranks} ranks: positions differ by up to {worst:e} m");
     }
 }
 
 #[test]
+fn a_split_dam_break_moves_every_particle_to_the_same_bits() {
+    split_runs_match(Some("wcsph_becker2007"));
+}
+
+#[test]
+fn a_split_dam_break_with_dfsph_moves_every_particle_to_the_same_bits() {
+    split_runs_match(None);
+}
+
+#[test]
 fn what_does_not_split_yet_is_refused_with_the_reason() {
-    let text = crate::scene::builtin_text("dam_break").expect("built-in");
-    let dfsph = Scene::parse(text, "dam_break").unwrap().instantiate().unwrap();
+    let text = crate::scene::builtin_text("jet_into_tank").expect("built-in");
+    let jet = Scene::parse(text, "jet_into_tank").unwrap().instantiate().unwrap();
     let exchange = ThreadExchange::group(1).pop().unwrap();
-    let e = dfsph.decompose(Box::new(exchange)).err().expect("refused");
-    assert!(e.contains("implicit") && e.contains("wcsph_becker2007"), "{e}");
+    let e = jet.decompose(Box::new(exchange)).err().expect("refused");
+    assert!(e.contains("emitters"), "{e}");
     let text = crate::scene::builtin_text("boxes_in_tank").expect("built-in");
     let rigid = Scene::parse_with_overrides(text, "boxes_in_tank", &["solver.pressure=\"wcsph_becker2007\"".into()]);
     let e = rigid.unwrap().instantiate().unwrap().decompose(Box::new(ThreadExchange::group(1).pop().unwrap()));

@@ -12,15 +12,8 @@ impl Simulation {
     /// the reason, for what is not decomposed yet (module docs of
     /// [`crate::decomposition`]).
     pub fn decompose(mut self, exchange: Box<dyn Exchange>) -> Result<Self, String> {
-        if self.solver.is_implicit() {
-            let explicit: Vec<&str> =
-                crate::registry::PRESSURE_SOLVERS.iter().filter(|s| s.compressible()).map(|s| s.name()).collect();
-            return Err(format!(
-                "the pressure solver {} is implicit, and implicit solvers do not run split over ranks yet; \
-                 set solver.pressure to one of: {}",
-                self.solver.name(),
-                explicit.join(", ")
-            ));
+        if !self.solver.decomposes() {
+            return Err(format!("the pressure solver {} does not run split over ranks yet", self.solver.name()));
         }
         if !self.emitters.is_empty() {
             return Err("scenes with emitters (jets) do not run split over ranks yet".into());

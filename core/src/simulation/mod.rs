@@ -327,6 +327,7 @@ impl Simulation {
             colliders: &self.colliders,
             dt_s: self.step_dt_s,
             particles_version_at_lists: self.neighbours.particles_version,
+            decomposition: self.decomposition.as_mut(),
         };
         (ctx, self.solver.as_mut(), &mut self.behaviours)
     }

@@ -171,6 +171,13 @@ pub trait PressureSolver: Send + Sync {
     /// Whether the solver needs the step's Δt before the pressure-solve stage
     /// (implicit solvers); explicit solvers have Δt chosen at integration, from
     /// accelerations that include their pressure.
+    /// Whether the solver runs right on a rank of a split simulation
+    /// ([`crate::decomposition`]): an explicit one reads only fields within the
+    /// halo; an implicit one must exchange its unknowns between iterations.
+    fn decomposes(&self) -> bool {
+        !self.is_implicit()
+    }
+
     fn is_implicit(&self) -> bool {
         false
     }

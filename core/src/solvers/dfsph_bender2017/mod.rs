@@ -82,6 +82,8 @@ use crate::geometry::lattice::{
 };
 use crate::params::live::ParameterSpec;
 use crate::materials::Material;
+use crate::decomposition::Reduce;
+use crate::diagnostics::SolveReport;
 use crate::pipeline::StepContext;
 use crate::params::ranges::{IterationCount, Percent, Ranged, StableShare};
 
@@ -407,7 +409,40 @@ impl<K: Kernel> DfsphBender2017<K> {
                 solid_volume: p.optional.solid.as_ref().map(|s| &s.volume_m3[..]).unwrap_or(&[]),
                 gravity: ctx.gravity_m_s2,
             },
+            owned: None,
         }
+    }
+
+    /// Runs the Jacobi iteration on `u`; on a rank of a split simulation, with
+    /// the error sums over every rank and the ghosts' unknowns refreshed.
+    fn iterate(
+        &self,
+        ctx: &mut StepContext,
+        u: &mut Unknowns,
+        max_error_percent: Real,
+        min_iterations: u32,
+        cap_scale: Real,
+        hydrostatic: bool,
+    ) -> SolveReport {
+        let mut split = ctx.decomposition.take();
+        let owned: Option<Vec<bool>> = split.as_deref().map(|d| d.owned().to_vec());
+        let own = |i: usize| owned.as_deref().is_none_or(|o| o[i]);
+        let fluid = ctx.particles.phase.par_iter().enumerate().filter(|(i, ph)| ph.flows() && own(*i)).count();
+        let fluid_count = match split.as_deref_mut() {
+            Some(d) => d.reduce(fluid as f64, Reduce::Sum) as usize,
+            None => fluid,
+        };
+        let stop = Stopping {
+            cap_scale,
+            tolerance: 0.01 * max_error_percent,
+            min_iterations,
+            max_iterations: self.params.max_iterations.get() as u32,
+            fluid_count,
+        };
+        let system = System { owned: owned.as_deref(), ..self.system(ctx) };
+        let report = system.iterate(u, &stop, hydrostatic, split.as_deref_mut());
+        ctx.decomposition = split;
+        report
     }
 
     /// BK17 Alg. 2 on the current velocities: M(γ) = −max(0, Dρ/Dt) where the
@@ -443,8 +478,8 @@ impl<K: Kernel> DfsphBender2017<K> {
                 *stiffness = if compressing { WARM_START * warm[i] } else { 0.0 };
                 *source = if compressing { -*source } else { 0.0 };
             });
-        let stop = self.stopping(ctx, self.params.max_divergence_error.get(), MIN_DIVERGENCE_ITERATIONS, dt);
-        self.report.divergence = self.system(ctx).iterate(&mut u, &stop, false);
+        let max_error = self.params.max_divergence_error.get();
+        self.report.divergence = self.iterate(ctx, &mut u, max_error, MIN_DIVERGENCE_ITERATIONS, dt, false);
         let mut accel = std::mem::take(&mut self.accel);
         self.system(ctx).accelerations(&u.stiffness, &mut accel, false);
         if MIXED {
@@ -500,8 +535,8 @@ impl<K: Kernel> DfsphBender2017<K> {
                 let compressed = predicted > rest;
                 *stiffness = if compressed { WARM_START * pressure[i] * scale / (rho * rho) } else { 0.0 };
             });
-        let stop = self.stopping(ctx, self.params.max_density_error.get(), MIN_DENSITY_ITERATIONS, 1.0);
-        self.report.density = self.system(ctx).iterate(&mut u, &stop, true);
+        let max_error = self.params.max_density_error.get();
+        self.report.density = self.iterate(ctx, &mut u, max_error, MIN_DENSITY_ITERATIONS, 1.0, true);
         let mut accel = std::mem::take(&mut self.accel);
         self.system(ctx).accelerations(&u.stiffness, &mut accel, true);
         if MIXED {
@@ -533,15 +568,6 @@ impl<K: Kernel> DfsphBender2017<K> {
         self.last_dt_s = dt;
     }
 
-    fn stopping(&self, ctx: &StepContext, max_error_percent: Real, min_iterations: u32, cap_scale: Real) -> Stopping {
-        Stopping {
-            cap_scale,
-            tolerance: 0.01 * max_error_percent,
-            min_iterations,
-            max_iterations: self.params.max_iterations.get() as u32,
-            fluid_count: ctx.particles.phase.par_iter().filter(|ph| ph.flows()).count(),
-        }
-    }
 }
 
 /// Adds to `out[s]` of every solid particle s the reaction of the pressure
@@ -638,6 +664,12 @@ impl<K: Kernel> PressureSolver for DfsphBender2017<K> {
             self.factor_pass::<false>(ctx);
             self.divergence_solve::<false>(ctx);
         }
+    }
+
+    /// Split over ranks, the iterations exchange the ghosts' unknowns and sum
+    /// their errors exactly over every rank ([`System::iterate`]).
+    fn decomposes(&self) -> bool {
+        true
     }
 
     fn is_implicit(&self) -> bool {

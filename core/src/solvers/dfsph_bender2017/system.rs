@@ -36,6 +36,7 @@
 //! about twice as fast. The accelerations the step applies are computed once
 //! from the final β in full precision ([`System::accelerations`]).
 
+use crate::decomposition::{Decomposition, Reduce};
 use crate::diagnostics::SolveReport;
 use crate::neighbours::PairLists;
 use crate::particles::Phase;
@@ -45,9 +46,25 @@ use rayon::prelude::*;
 /// The pair gradient ∇W_ij in single precision (exactly −∇W_ji).
 pub(super) type Gradient = [f32; 3];
 
-/// Particles per block of the error sums: fixed blocks make the sums, and so
-/// the number of iterations, the same whatever the thread count.
+/// Particles per block of the parallel update.
 const SUM_BLOCK: usize = 4096;
+
+/// The error sums are summed in fixed point, units of 2⁻⁸⁰ in an i128: exact,
+/// so the same in any order, whatever the thread count and however the
+/// particles are split over ranks ([`crate::decomposition`]), and so is the
+/// number of iterations. A residual below 2⁻⁸⁰ counts as 0; one above 2⁴⁷
+/// saturates (neither happens to a relative compression).
+const FIXED_ONE: f64 = (1u128 << 80) as f64;
+
+#[inline]
+fn fixed(v: Real) -> i128 {
+    (crate::real_to_f64(v) * FIXED_ONE) as i128
+}
+
+#[inline]
+fn unfixed(v: i128) -> Real {
+    (v as f64 / FIXED_ONE) as Real
+}
 
 /// Per particle, computed once per step (zero for solids): A_i, 1/D_i (0
 /// without a neighbourhood), the density and the neighbour count.
@@ -91,6 +108,9 @@ pub(super) struct System<'a> {
     /// ω of the Jacobi update.
     pub relaxation: Real,
     pub boundaries: Boundaries<'a>,
+    /// Which particles this rank owns, when the simulation is split: only
+    /// theirs count in the error sums (a ghost is its owner's to count).
+    pub owned: Option<&'a [bool]>,
 }
 
 /// What the boundary pressure of a fluid particle near the free surface
@@ -136,11 +156,11 @@ pub(super) struct Stopping {
 /// The weighted residuals of one iteration, summed over a block of particles.
 #[derive(Clone, Copy, Debug, Default)]
 struct Residuals {
-    /// Σ max(0, M_i − r_i) w_i: compression the pressures leave.
-    compression: Real,
+    /// Σ max(0, M_i − r_i) w_i: compression the pressures leave (fixed point).
+    compression: i128,
     /// Σ max(0, r_i − M_i) w_i where β_i > 0: expansion a pressure causes
-    /// beyond what the source asks (over-pressure).
-    over_pressure: Real,
+    /// beyond what the source asks (over-pressure; fixed point).
+    over_pressure: i128,
     /// max |complementarity residual| w_i: compression anywhere, expansion where β_i > 0.
     largest: Real,
 }
@@ -148,8 +168,8 @@ struct Residuals {
 impl Residuals {
     fn join(self, other: Self) -> Self {
         Self {
-            compression: self.compression + other.compression,
-            over_pressure: self.over_pressure + other.over_pressure,
+            compression: self.compression.saturating_add(other.compression),
+            over_pressure: self.over_pressure.saturating_add(other.over_pressure),
             largest: self.largest.max(other.largest),
         }
     }
@@ -227,23 +247,43 @@ impl System<'_> {
     /// Runs the relaxed Jacobi iteration on `u` until the mean complementarity
     /// residual (compression left, and expansion where a pressure acts) is
     /// within the tolerance; reports the iterations and the last residuals.
-    pub fn iterate(&self, u: &mut Unknowns, stop: &Stopping, hydrostatic: bool) -> SolveReport {
+    /// On a rank of a split simulation (`split`) the sums are over every
+    /// rank, and the ghosts take their owners' unknowns after every sweep.
+    pub fn iterate(
+        &self,
+        u: &mut Unknowns,
+        stop: &Stopping,
+        hydrostatic: bool,
+        mut split: Option<&mut Decomposition>,
+    ) -> SolveReport {
+        // A ghost's starting β comes from its source, which reads velocities
+        // deeper than the halo holds right: its owner's, as after every sweep.
+        if let Some(d) = split.as_deref_mut() {
+            d.refresh_values(&mut u.stiffness);
+        }
         self.refresh_mass_stiffness(u);
         let mut iterations = 0;
         let count = stop.fluid_count.max(1) as Real;
         loop {
-            let residuals = self.jacobi_sweep(u, stop.cap_scale, hydrostatic);
+            let mut residuals = self.jacobi_sweep(u, stop.cap_scale, hydrostatic);
+            if let Some(d) = split.as_deref_mut() {
+                residuals.compression = d.sum_exact(residuals.compression);
+                residuals.over_pressure = d.sum_exact(residuals.over_pressure);
+                residuals.largest = d.reduce(crate::real_to_f64(residuals.largest), Reduce::Max) as Real;
+                d.refresh_values(&mut u.stiffness);
+                self.refresh_mass_stiffness(u);
+            }
             iterations += 1;
             // The error is the complementarity residual: compression left,
             // and expansion where a pressure acts (a pressure the flow does
             // not need does work on it).
-            let mean = (residuals.compression + residuals.over_pressure) / count;
+            let mean = unfixed(residuals.compression.saturating_add(residuals.over_pressure)) / count;
             let converged = mean <= stop.tolerance && iterations >= stop.min_iterations;
             if converged || iterations >= stop.max_iterations {
                 return SolveReport {
                     iterations,
-                    error: residuals.compression / count,
-                    over_pressure: residuals.over_pressure / count,
+                    error: unfixed(residuals.compression) / count,
+                    over_pressure: unfixed(residuals.over_pressure) / count,
                     largest_residual: residuals.largest,
                 };
             }
@@ -316,6 +356,7 @@ impl System<'_> {
     fn update(&self, u: &mut Unknowns, cap_scale: Real) -> Residuals {
         let (accel, mass_accel, source, weight) = (&u.accel, &u.mass_accel, &u.source, &u.error_weight);
         let omega = self.relaxation;
+        let owned = self.owned;
         u.stiffness
             .par_chunks_mut(SUM_BLOCK)
             .zip(u.mass_stiffness.par_chunks_mut(SUM_BLOCK))
@@ -329,11 +370,13 @@ impl System<'_> {
                         continue;
                     }
                     let change = self.rate_change(i, accel, mass_accel) - source[i];
-                    let compression = change.max(0.0) * weight[i];
-                    let over = if *beta > 0.0 { (-change).max(0.0) * weight[i] } else { 0.0 };
-                    sums.compression += compression;
-                    sums.over_pressure += over;
-                    sums.largest = sums.largest.max(compression.max(over));
+                    if owned.is_none_or(|o| o[i]) {
+                        let compression = change.max(0.0) * weight[i];
+                        let over = if *beta > 0.0 { (-change).max(0.0) * weight[i] } else { 0.0 };
+                        sums.compression = sums.compression.saturating_add(fixed(compression));
+                        sums.over_pressure = sums.over_pressure.saturating_add(fixed(over));
+                        sums.largest = sums.largest.max(compression.max(over));
+                    }
                     *beta = (*beta + omega * change * f.inverse_diagonal).clamp(0.0, f.max_stiffness * cap_scale);
                     *mass_beta = (*beta * self.mass[i]) as f32;
                 }
