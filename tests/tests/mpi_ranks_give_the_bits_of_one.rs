@@ -1,7 +1,8 @@
 //! A run split over MPI ranks (`mpirun -n N soak run … --mpi`) moves every
-//! particle to the bits of a run on one: the dam break (WCSPH) recorded on
-//! 2 and 4 ranks replays on one rank (`soak replay`, which steps the recorded
-//! scene unsplit) with a largest position difference of 0 m. Needs `mpirun`
+//! particle to the bits of a run on one: the dam break, with its own solver
+//! (DFSPH) on 2 and 4 ranks and with WCSPH on 4, recorded split, replays on one
+//! rank (`soak replay`, which steps the recorded scene unsplit) with a largest
+//! position difference of 0 m. Needs `mpirun`
 //! (scripts/install-mpi.sh); where it is missing the test says so and skips.
 
 mod common;
@@ -49,14 +50,16 @@ fn mpirun(soak: &PathBuf, ranks: usize, args: &[&str]) -> std::process::Output {
 fn a_dam_break_on_two_and_four_ranks_replays_bitwise_on_one() {
     let Some(soak) = mpi_soak() else { return };
     let dir = common::temp_dir("mpi");
-    for ranks in [2, 4] {
-        let recording = dir.join(format!("dam-{ranks}.mcap"));
+    for (ranks, solver) in [(2, None), (4, None), (4, Some("wcsph_becker2007"))] {
+        let recording = dir.join(format!("dam-{ranks}-{}.mcap", solver.unwrap_or("own")));
+        let pressure = solver.map(|s| format!("solver.pressure=\"{s}\""));
         let run = mpirun(
             &soak,
             ranks,
             &["run", "dam_break", "--mpi", "--until", "0.3", "--no-ros", "--record", recording.to_str().unwrap()]
                 .into_iter()
-                .chain(["--set", "solver.pressure=\"wcsph_becker2007\"", "--set", "solver.particle_spacing_m=0.05"])
+                .chain(["--set", "solver.particle_spacing_m=0.05"])
+                .chain(pressure.iter().flat_map(|p| ["--set", p.as_str()]))
                 .collect::<Vec<_>>(),
         );
         let stderr = String::from_utf8_lossy(&run.stderr);
@@ -65,7 +68,7 @@ fn a_dam_break_on_two_and_four_ranks_replays_bitwise_on_one() {
         assert!(stderr.contains("redistributions"), "{stderr}");
         let replay = common::soak(&["replay", recording.to_str().unwrap()]);
         let replayed = String::from_utf8_lossy(&replay.stdout);
-        eprintln!("{ranks} ranks: {replayed}");
+        eprintln!("{ranks} ranks, {solver:?}: {replayed}");
         assert!(replay.status.success(), "{replayed}{}", String::from_utf8_lossy(&replay.stderr));
         assert!(
             replayed.contains("2000 particles") && replayed.contains("difference 0e0 m"),

@@ -24,6 +24,11 @@
 //!   with its owner's particle, all fields.
 //! - **Reductions.** Δt is the minimum over ranks; the diagnostics sum and take
 //!   maxima over ranks.
+//! - **Implicit solvers** exchange their unknowns: DFSPH's Jacobi iteration
+//!   refreshes the ghosts' β before its first sweep and after every sweep
+//!   ([`Decomposition::refresh_values`]), and sums its errors over the ranks
+//!   in fixed point ([`Decomposition::sum_exact`]), so every rank stops at the
+//!   same iteration as one rank would.
 //! - **Load balance** ([`balance`]): at a redistribution the cuts move by the
 //!   ranks' measured busy time.
 //!
@@ -32,12 +37,12 @@
 //! Z-order sorts by cell and then by id ([`crate::neighbours::zorder_permutation`]),
 //! so a rank's particles (own and ghosts) come out in the order the whole set
 //! does, and the grid search visits cells and their points in that order. The
-//! minimum of Δt is exact. So positions are bitwise those of one rank.
+//! minimum of Δt and the fixed-point error sums are exact. So positions are
+//! bitwise those of one rank.
 //!
-//! Not decomposed yet, and refused with the reason by [`Simulation::decompose`]
-//! (`crate::Simulation`): implicit solvers (DFSPH's iterations would exchange
-//! their unknowns each iteration and sum their errors exactly), emitters, and
-//! the methods with non-local state (rigid bodies, clusters, porous flow).
+//! Not decomposed yet, and refused with the reason by `Simulation::decompose`:
+//! emitters, and the methods with non-local state (rigid bodies, sand
+//! clusters, porous flow, elastic bodies, cloth).
 
 pub mod balance;
 mod slabs;

@@ -1,4 +1,4 @@
-//! `soak bench --only mpi`: the dam break (WCSPH) split over MPI ranks
+//! `soak bench --only mpi`: the dam break (its own solver, DFSPH) split over MPI ranks
 //! against the same run on one rank, in the same bench run: time per step on
 //! 1 rank × 2 threads against 2 ranks × 1 thread at 16k particles and at
 //! about a million, with the communication the split costs (bytes per step
@@ -34,11 +34,10 @@ struct Timed {
 }
 
 fn case(soak: &std::path::Path, dx: f64, until: f64, rounds: usize) -> Result<CaseJson> {
-    eprintln!("soak bench: the dam break (WCSPH) at {dx} m on 1 rank × 2 threads and 2 ranks × 1 thread …");
+    eprintln!("soak bench: the dam break at {dx} m on 1 rank × 2 threads and 2 ranks × 1 thread …");
     let args: Vec<String> = ["run", "dam_break", "--no-ros", "--no-record", "--until", &until.to_string()]
         .into_iter()
         .map(String::from)
-        .chain(["--set".into(), "solver.pressure=\"wcsph_becker2007\"".into()])
         .chain(["--set".into(), format!("solver.particle_spacing_m={dx}")])
         .collect();
     let (mut threaded, mut split) = (Vec::new(), Vec::new());
