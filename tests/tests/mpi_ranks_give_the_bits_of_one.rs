@@ -47,18 +47,26 @@ fn mpirun(soak: &PathBuf, ranks: usize, args: &[&str]) -> std::process::Output {
 }
 
 #[test]
-fn a_dam_break_on_two_and_four_ranks_replays_bitwise_on_one() {
+fn split_runs_replay_bitwise_on_one_rank() {
     let Some(soak) = mpi_soak() else { return };
     let dir = common::temp_dir("mpi");
-    for (ranks, solver) in [(2, None), (4, None), (4, Some("wcsph_becker2007"))] {
-        let recording = dir.join(format!("dam-{ranks}-{}.mcap", solver.unwrap_or("own")));
+    // Ranks, scene, spacing, solver (the scene's own without), what the replay counts.
+    let runs = [
+        (2, "dam_break", "0.05", None, "2000 particles"),
+        (4, "dam_break", "0.05", None, "2000 particles"),
+        (4, "dam_break", "0.05", Some("wcsph_becker2007"), "2000 particles"),
+        (3, "boxes_in_tank", "0.04", None, " particles"),
+    ];
+    for (ranks, scene, spacing, solver, particles) in runs {
+        let recording = dir.join(format!("{scene}-{ranks}-{}.mcap", solver.unwrap_or("own")));
+        let spacing = format!("solver.particle_spacing_m={spacing}");
         let pressure = solver.map(|s| format!("solver.pressure=\"{s}\""));
         let run = mpirun(
             &soak,
             ranks,
-            &["run", "dam_break", "--mpi", "--until", "0.3", "--no-ros", "--record", recording.to_str().unwrap()]
+            &["run", scene, "--mpi", "--until", "0.3", "--no-ros", "--record", recording.to_str().unwrap()]
                 .into_iter()
-                .chain(["--set", "solver.particle_spacing_m=0.05"])
+                .chain(["--set", spacing.as_str()])
                 .chain(pressure.iter().flat_map(|p| ["--set", p.as_str()]))
                 .collect::<Vec<_>>(),
         );
@@ -68,12 +76,9 @@ fn a_dam_break_on_two_and_four_ranks_replays_bitwise_on_one() {
         assert!(stderr.contains("redistributions"), "{stderr}");
         let replay = common::soak(&["replay", recording.to_str().unwrap()]);
         let replayed = String::from_utf8_lossy(&replay.stdout);
-        eprintln!("{ranks} ranks, {solver:?}: {replayed}");
+        eprintln!("{scene} on {ranks} ranks, {solver:?}: {replayed}");
         assert!(replay.status.success(), "{replayed}{}", String::from_utf8_lossy(&replay.stderr));
-        assert!(
-            replayed.contains("2000 particles") && replayed.contains("difference 0e0 m"),
-            "{ranks} ranks: {replayed}"
-        );
+        assert!(replayed.contains(particles) && replayed.contains("difference 0e0 m"), "{ranks} ranks: {replayed}");
     }
 }
 

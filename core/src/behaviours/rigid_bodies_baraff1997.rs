@@ -19,10 +19,15 @@
 //! before the contacts, ω_c is lowered to 0.4/Δt so that ω_c Δt ≤ 0.4 still
 //! holds (a resting box then sinks g (Δt/0.4)² per layer, 0.3 mm at Δt 2 ms).
 //!
-//! Sums run sequentially over the particles in index order, so a step gives the
-//! same bits whatever the thread count (replays are bitwise).
+//! The body sums are in fixed point ([`crate::decomposition::exact`]), so a
+//! step gives the same bits whatever the thread count (replays are bitwise)
+//! and however the particles are split over ranks: on a rank of a split
+//! simulation each body sums its own particles there, the ranks add their
+//! sums, and every rank moves every body the same.
 
 use crate::behaviours::porous_lenaerts2009::PorousFields;
+use crate::decomposition::exact::FixedVec3;
+use crate::decomposition::Decomposition;
 use super::body_keys::BodyKeys;
 use super::{BuildContext, Method, NoTable, Use};
 use crate::geometry::colliders::Collider;
@@ -229,13 +234,10 @@ impl RigidBodiesBaraff1997 {
     /// Eq 4.7–4.8 plus contacts: force and torque on every body. Returns the
     /// contact reactions on elastic particles (index, force): every rigid body,
     /// dynamic or not, pushes elastic bodies away.
-    fn sum_forces(&mut self, ctx: &StepContext) -> Vec<(usize, Vec3)> {
+    #[allow(clippy::type_complexity)]
+    fn sum_forces(&mut self, ctx: &StepContext) -> (Vec<(FixedVec3, FixedVec3)>, Vec<(usize, Vec3)>) {
         let p = &*ctx.particles;
-        let Some(solid) = p.optional.solid.as_ref() else { return Vec::new() };
-        for b in &mut self.bodies {
-            b.force = Vec3::zeros();
-            b.torque = Vec3::zeros();
-        }
+        let Some(solid) = p.optional.solid.as_ref() else { return (Vec::new(), Vec::new()) };
         if p.optional.block::<PorousFields>().is_some() {
             self.update_mass_properties(p, solid);
         }
@@ -248,7 +250,9 @@ impl RigidBodiesBaraff1997 {
             n * (k * depth - c * vn) - (v_rel - n * vn) * c
         };
         let mut reactions = Vec::new();
-        for i in 0..p.len() {
+        let owned = ctx.decomposition.as_deref().map(|d| d.owned());
+        let mut sums = vec![(FixedVec3::default(), FixedVec3::default()); self.bodies.len()];
+        for i in (0..p.len()).filter(|&i| owned.is_none_or(|o| o[i])) {
             let body = solid.body[i];
             let Some(b) = self.bodies.get(body as usize) else { continue };
             let dynamic = b.motion == Motion::Dynamic;
@@ -275,12 +279,29 @@ impl RigidBodiesBaraff1997 {
                 }
             });
             if dynamic {
-                let b = &mut self.bodies[body as usize];
-                b.force += f;
-                b.torque += (p.x[i] - b.x_cm).cross(&f);
+                let (force, torque) = &mut sums[body as usize];
+                force.add(&f);
+                torque.add(&(p.x[i] - b.x_cm).cross(&f));
             }
         }
-        reactions
+        (sums, reactions)
+    }
+
+    /// The bodies' forces and torques from the sums of this rank's particles
+    /// (and, split over ranks, every other rank's).
+    fn apply_sums(&mut self, mut sums: Vec<(FixedVec3, FixedVec3)>, split: Option<&mut Decomposition>) {
+        if let Some(d) = split {
+            let mut flat: Vec<i128> = sums.iter().flat_map(|(f, t)| f.0.into_iter().chain(t.0)).collect();
+            d.sum_exact_all(&mut flat);
+            for (k, (f, t)) in sums.iter_mut().enumerate() {
+                f.0.copy_from_slice(&flat[6 * k..6 * k + 3]);
+                t.0.copy_from_slice(&flat[6 * k + 3..6 * k + 6]);
+            }
+        }
+        for (b, (f, t)) in self.bodies.iter_mut().zip(sums) {
+            b.force = f.get();
+            b.torque = t.get();
+        }
     }
 
     /// Mass and inertia from the particles' current masses (porous particles
@@ -398,13 +419,20 @@ impl Behaviour for RigidBodiesBaraff1997 {
         self.contact_rate = contact_rate(materials);
     }
 
+    /// Every rank moves every body from the sums over all ranks' particles;
+    /// porous bodies (whose masses change) are not split yet.
+    fn decomposes(&self) -> bool {
+        true
+    }
+
     fn stages(&self) -> &'static [Stage] {
         &[Stage::Clusters, Stage::Integrate]
     }
 
     fn run(&mut self, stage: Stage, ctx: &mut StepContext) {
         if stage == Stage::Clusters {
-            let reactions = self.sum_forces(ctx);
+            let (sums, reactions) = self.sum_forces(ctx);
+            self.apply_sums(sums, ctx.decomposition.as_deref_mut());
             let p = &mut *ctx.particles;
             for (j, f) in reactions {
                 p.a[j] += f / p.mass[j];

@@ -29,6 +29,9 @@
 //!   ([`Decomposition::refresh_values`]), and sums its errors over the ranks
 //!   in fixed point ([`Decomposition::sum_exact`]), so every rank stops at the
 //!   same iteration as one rank would.
+//! - **Rigid bodies** sum the forces and torques of their particles on each
+//!   rank in fixed point ([`exact`]), add the ranks' sums, and every rank moves
+//!   every body the same.
 //! - **Load balance** ([`balance`]): at a redistribution the cuts move by the
 //!   ranks' measured busy time.
 //!
@@ -41,10 +44,11 @@
 //! bitwise those of one rank.
 //!
 //! Not decomposed yet, and refused with the reason by `Simulation::decompose`:
-//! emitters, and the methods with non-local state (rigid bodies, sand
-//! clusters, porous flow, elastic bodies, cloth).
+//! emitters, and the methods with non-local state (sand clusters, porous flow,
+//! elastic bodies, cloth).
 
 pub mod balance;
+pub mod exact;
 mod slabs;
 #[cfg(test)]
 mod tests;
@@ -319,11 +323,23 @@ impl Decomposition {
 
     /// The sum of every rank's `value`: integers, so exact in any order.
     pub fn sum_exact(&mut self, value: i128) -> i128 {
-        let outgoing = vec![value.to_le_bytes().to_vec(); self.ranks()];
+        let mut values = [value];
+        self.sum_exact_all(&mut values);
+        values[0]
+    }
+
+    /// Each of `values` summed over every rank (every rank passes as many), in one exchange.
+    pub fn sum_exact_all(&mut self, values: &mut [i128]) {
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
         let start = Instant::now();
-        let received = self.exchange.all_to_all(outgoing);
+        let received = self.exchange.all_to_all(vec![bytes; self.ranks()]);
         self.exchanging_s += start.elapsed().as_secs_f64();
-        received.iter().map(|b| b.as_slice().try_into().map_or(0, i128::from_le_bytes)).sum()
+        values.fill(0);
+        for part in received {
+            for (v, chunk) in values.iter_mut().zip(part.chunks_exact(16)) {
+                *v = v.saturating_add(i128::from_le_bytes(chunk.try_into().expect("16 bytes")));
+            }
+        }
     }
 
     /// Every rank's own particles on rank 0, in id order (`None` on the others).

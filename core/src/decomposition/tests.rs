@@ -7,19 +7,30 @@ use crate::{Real, Simulation, Vec3};
 
 const STEPS: usize = 200;
 
-/// The dam break at 0.05 m with the pressure solver `solver` (its own, DFSPH, by default).
-fn dam_break(solver: Option<&str>) -> Simulation {
-    let text = crate::scene::builtin_text("dam_break").expect("built-in");
-    let mut overrides = vec!["solver.particle_spacing_m=0.05".to_string()];
-    overrides.extend(solver.map(|s| format!("solver.pressure=\"{s}\"")));
-    Scene::parse_with_overrides(text, "dam_break", &overrides).unwrap().instantiate().unwrap()
+/// A built-in scene at a coarse spacing, with the pressure solver `solver` (its own by default).
+#[derive(Clone, Copy, Debug)]
+struct Case {
+    scene: &'static str,
+    spacing_m: Real,
+    solver: Option<&'static str>,
 }
 
+impl Case {
+    fn build(self) -> Simulation {
+        let text = crate::scene::builtin_text(self.scene).expect("built-in");
+        let mut overrides = vec![format!("solver.particle_spacing_m={}", self.spacing_m)];
+        overrides.extend(self.solver.map(|s| format!("solver.pressure=\"{s}\"")));
+        Scene::parse_with_overrides(text, self.scene, &overrides).unwrap().instantiate().unwrap()
+    }
+}
+
+const DAM_BREAK: Case = Case { scene: "dam_break", spacing_m: 0.05, solver: None };
+
 /// Positions by id after `STEPS` steps, and the number of times the lists were rebuilt.
-fn run(solver: Option<&'static str>, ranks: Option<usize>) -> (Vec<Vec3>, u64) {
+fn run(case: Case, ranks: Option<usize>) -> (Vec<Vec3>, u64) {
     match ranks {
         None => {
-            let mut sim = dam_break(solver);
+            let mut sim = case.build();
             for _ in 0..STEPS {
                 sim.step().unwrap();
             }
@@ -30,7 +41,7 @@ fn run(solver: Option<&'static str>, ranks: Option<usize>) -> (Vec<Vec3>, u64) {
                 .into_iter()
                 .map(|exchange| {
                     std::thread::spawn(move || {
-                        let mut sim = dam_break(solver).decompose(Box::new(exchange)).unwrap();
+                        let mut sim = case.build().decompose(Box::new(exchange)).unwrap();
                         // The cuts move at every rebuild: who owns a particle must not change its bits.
                         sim.decomposition_mut().unwrap().set_balance_limit(0.0);
                         let first_cuts = sim.decomposition().unwrap().slabs.cuts.clone();
@@ -57,25 +68,30 @@ fn same_bits(a: &[Vec3], b: &[Vec3]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(p, q)| (0..3).all(|k| p[k].to_bits() == q[k].to_bits()))
 }
 
-fn split_runs_match(solver: Option<&'static str>) {
-    let (whole, rebuilds) = run(solver, None);
+fn split_runs_match(case: Case) {
+    let (whole, rebuilds) = run(case, None);
     assert!(rebuilds > 1, "the lists must be rebuilt during the run, so that particles migrate");
     for ranks in [2, 3, 4] {
-        let (split, split_rebuilds) = run(solver, Some(ranks));
-        assert_eq!(split_rebuilds, rebuilds, "{solver:?}, {ranks} ranks rebuilt the lists at other steps");
+        let (split, split_rebuilds) = run(case, Some(ranks));
+        assert_eq!(split_rebuilds, rebuilds, "{case:?}, {ranks} ranks rebuilt the lists at other steps");
         let worst = whole.iter().zip(&split).map(|(a, b)| (a - b).norm()).fold(0.0 as Real, Real::max);
-        assert!(same_bits(&whole, &split), "{solver:?}, {ranks} ranks: positions differ by up to {worst:e} m");
+        assert!(same_bits(&whole, &split), "{case:?}, {ranks} ranks: positions differ by up to {worst:e} m");
     }
 }
 
 #[test]
 fn a_split_dam_break_moves_every_particle_to_the_same_bits() {
-    split_runs_match(Some("wcsph_becker2007"));
+    split_runs_match(Case { solver: Some("wcsph_becker2007"), ..DAM_BREAK });
 }
 
 #[test]
 fn a_split_dam_break_with_dfsph_moves_every_particle_to_the_same_bits() {
-    split_runs_match(None);
+    split_runs_match(DAM_BREAK);
+}
+
+#[test]
+fn split_rigid_bodies_falling_into_water_move_to_the_same_bits() {
+    split_runs_match(Case { scene: "boxes_in_tank", spacing_m: 0.04, solver: None });
 }
 
 #[test]
@@ -85,8 +101,8 @@ fn what_does_not_split_yet_is_refused_with_the_reason() {
     let exchange = ThreadExchange::group(1).pop().unwrap();
     let e = jet.decompose(Box::new(exchange)).err().expect("refused");
     assert!(e.contains("emitters"), "{e}");
-    let text = crate::scene::builtin_text("boxes_in_tank").expect("built-in");
-    let rigid = Scene::parse_with_overrides(text, "boxes_in_tank", &["solver.pressure=\"wcsph_becker2007\"".into()]);
-    let e = rigid.unwrap().instantiate().unwrap().decompose(Box::new(ThreadExchange::group(1).pop().unwrap()));
-    assert!(e.err().expect("refused").contains("rigid_bodies_baraff1997"));
+    let text = crate::scene::builtin_text("porous_box_sinks").expect("built-in");
+    let porous = Scene::parse(text, "porous_box_sinks").unwrap().instantiate().unwrap();
+    let e = porous.decompose(Box::new(ThreadExchange::group(1).pop().unwrap()));
+    assert!(e.err().expect("refused").contains("porous_lenaerts2009"));
 }

@@ -36,6 +36,7 @@
 //! about twice as fast. The accelerations the step applies are computed once
 //! from the final β in full precision ([`System::accelerations`]).
 
+use crate::decomposition::exact::{fixed, unfixed};
 use crate::decomposition::{Decomposition, Reduce};
 use crate::diagnostics::SolveReport;
 use crate::neighbours::PairLists;
@@ -49,22 +50,9 @@ pub(super) type Gradient = [f32; 3];
 /// Particles per block of the parallel update.
 const SUM_BLOCK: usize = 4096;
 
-/// The error sums are summed in fixed point, units of 2⁻⁸⁰ in an i128: exact,
-/// so the same in any order, whatever the thread count and however the
-/// particles are split over ranks ([`crate::decomposition`]), and so is the
-/// number of iterations. A residual below 2⁻⁸⁰ counts as 0; one above 2⁴⁷
-/// saturates (neither happens to a relative compression).
-const FIXED_ONE: f64 = (1u128 << 80) as f64;
-
-#[inline]
-fn fixed(v: Real) -> i128 {
-    (crate::real_to_f64(v) * FIXED_ONE) as i128
-}
-
-#[inline]
-fn unfixed(v: i128) -> Real {
-    (v as f64 / FIXED_ONE) as Real
-}
+// The error sums are in fixed point ([`crate::decomposition::exact`]): the
+// same in any order, so is the number of iterations, whatever the thread count
+// and however the particles are split over ranks.
 
 /// Per particle, computed once per step (zero for solids): A_i, 1/D_i (0
 /// without a neighbourhood), the density and the neighbour count.
