@@ -33,7 +33,7 @@ pub enum OnRecordError {
 
 /// The inputs [`Outputs::apply_inputs`] applied at one step boundary: what the
 /// other ranks of a split run apply too.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Applied {
     pub parameters: Vec<(String, ParameterValue)>,
     /// The control cloud taken (CDR), the last of the boundary's.

@@ -33,6 +33,9 @@ const MULTIRES_TIME_S: Real = 1.0;
 const DROP_TIMES_S: [Real; 3] = [0.0, 0.15, 0.3];
 
 /// A sphere of water falling in an empty tank.
+/// How many of one kind of flaw a mesh's topology has.
+type FlawCount = fn(&Topology) -> usize;
+
 const DROP_SCENE: &str = r#"
 name = "falling_drop"
 [solver]
@@ -137,30 +140,15 @@ pub fn run_manifold() -> Result<CaseReport, String> {
         let sum = |f: fn(&Topology) -> usize| topologies.iter().map(f).sum::<usize>() as Real;
         triangles += all_meshes(frames).map(|m| m.triangles.len()).sum::<usize>();
         let empty = all_meshes(frames).filter(|m| m.is_empty()).count() as Real;
-        checks.push(Check {
-            name: format!("{name}_boundary_edges"),
-            value: sum(|t| t.boundary_edges),
-            max: Some(0.0),
-            min: None,
-        });
-        checks.push(Check {
-            name: format!("{name}_non_manifold_edges"),
-            value: sum(|t| t.non_manifold_edges),
-            max: Some(0.0),
-            min: None,
-        });
-        checks.push(Check {
-            name: format!("{name}_non_manifold_vertices"),
-            value: sum(|t| t.non_manifold_vertices),
-            max: Some(0.0),
-            min: None,
-        });
-        checks.push(Check {
-            name: format!("{name}_degenerate_triangles"),
-            value: sum(|t| t.degenerate_triangles),
-            max: Some(0.0),
-            min: None,
-        });
+        let flaws: [(&str, FlawCount); 4] = [
+            ("boundary_edges", |t| t.boundary_edges),
+            ("non_manifold_edges", |t| t.non_manifold_edges),
+            ("non_manifold_vertices", |t| t.non_manifold_vertices),
+            ("degenerate_triangles", |t| t.degenerate_triangles),
+        ];
+        for (flaw, count) in flaws {
+            checks.push(Check { name: format!("{name}_{flaw}"), value: sum(count), max: Some(0.0), min: None });
+        }
         // An empty mesh is trivially manifold: every frame must have a surface.
         checks.push(Check { name: format!("{name}_empty_meshes"), value: empty, max: Some(0.0), min: None });
     }

@@ -194,8 +194,14 @@ impl Decomposition {
     }
 
     pub fn reduce(&mut self, value: f64, op: Reduce) -> f64 {
+        self.exchanging(|e| e.all_reduce(value, op))
+    }
+
+    /// Runs `f` on the exchange, its time booked as waiting for the other
+    /// ranks, not as this rank's work ([`balance`]).
+    fn exchanging<T>(&mut self, f: impl FnOnce(&mut dyn Exchange) -> T) -> T {
         let start = Instant::now();
-        let result = self.exchange.all_reduce(value, op);
+        let result = f(self.exchange.as_mut());
         self.exchanging_s += start.elapsed().as_secs_f64();
         result
     }
@@ -331,9 +337,8 @@ impl Decomposition {
     /// Each of `values` summed over every rank (every rank passes as many), in one exchange.
     pub fn sum_exact_all(&mut self, values: &mut [i128]) {
         let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
-        let start = Instant::now();
-        let received = self.exchange.all_to_all(vec![bytes; self.ranks()]);
-        self.exchanging_s += start.elapsed().as_secs_f64();
+        let ranks = self.ranks();
+        let received = self.exchanging(|e| e.all_to_all(vec![bytes; ranks]));
         values.fill(0);
         for part in received {
             for (v, chunk) in values.iter_mut().zip(part.chunks_exact(16)) {
@@ -352,10 +357,7 @@ impl Decomposition {
         for k in (0..particles.len()).filter(|&k| self.owned[k]) {
             particles.encode(k, &mut bytes);
         }
-        let start = Instant::now();
-        let gathered = self.exchange.gather(bytes);
-        self.exchanging_s += start.elapsed().as_secs_f64();
-        let Some(parts) = gathered else { return Ok(None) };
+        let Some(parts) = self.exchanging(|e| e.gather(bytes)) else { return Ok(None) };
         let mut all = particles.clone();
         all.remove(&vec![true; all.len()], scratch);
         for part in parts {
@@ -402,8 +404,8 @@ impl Decomposition {
             cost[(((x as Real - lo) / width) as usize).min(n - 1)] += per_particle;
         }
         let ranks = self.ranks();
-        let start = Instant::now();
-        let cuts = self.exchange.gather(balance::encode(&cost)).map_or_else(Vec::new, |parts| {
+        let gathered = self.exchanging(|e| e.gather(balance::encode(&cost)));
+        let cuts = gathered.map_or_else(Vec::new, |parts| {
             let mut total = vec![0.0; n];
             for part in parts {
                 for (t, c) in total.iter_mut().zip(balance::decode(&part)) {
@@ -414,8 +416,7 @@ impl Decomposition {
                 balance::cuts_for(&total, lo, width, ranks).into_iter().map(crate::real_to_f64).collect();
             balance::encode(&cuts)
         });
-        let cuts = balance::decode(&self.exchange.broadcast(cuts));
-        self.exchanging_s += start.elapsed().as_secs_f64();
+        let cuts = balance::decode(&self.exchanging(|e| e.broadcast(cuts)));
         self.slabs.cuts = cuts.into_iter().map(|c| c as Real).collect();
         self.traffic.rebalances += 1;
     }
@@ -424,9 +425,6 @@ impl Decomposition {
         let me = self.rank();
         outgoing[me].clear();
         self.traffic.bytes_sent += outgoing.iter().map(|b| b.len() as u64).sum::<u64>();
-        let start = Instant::now();
-        let received = self.exchange.all_to_all(outgoing);
-        self.exchanging_s += start.elapsed().as_secs_f64();
-        received
+        self.exchanging(|e| e.all_to_all(outgoing))
     }
 }

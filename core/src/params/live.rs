@@ -51,7 +51,7 @@ pub fn key_docs<P: Serialize + DeserializeOwned + Described>() -> Vec<KeyDoc> {
 }
 
 /// A parameter's value.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ParameterValue {
     Double(Real),
     Bool(bool),

@@ -3,7 +3,8 @@
 
 use super::Simulation;
 use crate::decomposition::{Decomposition, Exchange, Reduce, Slabs};
-use crate::particles::Particles;
+use crate::diagnostics::StepError;
+use crate::particles::{Particles, WireError};
 use crate::Real;
 
 impl Simulation {
@@ -60,4 +61,9 @@ impl Simulation {
             None => value,
         }
     }
+}
+
+/// The step's error for a particle that came damaged from another rank.
+pub(super) fn damaged(rank: usize, step: u64, e: WireError) -> StepError {
+    StepError::Decomposition { rank, step, reason: e.to_string() }
 }

@@ -285,11 +285,9 @@ impl Simulation {
         let nb = &mut self.neighbours;
         if let Some(d) = &mut self.decomposition {
             let halo = Decomposition::halo_m(max_h, skin);
-            d.redistribute(&mut self.particles, halo, &mut nb.scratch).map_err(|e| StepError::Decomposition {
-                rank: d.rank(),
-                step: self.step,
-                reason: e.to_string(),
-            })?;
+            let rank = d.rank();
+            d.redistribute(&mut self.particles, halo, &mut nb.scratch)
+                .map_err(|e| decomposed::damaged(rank, self.step, e))?;
         }
         let order = zorder_permutation(&self.particles.x, &self.particles.id, max_h + skin);
         self.particles.permute(&order, &mut nb.scratch);
@@ -433,11 +431,8 @@ impl Simulation {
             clock.lap(Stage::MassExchange);
         }
         if let Some(d) = &mut self.decomposition {
-            d.refresh(&mut self.particles).map_err(|e| StepError::Decomposition {
-                rank: d.rank(),
-                step: self.step,
-                reason: e.to_string(),
-            })?;
+            let rank = d.rank();
+            d.refresh(&mut self.particles).map_err(|e| decomposed::damaged(rank, self.step, e))?;
         }
         // Mass exchange may have removed or created particles: the lists follow
         // a removal alone, anything else rebuilds them.

@@ -110,7 +110,7 @@ fn simulate(
                 said.paused = out.paused();
             }
         }
-        let heard = StepInputs::decode(&exchange(sim)?.broadcast(said.encode()))?;
+        let heard = StepInputs::decode(&exchange(sim)?.broadcast(said.encode()?))?;
         if outputs.is_none() {
             apply(sim, &heard)?;
         }
