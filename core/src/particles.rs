@@ -341,13 +341,29 @@ impl Particles {
     /// Appends a particle with a fresh id and returns that id.
     pub fn push(&mut self, p: NewParticle) -> u32 {
         let id = self.next_id;
-        self.next_id += 1;
+        self.push_as(id, p);
+        id
+    }
+
+    /// The id the next [`Particles::push`] gives.
+    pub fn next_id(&self) -> u32 {
+        self.next_id
+    }
+
+    /// Ids below `next` are taken (by particles made on other ranks, say).
+    pub fn reserve_ids_below(&mut self, next: u32) {
+        self.next_id = self.next_id.max(next);
+    }
+
+    /// Appends a particle with the given `id`, which no particle has (the
+    /// ranks of a split run agree on the ids of what they make).
+    pub fn push_as(&mut self, id: u32, p: NewParticle) {
+        self.next_id = self.next_id.max(id + 1);
         self.version += 1;
         self.kept_by_last_removal = None;
         Columns::push_entry(self, id, &p);
         each_optional_block!(&mut self.optional, |block| Columns::push_entry(block, id, &p), |block| block
             .push_dyn(id, &p));
-        id
     }
 
     /// The particle `i` as it would be pushed now (what an optional block

@@ -116,7 +116,9 @@ pub trait Behaviour: Send + Sync + AsAny {
     fn after_integrate(&mut self, _dt: Real, _ctx: &mut StepContext) {}
     /// Runs last in the step, after every `after_integrate`: the one place a
     /// behaviour may remove or create particles (the neighbour lists in `ctx`
-    /// are this step's and must not be used after it has).
+    /// are this step's and must not be used after it has). In a split run the
+    /// ghosts hold what their owners integrated; a behaviour that decomposes
+    /// leaves them as their owners' particles again ([`crate::decomposition`]).
     fn change_particles(&mut self, _dt: Real, _ctx: &mut StepContext) {}
     /// A material parameter changed: take the new values from `materials`,
     /// keeping the state gathered so far (reference shapes, bodies, schedules).

@@ -1,6 +1,8 @@
 //! A run split over MPI ranks (`mpirun -n N soak run … --mpi`) moves every
 //! particle to the bits of a run on one: the dam break, with its own solver
-//! (DFSPH) on 2 and 4 ranks and with WCSPH on 4, recorded split, replays on one
+//! (DFSPH) on 2 and 4 ranks and with WCSPH on 4, rigid boxes in water on 3,
+//! the porous box that soaks and sinks on 2 and 4, and a scene where porous
+//! bodies absorb and drip across the cuts on 4: each, recorded split, replays on one
 //! rank (`soak replay`, which steps the recorded scene unsplit) with a largest
 //! position difference of 0 m. Needs `mpirun`
 //! (scripts/install-mpi.sh); where it is missing the test says so and skips.
@@ -46,6 +48,46 @@ fn mpirun(soak: &PathBuf, ranks: usize, args: &[&str]) -> std::process::Output {
         .expect("running mpirun")
 }
 
+/// Porous flow both ways across the cuts (slabs along x): a dry porous box
+/// floats, absorbs water (fluid particles go) and sinks; a soaked static one
+/// hangs above the water and drips into it (new particles, new ids).
+const SOAKING_AND_DRIPPING: &str = "soaking_and_dripping";
+const SOAKING_AND_DRIPPING_TOML: &str = r#"
+name = "soaking_and_dripping"
+[solver]
+pressure = "dfsph_bender2017"
+particle_spacing_m = 0.04
+[materials.water]
+kind = "fluid"
+speed_of_sound_m_s = 30.0
+[materials.water.viscosity_monaghan1992]
+alpha = 0.1
+[materials.dry]
+kind = "rigid"
+rest_density_kg_m3 = 400.0
+[materials.dry.porous_lenaerts2009]
+permeability_m2 = 1e-8
+[materials.soaked]
+kind = "rigid"
+rest_density_kg_m3 = 400.0
+[materials.soaked.porous_lenaerts2009]
+permeability_m2 = 1e-8
+initial_saturation = 1.0
+[[bodies]]
+material = "water"
+shape = { box = { min = [0.0, 0.0, 0.0], max = [0.6, 0.2, 0.3] } }
+initial_state = "hydrostatic"
+[[bodies]]
+material = "dry"
+shape = { box = { min = [0.08, 0.16, 0.08], max = [0.24, 0.28, 0.22] } }
+[[bodies]]
+material = "soaked"
+motion = "static"
+shape = { box = { min = [0.36, 0.4, 0.08], max = [0.52, 0.48, 0.22] } }
+[[walls]]
+container = { min = [0.0, 0.0, 0.0], max = [0.6, 0.6, 0.3], open_top = true }
+"#;
+
 #[test]
 fn split_runs_replay_bitwise_on_one_rank() {
     let Some(soak) = mpi_soak() else { return };
@@ -56,15 +98,23 @@ fn split_runs_replay_bitwise_on_one_rank() {
         (4, "dam_break", "0.05", None, "2000 particles"),
         (4, "dam_break", "0.05", Some("wcsph_becker2007"), "2000 particles"),
         (3, "boxes_in_tank", "0.04", None, " particles"),
+        (2, "porous_box_sinks", "0.04", None, " particles"),
+        (4, "porous_box_sinks", "0.04", None, " particles"),
+        (4, SOAKING_AND_DRIPPING, "0.04", None, " particles"),
     ];
+    let dripping = dir.join("soaking_and_dripping.toml");
+    std::fs::write(&dripping, SOAKING_AND_DRIPPING_TOML).unwrap();
     for (ranks, scene, spacing, solver, particles) in runs {
-        let recording = dir.join(format!("{scene}-{ranks}-{}.mcap", solver.unwrap_or("own")));
+        let scene = if scene == SOAKING_AND_DRIPPING { dripping.to_str().unwrap() } else { scene };
+        let until = if scene == dripping.to_str().unwrap() { "0.5" } else { "0.3" };
+        let name = std::path::Path::new(scene).file_stem().unwrap().to_string_lossy();
+        let recording = dir.join(format!("{name}-{ranks}-{}.mcap", solver.unwrap_or("own")));
         let spacing = format!("solver.particle_spacing_m={spacing}");
         let pressure = solver.map(|s| format!("solver.pressure=\"{s}\""));
         let run = mpirun(
             &soak,
             ranks,
-            &["run", scene, "--mpi", "--until", "0.3", "--no-ros", "--record", recording.to_str().unwrap()]
+            &["run", scene, "--mpi", "--until", until, "--no-ros", "--record", recording.to_str().unwrap()]
                 .into_iter()
                 .chain(["--set", spacing.as_str()])
                 .chain(pressure.iter().flat_map(|p| ["--set", p.as_str()]))
@@ -76,7 +126,7 @@ fn split_runs_replay_bitwise_on_one_rank() {
         assert!(stderr.contains("redistributions"), "{stderr}");
         let replay = common::soak(&["replay", recording.to_str().unwrap()]);
         let replayed = String::from_utf8_lossy(&replay.stdout);
-        eprintln!("{scene} on {ranks} ranks, {solver:?}: {replayed}");
+        eprintln!("{name} on {ranks} ranks, {solver:?}: {replayed}");
         assert!(replay.status.success(), "{replayed}{}", String::from_utf8_lossy(&replay.stderr));
         assert!(replayed.contains(particles) && replayed.contains("difference 0e0 m"), "{ranks} ranks: {replayed}");
     }
@@ -85,7 +135,7 @@ fn split_runs_replay_bitwise_on_one_rank() {
 #[test]
 fn what_does_not_split_yet_is_refused_on_every_rank() {
     let Some(soak) = mpi_soak() else { return };
-    let run = mpirun(&soak, 2, &["run", "porous_box_sinks", "--mpi", "--until", "0.01", "--no-ros", "--no-record"]);
+    let run = mpirun(&soak, 2, &["run", "sand_collapse", "--mpi", "--until", "0.01", "--no-ros", "--no-record"]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success(), "{stderr}");
     assert!(stderr.contains("--mpi: ") && stderr.contains("do not run split over ranks yet"), "{stderr}");

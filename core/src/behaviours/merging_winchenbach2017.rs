@@ -11,7 +11,10 @@
 //! of the same material: the receiver takes the sum of both masses, the
 //! mass-weighted mean of both velocities (momentum exact) and of both
 //! positions (the centre of mass stays), and h from its new mass (Eq 3.19);
-//! the small particle is removed, every other id stays. Winchenbach et al.
+//! the small particle is removed, every other id stays. Of neighbouring small
+//! particles the lightest gives and the others wait for a later step, and a
+//! receiver takes one per step (`merge` says how, without an order, so that
+//! a split run merges as one rank does). Winchenbach et al.
 //! also split large particles and blend the change over several steps; soak
 //! merges at once (a merged pair is at most 1.3 particles) and does not split.
 //! Particles beside a porous body are left to it: it absorbs them whole at
@@ -21,6 +24,7 @@
 //! the particles (the neighbour lists are then still this step's).
 
 use crate::behaviours::porous_lenaerts2009::PorousFields;
+use crate::decomposition::{flags_as_values, set_flags};
 use super::porous_lenaerts2009::PorousLenaerts2009;
 use super::{BuildContext, Method, NoTable, Use};
 use crate::materials::Material;
@@ -35,44 +39,61 @@ pub const MERGE_BELOW_SHARE: Real = 0.3;
 #[derive(Default)]
 pub struct MergingWinchenbach2017 {
     doomed: Vec<bool>,
-    received: Vec<bool>,
     scratch: PermuteScratch,
 }
 
 impl MergingWinchenbach2017 {
-    /// Marks donors and merges each into its receiver; returns whether any merged.
+    /// Marks donors and merges each into its receiver; returns whether any
+    /// merged. A donor is a small particle with no porous neighbour that is
+    /// lighter than every other such neighbour (mass, then id); it gives to
+    /// its lightest fluid neighbour of the same material, which is never a
+    /// donor, and a receiver asked by several takes the lightest. Every choice
+    /// reads only its neighbourhood (no order), so a run split over ranks
+    /// merges the same pairs as one rank; the others wait for a later step.
     fn merge(&mut self, ctx: &mut StepContext) -> bool {
         let lists = ctx.neighbours;
         let materials = ctx.materials;
         let p: &mut Particles = ctx.particles;
         let n = p.len();
+        let porosity: Option<&[Real]> = p.optional.block::<PorousFields>().map(|q| &q.porosity[..]);
+        let lighter = |p: &Particles, a: usize, b: usize| (p.mass[a], p.id[a]) < (p.mass[b], p.id[b]);
+        let mut eligible: Vec<bool> = (0..n)
+            .map(|i| {
+                p.phase[i] == Phase::Fluid
+                    && p.mass[i] < MERGE_BELOW_SHARE * materials[p.material[i] as usize].particle_mass_kg
+                    && !porosity.is_some_and(|phi| lists.of(i).0.iter().any(|&j| phi[j as usize] > 0.0))
+            })
+            .collect();
+        // A donor reads its neighbours' eligibility, which reads theirs: the ghosts take their owners'.
+        if let Some(d) = ctx.decomposition.as_deref_mut() {
+            let mut flags = flags_as_values(&eligible);
+            d.refresh_columns(&mut [&mut flags]);
+            set_flags(&mut eligible, &flags);
+        }
+        let same_fluid = |p: &Particles, i: usize, j: usize| p.phase[j] == Phase::Fluid && p.material[j] == p.material[i];
+        // Each donor's receiver.
+        let asks: Vec<Option<usize>> = (0..n)
+            .map(|i| {
+                let js = lists.of(i).0.iter().map(|&j| j as usize).filter(|&j| j != i && same_fluid(p, i, j));
+                if !eligible[i] || js.clone().any(|j| eligible[j] && lighter(p, j, i)) {
+                    return None;
+                }
+                js.min_by(|&a, &b| p.mass[a].total_cmp(&p.mass[b]).then(p.id[a].cmp(&p.id[b])))
+            })
+            .collect();
+        // Each receiver's donor: the lightest that asked it.
+        let mut donor: Vec<Option<usize>> = vec![None; n];
+        for (i, r) in asks.iter().enumerate() {
+            if let Some(r) = *r {
+                if donor[r].is_none_or(|d| lighter(p, i, d)) {
+                    donor[r] = Some(i);
+                }
+            }
+        }
         self.doomed.clear();
         self.doomed.resize(n, false);
-        self.received.clear();
-        self.received.resize(n, false);
-        let porosity: Option<&[Real]> = p.optional.block::<PorousFields>().map(|q| &q.porosity[..]);
-        let small = |p: &Particles, i: usize| {
-            p.phase[i] == Phase::Fluid
-                && p.mass[i] < MERGE_BELOW_SHARE * materials[p.material[i] as usize].particle_mass_kg
-        };
-        let mut any = false;
-        // In index order (deterministic): a donor gives once, a receiver takes once per step.
-        for i in 0..n {
-            if !small(p, i) || self.received[i] {
-                continue;
-            }
-            let (js, _) = lists.of(i);
-            if porosity.is_some_and(|phi| js.iter().any(|&j| phi[j as usize] > 0.0)) {
-                continue;
-            }
-            let receiver = js
-                .iter()
-                .map(|&j| j as usize)
-                .filter(|&j| {
-                    p.phase[j] == Phase::Fluid && p.material[j] == p.material[i] && !self.doomed[j] && !self.received[j]
-                })
-                .min_by(|&a, &b| p.mass[a].total_cmp(&p.mass[b]).then(p.id[a].cmp(&p.id[b])));
-            let Some(r) = receiver else { continue };
+        for (r, d) in donor.iter().enumerate() {
+            let Some(i) = *d else { continue };
             let (mi, mr) = (p.mass[i], p.mass[r]);
             let m = mi + mr;
             let momentum: Vec3 = p.v[i] * mi + p.v[r] * mr;
@@ -82,10 +103,16 @@ impl MergingWinchenbach2017 {
             let material = &materials[p.material[r] as usize];
             p.h[r] = material.smoothing_length_m * (m / material.particle_mass_kg).cbrt();
             self.doomed[i] = true;
-            self.received[r] = true;
-            any = true;
         }
-        any
+        let any = self.doomed.iter().any(|&d| d);
+        let Some(d) = ctx.decomposition.as_deref_mut() else { return any };
+        if !d.any(any) {
+            return false;
+        }
+        let mut flags = flags_as_values(&self.doomed);
+        d.refresh_vectors_and_values(&mut [&mut p.x, &mut p.v], &mut [&mut p.mass, &mut p.h, &mut flags]);
+        set_flags(&mut self.doomed, &flags);
+        true
     }
 }
 
@@ -117,13 +144,23 @@ impl Behaviour for MergingWinchenbach2017 {
 
     fn run(&mut self, _stage: Stage, _ctx: &mut StepContext) {}
 
+    /// Split over ranks, the ranks skip the same steps and refresh the
+    /// ghosts of what merged before they remove the donors together.
+    fn decomposes(&self) -> bool {
+        true
+    }
+
     fn change_particles(&mut self, _dt: Real, ctx: &mut StepContext) {
-        if ctx.particles.version() != ctx.particles_version_at_lists {
+        let changed = ctx.particles.version() != ctx.particles_version_at_lists;
+        if ctx.decomposition.as_deref_mut().map_or(changed, |d| d.any(changed)) {
             return;
         }
         if self.merge(ctx) {
             let doomed = std::mem::take(&mut self.doomed);
-            ctx.particles.remove(&doomed, &mut self.scratch);
+            match ctx.decomposition.as_deref_mut() {
+                Some(d) => d.remove(ctx.particles, &doomed, &mut self.scratch),
+                None => ctx.particles.remove(&doomed, &mut self.scratch),
+            }
             self.doomed = doomed;
         }
     }

@@ -26,7 +26,7 @@
 //! sums, and every rank moves every body the same.
 
 use crate::behaviours::porous_lenaerts2009::PorousFields;
-use crate::decomposition::exact::FixedVec3;
+use crate::decomposition::exact::{self, FixedVec3};
 use crate::decomposition::Decomposition;
 use super::body_keys::BodyKeys;
 use super::{BuildContext, Method, NoTable, Use};
@@ -82,6 +82,18 @@ impl RigidBody {
         r.matrix() * self.inertia_body_inverse * r.matrix().transpose()
     }
 }
+
+/// What a body's particles add up to on one rank: force and torque, and
+/// (for porous bodies, whose masses change) mass and inertia, all in fixed point.
+#[derive(Default)]
+struct BodySums {
+    forces: Vec<(FixedVec3, FixedVec3)>,
+    masses: Option<Vec<i128>>,
+}
+
+/// Fixed-point values per body in [`BodySums::masses`]: the mass and the
+/// inertia's nine entries.
+const MASS_SUMS: usize = 10;
 
 /// The inertia tensor of a point mass `m` at offset `r` from the centre of
 /// mass, m (|r|² 1 − r rᵀ): a body's I sums it over its particles.
@@ -234,13 +246,11 @@ impl RigidBodiesBaraff1997 {
     /// Eq 4.7–4.8 plus contacts: force and torque on every body. Returns the
     /// contact reactions on elastic particles (index, force): every rigid body,
     /// dynamic or not, pushes elastic bodies away.
-    #[allow(clippy::type_complexity)]
-    fn sum_forces(&mut self, ctx: &StepContext) -> (Vec<(FixedVec3, FixedVec3)>, Vec<(usize, Vec3)>) {
+    fn sum_forces(&mut self, ctx: &StepContext) -> (BodySums, Vec<(usize, Vec3)>) {
         let p = &*ctx.particles;
-        let Some(solid) = p.optional.solid.as_ref() else { return (Vec::new(), Vec::new()) };
-        if p.optional.block::<PorousFields>().is_some() {
-            self.update_mass_properties(p, solid);
-        }
+        let Some(solid) = p.optional.solid.as_ref() else { return (BodySums::default(), Vec::new()) };
+        let owned = ctx.decomposition.as_deref().map(|d| d.owned());
+        let masses = p.optional.block::<PorousFields>().map(|_| self.mass_sums(p, solid, owned));
         let radius = self.radius_m;
         let rate = ctx.dt_s.map_or(self.contact_rate, |dt| self.contact_rate.min(CONTACT_STEP_SHARE / dt));
         // Spring–damper of stiffness m ω_c² and damping ratio ζ for mass m.
@@ -250,7 +260,6 @@ impl RigidBodiesBaraff1997 {
             n * (k * depth - c * vn) - (v_rel - n * vn) * c
         };
         let mut reactions = Vec::new();
-        let owned = ctx.decomposition.as_deref().map(|d| d.owned());
         let mut sums = vec![(FixedVec3::default(), FixedVec3::default()); self.bodies.len()];
         for i in (0..p.len()).filter(|&i| owned.is_none_or(|o| o[i])) {
             let body = solid.body[i];
@@ -284,45 +293,59 @@ impl RigidBodiesBaraff1997 {
                 torque.add(&(p.x[i] - b.x_cm).cross(&f));
             }
         }
-        (sums, reactions)
+        (BodySums { forces: sums, masses }, reactions)
     }
 
-    /// The bodies' forces and torques from the sums of this rank's particles
-    /// (and, split over ranks, every other rank's).
-    fn apply_sums(&mut self, mut sums: Vec<(FixedVec3, FixedVec3)>, split: Option<&mut Decomposition>) {
+    /// The bodies' forces and torques (and masses) from the sums of this
+    /// rank's particles (and, split over ranks, every other rank's, in one exchange).
+    fn apply_sums(&mut self, mut sums: BodySums, split: Option<&mut Decomposition>) {
         if let Some(d) = split {
-            let mut flat: Vec<i128> = sums.iter().flat_map(|(f, t)| f.0.into_iter().chain(t.0)).collect();
+            let mut flat: Vec<i128> = sums.forces.iter().flat_map(|(f, t)| f.0.into_iter().chain(t.0)).collect();
+            let forces = flat.len();
+            flat.extend(sums.masses.iter().flatten());
             d.sum_exact_all(&mut flat);
-            for (k, (f, t)) in sums.iter_mut().enumerate() {
+            for (k, (f, t)) in sums.forces.iter_mut().enumerate() {
                 f.0.copy_from_slice(&flat[6 * k..6 * k + 3]);
                 t.0.copy_from_slice(&flat[6 * k + 3..6 * k + 6]);
             }
+            if let Some(masses) = &mut sums.masses {
+                masses.copy_from_slice(&flat[forces..]);
+            }
         }
-        for (b, (f, t)) in self.bodies.iter_mut().zip(sums) {
+        for (b, (f, t)) in self.bodies.iter_mut().zip(sums.forces) {
             b.force = f.get();
             b.torque = t.get();
+        }
+        if let Some(masses) = sums.masses {
+            for (b, m) in self.bodies.iter_mut().zip(masses.chunks_exact(MASS_SUMS)) {
+                b.mass_kg = exact::unfixed(m[0]);
+                b.inertia_body = Matrix3::from_iterator(m[1..].iter().map(|&v| exact::unfixed(v)));
+                b.inertia_body_inverse = b.inertia_body.try_inverse().unwrap_or_else(Matrix3::zeros);
+            }
         }
     }
 
     /// Mass and inertia from the particles' current masses (porous particles
-    /// get heavier as they absorb, thesis 6.6). The reference point stays the
-    /// dry centre of mass: the torque of the wet particles' weight about it tips
-    /// an unevenly soaked body, while the shift of the true centre of mass is
+    /// get heavier as they absorb, thesis 6.6), in fixed point per body
+    /// ([`MASS_SUMS`] values: the mass, then the inertia's entries) over this
+    /// rank's own particles. The reference point stays the dry centre of
+    /// mass: the torque of the wet particles' weight about it tips an
+    /// unevenly soaked body, while the shift of the true centre of mass is
     /// neglected in the inertia.
-    fn update_mass_properties(&mut self, p: &Particles, solid: &crate::particles::SolidFields) {
-        for b in &mut self.bodies {
-            b.mass_kg = 0.0;
-            b.inertia_body = Matrix3::zeros();
+    fn mass_sums(&self, p: &Particles, solid: &crate::particles::SolidFields, owned: Option<&[bool]>) -> Vec<i128> {
+        let mut sums = vec![0i128; MASS_SUMS * self.bodies.len()];
+        for i in (0..p.len()).filter(|&i| owned.is_none_or(|o| o[i])) {
+            let body = solid.body[i] as usize;
+            if body >= self.bodies.len() {
+                continue;
+            }
+            let sum = &mut sums[MASS_SUMS * body..MASS_SUMS * (body + 1)];
+            sum[0] = sum[0].saturating_add(exact::fixed(p.mass[i]));
+            for (s, &v) in sum[1..].iter_mut().zip(point_inertia(&solid.rest_offset[i], p.mass[i]).iter()) {
+                *s = s.saturating_add(exact::fixed(v));
+            }
         }
-        for i in 0..p.len() {
-            let Some(b) = self.bodies.get_mut(solid.body[i] as usize) else { continue };
-            let r = solid.rest_offset[i];
-            b.mass_kg += p.mass[i];
-            b.inertia_body += point_inertia(&r, p.mass[i]);
-        }
-        for b in &mut self.bodies {
-            b.inertia_body_inverse = b.inertia_body.try_inverse().unwrap_or_else(Matrix3::zeros);
-        }
+        sums
     }
 
     /// Advances every body by `dt` (Eq 4.9–4.10) and places its particles.
@@ -419,8 +442,8 @@ impl Behaviour for RigidBodiesBaraff1997 {
         self.contact_rate = contact_rate(materials);
     }
 
-    /// Every rank moves every body from the sums over all ranks' particles;
-    /// porous bodies (whose masses change) are not split yet.
+    /// Every rank moves every body from the sums over all ranks' particles,
+    /// porous bodies with their masses.
     fn decomposes(&self) -> bool {
         true
     }

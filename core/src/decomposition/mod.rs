@@ -21,7 +21,10 @@
 //!   are sent again. Between rebuilds a particle moves less than half the
 //!   skin, which the halo's skin covers.
 //! - **Refresh.** After each step's integration every ghost is overwritten
-//!   with its owner's particle, all fields.
+//!   with its owner's particle, all fields: at once where a model changes
+//!   particles after the integration (and keeps the ghosts their owners'
+//!   particles itself), else at the start of the next step unless that step
+//!   redistributes (which sends the halos anew).
 //! - **Reductions.** Δt is the minimum over ranks; the diagnostics sum and take
 //!   maxima over ranks.
 //! - **Implicit solvers** exchange their unknowns: DFSPH's Jacobi iteration
@@ -32,6 +35,14 @@
 //! - **Rigid bodies** sum the forces and torques of their particles on each
 //!   rank in fixed point ([`exact`]), add the ranks' sums, and every rank moves
 //!   every body the same.
+//! - **Porous flow** (`porous_lenaerts2009::split`) refreshes on the ghosts
+//!   every value a neighbour reads before it is read (the limiters' scales,
+//!   the masses after each sub-step, the expulsion velocities), takes its
+//!   bounds over all ranks, and chooses hand-overs and drops by rules that
+//!   read only a neighbourhood. Absorbed and merged particles go on every
+//!   rank that holds them ([`Decomposition::remove`]); new drops take ids in
+//!   the order of their emitters' ids over all ranks, and rigid porous bodies
+//!   sum their changing masses in fixed point like their forces.
 //! - **Load balance** ([`balance`]): at a redistribution the cuts move by the
 //!   ranks' measured busy time.
 //!
@@ -44,16 +55,19 @@
 //! bitwise those of one rank.
 //!
 //! Not decomposed yet, and refused with the reason by `Simulation::decompose`:
-//! emitters, and the methods with non-local state (sand clusters, porous flow,
-//! elastic bodies, cloth).
+//! emitters (jets), and the methods with non-local state or deeper reach:
+//! sand, elastic bodies, cloth and thin boundaries, heat diffusion and
+//! material transitions.
 
 pub mod balance;
+mod changes;
 pub mod exact;
 mod slabs;
 #[cfg(test)]
 mod tests;
 mod threads;
 
+pub use changes::{flags_as_values, set_flags};
 pub use slabs::Slabs;
 pub use threads::ThreadExchange;
 
@@ -141,6 +155,8 @@ pub struct Decomposition {
     exchanging_s: f64,
     /// Busiest over mean busy time above which the cuts move.
     balance_limit: f64,
+    /// The ghosts are older than their owners' particles ([`Decomposition::defer_refresh`]).
+    ghosts_stale: bool,
 }
 
 impl Decomposition {
@@ -159,6 +175,7 @@ impl Decomposition {
             busy_since: Instant::now(),
             exchanging_s: 0.0,
             balance_limit: balance::IMBALANCE_LIMIT,
+            ghosts_stale: false,
         }
     }
 
@@ -270,6 +287,7 @@ impl Decomposition {
         }
         self.owned = (0..particles.len()).map(|k| k < owned_count).collect();
         self.traffic.redistributions += 1;
+        self.ghosts_stale = false;
         Ok(())
     }
 
@@ -285,8 +303,25 @@ impl Decomposition {
         self.traffic.owned = self.owned.len() - self.traffic.ghosts;
     }
 
+    /// The ghosts are refreshed when next needed, not now
+    /// ([`Decomposition::refresh_if_deferred`]): a redistribution that comes
+    /// first sends them anew (DFSPH redistributes at every step).
+    pub fn defer_refresh(&mut self) {
+        self.ghosts_stale = true;
+    }
+
+    /// The refresh [`Decomposition::defer_refresh`] put off, if no
+    /// redistribution has made it needless.
+    pub fn refresh_if_deferred(&mut self, particles: &mut Particles) -> Result<(), WireError> {
+        if self.ghosts_stale {
+            self.refresh(particles)?;
+        }
+        Ok(())
+    }
+
     /// Overwrites every ghost with its owner's particle as it is now.
     pub fn refresh(&mut self, particles: &mut Particles) -> Result<(), WireError> {
+        self.ghosts_stale = false;
         let index = &self.index_by_id;
         let outgoing: Vec<Vec<u8>> = self
             .ghosts_sent
@@ -312,17 +347,34 @@ impl Decomposition {
     /// Overwrites every ghost's entry of `values` (one per local particle)
     /// with its owner's: what a solver exchanges between its iterations.
     pub fn refresh_values(&mut self, values: &mut [Real]) {
+        self.refresh_columns(&mut [values]);
+    }
+
+    /// [`Decomposition::refresh_values`] for several columns in one exchange.
+    pub fn refresh_columns(&mut self, columns: &mut [&mut [Real]]) {
+        const SIZE: usize = std::mem::size_of::<Real>();
         let index = &self.index_by_id;
         let outgoing: Vec<Vec<u8>> = self
             .ghosts_sent
             .iter()
-            .map(|ids| ids.iter().flat_map(|&id| values[index[id as usize] as usize].to_le_bytes()).collect())
+            .map(|ids| {
+                let mut bytes = Vec::with_capacity(ids.len() * columns.len() * SIZE);
+                for &id in ids {
+                    for column in columns.iter() {
+                        bytes.extend_from_slice(&column[index[id as usize] as usize].to_le_bytes());
+                    }
+                }
+                bytes
+            })
             .collect();
         let received = self.send(outgoing);
         for (bytes, ids) in received.iter().zip(&self.ghosts_received) {
-            for (chunk, &id) in bytes.chunks_exact(std::mem::size_of::<Real>()).zip(ids) {
-                values[self.index_by_id[id as usize] as usize] =
-                    Real::from_le_bytes(chunk.try_into().expect("one value"));
+            let mut values = bytes.chunks_exact(SIZE).map(|c| Real::from_le_bytes(c.try_into().expect("one value")));
+            for &id in ids {
+                let k = self.index_by_id[id as usize] as usize;
+                for column in columns.iter_mut() {
+                    column[k] = values.next().expect("the owner sends every column");
+                }
             }
         }
     }

@@ -1,14 +1,14 @@
 //! The simulation and its step. [`Simulation::step`] reads like the stage list
 //! of DESIGN.md; each stage is a short method below it.
 
-use crate::behaviours::porous_lenaerts2009::absorbed_mass_kg;
+use crate::behaviours::porous_lenaerts2009::PorousFields;
 use crate::decomposition::{Decomposition, Reduce};
 use crate::diagnostics::{StepDiagnostics, StepError};
 use crate::geometry::boundary::BoundaryParticles;
 use crate::geometry::colliders::Collider;
 use crate::geometry::domain::Domain;
 use crate::materials::Material;
-use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, NeighbourSearch, PairLists, PointSet};
+use crate::neighbours::{zorder_permutation, GridSearch, NeighbourLists, PairLists, PointSet};
 use crate::particles::{Particles, PermuteScratch, Phase};
 use crate::pipeline::{Behaviour, Stage, StageClock, StepContext};
 use crate::solvers::PressureSolver;
@@ -266,22 +266,29 @@ impl Simulation {
         let local_max_h = self.particles.max_h().max(self.boundary.h.iter().copied().fold(0.0, Real::max));
         let max_h = self.reduced(local_max_h, Reduce::Max);
         let skin = self.settings.neighbour_skin_ratio * max_h;
-        if self.neighbours.valid {
+        // Lists made stale by new particles on any rank rebuild on every rank.
+        let moved2 = if self.neighbours.valid {
             let owned = self.decomposition.as_ref().map(Decomposition::owned);
-            let moved2 = self
-                .particles
+            self.particles
                 .x
                 .par_iter()
                 .zip(self.neighbours.x_at_build.par_iter())
                 .enumerate()
                 .filter(|(i, _)| owned.is_none_or(|o| o[*i]))
                 .map(|(_, (x, x0))| (x - x0).norm_squared())
-                .reduce(|| 0.0, Real::max);
-            if self.reduced(moved2, Reduce::Max) < 0.25 * skin * skin {
-                self.diagnostics.neighbours_rebuilt = false;
-                return Ok(());
+                .reduce(|| 0.0, Real::max)
+        } else {
+            Real::INFINITY
+        };
+        if self.reduced(moved2, Reduce::Max) < 0.25 * skin * skin {
+            self.diagnostics.neighbours_rebuilt = false;
+            if let Some(d) = &mut self.decomposition {
+                let rank = d.rank();
+                d.refresh_if_deferred(&mut self.particles).map_err(|e| decomposed::damaged(rank, self.step, e))?;
             }
+            return Ok(());
         }
+        let particle_max_h = self.reduced(self.particles.max_h(), Reduce::Max);
         let nb = &mut self.neighbours;
         if let Some(d) = &mut self.decomposition {
             let halo = Decomposition::halo_m(max_h, skin);
@@ -296,7 +303,9 @@ impl Simulation {
         }
         let fluid = PointSet { x: &self.particles.x, h: &self.particles.h };
         let walls = PointSet { x: &self.boundary.x, h: &self.boundary.h };
-        nb.search.search(fluid, fluid, true, skin, &mut nb.fluid);
+        // Cells as large on every rank as on one: a cell's size orders the candidates.
+        nb.search.build(fluid, (particle_max_h + skin).max(Real::MIN_POSITIVE));
+        nb.search.query(fluid, fluid, true, skin, &mut nb.fluid);
         if nb.wall_grid_cell < max_h + skin {
             nb.wall_grid_cell = max_h + skin;
             nb.wall_grid.build(walls, nb.wall_grid_cell);
@@ -424,15 +433,25 @@ impl Simulation {
             for b in behaviours.iter_mut() {
                 b.after_integrate(dt, &mut ctx);
             }
-            clock.lap(Stage::Integrate);
+        }
+        // Every ghost as its owner integrated it, for the models that change
+        // particles below (they keep their ghosts up to date themselves);
+        // without them, when the next step needs it.
+        let exchanges_mass = self.behaviours.iter().any(|b| b.stages().contains(&Stage::MassExchange));
+        if let Some(d) = &mut self.decomposition {
+            let rank = d.rank();
+            match exchanges_mass {
+                true => d.refresh(&mut self.particles).map_err(|e| decomposed::damaged(rank, self.step, e))?,
+                false => d.defer_refresh(),
+            }
+        }
+        clock.lap(Stage::Integrate);
+        {
+            let (mut ctx, _, behaviours) = self.split();
             for b in behaviours.iter_mut() {
                 b.change_particles(dt, &mut ctx);
             }
             clock.lap(Stage::MassExchange);
-        }
-        if let Some(d) = &mut self.decomposition {
-            let rank = d.rank();
-            d.refresh(&mut self.particles).map_err(|e| decomposed::damaged(rank, self.step, e))?;
         }
         // Mass exchange may have removed or created particles: the lists follow
         // a removal alone, anything else rebuilds them.
@@ -457,7 +476,6 @@ impl Simulation {
                 time_s: self.time_s,
             });
         }
-        let exchanges_mass = self.behaviours.iter().any(|b| b.stages().contains(&Stage::MassExchange));
         if self.particles.version() != version || exchanges_mass {
             // Masses moved, particles made or merged by mass exchange: named as its own.
             self.finite_guard().check(&self.particles.mass, "mass", Stage::MassExchange)?;
@@ -501,6 +519,7 @@ impl Simulation {
         for (i, &m) in p.material.iter().enumerate() {
             d.particles_per_material[m as usize] += own(i) as usize;
         }
+        let absorbed = p.optional.block::<PorousFields>().map(|q| &q.absorbed_mass_kg);
         let mut sums = (0..p.len())
             .into_par_iter()
             .filter(|&i| own(i))
@@ -512,6 +531,7 @@ impl Simulation {
                 let compression = if fluid { (p.density[i] / rest - 1.0).max(0.0) } else { 0.0 };
                 Sums {
                     fluid_mass: if fluid { m } else { 0.0 },
+                    absorbed: absorbed.map_or(0.0, |a| a[i]),
                     fluid_count: fluid as usize,
                     kinetic: 0.5 * m * speed2,
                     potential: -m * g.dot(&p.x[i]),
@@ -531,7 +551,7 @@ impl Simulation {
             }
         }
         d.fluid_mass_kg = sums.fluid_mass;
-        d.absorbed_mass_kg = absorbed_mass_kg(p);
+        d.absorbed_mass_kg = sums.absorbed;
         d.kinetic_energy_j = sums.kinetic;
         d.potential_energy_j = sums.potential;
         d.mean_density_error = sums.compression / sums.fluid_count.max(1) as Real;
@@ -580,6 +600,8 @@ impl Simulation {
 #[derive(Default, Clone, Copy)]
 struct Sums {
     fluid_mass: Real,
+    /// Fluid held in porous particles (kg).
+    absorbed: Real,
     fluid_count: usize,
     kinetic: Real,
     potential: Real,
@@ -592,12 +614,13 @@ impl Sums {
     /// The sums and maxima over every rank.
     fn over_ranks(self, d: &mut Decomposition) -> Sums {
         let mut sum = |v: Real| d.reduce(crate::real_to_f64(v), Reduce::Sum) as Real;
-        let (fluid_mass, kinetic, potential, compression) =
-            (sum(self.fluid_mass), sum(self.kinetic), sum(self.potential), sum(self.compression));
+        let (fluid_mass, absorbed, kinetic, potential, compression) =
+            (sum(self.fluid_mass), sum(self.absorbed), sum(self.kinetic), sum(self.potential), sum(self.compression));
         let fluid_count = d.reduce(self.fluid_count as f64, Reduce::Sum) as usize;
         let mut max = |v: Real| d.reduce(crate::real_to_f64(v), Reduce::Max) as Real;
         Sums {
             fluid_mass,
+            absorbed,
             fluid_count,
             kinetic,
             potential,
@@ -610,6 +633,7 @@ impl Sums {
     fn merge(a: Sums, b: Sums) -> Sums {
         Sums {
             fluid_mass: a.fluid_mass + b.fluid_mass,
+            absorbed: a.absorbed + b.absorbed,
             fluid_count: a.fluid_count + b.fluid_count,
             kinetic: a.kinetic + b.kinetic,
             potential: a.potential + b.potential,

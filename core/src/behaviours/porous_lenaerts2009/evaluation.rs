@@ -10,7 +10,7 @@
 //! value is what a full evaluation would compute from the same inputs, so the
 //! two give the same numbers bit for bit (tested).
 
-use super::PorousFields;
+use super::{split, PorousFields};
 use super::{Coefficients, Participant, PairRates, PorousLenaerts2009, Flow, MIN_FLUID_MASS_SHARE, RATE_HOLDING_SHARE};
 use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
 use crate::materials::TAIT_GAMMA;
@@ -62,6 +62,7 @@ impl PorousLenaerts2009 {
             }
         }
         self.evaluate(ctx, None);
+        self.bounds_over_ranks(ctx);
     }
 
     /// The partial evaluation between two sub-steps of an exchange: the
@@ -71,6 +72,16 @@ impl PorousLenaerts2009 {
         let change = std::mem::take(&mut self.change);
         self.evaluate(ctx, Some(&change));
         self.change = change;
+        self.bounds_over_ranks(ctx);
+    }
+
+    /// The bounds of [`Self::bounds`] over every rank's own particles.
+    fn bounds_over_ranks(&mut self, ctx: &mut StepContext) {
+        if ctx.decomposition.is_some() {
+            self.max_outflow_rate = split::max(ctx, self.max_outflow_rate);
+            self.max_interval_outflow_rate = split::max(ctx, self.max_interval_outflow_rate);
+            self.max_fill_rate = split::max(ctx, self.max_fill_rate);
+        }
     }
 
     /// Eq 6.1–6.8 where `changed` (a mass change per particle) says so, or
@@ -173,9 +184,12 @@ impl PorousLenaerts2009 {
     }
 
     /// The total outflow of every particle and the fastest outflow and
-    /// filling, which bound the sub-steps and the exchange interval.
+    /// filling of this rank's own particles, which bound the sub-steps and
+    /// the exchange interval.
     fn bounds(&mut self, ctx: &StepContext) {
         let lists = ctx.neighbours;
+        let owned = ctx.decomposition.as_deref().map(|d| d.owned());
+        let own = |i: usize| owned.is_none_or(|o| o[i]);
         let (parts, pair_rates) = (&self.participants, &self.pair_rates);
         let n = parts.len();
         self.total_out.resize(n, 0.0);
@@ -188,7 +202,7 @@ impl PorousLenaerts2009 {
         let total_out = &self.total_out;
         (self.max_outflow_rate, self.max_interval_outflow_rate) = (0..n)
             .into_par_iter()
-            .filter(|&i| parts[i].held > 0.0)
+            .filter(|&i| parts[i].held > 0.0 && own(i))
             .map(|i| {
                 let held = parts[i].held;
                 (total_out[i] / held.max(RATE_HOLDING_SHARE * parts[i].capacity), total_out[i] / held)
@@ -199,7 +213,7 @@ impl PorousLenaerts2009 {
         // exchange must come before a receiver has filled.
         self.max_fill_rate = (0..n)
             .into_par_iter()
-            .filter(|&i| parts[i].porous && parts[i].capacity > 0.0)
+            .filter(|&i| parts[i].porous && parts[i].capacity > 0.0 && own(i))
             .map(|i| lists.per_slot(pair_rates, i).iter().map(|r| r.inflow).sum::<Real>() / parts[i].capacity)
             .reduce(|| 0.0, Real::max);
     }

@@ -72,6 +72,7 @@ mod evaluation;
 mod fields;
 mod initial;
 mod schedule;
+mod split;
 pub mod wetness;
 
 pub use fields::{absorbed_mass_kg, own_masses, PorousFields};
@@ -404,26 +405,31 @@ impl PorousLenaerts2009 {
             }
             self.refresh(ctx);
         }
-        let any_doomed = doomed.iter().any(|&d| d);
+        let any_doomed = split::any(ctx, doomed.iter().any(|&d| d));
         if any_doomed {
             self.hand_over_remainders(&mut doomed, ctx);
         }
         // New fluid particles where water is pushed into empty space (6.5.2).
-        let p = &*ctx.particles;
-        let before = p.len();
-        let created = emission::emit_into_void(&self.participants, &self.expulsion_velocity, dt, self.spacing_m, ctx);
+        let before = ctx.particles.len();
+        let created = emission::emit_into_void(&self.participants, &mut self.expulsion_velocity, dt, self.spacing_m, ctx);
         let p = &mut *ctx.particles;
-        if created > 0 {
-            let porous = p.optional.block::<PorousFields>().expect("checked above");
-            for i in 0..before {
-                if self.participants[i].porous {
-                    p.mass[i] = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
-                }
+        let porous = p.optional.block::<PorousFields>().expect("checked above");
+        for i in 0..before {
+            if self.participants[i].porous {
+                p.mass[i] = porous.solid_mass_kg[i] + porous.absorbed_mass_kg[i];
             }
-            doomed.resize(p.len(), false);
         }
+        doomed.resize(p.len(), false);
         if any_doomed {
-            p.remove(&doomed, &mut self.scratch);
+            match ctx.decomposition.as_deref_mut() {
+                Some(d) => d.remove(p, &doomed, &mut self.scratch),
+                None => p.remove(&doomed, &mut self.scratch),
+            }
+        }
+        if created > 0 {
+            if let Some(d) = ctx.decomposition.as_deref_mut() {
+                d.adopt_pushed(ctx.particles);
+            }
         }
         self.doomed = doomed;
     }
@@ -482,22 +488,33 @@ impl PorousLenaerts2009 {
                 p.h[i] = m.smoothing_length_m * (p.mass[i] / m.particle_mass_kg).cbrt();
             }
         }
+        // Ghosts: what their owners hold now, and who exchanged (the next evaluation reads it).
+        if let Some(d) = ctx.decomposition.as_deref_mut() {
+            let porous = p.optional.block_mut::<PorousFields>().expect("checked by apply");
+            let mut flags = crate::decomposition::flags_as_values(doomed);
+            d.refresh_columns(&mut [&mut porous.absorbed_mass_kg, &mut p.mass, &mut p.h, &mut change, &mut flags]);
+            crate::decomposition::set_flags(doomed, &flags);
+        }
         self.change = change;
     }
 
     /// The net mass change of every particle this step (kg), from the pair
     /// rates of [`Self::prepare`].
-    fn transfers(&mut self, dt: Real, ctx: &StepContext, change: &mut Vec<Real>) {
-        let lists = ctx.neighbours;
+    fn transfers(&mut self, dt: Real, ctx: &mut StepContext, change: &mut Vec<Real>) {
         let n = ctx.particles.len();
-        let (parts, rates) = (&self.participants, &self.pair_rates);
+        let parts = &self.participants;
         // Sources: their transfers together at most what they hold above their floor.
         self.source_scale.resize(n, 1.0);
         self.source_scale.par_iter_mut().zip(&self.total_out).enumerate().for_each(|(i, (scale, &total))| {
             let (out, available) = (total * dt, (parts[i].held - parts[i].floor).max(0.0));
             *scale = if out > available { available / out } else { 1.0 };
         });
+        // Each scale is right where its particle is own; a receiver reads its sources' and a
+        // transfer both particles', so the ghosts take their owners' after each.
+        split::refresh(ctx, &mut self.source_scale);
         // Receivers: their inflows together at most their free room.
+        let (parts, rates) = (&self.participants, &self.pair_rates);
+        let lists = ctx.neighbours;
         let source_scale = &self.source_scale;
         self.receiver_scale.resize(n, 1.0);
         self.receiver_scale.par_iter_mut().enumerate().for_each(|(i, scale)| {
@@ -513,6 +530,8 @@ impl PorousLenaerts2009 {
                 *scale = free / inflow;
             }
         });
+        split::refresh(ctx, &mut self.receiver_scale);
+        let source_scale = &self.source_scale;
         // Each pair's amount leaves one particle and enters the other: the two
         // particles of a pair evaluate the same product of the same numbers.
         let receiver_scale = &self.receiver_scale;
@@ -534,34 +553,51 @@ impl PorousLenaerts2009 {
 
     /// A fluid particle at its floor gives what it has left to the porous
     /// neighbour with the most room, and goes; if no neighbour has room for it,
-    /// it stays (and is not doomed) until one has.
+    /// it stays (and is not doomed) until one has. A porous particle asked by
+    /// several takes them in index order while they fit in the room it had
+    /// before: each choice reads only the particle's neighbourhood, so a split
+    /// run chooses as one rank does.
     fn hand_over_remainders(&self, doomed: &mut [bool], ctx: &mut StepContext) {
         let lists = ctx.neighbours;
         let p = &mut *ctx.particles;
         let porous = p.optional.block_mut::<PorousFields>().expect("porous scene");
-        for (i, doomed) in doomed.iter_mut().enumerate() {
-            if !*doomed {
+        let room = |j: usize| self.participants[j].capacity - porous.absorbed_mass_kg[j];
+        let asked: Vec<Option<usize>> = (0..doomed.len())
+            .map(|i| {
+                if !doomed[i] {
+                    return None;
+                }
+                let mut best: Option<(usize, Real)> = None;
+                for_each_neighbour(lists, i, &p.x[i], &p.x, |j, _, _| {
+                    if self.participants[j].porous && room(j) >= p.mass[i] && best.is_none_or(|(_, r)| room(j) > r) {
+                        best = Some((j, room(j)));
+                    }
+                });
+                best.map(|(j, _)| j)
+            })
+            .collect();
+        let mut taken: Vec<Real> = vec![0.0; doomed.len()];
+        for (i, asked) in asked.into_iter().enumerate() {
+            let Some(j) = asked.filter(|&j| taken[j] + p.mass[i] <= room(j)) else {
+                doomed[i] = false;
                 continue;
+            };
+            taken[j] += p.mass[i];
+        }
+        for (j, &t) in taken.iter().enumerate() {
+            if t > 0.0 {
+                porous.absorbed_mass_kg[j] += t;
             }
-            let rest = p.mass[i];
-            let mut best: Option<(usize, Real)> = None;
-            for_each_neighbour(lists, i, &p.x[i], &p.x, |j, _, _| {
-                let part = self.participants[j];
-                if !part.porous {
-                    return;
-                }
-                let room = part.capacity - porous.absorbed_mass_kg[j];
-                if room >= rest && best.is_none_or(|(_, r)| room > r) {
-                    best = Some((j, room));
-                }
-            });
-            match best {
-                Some((j, _)) => {
-                    porous.absorbed_mass_kg[j] += rest;
-                    p.mass[i] = 0.0;
-                }
-                None => *doomed = false,
+        }
+        for (i, &d) in doomed.iter().enumerate() {
+            if d {
+                p.mass[i] = 0.0;
             }
+        }
+        if let Some(d) = ctx.decomposition.as_deref_mut() {
+            let mut flags = crate::decomposition::flags_as_values(doomed);
+            d.refresh_columns(&mut [&mut porous.absorbed_mass_kg, &mut flags]);
+            crate::decomposition::set_flags(doomed, &flags);
         }
     }
 }
@@ -647,6 +683,13 @@ impl Behaviour for PorousLenaerts2009 {
 
     fn stages(&self) -> &'static [Stage] {
         &[Stage::MassExchange]
+    }
+
+    /// Split over ranks, every ghost a neighbour reads is refreshed from its
+    /// owner first ([`split`]). Deformable porous bodies split with their
+    /// elastic and cloth models, which do not yet.
+    fn decomposes(&self) -> bool {
+        true
     }
 
     fn run(&mut self, stage: Stage, ctx: &mut StepContext) {

@@ -127,6 +127,9 @@ pub(super) struct Unknowns {
     accel: Vec<[f32; 3]>,
     mass_accel: Vec<[f32; 3]>,
     partial_sums: Vec<Residuals>,
+    /// Split over ranks: whether a particle's sweep values are read on this
+    /// rank (it is own, or a neighbour of an own particle); empty when not split.
+    read_here: Vec<bool>,
 }
 
 /// How a solve stops.
@@ -249,6 +252,7 @@ impl System<'_> {
         if let Some(d) = split.as_deref_mut() {
             d.refresh_values(&mut u.stiffness);
         }
+        self.mark_read_here(u);
         self.refresh_mass_stiffness(u);
         let mut iterations = 0;
         let count = stop.fluid_count.max(1) as Real;
@@ -276,6 +280,18 @@ impl System<'_> {
                 };
             }
         }
+    }
+
+    /// Split over ranks, a sweep works on own particles and their ghost
+    /// neighbours only: deeper ghosts' accelerations are read by nobody here,
+    /// and every ghost's β comes from its owner after the sweep.
+    fn mark_read_here(&self, u: &mut Unknowns) {
+        u.read_here.clear();
+        let Some(owned) = self.owned else { return };
+        u.read_here.resize(owned.len(), false);
+        u.read_here.par_iter_mut().enumerate().for_each(|(i, read)| {
+            *read = owned[i] || self.lists.of(i).0.iter().any(|&j| owned[j as usize]);
+        });
     }
 
     /// m_i β_i in single precision, from `u.stiffness`.
@@ -326,8 +342,11 @@ impl System<'_> {
 
     /// a_i (and m_i a_i) of the current β, in single precision.
     fn accelerations_single(&self, u: &mut Unknowns, hydrostatic: bool) {
-        let (mass_stiffness, stiffness) = (&u.mass_stiffness, &u.stiffness);
+        let (mass_stiffness, stiffness, read_here) = (&u.mass_stiffness, &u.stiffness, &u.read_here);
         u.accel.par_iter_mut().zip(u.mass_accel.par_iter_mut()).enumerate().for_each(|(i, (ai, mai))| {
+            if !read_here.is_empty() && !read_here[i] {
+                return;
+            }
             if !self.phase[i].flows() {
                 (*ai, *mai) = ([0.0; 3], [0.0; 3]);
                 return;
@@ -339,8 +358,9 @@ impl System<'_> {
         });
     }
 
-    /// One Jacobi update of every β from the accelerations of the last one;
-    /// returns the residuals of the β it started from.
+    /// One Jacobi update of every (own) β from the accelerations of the last
+    /// one; returns the residuals of the β it started from. Split over ranks,
+    /// a ghost's β comes from its owner after the sweep.
     fn update(&self, u: &mut Unknowns, cap_scale: Real) -> Residuals {
         let (accel, mass_accel, source, weight) = (&u.accel, &u.mass_accel, &u.source, &u.error_weight);
         let omega = self.relaxation;
@@ -357,14 +377,15 @@ impl System<'_> {
                     if !self.phase[i].flows() || f.inverse_diagonal == 0.0 {
                         continue;
                     }
-                    let change = self.rate_change(i, accel, mass_accel) - source[i];
-                    if owned.is_none_or(|o| o[i]) {
-                        let compression = change.max(0.0) * weight[i];
-                        let over = if *beta > 0.0 { (-change).max(0.0) * weight[i] } else { 0.0 };
-                        sums.compression = sums.compression.saturating_add(fixed(compression));
-                        sums.over_pressure = sums.over_pressure.saturating_add(fixed(over));
-                        sums.largest = sums.largest.max(compression.max(over));
+                    if owned.is_some_and(|o| !o[i]) {
+                        continue;
                     }
+                    let change = self.rate_change(i, accel, mass_accel) - source[i];
+                    let compression = change.max(0.0) * weight[i];
+                    let over = if *beta > 0.0 { (-change).max(0.0) * weight[i] } else { 0.0 };
+                    sums.compression = sums.compression.saturating_add(fixed(compression));
+                    sums.over_pressure = sums.over_pressure.saturating_add(fixed(over));
+                    sums.largest = sums.largest.max(compression.max(over));
                     *beta = (*beta + omega * change * f.inverse_diagonal).clamp(0.0, f.max_stiffness * cap_scale);
                     *mass_beta = (*beta * self.mass[i]) as f32;
                 }
