@@ -91,6 +91,46 @@ pub struct StepContext<'a> {
     pub decomposition: Option<&'a mut crate::decomposition::Decomposition>,
 }
 
+/// What a model asks of the other ranks when the simulation is split
+/// ([`crate::decomposition`]); without a split, each answers for this rank.
+impl StepContext<'_> {
+    /// Whether `local` holds on any rank.
+    pub fn on_any_rank(&mut self, local: bool) -> bool {
+        self.decomposition.as_deref_mut().map_or(local, |d| d.any(local))
+    }
+
+    /// The largest `local` over the ranks.
+    pub fn max_over_ranks(&mut self, local: Real) -> Real {
+        match self.decomposition.as_deref_mut() {
+            Some(d) => d.reduce(crate::real_to_f64(local), crate::decomposition::Reduce::Max) as Real,
+            None => local,
+        }
+    }
+
+    /// The ghosts' entries of a model's own per-particle arrays as their
+    /// owners have them (`Decomposition::refresh_fields`; the particles'
+    /// columns are refreshed through `decomposition` directly).
+    pub fn refresh_ghosts(
+        &mut self,
+        vectors: &mut [&mut [Vec3]],
+        values: &mut [&mut [Real]],
+        flags: &mut [&mut [bool]],
+    ) {
+        if let Some(d) = self.decomposition.as_deref_mut() {
+            d.refresh_fields(vectors, values, flags);
+        }
+    }
+
+    /// Removes the `doomed` particles, and split, their ghosts on every rank
+    /// (every rank must doom the same ones).
+    pub fn remove_particles(&mut self, doomed: &[bool], scratch: &mut crate::particles::PermuteScratch) {
+        match self.decomposition.as_deref_mut() {
+            Some(d) => d.remove(self.particles, doomed, scratch),
+            None => self.particles.remove(doomed, scratch),
+        }
+    }
+}
+
 /// One physical model that joins some stages of the step.
 pub trait Behaviour: Send + Sync + AsAny {
     /// Method name, as in the scene file.

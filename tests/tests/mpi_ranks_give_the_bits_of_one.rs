@@ -51,62 +51,26 @@ fn mpirun(soak: &PathBuf, ranks: usize, args: &[&str]) -> std::process::Output {
 /// Porous flow both ways across the cuts (slabs along x): a dry porous box
 /// floats, absorbs water (fluid particles go) and sinks; a soaked static one
 /// hangs above the water and drips into it (new particles, new ids).
-const SOAKING_AND_DRIPPING: &str = "soaking_and_dripping";
-const SOAKING_AND_DRIPPING_TOML: &str = r#"
-name = "soaking_and_dripping"
-[solver]
-pressure = "dfsph_bender2017"
-particle_spacing_m = 0.04
-[materials.water]
-kind = "fluid"
-speed_of_sound_m_s = 30.0
-[materials.water.viscosity_monaghan1992]
-alpha = 0.1
-[materials.dry]
-kind = "rigid"
-rest_density_kg_m3 = 400.0
-[materials.dry.porous_lenaerts2009]
-permeability_m2 = 1e-8
-[materials.soaked]
-kind = "rigid"
-rest_density_kg_m3 = 400.0
-[materials.soaked.porous_lenaerts2009]
-permeability_m2 = 1e-8
-initial_saturation = 1.0
-[[bodies]]
-material = "water"
-shape = { box = { min = [0.0, 0.0, 0.0], max = [0.6, 0.2, 0.3] } }
-initial_state = "hydrostatic"
-[[bodies]]
-material = "dry"
-shape = { box = { min = [0.08, 0.16, 0.08], max = [0.24, 0.28, 0.22] } }
-[[bodies]]
-material = "soaked"
-motion = "static"
-shape = { box = { min = [0.36, 0.4, 0.08], max = [0.52, 0.48, 0.22] } }
-[[walls]]
-container = { min = [0.0, 0.0, 0.0], max = [0.6, 0.6, 0.3], open_top = true }
-"#;
+const SOAKING_AND_DRIPPING: &str = include_str!("../../core/src/decomposition/soaking_and_dripping.toml");
 
 #[test]
 fn split_runs_replay_bitwise_on_one_rank() {
     let Some(soak) = mpi_soak() else { return };
     let dir = common::temp_dir("mpi");
-    // Ranks, scene, spacing, solver (the scene's own without), what the replay counts.
-    let runs = [
-        (2, "dam_break", "0.05", None, "2000 particles"),
-        (4, "dam_break", "0.05", None, "2000 particles"),
-        (4, "dam_break", "0.05", Some("wcsph_becker2007"), "2000 particles"),
-        (3, "boxes_in_tank", "0.04", None, " particles"),
-        (2, "porous_box_sinks", "0.04", None, " particles"),
-        (4, "porous_box_sinks", "0.04", None, " particles"),
-        (4, SOAKING_AND_DRIPPING, "0.04", None, " particles"),
-    ];
     let dripping = dir.join("soaking_and_dripping.toml");
-    std::fs::write(&dripping, SOAKING_AND_DRIPPING_TOML).unwrap();
-    for (ranks, scene, spacing, solver, particles) in runs {
-        let scene = if scene == SOAKING_AND_DRIPPING { dripping.to_str().unwrap() } else { scene };
-        let until = if scene == dripping.to_str().unwrap() { "0.5" } else { "0.3" };
+    std::fs::write(&dripping, SOAKING_AND_DRIPPING).unwrap();
+    let dripping = dripping.to_str().unwrap();
+    // Ranks, scene, spacing, solver (the scene's own without), simulated s, what the replay counts.
+    let runs = [
+        (2, "dam_break", "0.05", None, "0.3", "2000 particles"),
+        (4, "dam_break", "0.05", None, "0.3", "2000 particles"),
+        (4, "dam_break", "0.05", Some("wcsph_becker2007"), "0.3", "2000 particles"),
+        (3, "boxes_in_tank", "0.04", None, "0.3", " particles"),
+        (2, "porous_box_sinks", "0.04", None, "0.3", " particles"),
+        (4, "porous_box_sinks", "0.04", None, "0.3", " particles"),
+        (4, dripping, "0.04", None, "0.5", " particles"),
+    ];
+    for (ranks, scene, spacing, solver, until, particles) in runs {
         let name = std::path::Path::new(scene).file_stem().unwrap().to_string_lossy();
         let recording = dir.join(format!("{name}-{ranks}-{}.mcap", solver.unwrap_or("own")));
         let spacing = format!("solver.particle_spacing_m={spacing}");

@@ -24,7 +24,6 @@
 //! the particles (the neighbour lists are then still this step's).
 
 use crate::behaviours::porous_lenaerts2009::PorousFields;
-use crate::decomposition::{flags_as_values, set_flags};
 use super::porous_lenaerts2009::PorousLenaerts2009;
 use super::{BuildContext, Method, NoTable, Use};
 use crate::materials::Material;
@@ -66,9 +65,7 @@ impl MergingWinchenbach2017 {
             .collect();
         // A donor reads its neighbours' eligibility, which reads theirs: the ghosts take their owners'.
         if let Some(d) = ctx.decomposition.as_deref_mut() {
-            let mut flags = flags_as_values(&eligible);
-            d.refresh_columns(&mut [&mut flags]);
-            set_flags(&mut eligible, &flags);
+            d.refresh_fields(&mut [], &mut [], &mut [&mut eligible]);
         }
         let same_fluid = |p: &Particles, i: usize, j: usize| p.phase[j] == Phase::Fluid && p.material[j] == p.material[i];
         // Each donor's receiver.
@@ -109,9 +106,7 @@ impl MergingWinchenbach2017 {
         if !d.any(any) {
             return false;
         }
-        let mut flags = flags_as_values(&self.doomed);
-        d.refresh_vectors_and_values(&mut [&mut p.x, &mut p.v], &mut [&mut p.mass, &mut p.h, &mut flags]);
-        set_flags(&mut self.doomed, &flags);
+        d.refresh_fields(&mut [&mut p.x, &mut p.v], &mut [&mut p.mass, &mut p.h], &mut [&mut self.doomed]);
         true
     }
 }
@@ -152,15 +147,12 @@ impl Behaviour for MergingWinchenbach2017 {
 
     fn change_particles(&mut self, _dt: Real, ctx: &mut StepContext) {
         let changed = ctx.particles.version() != ctx.particles_version_at_lists;
-        if ctx.decomposition.as_deref_mut().map_or(changed, |d| d.any(changed)) {
+        if ctx.on_any_rank(changed) {
             return;
         }
         if self.merge(ctx) {
             let doomed = std::mem::take(&mut self.doomed);
-            match ctx.decomposition.as_deref_mut() {
-                Some(d) => d.remove(ctx.particles, &doomed, &mut self.scratch),
-                None => ctx.particles.remove(&doomed, &mut self.scratch),
-            }
+            ctx.remove_particles(&doomed, &mut self.scratch);
             self.doomed = doomed;
         }
     }

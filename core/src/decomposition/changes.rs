@@ -43,30 +43,32 @@ impl Decomposition {
         self.reduce(local as u8 as f64, Reduce::Max) > 0.0
     }
 
-    /// Overwrites every ghost's entry of `vectors` and `values` (one per local
-    /// particle each) with its owner's, in one exchange.
-    pub fn refresh_vectors_and_values(&mut self, vectors: &mut [&mut [Vec3]], values: &mut [&mut [Real]]) {
-        let mut components: Vec<Vec<Real>> =
-            vectors.iter().flat_map(|v| (0..3).map(move |k| v.iter().map(|x| x[k]).collect())).collect();
-        let mut columns: Vec<&mut [Real]> = components.iter_mut().map(|c| &mut c[..]).collect();
+    /// Overwrites every ghost's entry of `vectors`, `values` and `flags`
+    /// (one per local particle each) with its owner's, in one exchange.
+    pub fn refresh_fields(
+        &mut self,
+        vectors: &mut [&mut [Vec3]],
+        values: &mut [&mut [Real]],
+        flags: &mut [&mut [bool]],
+    ) {
+        let mut copies: Vec<Vec<Real>> = vectors
+            .iter()
+            .flat_map(|v| (0..3).map(move |k| v.iter().map(|x| x[k]).collect()))
+            .chain(flags.iter().map(|f| f.iter().map(|&b| b as u8 as Real).collect()))
+            .collect();
+        let mut columns: Vec<&mut [Real]> = copies.iter_mut().map(|c| &mut c[..]).collect();
         columns.extend(values.iter_mut().map(|v| &mut **v));
         self.refresh_columns(&mut columns);
+        let (components, flag_values) = copies.split_at(3 * vectors.len());
         for (v, c) in vectors.iter_mut().zip(components.chunks_exact(3)) {
             for (i, x) in v.iter_mut().enumerate() {
                 *x = Vec3::new(c[0][i], c[1][i], c[2][i]);
             }
         }
-    }
-}
-
-/// Flags as values, to refresh with other columns ([`Decomposition::refresh_columns`]).
-pub fn flags_as_values(flags: &[bool]) -> Vec<Real> {
-    flags.iter().map(|&f| f as u8 as Real).collect()
-}
-
-/// The flags back from [`flags_as_values`].
-pub fn set_flags(flags: &mut [bool], values: &[Real]) {
-    for (f, &v) in flags.iter_mut().zip(values) {
-        *f = v != 0.0;
+        for (f, values) in flags.iter_mut().zip(flag_values) {
+            for (b, &v) in f.iter_mut().zip(values) {
+                *b = v != 0.0;
+            }
+        }
     }
 }

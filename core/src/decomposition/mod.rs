@@ -35,7 +35,7 @@
 //! - **Rigid bodies** sum the forces and torques of their particles on each
 //!   rank in fixed point ([`exact`]), add the ranks' sums, and every rank moves
 //!   every body the same.
-//! - **Porous flow** (`porous_lenaerts2009::split`) refreshes on the ghosts
+//! - **Porous flow** (module docs of `porous_lenaerts2009`) refreshes on the ghosts
 //!   every value a neighbour reads before it is read (the limiters' scales,
 //!   the masses after each sub-step, the expulsion velocities), takes its
 //!   bounds over all ranks, and chooses hand-overs and drops by rules that
@@ -67,7 +67,6 @@ mod slabs;
 mod tests;
 mod threads;
 
-pub use changes::{flags_as_values, set_flags};
 pub use slabs::Slabs;
 pub use threads::ThreadExchange;
 

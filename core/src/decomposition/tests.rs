@@ -175,41 +175,7 @@ fn what_does_not_split_yet_is_refused_with_the_reason() {
 /// Porous flow both ways across the cuts (the slabs run along x): a dry
 /// porous box floats in a tank, absorbs water and sinks; a soaked static
 /// one hangs above the water and drips into it.
-const SOAKING_AND_DRIPPING: &str = r#"
-name = "soaking_and_dripping"
-[solver]
-pressure = "dfsph_bender2017"
-particle_spacing_m = 0.04
-[materials.water]
-kind = "fluid"
-speed_of_sound_m_s = 30.0
-[materials.water.viscosity_monaghan1992]
-alpha = 0.1
-[materials.dry]
-kind = "rigid"
-rest_density_kg_m3 = 400.0
-[materials.dry.porous_lenaerts2009]
-permeability_m2 = 1e-8
-[materials.soaked]
-kind = "rigid"
-rest_density_kg_m3 = 400.0
-[materials.soaked.porous_lenaerts2009]
-permeability_m2 = 1e-8
-initial_saturation = 1.0
-[[bodies]]
-material = "water"
-shape = { box = { min = [0.0, 0.0, 0.0], max = [0.6, 0.2, 0.3] } }
-initial_state = "hydrostatic"
-[[bodies]]
-material = "dry"
-shape = { box = { min = [0.08, 0.16, 0.08], max = [0.24, 0.28, 0.22] } }
-[[bodies]]
-material = "soaked"
-motion = "static"
-shape = { box = { min = [0.36, 0.4, 0.08], max = [0.52, 0.48, 0.22] } }
-[[walls]]
-container = { min = [0.0, 0.0, 0.0], max = [0.6, 0.6, 0.3], open_top = true }
-"#;
+const SOAKING_AND_DRIPPING: &str = include_str!("soaking_and_dripping.toml");
 
 #[test]
 fn split_porous_flow_soaks_drips_and_sinks_to_the_same_bits() {

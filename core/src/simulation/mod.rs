@@ -263,7 +263,8 @@ impl Simulation {
     }
 
     fn rebuild_candidates_if_stale(&mut self) -> Result<(), StepError> {
-        let local_max_h = self.particles.max_h().max(self.boundary.h.iter().copied().fold(0.0, Real::max));
+        let particle_h = self.particles.max_h();
+        let local_max_h = particle_h.max(self.boundary.h.iter().copied().fold(0.0, Real::max));
         let max_h = self.reduced(local_max_h, Reduce::Max);
         let skin = self.settings.neighbour_skin_ratio * max_h;
         // Lists made stale by new particles on any rank rebuild on every rank.
@@ -288,7 +289,7 @@ impl Simulation {
             }
             return Ok(());
         }
-        let particle_max_h = self.reduced(self.particles.max_h(), Reduce::Max);
+        let particle_max_h = self.reduced(particle_h, Reduce::Max);
         let nb = &mut self.neighbours;
         if let Some(d) = &mut self.decomposition {
             let halo = Decomposition::halo_m(max_h, skin);

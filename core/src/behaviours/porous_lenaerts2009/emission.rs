@@ -23,7 +23,7 @@
 //! (the exchange of the main module). The first fluid material of the scene is
 //! the one emitted.
 
-use super::{split, Flow, Participant, PorousFields};
+use super::{Flow, Participant, PorousFields};
 use crate::behaviours::thin_boundary_lenaerts2009::ThinBoundaryParams;
 use crate::neighbours::for_each_neighbour;
 use crate::particles::{NewParticle, Phase};
@@ -52,7 +52,7 @@ pub(super) fn emit_into_void(
     ctx: &mut StepContext,
 ) -> usize {
     let Some(fluid_material) = ctx.materials.iter().position(|m| m.phase == Phase::Fluid) else { return 0 };
-    split::refresh_vectors(ctx, expulsion);
+    ctx.refresh_ghosts(&mut [expulsion], &mut [], &mut []);
     let fluid = &ctx.materials[fluid_material];
     let (full_mass, full_h, rest_density) =
         (fluid.particle_mass_kg, fluid.smoothing_length_m, fluid.rest_density_kg_m3);

@@ -10,7 +10,7 @@
 //! value is what a full evaluation would compute from the same inputs, so the
 //! two give the same numbers bit for bit (tested).
 
-use super::{split, PorousFields};
+use super::PorousFields;
 use super::{Coefficients, Participant, PairRates, PorousLenaerts2009, Flow, MIN_FLUID_MASS_SHARE, RATE_HOLDING_SHARE};
 use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
 use crate::materials::TAIT_GAMMA;
@@ -78,9 +78,9 @@ impl PorousLenaerts2009 {
     /// The bounds of [`Self::bounds`] over every rank's own particles.
     fn bounds_over_ranks(&mut self, ctx: &mut StepContext) {
         if ctx.decomposition.is_some() {
-            self.max_outflow_rate = split::max(ctx, self.max_outflow_rate);
-            self.max_interval_outflow_rate = split::max(ctx, self.max_interval_outflow_rate);
-            self.max_fill_rate = split::max(ctx, self.max_fill_rate);
+            self.max_outflow_rate = ctx.max_over_ranks(self.max_outflow_rate);
+            self.max_interval_outflow_rate = ctx.max_over_ranks(self.max_interval_outflow_rate);
+            self.max_fill_rate = ctx.max_over_ranks(self.max_fill_rate);
         }
     }
 

@@ -62,6 +62,18 @@
 //! equation of state; solids here have none, they are boundary volumes to the
 //! fluid).
 //!
+//! Split over ranks ([`crate::decomposition`]), a ghost holds its owner's
+//! fields at the start of the exchange, but what is derived from its
+//! neighbours is right only as deep as those neighbours reach. So each value
+//! a particle reads of its neighbours is made right on every ghost before it
+//! is read: the sources' and the receivers' scales of a sub-step, the masses
+//! after it (with who exchanged and who is doomed, which the next evaluation
+//! and the hand-over read), and the expulsion velocities emission reads. The
+//! bounds on the sub-steps and the exchange interval are maxima over every
+//! rank's own particles, and a hand-over or an emission anywhere is known
+//! everywhere, so every rank takes the same sub-steps on the same steps, and
+//! one rank's run is the same.
+//!
 //! New fluid particles where no fluid is there to take emitted water (6.5.2)
 //! are made in `emission.rs`; the effective stress of wet elastic bodies
 //! (Eq 6.11) is applied by the elastic model; the wetness field (6.7) is
@@ -72,7 +84,6 @@ mod evaluation;
 mod fields;
 mod initial;
 mod schedule;
-mod split;
 pub mod wetness;
 
 pub use fields::{absorbed_mass_kg, own_masses, PorousFields};
@@ -405,7 +416,7 @@ impl PorousLenaerts2009 {
             }
             self.refresh(ctx);
         }
-        let any_doomed = split::any(ctx, doomed.iter().any(|&d| d));
+        let any_doomed = ctx.on_any_rank(doomed.iter().any(|&d| d));
         if any_doomed {
             self.hand_over_remainders(&mut doomed, ctx);
         }
@@ -421,10 +432,7 @@ impl PorousLenaerts2009 {
         }
         doomed.resize(p.len(), false);
         if any_doomed {
-            match ctx.decomposition.as_deref_mut() {
-                Some(d) => d.remove(p, &doomed, &mut self.scratch),
-                None => p.remove(&doomed, &mut self.scratch),
-            }
+            ctx.remove_particles(&doomed, &mut self.scratch);
         }
         if created > 0 {
             if let Some(d) = ctx.decomposition.as_deref_mut() {
@@ -491,9 +499,8 @@ impl PorousLenaerts2009 {
         // Ghosts: what their owners hold now, and who exchanged (the next evaluation reads it).
         if let Some(d) = ctx.decomposition.as_deref_mut() {
             let porous = p.optional.block_mut::<PorousFields>().expect("checked by apply");
-            let mut flags = crate::decomposition::flags_as_values(doomed);
-            d.refresh_columns(&mut [&mut porous.absorbed_mass_kg, &mut p.mass, &mut p.h, &mut change, &mut flags]);
-            crate::decomposition::set_flags(doomed, &flags);
+            let values: &mut [&mut [Real]] = &mut [&mut porous.absorbed_mass_kg, &mut p.mass, &mut p.h, &mut change];
+            d.refresh_fields(&mut [], values, &mut [doomed]);
         }
         self.change = change;
     }
@@ -511,7 +518,7 @@ impl PorousLenaerts2009 {
         });
         // Each scale is right where its particle is own; a receiver reads its sources' and a
         // transfer both particles', so the ghosts take their owners' after each.
-        split::refresh(ctx, &mut self.source_scale);
+        ctx.refresh_ghosts(&mut [], &mut [&mut self.source_scale], &mut []);
         // Receivers: their inflows together at most their free room.
         let (parts, rates) = (&self.participants, &self.pair_rates);
         let lists = ctx.neighbours;
@@ -530,7 +537,7 @@ impl PorousLenaerts2009 {
                 *scale = free / inflow;
             }
         });
-        split::refresh(ctx, &mut self.receiver_scale);
+        ctx.refresh_ghosts(&mut [], &mut [&mut self.receiver_scale], &mut []);
         let source_scale = &self.source_scale;
         // Each pair's amount leaves one particle and enters the other: the two
         // particles of a pair evaluate the same product of the same numbers.
@@ -595,9 +602,7 @@ impl PorousLenaerts2009 {
             }
         }
         if let Some(d) = ctx.decomposition.as_deref_mut() {
-            let mut flags = crate::decomposition::flags_as_values(doomed);
-            d.refresh_columns(&mut [&mut porous.absorbed_mass_kg, &mut flags]);
-            crate::decomposition::set_flags(doomed, &flags);
+            d.refresh_fields(&mut [], &mut [&mut porous.absorbed_mass_kg], &mut [doomed]);
         }
     }
 }
@@ -686,7 +691,7 @@ impl Behaviour for PorousLenaerts2009 {
     }
 
     /// Split over ranks, every ghost a neighbour reads is refreshed from its
-    /// owner first ([`split`]). Deformable porous bodies split with their
+    /// owner first (module docs). Deformable porous bodies split with their
     /// elastic and cloth models, which do not yet.
     fn decomposes(&self) -> bool {
         true
