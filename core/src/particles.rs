@@ -8,6 +8,7 @@
 //! keep `id` attached to the same physical particle.
 
 use crate::{Real, Vec3};
+use rayon::prelude::*;
 
 /// Material kind of a particle (the `phase` code of PLY and PointCloud2 output).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -580,9 +581,17 @@ macro_rules! scratch_buffers {
 
 scratch_buffers!(u32 => u32s, u16 => u16s, Real => reals, Vec3 => vecs, Phase => phases);
 
-pub(crate) fn permute_field<T: Copy>(field: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
+/// Columns shorter than this are reordered on one thread.
+const PARALLEL_PERMUTE: usize = 8192;
+
+pub(crate) fn permute_field<T: Copy + Send + Sync>(field: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
     scratch.clear();
-    scratch.extend(order.iter().map(|&k| field[k as usize]));
+    if order.len() < PARALLEL_PERMUTE {
+        scratch.extend(order.iter().map(|&k| field[k as usize]));
+    } else {
+        let source = &field[..];
+        scratch.par_extend(order.par_iter().map(|&k| source[k as usize]));
+    }
     std::mem::swap(field, scratch);
 }
 

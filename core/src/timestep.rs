@@ -38,12 +38,18 @@ impl FlowLimits {
     /// a rank's own particles, not its ghosts, whose accelerations are partial.
     pub fn of_owned(particles: &Particles, pairs: &PairLists, g: crate::Vec3, owned: Option<&[bool]>) -> Self {
         let hs = &particles.h;
+        // With one h everywhere every pair's is the particle's own: no pairs to walk.
+        let uniform = hs.first().is_some_and(|&first| hs.par_iter().all(|&h| h == first));
         let (a2h, min_h, max_v2, max_v2_h2) = (0..particles.len())
             .into_par_iter()
             .filter(|&i| owned.is_none_or(|o| o[i]))
             .map(|i| {
-                let (js, _) = pairs.of(i);
-                let h = js.iter().map(|&j| hs[i].max(hs[j as usize])).fold(Real::INFINITY, Real::min);
+                let h = if uniform {
+                    hs[i]
+                } else {
+                    let (js, _) = pairs.of(i);
+                    js.iter().map(|&j| hs[i].max(hs[j as usize])).fold(Real::INFINITY, Real::min)
+                };
                 let h = if h.is_finite() { h } else { hs[i] };
                 let v2 = particles.v[i].norm_squared();
                 // max |a|/h and |v|²/h², so that the square roots are taken once.

@@ -221,6 +221,13 @@ const NO_CONDUCTION: Control = Control {
     what: "conductivity 1e-9 W/(m·K) in every heat_diffusion_cleary1999 table: heat does not spread",
     edits: &[Edit::Set("materials.*.heat_diffusion_cleary1999.conductivity_w_m_k=1e-9")],
 };
+/// The candle's flame never goes out: its heat keeps melting wax past what
+/// the wax held at 1.5 s could melt.
+const FLAME_STAYS_LIT: Control = Control {
+    name: "flame_stays_lit",
+    what: "every heat source burns to 100 s instead of stopping: wax keeps melting after 1.5 s",
+    edits: &[Edit::Set("materials.*.heat_diffusion_cleary1999.sources.*.end_s=100.0")],
+};
 const STIFF_PLATE: Control = Control {
     name: "stiffness_x4",
     what: "Young's modulus 4× the reference's: the period halves",
@@ -356,7 +363,7 @@ pub const CASES: &[Case] = &[
     case("fluid_rigid_transition", Group::Behaviours, fluid_transitions::run_rigid)
         .with(&[RIGIDITY_TRANSITION_SKIPPED]),
     case("control_tracking", Group::Behaviours, control_tracking::run).with(&[VELOCITY_MATCHING_ONLY, NO_CONTROL]),
-    case("candle", Group::Behaviours, candle::run).with(&[NO_CONDUCTION]),
+    case("candle", Group::Behaviours, candle::run).with(&[NO_CONDUCTION, FLAME_STAYS_LIT]),
     case("granular_collapse", Group::Granular, granular_collapse::run).with(&[FRICTIONLESS_SAND]),
     case("angle_of_repose", Group::Granular, angle_of_repose::run).with(&[FRICTIONLESS_SAND]),
     case("cohesion_ordering", Group::Granular, cohesion_ordering::run).with(&[NO_COHESION]),

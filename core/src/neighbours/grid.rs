@@ -2,7 +2,7 @@
 //! Morton code into an open-addressing table, 27-cell queries in parallel.
 
 use super::morton::{cell_of, morton};
-use super::{NeighbourLists, NeighbourSearch, PointSet};
+use super::{NeighbourLists, NeighbourSearch, PairLists, PointSet};
 use crate::Real;
 use rayon::prelude::*;
 
@@ -18,6 +18,12 @@ const CHUNK: usize = 512;
 pub struct GridSearch {
     keyed: Vec<(u64, u32)>,
     sorted: Vec<u32>,
+    /// The points' coordinates and supports in `sorted` order, so that a
+    /// cell's candidates are copied as whole slices.
+    sorted_x: Vec<Real>,
+    sorted_y: Vec<Real>,
+    sorted_z: Vec<Real>,
+    sorted_h: Vec<Real>,
     table: Vec<(u64, u32, u32)>,
     mask: usize,
     cell_size: Real,
@@ -31,9 +37,21 @@ impl GridSearch {
         let inv = 1.0 / cell_size;
         self.keyed.clear();
         self.keyed.par_extend(target.x.par_iter().enumerate().map(|(i, x)| (morton(clamp(cell_of(x, inv))), i as u32)));
-        self.keyed.par_sort_unstable();
+        // Points the simulation has just put in Z-order of these cells are sorted already.
+        if !self.keyed.par_windows(2).all(|w| w[0] <= w[1]) {
+            self.keyed.par_sort_unstable();
+        }
         self.sorted.clear();
         self.sorted.extend(self.keyed.iter().map(|&(_, i)| i));
+        let sorted = &self.sorted;
+        let gather = |out: &mut Vec<Real>, coordinate: &(dyn Fn(usize) -> Real + Sync)| {
+            out.clear();
+            out.par_extend(sorted.par_iter().map(|&i| coordinate(i as usize)));
+        };
+        gather(&mut self.sorted_x, &|i| target.x[i].x);
+        gather(&mut self.sorted_y, &|i| target.x[i].y);
+        gather(&mut self.sorted_z, &|i| target.x[i].z);
+        gather(&mut self.sorted_h, &|i| target.h[i]);
 
         let cells = self.keyed.chunk_by(|a, b| a.0 == b.0).count();
         let capacity = (2 * cells).next_power_of_two().max(16);
@@ -52,33 +70,39 @@ impl GridSearch {
         }
     }
 
+    /// The range of `sorted` that holds the cell's points.
     #[inline]
-    fn cell_range(&self, key: u64) -> &[u32] {
+    fn cell_range(&self, key: u64) -> std::ops::Range<usize> {
         let mut slot = hash(key) & self.mask;
         loop {
             let (k, s, e) = self.table[slot];
             if k == key {
-                return &self.sorted[s as usize..e as usize];
+                return s as usize..e as usize;
             }
             if k == EMPTY {
-                return &[];
+                return 0..0;
             }
             slot = (slot + 1) & self.mask;
         }
     }
 
-    fn query_chunk(
+    /// The neighbours of the query points `range`, in order: per point its
+    /// count, then the neighbour indices (and, with `DISTANCES`, each pair's
+    /// squared distance).
+    fn query_chunk<const DISTANCES: bool>(
         &self,
         query: PointSet,
-        target: PointSet,
         exclude_self: bool,
         skin: Real,
         uniform_reach: Option<Real>,
         range: std::ops::Range<usize>,
-    ) -> (Vec<u32>, Vec<u32>) {
+    ) -> Chunk {
         let inv = 1.0 / self.cell_size;
-        let mut counts = Vec::with_capacity(range.len());
-        let mut indices = Vec::with_capacity(range.len() * 32);
+        let mut out = Chunk {
+            counts: Vec::with_capacity(range.len()),
+            indices: Vec::with_capacity(range.len() * 32),
+            distances2: Vec::with_capacity(if DISTANCES { range.len() * 32 } else { 0 }),
+        };
         // Query points sorted by cell share their candidates: gather the 27
         // neighbouring cells' points once per cell into flat arrays, then test
         // each query point against them in a tight loop.
@@ -93,29 +117,44 @@ impl GridSearch {
                 for dx in -1..=1 {
                     for dy in -1..=1 {
                         for dz in -1..=1 {
-                            for &j in self.cell_range(morton([c[0] + dx, c[1] + dy, c[2] + dz])) {
-                                cand.push(j, &target.x[j as usize], target.h[j as usize]);
-                            }
+                            cand.extend(self, self.cell_range(morton([c[0] + dx, c[1] + dy, c[2] + dz])));
                         }
                     }
                 }
                 cached_cell = Some(c);
             }
-            // Distances first (a loop the compiler vectorises), then a branch-free
-            // compaction: write every candidate, advance only for a pair.
+            // Distances first (a loop the compiler vectorises) into one bit per
+            // candidate, then only the pairs are written, in candidate order.
             cand.inside(&xi, hi, skin, uniform_reach);
-            let before = indices.len();
-            indices.resize(before + cand.j.len(), 0);
-            let mut kept = before;
-            for (&j, &inside) in cand.j.iter().zip(&cand.keep) {
-                indices[kept] = j;
-                kept += (inside & !(exclude_self & (j as usize == i))) as usize;
+            let before = out.indices.len();
+            for (word_index, &word) in cand.inside_bits.iter().enumerate() {
+                let mut bits = word;
+                while bits != 0 {
+                    let k = word_index * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let j = cand.j[k];
+                    if exclude_self && j as usize == i {
+                        continue;
+                    }
+                    out.indices.push(j);
+                    if DISTANCES {
+                        out.distances2.push(cand.d2[k]);
+                    }
+                }
             }
-            indices.truncate(kept);
-            counts.push((indices.len() - before) as u32);
+            let kept = out.indices.len();
+            out.counts.push((kept - before) as u32);
         }
-        (counts, indices)
+        out
     }
+}
+
+/// One parallel task's share of a query: its points' neighbour counts, the
+/// neighbours in order, and their squared distances when asked for.
+pub(super) struct Chunk {
+    pub counts: Vec<u32>,
+    pub indices: Vec<u32>,
+    pub distances2: Vec<Real>,
 }
 
 /// Candidate points of one cell's neighbourhood, struct-of-arrays.
@@ -126,51 +165,57 @@ struct Candidates {
     y: Vec<Real>,
     z: Vec<Real>,
     h: Vec<Real>,
-    /// Whether each candidate is within reach of the current query point.
-    keep: Vec<bool>,
+    /// Whether each candidate is within reach of the current query point,
+    /// one bit per candidate (bit k % 64 of word k / 64).
+    inside_bits: Vec<u64>,
+    /// Its squared distance to the current query point.
+    d2: Vec<Real>,
 }
 
 impl Candidates {
-    /// Fills `keep` for the query point `xi` of support `hi`.
+    /// Fills `inside_bits` and `d2` for the query point `xi` of support `hi`.
     #[inline]
     fn inside(&mut self, xi: &crate::Vec3, hi: Real, skin: Real, uniform_reach: Option<Real>) {
-        self.keep.resize(self.j.len(), false);
-        let (x, y, z) = (&self.x[..], &self.y[..], &self.z[..]);
-        let keep = &mut self.keep[..x.len()];
-        match uniform_reach {
-            Some(reach) => {
-                let reach2 = reach * reach;
-                for k in 0..keep.len() {
-                    let (dx, dy, dz) = (xi.x - x[k], xi.y - y[k], xi.z - z[k]);
-                    keep[k] = dx * dx + dy * dy + dz * dz < reach2;
-                }
+        let n = self.j.len();
+        self.d2.resize(n, 0.0);
+        self.inside_bits.clear();
+        self.inside_bits.resize(n.div_ceil(64), 0);
+        let (x, y, z, h) = (&self.x[..n], &self.y[..n], &self.z[..n], &self.h[..n]);
+        // The same sum (x, then y, then z) as `Vec3::norm_squared`, so a pair's
+        // distance is the one every later pass would compute.
+        for ((d2, words), start) in self.d2.chunks_mut(64).zip(self.inside_bits.iter_mut()).zip((0..n).step_by(64)) {
+            let mut word = 0u64;
+            for (k, d2) in d2.iter_mut().enumerate() {
+                let c = start + k;
+                let (dx, dy, dz) = (xi.x - x[c], xi.y - y[c], xi.z - z[c]);
+                *d2 = dx * dx + dy * dy + dz * dz;
+                let reach = match uniform_reach {
+                    Some(reach) => reach,
+                    None => hi.max(h[c]) + skin,
+                };
+                word |= ((*d2 < reach * reach) as u64) << k;
             }
-            None => {
-                let h = &self.h[..x.len()];
-                for k in 0..keep.len() {
-                    let reach = hi.max(h[k]) + skin;
-                    let (dx, dy, dz) = (xi.x - x[k], xi.y - y[k], xi.z - z[k]);
-                    keep[k] = dx * dx + dy * dy + dz * dz < reach * reach;
-                }
-            }
+            *words = word;
         }
     }
 
     fn clear(&mut self) {
         self.j.clear();
+        self.d2.clear();
         self.x.clear();
         self.y.clear();
         self.z.clear();
         self.h.clear();
     }
 
+    /// Adds the points `range` of the grid's sorted order.
     #[inline]
-    fn push(&mut self, j: u32, x: &crate::Vec3, h: Real) {
-        self.j.push(j);
-        self.x.push(x.x);
-        self.y.push(x.y);
-        self.z.push(x.z);
-        self.h.push(h);
+    fn extend(&mut self, grid: &GridSearch, range: std::ops::Range<usize>) {
+        self.j.extend_from_slice(&grid.sorted[range.clone()]);
+        self.x.extend_from_slice(&grid.sorted_x[range.clone()]);
+        self.y.extend_from_slice(&grid.sorted_y[range.clone()]);
+        self.z.extend_from_slice(&grid.sorted_z[range.clone()]);
+        self.h.extend_from_slice(&grid.sorted_h[range]);
     }
 }
 
@@ -187,28 +232,34 @@ impl GridSearch {
     /// Neighbours in the points of the last [`GridSearch::build`] (`target` must be
     /// those points) within max(hi, hj) + `skin`; the cell size must cover that reach.
     pub fn query(&self, query: PointSet, target: PointSet, exclude_self: bool, skin: Real, out: &mut NeighbourLists) {
-        out.clear();
-        if query.x.is_empty() {
-            return;
-        }
+        let chunks = self.query_chunks::<false>(query, target, exclude_self, skin);
+        out.fill_from_chunks(&chunks);
+    }
+
+    /// [`GridSearch::query`] with no skin, straight into the step's exact
+    /// pairs and their distances (what [`PairLists::refresh`] would keep of
+    /// candidate lists searched with skin 0 at these positions, bit for bit).
+    pub fn query_pairs(&self, query: PointSet, target: PointSet, exclude_self: bool, out: &mut PairLists) {
+        let chunks = self.query_chunks::<true>(query, target, exclude_self, 0.0);
+        out.fill_from_chunks(&chunks);
+    }
+
+    fn query_chunks<const DISTANCES: bool>(
+        &self,
+        query: PointSet,
+        target: PointSet,
+        exclude_self: bool,
+        skin: Real,
+    ) -> Vec<Chunk> {
         let n = query.x.len();
         let uniform_reach = uniform_h(query, target).map(|h| h + skin);
-        let this = self;
-        let chunks: Vec<(Vec<u32>, Vec<u32>)> = (0..n.div_ceil(CHUNK))
+        (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-                this.query_chunk(query, target, exclude_self, skin, uniform_reach, range)
+                self.query_chunk::<DISTANCES>(query, exclude_self, skin, uniform_reach, range)
             })
-            .collect();
-        out.indices.reserve(chunks.iter().map(|c| c.1.len()).sum());
-        for (counts, indices) in chunks {
-            let mut at = 0usize;
-            for count in counts {
-                out.push_list(&indices[at..at + count as usize]);
-                at += count as usize;
-            }
-        }
+            .collect()
     }
 }
 

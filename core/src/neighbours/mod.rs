@@ -4,7 +4,9 @@
 //! shooting–gathering scheme of Eq 3.20 needs. [`GridSearch`] is the fast
 //! uniform-grid search; [`NaiveSearch`] is an O(N²) oracle for tests.
 //! [`zorder_permutation`] sorts particles by the Z-order (Morton) code of their
-//! grid cell so that neighbours are close in memory.
+//! grid cell so that neighbours are close in memory. The search runs in
+//! parallel chunks of query points whose lists are then copied into place in
+//! parallel; points already in the grid's cell order skip its sort.
 
 mod grid;
 mod morton;
@@ -17,6 +19,7 @@ pub use naive::NaiveSearch;
 pub use pairs::PairLists;
 
 use crate::{Real, Vec3};
+use rayon::prelude::*;
 
 /// Positions and support radii of a set of points.
 #[derive(Clone, Copy)]
@@ -86,6 +89,51 @@ impl NeighbourLists {
         self.indices.extend_from_slice(neighbours);
         self.offsets.push(self.indices.len() as u32);
     }
+
+    /// The lists of consecutive query chunks, copied in parallel.
+    fn fill_from_chunks(&mut self, chunks: &[grid::Chunk]) {
+        let points: usize = chunks.iter().map(|c| c.counts.len()).sum();
+        let slots: usize = chunks.iter().map(|c| c.indices.len()).sum();
+        self.offsets.resize(points + 1, 0);
+        self.indices.resize(slots, 0);
+        self.offsets[0] = 0;
+        let offset_pieces = split_by(&mut self.offsets[1..], chunks.iter().map(|c| c.counts.len()));
+        let index_pieces = split_by(&mut self.indices, chunks.iter().map(|c| c.indices.len()));
+        let starts = chunk_starts(chunks);
+        chunks.par_iter().zip(offset_pieces).zip(index_pieces).zip(starts).for_each(
+            |(((chunk, offsets), indices), start)| {
+                indices.copy_from_slice(&chunk.indices);
+                let mut end = start;
+                for (offset, &count) in offsets.iter_mut().zip(&chunk.counts) {
+                    end += count;
+                    *offset = end;
+                }
+            },
+        );
+    }
+}
+
+/// The first slot of each chunk in the assembled lists.
+fn chunk_starts(chunks: &[grid::Chunk]) -> Vec<u32> {
+    chunks
+        .iter()
+        .scan(0u32, |next, c| {
+            let start = *next;
+            *next += c.indices.len() as u32;
+            Some(start)
+        })
+        .collect()
+}
+
+/// Splits `buffer` into consecutive pieces of `lengths` (which sum to its length).
+fn split_by<T>(mut buffer: &mut [T], lengths: impl Iterator<Item = usize>) -> Vec<&mut [T]> {
+    let mut pieces = Vec::new();
+    for len in lengths {
+        let (piece, rest) = std::mem::take(&mut buffer).split_at_mut(len);
+        pieces.push(piece);
+        buffer = rest;
+    }
+    pieces
 }
 
 /// A neighbour search: fills `out` with, for every query point, the target

@@ -42,8 +42,10 @@ pub fn zorder_permutation(x: &[Vec3], ids: &[u32], cell_size: Real) -> Vec<u32> 
     let inv = 1.0 / cell_size;
     let mut keyed: Vec<(u64, u32, u32)> =
         x.par_iter().zip(ids).enumerate().map(|(i, (p, &id))| (morton(cell_of(p, inv)), id, i as u32)).collect();
-    keyed.par_sort_unstable();
-    keyed.into_iter().map(|(_, _, i)| i).collect()
+    // Keys are unique (ids are), so a stable sort gives the same order; its
+    // merges run through the long sorted runs that last step's order leaves.
+    keyed.par_sort();
+    keyed.into_par_iter().map(|(_, _, i)| i).collect()
 }
 
 #[cfg(test)]

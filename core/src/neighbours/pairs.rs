@@ -4,6 +4,9 @@
 //! several steps; each step [`PairLists::refresh`] keeps, branch-free, the
 //! candidates now within max(hi, hj) together with their distance, so every
 //! later pass of the step walks only true pairs and never tests a distance.
+//! Without a skin (DFSPH, whose lists are built every step) there are no
+//! candidates: the search writes the pairs and their distances straight away
+//! ([`super::GridSearch::query_pairs`]), the same bits a refresh would keep.
 
 use super::{NeighbourLists, PointSet};
 use crate::{Real, Vec3};
@@ -86,6 +89,43 @@ impl PairLists {
                 f(i, &mut piece[start..start + self.count[i] as usize], value);
             }
         });
+    }
+
+    /// The exact pairs of consecutive query chunks searched with no skin
+    /// ([`super::GridSearch::query_pairs`]), with r = √ of their squared distances.
+    pub(super) fn fill_from_chunks(&mut self, chunks: &[super::grid::Chunk]) {
+        let points: usize = chunks.iter().map(|c| c.counts.len()).sum();
+        let slots: usize = chunks.iter().map(|c| c.indices.len()).sum();
+        self.offsets.resize(points + 1, 0);
+        self.count.resize(points, 0);
+        self.j.resize(slots, 0);
+        self.r.resize(slots, 0.0);
+        self.offsets[0] = 0;
+        let lengths = || chunks.iter().map(|c| c.counts.len());
+        let slot_lengths = || chunks.iter().map(|c| c.indices.len());
+        let offset_pieces = super::split_by(&mut self.offsets[1..], lengths());
+        let count_pieces = super::split_by(&mut self.count, lengths());
+        let j_pieces = super::split_by(&mut self.j, slot_lengths());
+        let r_pieces = super::split_by(&mut self.r, slot_lengths());
+        let starts = super::chunk_starts(chunks);
+        chunks
+            .par_iter()
+            .zip(offset_pieces)
+            .zip(count_pieces)
+            .zip(j_pieces.into_par_iter().zip(r_pieces))
+            .zip(starts)
+            .for_each(|((((chunk, offsets), counts), (j, r)), start)| {
+                j.copy_from_slice(&chunk.indices);
+                for (r, &d2) in r.iter_mut().zip(&chunk.distances2) {
+                    *r = d2.sqrt();
+                }
+                counts.copy_from_slice(&chunk.counts);
+                let mut end = start;
+                for (offset, &count) in offsets.iter_mut().zip(&chunk.counts) {
+                    end += count;
+                    *offset = end;
+                }
+            });
     }
 
     /// Keeps the candidates of `lists` that lie within max(h_query, h_target).

@@ -116,3 +116,30 @@ fn lists_that_follow_a_removal_match_a_new_search() {
     assert_eq!(sorted_lists(&wall), sorted_lists(&search(&x2, &h2, Some((&walls, &wall_h)))));
     assert!(fluid.pair_count() > 0 && wall.pair_count() > 0);
 }
+
+#[test]
+fn exact_pairs_at_build_are_the_refreshed_candidates_bit_for_bit() {
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    // More points than one parallel chunk, mixed sizes, and a wall set.
+    let x: Vec<Vec3> = (0..3000).map(|_| Vec3::new(rng.gen(), rng.gen(), 0.3 * rng.gen::<Real>())).collect();
+    let h: Vec<Real> = (0..x.len()).map(|k| if k % 7 == 0 { 0.09 } else { 0.06 }).collect();
+    let walls: Vec<Vec3> = (0..400).map(|_| Vec3::new(rng.gen(), 0.0, rng.gen())).collect();
+    let wall_h = vec![0.06; walls.len()];
+    let (fluid, wall) = (PointSet { x: &x, h: &h }, PointSet { x: &walls, h: &wall_h });
+    for (target, exclude_self) in [(fluid, true), (wall, false)] {
+        let mut grid = GridSearch::default();
+        grid.build(target, 0.09);
+        let (mut candidates, mut refreshed, mut exact) =
+            (NeighbourLists::default(), PairLists::default(), PairLists::default());
+        grid.query(fluid, target, exclude_self, 0.0, &mut candidates);
+        refreshed.refresh(&candidates, fluid, target);
+        grid.query_pairs(fluid, target, exclude_self, &mut exact);
+        assert!(exact.pair_count() > 0);
+        assert_eq!(exact.pair_count(), refreshed.pair_count());
+        for i in 0..x.len() {
+            let ((ja, ra), (jb, rb)) = (exact.of(i), refreshed.of(i));
+            assert_eq!(ja, jb, "neighbours of {i}");
+            assert!(ra.iter().zip(rb).all(|(a, b)| a.to_bits() == b.to_bits()), "distances of {i}");
+        }
+    }
+}

@@ -52,6 +52,9 @@ struct Neighbours {
     fluid_pairs: PairLists,
     wall_pairs: PairLists,
     x_at_build: Vec<Vec3>,
+    /// The last build had no skin: it wrote this step's exact pairs straight
+    /// away and kept no candidate lists (the next step builds again).
+    exact_at_build: bool,
     /// `Particles::version()` the lists were built or last followed for.
     particles_version: u64,
     valid: bool,
@@ -63,6 +66,10 @@ impl Neighbours {
     /// Keeps the candidate lists of the particles a removal kept (`kept`, old
     /// indices in order) instead of searching again.
     fn follow_removal(&mut self, kept: &[u32]) {
+        if self.exact_at_build {
+            // No candidates to follow: a build without skin is redone every step anyway.
+            self.valid = false;
+        }
         if !self.valid {
             return;
         }
@@ -254,6 +261,9 @@ impl Simulation {
     /// this step's exact pairs.
     fn find_neighbours(&mut self) -> Result<(), StepError> {
         self.rebuild_candidates_if_stale()?;
+        if self.neighbours.exact_at_build && self.diagnostics.neighbours_rebuilt {
+            return Ok(());
+        }
         let nb = &mut self.neighbours;
         let fluid = PointSet { x: &self.particles.x, h: &self.particles.h };
         let walls = PointSet { x: &self.boundary.x, h: &self.boundary.h };
@@ -268,7 +278,8 @@ impl Simulation {
         let max_h = self.reduced(local_max_h, Reduce::Max);
         let skin = self.settings.neighbour_skin_ratio * max_h;
         // Lists made stale by new particles on any rank rebuild on every rank.
-        let moved2 = if self.neighbours.valid {
+        // Without a skin every step builds again (nothing moved less than 0).
+        let moved2 = if self.neighbours.valid && skin > 0.0 {
             let owned = self.decomposition.as_ref().map(Decomposition::owned);
             self.particles
                 .x
@@ -306,13 +317,24 @@ impl Simulation {
         let walls = PointSet { x: &self.boundary.x, h: &self.boundary.h };
         // Cells as large on every rank as on one: a cell's size orders the candidates.
         nb.search.build(fluid, (particle_max_h + skin).max(Real::MIN_POSITIVE));
-        nb.search.query(fluid, fluid, true, skin, &mut nb.fluid);
         if nb.wall_grid_cell < max_h + skin {
             nb.wall_grid_cell = max_h + skin;
             nb.wall_grid.build(walls, nb.wall_grid_cell);
         }
-        nb.wall_grid.query(fluid, walls, false, skin, &mut nb.walls);
-        nb.x_at_build.clone_from(&self.particles.x);
+        // Without a skin the candidates are this step's pairs: no lists to keep and test again.
+        nb.exact_at_build = skin == 0.0;
+        if nb.exact_at_build {
+            nb.search.query_pairs(fluid, fluid, true, &mut nb.fluid_pairs);
+            nb.wall_grid.query_pairs(fluid, walls, false, &mut nb.wall_pairs);
+            nb.fluid.clear();
+            nb.walls.clear();
+        } else {
+            nb.search.query(fluid, fluid, true, skin, &mut nb.fluid);
+            nb.wall_grid.query(fluid, walls, false, skin, &mut nb.walls);
+        }
+        if !nb.exact_at_build {
+            nb.x_at_build.clone_from(&self.particles.x);
+        }
         nb.particles_version = self.particles.version();
         nb.valid = true;
         nb.rebuilds += 1;

@@ -287,11 +287,15 @@ impl<K: Kernel> DfsphBender2017<K> {
         });
     }
 
-    /// ρ_i, A_i, D_i and the gradient factor of every particle pair.
+    /// ρ_i, A_i, D_i and the gradient factor of every particle pair, and
+    /// Dρ_i/Dt of the present velocities (the divergence solve's source, in
+    /// the same pass and the same order of terms as [`Self::density_rate`]).
     /// With `MIXED`, solid particles are boundary particles and keep their rest density.
     fn factor_pass<const MIXED: bool>(&mut self, ctx: &mut StepContext) {
         let p = &mut *ctx.particles;
-        let (x, h, mass, phase, material) = (&p.x, &p.h, &p.mass, &p.phase, &p.material);
+        let (x, v, h, mass, phase, material) = (&p.x, &p.v, &p.h, &p.mass, &p.phase, &p.material);
+        let (wall_lists, wall_gradient, wall_v, wall_volume) =
+            (ctx.boundary_neighbours, &self.wall_gradient, &ctx.boundary.v, &ctx.boundary.volume_m3);
         let solid_volume: &[Real] = p.optional.solid.as_ref().map(|s| &s.volume_m3[..]).unwrap_or(&[]);
         let is_solid = |j: usize| MIXED && !phase[j].flows();
         let (lists, materials, walls) = (ctx.neighbours, ctx.materials, &self.walls);
@@ -319,11 +323,15 @@ impl<K: Kernel> DfsphBender2017<K> {
             let mut extrapolation_floor = wall.extrapolation_floor;
             let g = ctx.gravity_m_s2;
             let mut own_sum = 0.0;
+            let (flows, vi) = (phase[i].flows(), v[i]);
+            let mut rate = 0.0;
             for ((&j, &r), slot) in js.iter().zip(rs).zip(grads.iter_mut()) {
                 let j = j as usize;
                 *slot = single(&((xi - x[j]) * averaged_gradient_factor(&kernel, h[j], r)));
                 let gradient = double(slot);
                 let w = averaged_w(&kernel, h[j], r);
+                let rate_weight = if is_solid(j) { 2.0 * rest * solid_volume[j] } else { mass[j] };
+                rate += rate_weight * (vi - v[j]).dot(&gradient);
                 if is_solid(j) {
                     let psi = rest * solid_volume[j];
                     density += psi * w;
@@ -338,6 +346,11 @@ impl<K: Kernel> DfsphBender2017<K> {
                     own_sum += mass[j] * gradient.norm_squared();
                 }
             }
+            let (bs, _) = wall_lists.of(i);
+            for (&b, gb) in bs.iter().zip(wall_lists.per_slot(wall_gradient, i)) {
+                let b = b as usize;
+                rate += 2.0 * rest * wall_volume[b] * (vi - wall_v[b]).dot(&double(gb));
+            }
             let diagonal = (gradient_sum + boundary_gradient).norm_squared() + mass[i] * own_sum;
             let m = &materials[material[i] as usize];
             let floor = floor_scale * mass[i] * m.particle_mass_kg;
@@ -351,6 +364,7 @@ impl<K: Kernel> DfsphBender2017<K> {
                 rest_density: rest,
                 inverse_diagonal: if alone { 0.0 } else { 1.0 / diagonal.max(floor) },
                 density,
+                density_rate: if flows { rate } else { 0.0 },
                 neighbours: js.len() as u32 + wall.count,
             };
         });
@@ -461,7 +475,8 @@ impl<K: Kernel> DfsphBender2017<K> {
             return;
         }
         let mut u = std::mem::take(&mut self.unknowns);
-        self.density_rate::<MIXED>(ctx, &ctx.particles.v, &mut u.source);
+        u.source.clear();
+        u.source.par_extend(self.factor.par_iter().map(|f| f.density_rate));
         u.stiffness.resize(n, 0.0);
         u.error_weight.resize(n, 0.0);
         let (phase, material, materials) = (&ctx.particles.phase, &ctx.particles.material, ctx.materials);

@@ -73,6 +73,8 @@ pub(super) struct Factor {
     /// on a trapped particle.
     pub max_stiffness: Real,
     pub density: Real,
+    /// Dρ_i/Dt of the velocities at the density stage (the divergence solve's source).
+    pub density_rate: Real,
     pub neighbours: u32,
 }
 
