@@ -73,6 +73,8 @@ pub struct DamBreakRun {
     /// Iterations of an implicit solver's density and divergence solves, summed over the run.
     pub density_iterations: u64,
     pub divergence_iterations: u64,
+    /// Fluid pairs summed over the steps (each step's `neighbour_pairs`).
+    pub pair_steps: u64,
     /// Wall time per stage over the run (s), in [`soak_core::pipeline::Stage::ALL`] order.
     pub stage_seconds: [f64; soak_core::pipeline::Stage::COUNT],
     /// The worst compression seen after any step.
@@ -116,12 +118,13 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
     let time_scale = (2.0 * g / COLUMN_WIDTH_M).sqrt();
     let mut front = vec![(0.0, front_z(&sim) / COLUMN_WIDTH_M)];
     let start = Instant::now();
-    let (mut density_iterations, mut divergence_iterations) = (0u64, 0u64);
+    let (mut density_iterations, mut divergence_iterations, mut pair_steps) = (0u64, 0u64, 0u64);
     let mut stage_seconds = [0.0; soak_core::pipeline::Stage::COUNT];
     let mut compression = super::compression::Worst::default();
     while sim.time_s() < until_s {
         sim.step().map_err(|e| e.to_string())?;
         compression.sample(&sim);
+        pair_steps += sim.diagnostics().neighbour_pairs as u64;
         for (t, s) in stage_seconds.iter_mut().zip(sim.diagnostics().stage_seconds) {
             *t += s;
         }
@@ -151,6 +154,7 @@ pub fn run(mut sim: Simulation, until_s: Real) -> Result<DamBreakRun, String> {
         escaped,
         density_iterations,
         divergence_iterations,
+        pair_steps,
         stage_seconds,
         compression,
     })

@@ -87,9 +87,8 @@ impl GridSearch {
     }
 
     /// The neighbours of the query points `range`, in order: per point its
-    /// count, then the neighbour indices (and, with `DISTANCES`, each pair's
-    /// squared distance).
-    fn query_chunk<const DISTANCES: bool>(
+    /// count, then the neighbour indices.
+    fn query_chunk(
         &self,
         query: PointSet,
         exclude_self: bool,
@@ -98,11 +97,7 @@ impl GridSearch {
         range: std::ops::Range<usize>,
     ) -> Chunk {
         let inv = 1.0 / self.cell_size;
-        let mut out = Chunk {
-            counts: Vec::with_capacity(range.len()),
-            indices: Vec::with_capacity(range.len() * 32),
-            distances2: Vec::with_capacity(if DISTANCES { range.len() * 32 } else { 0 }),
-        };
+        let mut out = Chunk { counts: Vec::with_capacity(range.len()), indices: Vec::with_capacity(range.len() * 32) };
         // Query points sorted by cell share their candidates: gather the 27
         // neighbouring cells' points once per cell into flat arrays, then test
         // each query point against them in a tight loop.
@@ -137,9 +132,6 @@ impl GridSearch {
                         continue;
                     }
                     out.indices.push(j);
-                    if DISTANCES {
-                        out.distances2.push(cand.d2[k]);
-                    }
                 }
             }
             let kept = out.indices.len();
@@ -149,12 +141,11 @@ impl GridSearch {
     }
 }
 
-/// One parallel task's share of a query: its points' neighbour counts, the
-/// neighbours in order, and their squared distances when asked for.
+/// One parallel task's share of a query: its points' neighbour counts and
+/// the neighbours in order.
 pub(super) struct Chunk {
     pub counts: Vec<u32>,
     pub indices: Vec<u32>,
-    pub distances2: Vec<Real>,
 }
 
 /// Candidate points of one cell's neighbourhood, struct-of-arrays.
@@ -168,7 +159,7 @@ struct Candidates {
     /// Whether each candidate is within reach of the current query point,
     /// one bit per candidate (bit k % 64 of word k / 64).
     inside_bits: Vec<u64>,
-    /// Its squared distance to the current query point.
+    /// Its squared distance to the current query point (scratch of `inside`).
     d2: Vec<Real>,
 }
 
@@ -181,8 +172,8 @@ impl Candidates {
         self.inside_bits.clear();
         self.inside_bits.resize(n.div_ceil(64), 0);
         let (x, y, z, h) = (&self.x[..n], &self.y[..n], &self.z[..n], &self.h[..n]);
-        // The same sum (x, then y, then z) as `Vec3::norm_squared`, so a pair's
-        // distance is the one every later pass would compute.
+        // The same sum (x, then y, then z) as `Vec3::norm_squared`, so the
+        // test is the one `PairLists::refresh` makes.
         for ((d2, words), start) in self.d2.chunks_mut(64).zip(self.inside_bits.iter_mut()).zip((0..n).step_by(64)) {
             let mut word = 0u64;
             for (k, d2) in d2.iter_mut().enumerate() {
@@ -232,7 +223,7 @@ impl GridSearch {
     /// Neighbours in the points of the last [`GridSearch::build`] (`target` must be
     /// those points) within max(hi, hj) + `skin`; the cell size must cover that reach.
     pub fn query(&self, query: PointSet, target: PointSet, exclude_self: bool, skin: Real, out: &mut NeighbourLists) {
-        let chunks = self.query_chunks::<false>(query, target, exclude_self, skin);
+        let chunks = self.query_chunks(query, target, exclude_self, skin);
         out.fill_from_chunks(&chunks);
     }
 
@@ -240,24 +231,18 @@ impl GridSearch {
     /// pairs and their distances (what [`PairLists::refresh`] would keep of
     /// candidate lists searched with skin 0 at these positions, bit for bit).
     pub fn query_pairs(&self, query: PointSet, target: PointSet, exclude_self: bool, out: &mut PairLists) {
-        let chunks = self.query_chunks::<true>(query, target, exclude_self, 0.0);
-        out.fill_from_chunks(&chunks);
+        let chunks = self.query_chunks(query, target, exclude_self, 0.0);
+        out.fill_from_chunks(&chunks, query, target);
     }
 
-    fn query_chunks<const DISTANCES: bool>(
-        &self,
-        query: PointSet,
-        target: PointSet,
-        exclude_self: bool,
-        skin: Real,
-    ) -> Vec<Chunk> {
+    fn query_chunks(&self, query: PointSet, target: PointSet, exclude_self: bool, skin: Real) -> Vec<Chunk> {
         let n = query.x.len();
         let uniform_reach = uniform_h(query, target).map(|h| h + skin);
         (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let range = c * CHUNK..((c + 1) * CHUNK).min(n);
-                self.query_chunk::<DISTANCES>(query, exclude_self, skin, uniform_reach, range)
+                self.query_chunk(query, exclude_self, skin, uniform_reach, range)
             })
             .collect()
     }

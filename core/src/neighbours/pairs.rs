@@ -92,8 +92,9 @@ impl PairLists {
     }
 
     /// The exact pairs of consecutive query chunks searched with no skin
-    /// ([`super::GridSearch::query_pairs`]), with r = √ of their squared distances.
-    pub(super) fn fill_from_chunks(&mut self, chunks: &[super::grid::Chunk]) {
+    /// ([`super::GridSearch::query_pairs`]), with their distances
+    /// |x_query − x_target| computed as [`PairLists::refresh`] computes them.
+    pub(super) fn fill_from_chunks(&mut self, chunks: &[super::grid::Chunk], query: PointSet, target: PointSet) {
         let points: usize = chunks.iter().map(|c| c.counts.len()).sum();
         let slots: usize = chunks.iter().map(|c| c.indices.len()).sum();
         self.offsets.resize(points + 1, 0);
@@ -108,22 +109,30 @@ impl PairLists {
         let j_pieces = super::split_by(&mut self.j, slot_lengths());
         let r_pieces = super::split_by(&mut self.r, slot_lengths());
         let starts = super::chunk_starts(chunks);
+        let first_points = chunks.iter().scan(0usize, |next, c| {
+            let first = *next;
+            *next += c.counts.len();
+            Some(first)
+        });
         chunks
             .par_iter()
             .zip(offset_pieces)
             .zip(count_pieces)
             .zip(j_pieces.into_par_iter().zip(r_pieces))
-            .zip(starts)
-            .for_each(|((((chunk, offsets), counts), (j, r)), start)| {
+            .zip(starts.into_par_iter().zip(first_points.collect::<Vec<_>>()))
+            .for_each(|((((chunk, offsets), counts), (j, r)), (start, first_point))| {
                 j.copy_from_slice(&chunk.indices);
-                for (r, &d2) in r.iter_mut().zip(&chunk.distances2) {
-                    *r = d2.sqrt();
-                }
                 counts.copy_from_slice(&chunk.counts);
-                let mut end = start;
-                for (offset, &count) in offsets.iter_mut().zip(&chunk.counts) {
+                let (mut end, mut slot) = (start, 0usize);
+                for (k, (offset, &count)) in offsets.iter_mut().zip(&chunk.counts).enumerate() {
                     end += count;
                     *offset = end;
+                    let xi: Vec3 = query.x[first_point + k];
+                    let row = slot..slot + count as usize;
+                    for (r, &jj) in r[row.clone()].iter_mut().zip(&j[row]) {
+                        *r = (xi - target.x[jj as usize]).norm_squared().sqrt();
+                    }
+                    slot += count as usize;
                 }
             });
     }

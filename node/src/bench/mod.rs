@@ -8,6 +8,7 @@
 //! against wall time.
 
 mod accuracy;
+mod bandwidth;
 mod cpu;
 mod granular;
 mod node_overhead;
@@ -95,6 +96,9 @@ pub enum BenchPart {
     Million,
     /// 1- against 2-thread step rate.
     Speedup,
+    /// A STREAM-like copy's bandwidth against the pressure solve's bytes per
+    /// second (by a model of its loops) in the dam breaks of this run.
+    Bandwidth,
     /// Cost of behaviours no particle uses.
     UnusedBehaviours,
     /// Cost of recording and publishing at ≈100k particles.
@@ -152,6 +156,11 @@ pub fn bench(args: BenchArgs) -> Result<ExitCode> {
     if wants(BenchPart::Million) {
         let reference = runs.iter().find(|r| r.solver == "dfsph_bender2017" && (r.spacing_m - 0.025).abs() < 1e-12);
         cases.push(race::million(&args, reference)?);
+    }
+
+    // After the million particles, whose peak memory the copy's arrays would raise.
+    if wants(BenchPart::Bandwidth) {
+        cases.push(bandwidth::case(&runs));
     }
 
     // 5. Parallel speed-up at the finest resolution.
