@@ -159,40 +159,33 @@ struct Candidates {
     /// Whether each candidate is within reach of the current query point,
     /// one bit per candidate (bit k % 64 of word k / 64).
     inside_bits: Vec<u64>,
-    /// Its squared distance to the current query point (scratch of `inside`).
-    d2: Vec<Real>,
 }
 
 impl Candidates {
-    /// Fills `inside_bits` and `d2` for the query point `xi` of support `hi`.
+    /// Fills `inside_bits` for the query point `xi` of support `hi`.
     #[inline]
     fn inside(&mut self, xi: &crate::Vec3, hi: Real, skin: Real, uniform_reach: Option<Real>) {
         let n = self.j.len();
-        self.d2.resize(n, 0.0);
         self.inside_bits.clear();
         self.inside_bits.resize(n.div_ceil(64), 0);
         let (x, y, z, h) = (&self.x[..n], &self.y[..n], &self.z[..n], &self.h[..n]);
         // The same sum (x, then y, then z) as `Vec3::norm_squared`, so the
         // test is the one `PairLists::refresh` makes.
-        for ((d2, words), start) in self.d2.chunks_mut(64).zip(self.inside_bits.iter_mut()).zip((0..n).step_by(64)) {
-            let mut word = 0u64;
-            for (k, d2) in d2.iter_mut().enumerate() {
-                let c = start + k;
+        for (word_index, word) in self.inside_bits.iter_mut().enumerate() {
+            let start = 64 * word_index;
+            for (k, c) in (start..n.min(start + 64)).enumerate() {
                 let (dx, dy, dz) = (xi.x - x[c], xi.y - y[c], xi.z - z[c]);
-                *d2 = dx * dx + dy * dy + dz * dz;
                 let reach = match uniform_reach {
                     Some(reach) => reach,
                     None => hi.max(h[c]) + skin,
                 };
-                word |= ((*d2 < reach * reach) as u64) << k;
+                *word |= ((dx * dx + dy * dy + dz * dz < reach * reach) as u64) << k;
             }
-            *words = word;
         }
     }
 
     fn clear(&mut self) {
         self.j.clear();
-        self.d2.clear();
         self.x.clear();
         self.y.clear();
         self.z.clear();

@@ -90,39 +90,40 @@ impl NeighbourLists {
         self.offsets.push(self.indices.len() as u32);
     }
 
-    /// The lists of consecutive query chunks, copied in parallel.
+    /// The lists of consecutive query chunks.
     fn fill_from_chunks(&mut self, chunks: &[grid::Chunk]) {
-        let points: usize = chunks.iter().map(|c| c.counts.len()).sum();
-        let slots: usize = chunks.iter().map(|c| c.indices.len()).sum();
-        self.offsets.resize(points + 1, 0);
-        self.indices.resize(slots, 0);
-        self.offsets[0] = 0;
-        let offset_pieces = split_by(&mut self.offsets[1..], chunks.iter().map(|c| c.counts.len()));
-        let index_pieces = split_by(&mut self.indices, chunks.iter().map(|c| c.indices.len()));
-        let starts = chunk_starts(chunks);
-        chunks.par_iter().zip(offset_pieces).zip(index_pieces).zip(starts).for_each(
-            |(((chunk, offsets), indices), start)| {
-                indices.copy_from_slice(&chunk.indices);
-                let mut end = start;
-                for (offset, &count) in offsets.iter_mut().zip(&chunk.counts) {
-                    end += count;
-                    *offset = end;
-                }
-            },
-        );
+        assemble(chunks, &mut self.offsets, &mut self.indices);
     }
 }
 
-/// The first slot of each chunk in the assembled lists.
-fn chunk_starts(chunks: &[grid::Chunk]) -> Vec<u32> {
-    chunks
+/// Compressed lists (`offsets`, `indices`, as [`NeighbourLists`] keeps them)
+/// of consecutive query chunks, each chunk copied into place in parallel.
+fn assemble(chunks: &[grid::Chunk], offsets: &mut Vec<u32>, indices: &mut Vec<u32>) {
+    let points: usize = chunks.iter().map(|c| c.counts.len()).sum();
+    let slots: usize = chunks.iter().map(|c| c.indices.len()).sum();
+    offsets.resize(points + 1, 0);
+    indices.resize(slots, 0);
+    offsets[0] = 0;
+    let starts: Vec<u32> = chunks
         .iter()
         .scan(0u32, |next, c| {
             let start = *next;
             *next += c.indices.len() as u32;
             Some(start)
         })
-        .collect()
+        .collect();
+    let offset_pieces = split_by(&mut offsets[1..], chunks.iter().map(|c| c.counts.len()));
+    let index_pieces = split_by(indices, chunks.iter().map(|c| c.indices.len()));
+    chunks.par_iter().zip(offset_pieces).zip(index_pieces).zip(starts).for_each(
+        |(((chunk, offsets), indices), start)| {
+            indices.copy_from_slice(&chunk.indices);
+            let mut end = start;
+            for (offset, &count) in offsets.iter_mut().zip(&chunk.counts) {
+                end += count;
+                *offset = end;
+            }
+        },
+    );
 }
 
 /// Splits `buffer` into consecutive pieces of `lengths` (which sum to its length).

@@ -95,46 +95,18 @@ impl PairLists {
     /// ([`super::GridSearch::query_pairs`]), with their distances
     /// |x_query − x_target| computed as [`PairLists::refresh`] computes them.
     pub(super) fn fill_from_chunks(&mut self, chunks: &[super::grid::Chunk], query: PointSet, target: PointSet) {
-        let points: usize = chunks.iter().map(|c| c.counts.len()).sum();
-        let slots: usize = chunks.iter().map(|c| c.indices.len()).sum();
-        self.offsets.resize(points + 1, 0);
-        self.count.resize(points, 0);
-        self.j.resize(slots, 0);
-        self.r.resize(slots, 0.0);
-        self.offsets[0] = 0;
-        let lengths = || chunks.iter().map(|c| c.counts.len());
-        let slot_lengths = || chunks.iter().map(|c| c.indices.len());
-        let offset_pieces = super::split_by(&mut self.offsets[1..], lengths());
-        let count_pieces = super::split_by(&mut self.count, lengths());
-        let j_pieces = super::split_by(&mut self.j, slot_lengths());
-        let r_pieces = super::split_by(&mut self.r, slot_lengths());
-        let starts = super::chunk_starts(chunks);
-        let first_points = chunks.iter().scan(0usize, |next, c| {
-            let first = *next;
-            *next += c.counts.len();
-            Some(first)
+        super::assemble(chunks, &mut self.offsets, &mut self.j);
+        self.count.clear();
+        self.count.par_extend(self.offsets.par_windows(2).map(|w| w[1] - w[0]));
+        let mut r = std::mem::take(&mut self.r);
+        r.resize(self.j.len(), 0.0);
+        self.par_fill_per_slot(&mut r, |i, distances| {
+            let xi: Vec3 = query.x[i];
+            for (r, &j) in distances.iter_mut().zip(self.per_slot(&self.j, i)) {
+                *r = (xi - target.x[j as usize]).norm_squared().sqrt();
+            }
         });
-        chunks
-            .par_iter()
-            .zip(offset_pieces)
-            .zip(count_pieces)
-            .zip(j_pieces.into_par_iter().zip(r_pieces))
-            .zip(starts.into_par_iter().zip(first_points.collect::<Vec<_>>()))
-            .for_each(|((((chunk, offsets), counts), (j, r)), (start, first_point))| {
-                j.copy_from_slice(&chunk.indices);
-                counts.copy_from_slice(&chunk.counts);
-                let (mut end, mut slot) = (start, 0usize);
-                for (k, (offset, &count)) in offsets.iter_mut().zip(&chunk.counts).enumerate() {
-                    end += count;
-                    *offset = end;
-                    let xi: Vec3 = query.x[first_point + k];
-                    let row = slot..slot + count as usize;
-                    for (r, &jj) in r[row.clone()].iter_mut().zip(&j[row]) {
-                        *r = (xi - target.x[jj as usize]).norm_squared().sqrt();
-                    }
-                    slot += count as usize;
-                }
-            });
+        self.r = r;
     }
 
     /// Keeps the candidates of `lists` that lie within max(h_query, h_target).

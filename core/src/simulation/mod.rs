@@ -331,8 +331,6 @@ impl Simulation {
         } else {
             nb.search.query(fluid, fluid, true, skin, &mut nb.fluid);
             nb.wall_grid.query(fluid, walls, false, skin, &mut nb.walls);
-        }
-        if !nb.exact_at_build {
             nb.x_at_build.clone_from(&self.particles.x);
         }
         nb.particles_version = self.particles.version();

@@ -330,7 +330,7 @@ impl<K: Kernel> DfsphBender2017<K> {
                 *slot = single(&((xi - x[j]) * averaged_gradient_factor(&kernel, h[j], r)));
                 let gradient = double(slot);
                 let w = averaged_w(&kernel, h[j], r);
-                let rate_weight = if is_solid(j) { 2.0 * rest * solid_volume[j] } else { mass[j] };
+                let rate_weight = if is_solid(j) { mirrored_weight(rest, solid_volume[j]) } else { mass[j] };
                 rate += rate_weight * (vi - v[j]).dot(&gradient);
                 if is_solid(j) {
                     let psi = rest * solid_volume[j];
@@ -349,7 +349,7 @@ impl<K: Kernel> DfsphBender2017<K> {
             let (bs, _) = wall_lists.of(i);
             for (&b, gb) in bs.iter().zip(wall_lists.per_slot(wall_gradient, i)) {
                 let b = b as usize;
-                rate += 2.0 * rest * wall_volume[b] * (vi - wall_v[b]).dot(&double(gb));
+                rate += mirrored_weight(rest, wall_volume[b]) * (vi - wall_v[b]).dot(&double(gb));
             }
             let diagonal = (gradient_sum + boundary_gradient).norm_squared() + mass[i] * own_sum;
             let m = &materials[material[i] as usize];
@@ -391,16 +391,13 @@ impl<K: Kernel> DfsphBender2017<K> {
             let (js, _) = lists.of(i);
             for (&j, g) in js.iter().zip(lists.per_slot(gradient, i)) {
                 let j = j as usize;
-                // A boundary counts twice: its mirrored pressure is that of a
-                // mirror image of the particle, which approaches it as fast
-                // from the other side (see `system`).
-                let weight = if MIXED && !phase[j].flows() { 2.0 * rest * solid_volume[j] } else { mass[j] };
+                let weight = if MIXED && !phase[j].flows() { mirrored_weight(rest, solid_volume[j]) } else { mass[j] };
                 *rate += weight * (vi - v[j]).dot(&double(g));
             }
             let (bs, _) = wall_lists.of(i);
             for (&b, g) in bs.iter().zip(wall_lists.per_slot(wall_gradient, i)) {
                 let b = b as usize;
-                *rate += 2.0 * rest * walls.volume_m3[b] * (vi - walls.v[b]).dot(&double(g));
+                *rate += mirrored_weight(rest, walls.volume_m3[b]) * (vi - walls.v[b]).dot(&double(g));
             }
         });
     }
@@ -613,6 +610,14 @@ fn add_reaction_on_solids(ctx: &StepContext, gradient: &[Gradient], beta: &[Real
         }
         *out += sum * solid.volume_m3[s];
     });
+}
+
+/// A boundary's weight in Dρ_i/Dt, 2 ρ0 V_k: its mirrored pressure is that
+/// of a mirror image of the particle, which approaches it as fast from the
+/// other side (see `system`), so it counts twice.
+#[inline(always)]
+fn mirrored_weight(rest: Real, volume: Real) -> Real {
+    2.0 * rest * volume
 }
 
 /// c_ik = −g·(x_i − x_k)/ρ0: how much higher β is at a boundary particle at
