@@ -10,10 +10,12 @@
 //! sponges go on absorbing (the absorbed water must grow inside it by
 //! [`MIN_ABSORBED_GROWTH`] of the water), past the first filling: until
 //! 2026-12-20 it was the first 0.06 s (1.78–1.84 there). Measured over
-//! 0.1–0.3 s: 5.06, 57 against 11 ms per step at the same Δt. The exchange's
-//! sub-step is set by the fastest-filling particle and taken by all, and
-//! more particles are small and fast-filling once the sponges have
-//! started absorbing. The figure, `cost_ratio_per_sim_s`,
+//! 0.1–0.3 s: 5.06–5.88, 57–61 against 10–11 ms per step at the same Δt,
+//! while every pair took the sub-steps the fastest-filling particle needs;
+//! 2.99 (33 against 11 ms) since only the region of the particles whose own
+//! bound is short takes them (2026-12-24, `local.rs` of the porous model:
+//! about 11 sub-steps per exchange over 1200 of 6900 particles, and one full
+//! evaluation of the rates each step). The figure, `cost_ratio_per_sim_s`,
 //! is the wall time to simulate the same interval with porous flow over
 //! without: it counts the exchange, the small particles absorption makes and
 //! the step they need. Per particle-step and per step are reported beside it,

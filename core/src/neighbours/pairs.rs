@@ -60,6 +60,25 @@ impl PairLists {
         self.par_fill_per_slot_and_point(buffer, &mut nothing, |i, slots, _| f(i, slots));
     }
 
+    /// [`PairLists::par_fill_per_slot`] over the query points `rows` only
+    /// (ascending): a pass that stores something per pair where it changed.
+    pub fn par_fill_rows<T: Send>(&self, buffer: &mut [T], rows: &[u32], f: impl Fn(usize, &mut [T]) + Sync) {
+        assert_eq!(buffer.len(), self.slot_count(), "one value per slot");
+        assert!(rows.windows(2).all(|w| w[0] < w[1]), "rows ascending");
+        let mut pieces = Vec::with_capacity(rows.len());
+        let (mut rest, mut consumed) = (buffer, 0);
+        for &i in rows {
+            let i = i as usize;
+            let start = self.offsets[i] as usize;
+            let (_, from_start) = rest.split_at_mut(start - consumed);
+            let (piece, tail) = from_start.split_at_mut(self.count[i] as usize);
+            pieces.push((i, piece));
+            consumed = start + self.count[i] as usize;
+            rest = tail;
+        }
+        pieces.into_par_iter().for_each(|(i, piece)| f(i, piece));
+    }
+
     /// [`PairLists::par_fill_per_slot`] that also writes one value per query
     /// point: `f(i, slot values of i, value of i)`.
     pub fn par_fill_per_slot_and_point<T: Send, U: Send>(

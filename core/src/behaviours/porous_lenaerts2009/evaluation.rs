@@ -1,17 +1,11 @@
 //! The evaluation of the exchange's rates (Eq 6.1–6.8): who takes part, the
 //! capillary potential and pore pressure, the pore velocity, every pair's raw
-//! rates and the bounds they set.
-//!
-//! A full evaluation after the particles moved, and a partial one between the
-//! sub-steps of an exchange (the positions are the same, only the masses of
-//! the particles that exchanged changed): a particle's state is evaluated
-//! again only if it exchanged, its pore velocity only if it or a neighbour
-//! did, a pair's rates only if one of its two pore velocities was. Every other
-//! value is what a full evaluation would compute from the same inputs, so the
-//! two give the same numbers bit for bit (tested).
+//! rates and the bounds they set, in full after the particles moved. Between
+//! the sub-steps of an exchange only the fast particles' region is evaluated
+//! again (`local.rs`).
 
 use super::PorousFields;
-use super::{Coefficients, Participant, PairRates, PorousLenaerts2009, Flow, MIN_FLUID_MASS_SHARE, RATE_HOLDING_SHARE};
+use super::{Coefficients, Flow, PairRates, Participant, PorousLenaerts2009, MIN_FLUID_MASS_SHARE, RATE_HOLDING_SHARE};
 use crate::kernels::{averaged_gradient, averaged_w, Kernel, Poly6, Spiky};
 use crate::materials::TAIT_GAMMA;
 use crate::neighbours::for_each_neighbour;
@@ -61,126 +55,49 @@ impl PorousLenaerts2009 {
                 }
             }
         }
-        self.evaluate(ctx, None);
-        self.bounds_over_ranks(ctx);
-    }
-
-    /// The partial evaluation between two sub-steps of an exchange: the
-    /// particles have not moved since [`Self::prepare`], and only those whose
-    /// mass `self.change` moved are evaluated again, with what depends on them.
-    pub(super) fn refresh(&mut self, ctx: &mut StepContext) {
-        let change = std::mem::take(&mut self.change);
-        self.evaluate(ctx, Some(&change));
-        self.change = change;
+        self.evaluate(ctx);
         self.bounds_over_ranks(ctx);
     }
 
     /// The bounds of [`Self::bounds`] over every rank's own particles.
-    fn bounds_over_ranks(&mut self, ctx: &mut StepContext) {
+    pub(super) fn bounds_over_ranks(&mut self, ctx: &mut StepContext) {
         if ctx.decomposition.is_some() {
             self.max_outflow_rate = ctx.max_over_ranks(self.max_outflow_rate);
             self.max_interval_outflow_rate = ctx.max_over_ranks(self.max_interval_outflow_rate);
             self.max_fill_rate = ctx.max_over_ranks(self.max_fill_rate);
+            self.max_interval_fill_rate = ctx.max_over_ranks(self.max_interval_fill_rate);
         }
     }
 
-    /// Eq 6.1–6.8 where `changed` (a mass change per particle) says so, or
-    /// everywhere without it.
-    fn evaluate(&mut self, ctx: &StepContext, changed: Option<&[Real]>) {
+    /// Eq 6.1–6.8 for every particle and pair.
+    fn evaluate(&mut self, ctx: &StepContext) {
         let p = &*ctx.particles;
         if p.optional.block::<PorousFields>().is_none() {
             return;
         }
-        let lists = ctx.neighbours;
         let n = p.len();
-        let exchanged = |i: usize| changed.is_none_or(|c| c[i] != 0.0);
-
         // Porous particles (Eq 6.1, 6.3–6.5), then fluid particles beside them.
         self.participants.resize(n, Participant::default());
         let (table, solid_density) = (&self.table, &self.solid_density);
         self.participants.par_iter_mut().enumerate().for_each(|(i, part)| {
-            if exchanged(i) {
-                *part = participant(i, table, solid_density, ctx);
-            }
+            *part = participant(i, table, solid_density, ctx);
         });
-
-        // Whose pore velocity moves: those who exchanged and their neighbours.
-        let near = &mut self.near;
-        near.resize(n, true);
-        if changed.is_some() {
-            near.par_iter_mut().enumerate().for_each(|(i, near)| {
-                *near = exchanged(i) || lists.of(i).0.iter().any(|&j| exchanged(j as usize));
-            });
-        } else {
-            near.fill(true);
-        }
-        self.pore_velocities(ctx);
-        self.pair_rates(ctx);
-        self.bounds(ctx);
-    }
-
-    /// ∇P^c (Eq 6.2, difference form), ∇P^p alike, and the pore velocity
-    /// (Eq 6.6) of every particle near an exchange.
-    fn pore_velocities(&mut self, ctx: &StepContext) {
-        let (p, lists) = (&*ctx.particles, ctx.neighbours);
-        let n = p.len();
-        let near = &self.near;
         let parts = &self.participants;
-        let (x, h) = (&p.x, &p.h);
-        let gravity = ctx.gravity_m_s2;
         self.pore_velocity.resize(n, Vec3::zeros());
         self.expulsion_velocity.resize(n, Vec3::zeros());
         self.pore_velocity.par_iter_mut().zip(self.expulsion_velocity.par_iter_mut()).enumerate().for_each(
-            |(i, (vp, expulsion))| {
-                if !near[i] {
-                    return;
-                }
-                let part = parts[i];
-                (*vp, *expulsion) = (Vec3::zeros(), Vec3::zeros());
-                if part.mobility == 0.0 {
-                    return;
-                }
-                let kernel = Spiky::new(h[i]);
-                let (mut capillary, mut pressure) = (Vec3::zeros(), Vec3::zeros());
-                for_each_neighbour(lists, i, &x[i], x, |j, xij, r| {
-                    let other = parts[j];
-                    if other.mobility > 0.0 && (other.porous || part.porous) {
-                        let g = averaged_gradient(&kernel, h[j], xij, r) * other.volume;
-                        capillary += g * (other.capillary - part.capillary);
-                        pressure += g * (other.pore_pressure - part.pore_pressure);
-                    }
-                });
-                // Eq 6.6: v_p = −K/(φµ) (∇P^p − ∇P^c − ρ g); into air only what
-                // presses (pore pressure, gravity), not what sucks (capillarity).
-                let pushed = gravity * part.fluid_density - pressure;
-                *vp = (capillary + pushed) * part.mobility;
-                *expulsion = pushed * part.mobility;
-            },
+            |(i, (vp, expulsion))| (*vp, *expulsion) = pore_velocity(i, parts, ctx),
         );
-
-    }
-
-    /// Eq 6.7–6.8: every pair's raw rates (the limiters and the transfers
-    /// read them), where one of the pair's pore velocities was evaluated.
-    fn pair_rates(&mut self, ctx: &StepContext) {
-        let (p, lists) = (&*ctx.particles, ctx.neighbours);
-        let (parts, near) = (&self.participants, &self.near);
         let (x, h) = (&p.x, &p.h);
         let flow = Flow { parts, x, h, pore_velocity: &self.pore_velocity };
+        let lists = ctx.neighbours;
         self.pair_rates.resize(lists.slot_count(), PairRates::default());
         lists.par_fill_per_slot(&mut self.pair_rates, |i, rates| {
-            let part = parts[i];
-            let (gives, takes) = (part.source_weight > 0.0, part.mobility > 0.0);
             for (rate, &j) in rates.iter_mut().zip(lists.of(i).0) {
-                let j = j as usize;
-                if near[i] || near[j] {
-                    *rate = PairRates {
-                        out: if gives { flow.rate(i, j) } else { 0.0 },
-                        inflow: if takes { flow.rate(j, i) } else { 0.0 },
-                    };
-                }
+                *rate = flow.rates(i, j as usize);
             }
         });
+        self.bounds(ctx);
     }
 
     /// The total outflow of every particle and the fastest outflow and
@@ -190,39 +107,82 @@ impl PorousLenaerts2009 {
         let lists = ctx.neighbours;
         let owned = ctx.decomposition.as_deref().map(|d| d.owned());
         let own = |i: usize| owned.is_none_or(|o| o[i]);
-        let (parts, pair_rates) = (&self.participants, &self.pair_rates);
-        let n = parts.len();
+        let pair_rates = &self.pair_rates;
+        let n = self.participants.len();
         self.total_out.resize(n, 0.0);
         self.total_out.par_iter_mut().enumerate().for_each(|(i, out)| {
             *out = lists.per_slot(pair_rates, i).iter().map(|r| r.out).sum();
         });
-        // Against at least a tenth of what a particle can hold: a nearly empty
-        // one is kept in bounds by the limiters, and would otherwise bound every
-        // step of the scene (to 1e-6 s in four_sponges, measured).
-        let total_out = &self.total_out;
-        (self.max_outflow_rate, self.max_interval_outflow_rate) = (0..n)
+        let this = &*self;
+        let (outflow, interval_outflow) = (0..n)
             .into_par_iter()
-            .filter(|&i| parts[i].held > 0.0 && own(i))
-            .map(|i| {
-                let held = parts[i].held;
-                (total_out[i] / held.max(RATE_HOLDING_SHARE * parts[i].capacity), total_out[i] / held)
-            })
+            .filter(|&i| own(i))
+            .map(|i| this.outflow_rates(i))
             .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
-        // A particle that is empty gives nothing until the next evaluation of the
-        // rates, so the wet front moves at most one neighbour per exchange: the
-        // exchange must come before a receiver has filled.
-        self.max_fill_rate = (0..n)
-            .into_par_iter()
-            .filter(|&i| parts[i].porous && parts[i].capacity > 0.0 && own(i))
-            .map(|i| lists.per_slot(pair_rates, i).iter().map(|r| r.inflow).sum::<Real>() / parts[i].capacity)
-            .reduce(|| 0.0, Real::max);
+        let fill =
+            (0..n).into_par_iter().filter(|&i| own(i)).map(|i| this.fill_rate(lists, i)).reduce(|| 0.0, Real::max);
+        (self.max_outflow_rate, self.max_interval_outflow_rate) = (outflow, interval_outflow);
+        (self.max_fill_rate, self.max_interval_fill_rate) = (fill, fill);
     }
+
+    /// Particle `i`'s raw outflow over what it holds (1/s): measured against
+    /// at least [`RATE_HOLDING_SHARE`] of its capacity (the sub-step's bound),
+    /// and against what it holds (the exchange interval's); 0 if it holds
+    /// nothing. A nearly empty particle is kept in bounds by the limiters, and
+    /// would otherwise bound every step of the scene (to 1e-6 s in
+    /// four_sponges, measured).
+    pub(super) fn outflow_rates(&self, i: usize) -> (Real, Real) {
+        let (part, out) = (self.participants[i], self.total_out[i]);
+        if part.held > 0.0 {
+            (out / part.held.max(RATE_HOLDING_SHARE * part.capacity), out / part.held)
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
+    /// Porous particle `i`'s raw inflow over its capacity (1/s); 0 for the
+    /// others. A particle that is empty gives nothing until the next
+    /// evaluation of the rates, so the wet front moves at most one neighbour
+    /// per evaluation: it must come before a receiver has filled.
+    pub(super) fn fill_rate(&self, lists: &crate::neighbours::PairLists, i: usize) -> Real {
+        let part = self.participants[i];
+        if part.porous && part.capacity > 0.0 {
+            lists.per_slot(&self.pair_rates, i).iter().map(|r| r.inflow).sum::<Real>() / part.capacity
+        } else {
+            0.0
+        }
+    }
+}
+
+/// ∇P^c (Eq 6.2, difference form), ∇P^p alike, and particle `i`'s pore
+/// velocity (Eq 6.6) with the part of it that presses water out.
+pub(super) fn pore_velocity(i: usize, parts: &[Participant], ctx: &StepContext) -> (Vec3, Vec3) {
+    let part = parts[i];
+    if part.mobility == 0.0 {
+        return (Vec3::zeros(), Vec3::zeros());
+    }
+    let p = &*ctx.particles;
+    let (x, h) = (&p.x, &p.h);
+    let kernel = Spiky::new(h[i]);
+    let (mut capillary, mut pressure) = (Vec3::zeros(), Vec3::zeros());
+    for_each_neighbour(ctx.neighbours, i, &x[i], x, |j, xij, r| {
+        let other = parts[j];
+        if other.mobility > 0.0 && (other.porous || part.porous) {
+            let g = averaged_gradient(&kernel, h[j], xij, r) * other.volume;
+            capillary += g * (other.capillary - part.capillary);
+            pressure += g * (other.pore_pressure - part.pore_pressure);
+        }
+    });
+    // Eq 6.6: v_p = −K/(φµ) (∇P^p − ∇P^c − ρ g); into air only what
+    // presses (pore pressure, gravity), not what sucks (capillarity).
+    let pushed = ctx.gravity_m_s2 * part.fluid_density - pressure;
+    ((capillary + pushed) * part.mobility, pushed * part.mobility)
 }
 
 /// How particle `i` takes part: a porous particle by Eq 6.1 and 6.3–6.5; a
 /// fluid particle beside a porous one as a saturated pore in the medium of its
 /// most permeable porous neighbour (6.5); otherwise not at all.
-fn participant(i: usize, table: &[Option<Coefficients>], solid_density: &[Real], ctx: &StepContext) -> Participant {
+pub(super) fn participant(i: usize, table: &[Option<Coefficients>], solid_density: &[Real], ctx: &StepContext) -> Participant {
     let p = &*ctx.particles;
     let porous = p.optional.block::<PorousFields>().expect("checked by evaluate");
     let (x, material) = (&p.x, &p.material);

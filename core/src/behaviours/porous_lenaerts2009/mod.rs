@@ -38,8 +38,9 @@
 //!   once where its own bound allows (`schedule.rs`), and in sub-steps where
 //!   one mechanical step is longer than one evaluation allows, so the porous
 //!   flow never shortens the mechanical step (an implicit solver's steps are
-//!   10–50× WCSPH's). Between sub-steps the rates are evaluated again only
-//!   where a mass moved (`evaluation.rs`).
+//!   10–50× WCSPH's). Only the pairs of the particles whose own bound is
+//!   shorter than the interval take the sub-steps, and only their region is
+//!   evaluated again between them (`local.rs`).
 //!
 //! Free fluid (6.5): a fluid particle beside a porous particle takes part as a
 //! saturated pore (φ = 1, S = 1, P^c = 0) in the medium of its most permeable
@@ -83,6 +84,7 @@ mod emission;
 mod evaluation;
 mod fields;
 mod initial;
+mod local;
 mod schedule;
 pub mod wetness;
 
@@ -97,7 +99,6 @@ use crate::neighbours::for_each_neighbour;
 use crate::pipeline::{Behaviour, Stage, StepContext};
 use crate::params::ranges::{Fraction, Initial, NonNegative, Positive, Ranged, UnitInterval};
 use crate::{Real, Vec3};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Scene parameters (`[materials.NAME.porous_lenaerts2009]`), thesis values as defaults.
@@ -338,8 +339,10 @@ pub struct PorousLenaerts2009 {
     /// Largest raw outflow of a particle over what it holds (1/s): the exchange interval's bound.
     max_interval_outflow_rate: Real,
     /// Largest raw inflow of a porous particle over its capacity (1/s): the
-    /// bound of the step and of the exchange interval.
+    /// sub-step's bound (over the fast particles between local sub-steps).
     max_fill_rate: Real,
+    /// The same over every particle at the full evaluation: the exchange interval's bound.
+    max_interval_fill_rate: Real,
     scratch: crate::particles::PermuteScratch,
     /// Per particle: the SPH density of the solid matrix this exchange (reused).
     solid_density: Vec<Real>,
@@ -347,9 +350,14 @@ pub struct PorousLenaerts2009 {
     change: Vec<Real>,
     /// Per particle: whether it goes at the end of this exchange (reused).
     doomed: Vec<bool>,
-    /// Per particle: whether its pore velocity is evaluated again in this
-    /// (partial) evaluation (reused).
+    /// Per particle: whether its pore velocity is evaluated again between
+    /// local sub-steps (reused; right in the region only).
     near: Vec<bool>,
+    /// Per particle: whether its own rates bound it to sub-steps shorter than
+    /// the exchange (`local.rs`; reused).
+    fast: Vec<bool>,
+    /// The particles of a pair with a fast particle, ascending (reused).
+    region: Vec<u32>,
     /// dx: how far downstream emitted particles are placed.
     spacing_m: Real,
     schedule: schedule::ExchangeSchedule,
@@ -377,11 +385,14 @@ impl PorousLenaerts2009 {
             max_outflow_rate: 0.0,
             max_interval_outflow_rate: 0.0,
             max_fill_rate: 0.0,
+            max_interval_fill_rate: 0.0,
             scratch: Default::default(),
             solid_density: Vec::new(),
             change: Vec::new(),
             doomed: Vec::new(),
             near: Vec::new(),
+            fast: Vec::new(),
+            region: Vec::new(),
             spacing_m,
             schedule: Default::default(),
         })
@@ -390,11 +401,10 @@ impl PorousLenaerts2009 {
     /// Eq 6.7–6.9 over an exchange interval `dt`, conserving the total (free +
     /// absorbed) mass exactly and keeping every particle between empty and
     /// full; fluid particles shrink and grow with their mass (Eq 3.19) and go
-    /// when absorbed. An interval longer than the rates of the last
-    /// evaluation allow ([`Self::sub_step_bound_s`]) is taken in sub-steps,
-    /// the rates evaluated again before each where a mass moved
-    /// ([`Self::refresh`]): the porous flow never shortens
-    /// the mechanical step. Particles leave and new ones are emitted once, at
+    /// when absorbed. Where an interval is longer than the rates of the last
+    /// evaluation allow ([`Self::sub_step_bound_s`]), the pairs of the
+    /// particles it binds are taken in local sub-steps (`local.rs`): the
+    /// porous flow never shortens the mechanical step. Particles leave and new ones are emitted once, at
     /// the end (the step's neighbour lists hold until then).
     fn apply(&mut self, dt: Real, ctx: &mut StepContext) {
         let n = ctx.particles.len();
@@ -404,17 +414,10 @@ impl PorousLenaerts2009 {
         let mut doomed = std::mem::take(&mut self.doomed);
         doomed.clear();
         doomed.resize(n, false);
-        let (mut remaining, mut sub_steps) = (dt, 0u32);
-        while remaining > 0.0 {
-            let last = sub_steps + 1 >= MAX_SUB_STEPS;
-            let sub = if last { remaining } else { remaining.min(self.sub_step_bound_s()) };
-            self.exchange_masses(sub, ctx, &mut doomed);
-            remaining -= sub;
-            sub_steps += 1;
-            if remaining <= 1e-9 * dt {
-                break;
-            }
-            self.refresh(ctx);
+        if self.sub_step_bound_s() >= dt {
+            self.exchange_masses(dt, ctx, &mut doomed, local::Pairs::All);
+        } else {
+            self.exchange_locally(dt, ctx, &mut doomed);
         }
         let any_doomed = ctx.on_any_rank(doomed.iter().any(|&d| d));
         if any_doomed {
@@ -456,16 +459,16 @@ impl PorousLenaerts2009 {
     /// what it holds, or a porous particle's raw inflow [`MAX_FILL_SHARE`] of
     /// its capacity (∞ when nothing flows).
     fn interval_bound_s(&self) -> Real {
-        (MAX_OUTFLOW_SHARE_PER_INTERVAL / self.max_interval_outflow_rate).min(MAX_FILL_SHARE / self.max_fill_rate)
+        (MAX_OUTFLOW_SHARE_PER_INTERVAL / self.max_interval_outflow_rate).min(MAX_FILL_SHARE / self.max_interval_fill_rate)
     }
 
-    /// One sub-step of the exchange over `dt` with the rates of the last
-    /// evaluation: the masses change, fluid particles that reach their floor
-    /// are marked in `doomed` (they give nothing more).
-    fn exchange_masses(&mut self, dt: Real, ctx: &mut StepContext, doomed: &mut [bool]) {
+    /// One sub-step of the exchange over `dt` and `pairs` with the rates of
+    /// the last evaluation: the masses change, fluid particles that reach
+    /// their floor are marked in `doomed` (they give nothing more).
+    fn exchange_masses(&mut self, dt: Real, ctx: &mut StepContext, doomed: &mut [bool], pairs: local::Pairs) {
         let n = ctx.particles.len();
         let mut change = std::mem::take(&mut self.change);
-        self.transfers(dt, ctx, &mut change);
+        self.transfers(dt, ctx, &mut change, pairs);
         let p = &mut *ctx.particles;
         let porous = p.optional.block_mut::<PorousFields>().expect("checked by apply");
         for i in 0..n {
@@ -505,37 +508,38 @@ impl PorousLenaerts2009 {
         self.change = change;
     }
 
-    /// The net mass change of every particle this step (kg), from the pair
-    /// rates of [`Self::prepare`].
-    fn transfers(&mut self, dt: Real, ctx: &mut StepContext, change: &mut Vec<Real>) {
+    /// The net mass change of every particle over `dt` and `pairs` (kg), from
+    /// the pair rates of the last evaluation.
+    fn transfers(&mut self, dt: Real, ctx: &mut StepContext, change: &mut Vec<Real>, pairs: local::Pairs) {
         let n = ctx.particles.len();
-        let parts = &self.participants;
+        let (parts, rates, total_out) = (&self.participants, &self.pair_rates, &self.total_out);
+        let lists = ctx.neighbours;
+        // The slots of `i` that this sub-step moves mass over.
+        let moved = |i: usize| {
+            let (js, _) = lists.of(i);
+            js.iter().zip(lists.per_slot(rates, i)).filter(move |(&j, _)| pairs.moves(i, j as usize))
+        };
         // Sources: their transfers together at most what they hold above their floor.
-        self.source_scale.resize(n, 1.0);
-        self.source_scale.par_iter_mut().zip(&self.total_out).enumerate().for_each(|(i, (scale, &total))| {
+        local::fill_at(&mut self.source_scale, n, 1.0, pairs.rows(), |i| {
+            let total = match pairs {
+                local::Pairs::All => total_out[i],
+                _ => moved(i).map(|(_, r)| r.out).sum(),
+            };
             let (out, available) = (total * dt, (parts[i].held - parts[i].floor).max(0.0));
-            *scale = if out > available { available / out } else { 1.0 };
+            if out > available { available / out } else { 1.0 }
         });
         // Each scale is right where its particle is own; a receiver reads its sources' and a
         // transfer both particles', so the ghosts take their owners' after each.
         ctx.refresh_ghosts(&mut [], &mut [&mut self.source_scale], &mut []);
         // Receivers: their inflows together at most their free room.
-        let (parts, rates) = (&self.participants, &self.pair_rates);
-        let lists = ctx.neighbours;
         let source_scale = &self.source_scale;
-        self.receiver_scale.resize(n, 1.0);
-        self.receiver_scale.par_iter_mut().enumerate().for_each(|(i, scale)| {
-            *scale = 1.0;
+        local::fill_at(&mut self.receiver_scale, n, 1.0, pairs.rows(), |i| {
             if parts[i].mobility == 0.0 {
-                return;
+                return 1.0;
             }
-            let (js, _) = lists.of(i);
-            let inflow: Real =
-                js.iter().zip(lists.per_slot(rates, i)).map(|(&j, r)| source_scale[j as usize] * r.inflow * dt).sum();
+            let inflow: Real = moved(i).map(|(&j, r)| source_scale[j as usize] * r.inflow * dt).sum();
             let free = (parts[i].capacity - parts[i].held).max(0.0);
-            if inflow > free {
-                *scale = free / inflow;
-            }
+            if inflow > free { free / inflow } else { 1.0 }
         });
         ctx.refresh_ghosts(&mut [], &mut [&mut self.receiver_scale], &mut []);
         let source_scale = &self.source_scale;
@@ -543,18 +547,11 @@ impl PorousLenaerts2009 {
         // particles of a pair evaluate the same product of the same numbers.
         let receiver_scale = &self.receiver_scale;
         let transfer = |from: usize, to: usize, rate: Real| source_scale[from] * receiver_scale[to] * rate * dt;
-        change.clear();
-        change.resize(n, 0.0);
-        change.par_iter_mut().enumerate().for_each(|(i, c)| {
+        local::fill_at(change, n, 0.0, pairs.rows(), |i| {
             if parts[i].mobility == 0.0 {
-                return;
+                return 0.0;
             }
-            let (js, _) = lists.of(i);
-            *c = js
-                .iter()
-                .zip(lists.per_slot(rates, i))
-                .map(|(&j, r)| transfer(j as usize, i, r.inflow) - transfer(i, j as usize, r.out))
-                .sum();
+            moved(i).map(|(&j, r)| transfer(j as usize, i, r.inflow) - transfer(i, j as usize, r.out)).sum()
         });
     }
 
@@ -632,24 +629,35 @@ impl Flow<'_> {
         vp.norm() * spacing * source.source_weight * laplacian.max(0.0)
     }
 
-    /// The raw transfer from `from` to `to` (kg/s) of Eq 6.7–6.8: one
-    /// expression, whichever of the two particles evaluates it. Free fluid
+    /// The raw rates between `i` and its neighbour `j`, both ways: the
+    /// transfer of Eq 6.7–6.8 from each to the other, one expression whichever
+    /// of the two particles evaluates it (the offset, its length and the
+    /// kernel Laplacian, symmetric in the pair, are computed once). Free fluid
     /// exchanges only with porous particles.
     #[inline]
-    fn rate(&self, from: usize, to: usize) -> Real {
-        let (source, receiver) = (self.parts[from], self.parts[to]);
-        if source.source_weight <= 0.0 || receiver.mobility == 0.0 || !(source.porous || receiver.porous) {
-            return 0.0;
+    fn rates(&self, i: usize, j: usize) -> PairRates {
+        let (a, b) = (self.parts[i], self.parts[j]);
+        let (i_gives, j_gives) =
+            (a.source_weight > 0.0 && b.mobility != 0.0, b.source_weight > 0.0 && a.mobility != 0.0);
+        if !(i_gives || j_gives) || !(a.porous || b.porous) {
+            return PairRates::default();
         }
-        let offset = self.x[to] - self.x[from];
-        let downstream = self.pore_velocity[from].dot(&offset);
-        if downstream <= 0.0 {
-            return 0.0;
+        let offset = self.x[j] - self.x[i];
+        // Each flows only downstream of its source's pore velocity.
+        let out = if i_gives { self.pore_velocity[i].dot(&offset) } else { 0.0 };
+        let inflow = if j_gives { -self.pore_velocity[j].dot(&offset) } else { 0.0 };
+        if out <= 0.0 && inflow <= 0.0 {
+            return PairRates::default();
         }
-        let laplacian = averaged_laplacian(&ViscosityKernel::new(self.h[from]), self.h[to], offset.norm());
+        let laplacian = averaged_laplacian(&ViscosityKernel::new(self.h[i]), self.h[j], offset.norm()).max(0.0);
         // Between two media the flow takes their harmonic-mean permeability (1 when they are alike).
-        let between = 2.0 * receiver.permeability / (source.permeability + receiver.permeability);
-        downstream * source.source_weight * laplacian.max(0.0) * between
+        let between = |source: Participant, receiver: Participant| {
+            2.0 * receiver.permeability / (source.permeability + receiver.permeability)
+        };
+        PairRates {
+            out: if out > 0.0 { out * a.source_weight * laplacian * between(a, b) } else { 0.0 },
+            inflow: if inflow > 0.0 { inflow * b.source_weight * laplacian * between(b, a) } else { 0.0 },
+        }
     }
 }
 

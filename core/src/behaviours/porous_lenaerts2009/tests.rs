@@ -390,17 +390,19 @@ fn a_saturated_sponge_on_the_floor_never_emits_into_it() {
     }
 }
 
-/// The partial evaluation between sub-steps gives the rates a full one gives,
-/// bit for bit, on a sponge soaking up a pool (a front, shrinking fluid).
+/// The evaluation of the region between local sub-steps gives the fast
+/// pairs' rates, the region's pore velocities and the fast particles' fill
+/// rates a full one gives, bit for bit, on a sponge soaking up a pool (a
+/// front, shrinking fluid).
 #[test]
-fn a_partial_evaluation_gives_the_rates_of_a_full_one() {
+fn a_region_evaluation_gives_the_rates_of_a_full_one() {
     let text = crate::scene::builtin_text("porous_drop").unwrap();
     let mut sim = crate::Scene::parse_with_overrides(text, "porous_drop", &["solver.particle_spacing_m=0.04".into()])
         .unwrap()
         .instantiate()
         .unwrap();
     let mut compared = 0;
-    for _ in 0..400 {
+    for step in 1..=400 {
         sim.step().unwrap();
         let (ctx, _, behaviours) = sim.split();
         let Some(porous) = behaviours.iter_mut().find_map(|b| (**b).as_any_mut().downcast_mut::<PorousLenaerts2009>())
@@ -409,17 +411,35 @@ fn a_partial_evaluation_gives_the_rates_of_a_full_one() {
         };
         let mut ctx = ctx;
         porous.prepare(&mut ctx);
+        // An interval four times the shortest bound: some particles are fast.
+        let bound = porous.sub_step_bound_s();
+        if !bound.is_finite() {
+            continue;
+        }
+        porous.mark_fast(4.0 * bound, &mut ctx);
+        let (fast, region) = (porous.fast.clone(), porous.region.clone());
         let mut doomed = vec![false; ctx.particles.len()];
-        porous.exchange_masses(0.5 * porous.sub_step_bound_s().min(1e-3), &mut ctx, &mut doomed);
+        porous.exchange_masses(0.5 * bound, &mut ctx, &mut doomed, local::Pairs::Fast { fast: &fast, region: &region });
         if porous.change.iter().all(|&c| c == 0.0) {
             continue;
         }
-        porous.refresh(&mut ctx);
-        let partial = (porous.pair_rates.clone(), porous.pore_velocity.clone(), porous.max_fill_rate);
+        porous.refresh_participants(&ctx, &region);
+        porous.refresh_rates(&mut ctx, &fast, &region);
+        let in_region = (porous.pair_rates.clone(), porous.pore_velocity.clone(), porous.max_fill_rate);
         porous.prepare(&mut ctx);
-        let full = (porous.pair_rates.clone(), porous.pore_velocity.clone(), porous.max_fill_rate);
-        let same_rates = partial.0.iter().zip(&full.0).all(|(a, b)| a.out == b.out && a.inflow == b.inflow);
-        assert!(same_rates && partial.1 == full.1 && partial.2 == full.2, "step {}", sim.step_count());
+        let lists = ctx.neighbours;
+        for &i in &region {
+            let i = i as usize;
+            assert_eq!(in_region.1[i], porous.pore_velocity[i], "pore velocity of {i}, step {}", step);
+            for (k, &j) in lists.of(i).0.iter().enumerate() {
+                if fast[i] || fast[j as usize] {
+                    let (a, b) = (lists.per_slot(&in_region.0, i)[k], lists.per_slot(&porous.pair_rates, i)[k]);
+                    assert!(a.out == b.out && a.inflow == b.inflow, "pair {i}–{j}, step {}", step);
+                }
+            }
+        }
+        let fill = region.iter().filter(|&&i| fast[i as usize]).map(|&i| porous.fill_rate(lists, i as usize));
+        assert_eq!(in_region.2, fill.fold(0.0, Real::max), "step {}", step);
         compared += 1;
     }
     assert!(compared > 10, "only {compared} steps exchanged anything");
