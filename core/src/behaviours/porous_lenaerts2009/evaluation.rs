@@ -60,7 +60,7 @@ impl PorousLenaerts2009 {
     }
 
     /// The bounds of [`Self::bounds`] over every rank's own particles.
-    pub(super) fn bounds_over_ranks(&mut self, ctx: &mut StepContext) {
+    fn bounds_over_ranks(&mut self, ctx: &mut StepContext) {
         if ctx.decomposition.is_some() {
             self.max_outflow_rate = ctx.max_over_ranks(self.max_outflow_rate);
             self.max_interval_outflow_rate = ctx.max_over_ranks(self.max_interval_outflow_rate);
@@ -110,9 +110,7 @@ impl PorousLenaerts2009 {
         let pair_rates = &self.pair_rates;
         let n = self.participants.len();
         self.total_out.resize(n, 0.0);
-        self.total_out.par_iter_mut().enumerate().for_each(|(i, out)| {
-            *out = lists.per_slot(pair_rates, i).iter().map(|r| r.out).sum();
-        });
+        self.total_out.par_iter_mut().enumerate().for_each(|(i, out)| *out = total_outflow(lists, pair_rates, i));
         let this = &*self;
         let (outflow, interval_outflow) = (0..n)
             .into_par_iter()
@@ -152,6 +150,11 @@ impl PorousLenaerts2009 {
             0.0
         }
     }
+}
+
+/// The sum of particle `i`'s raw outflow rates (kg/s).
+pub(super) fn total_outflow(lists: &crate::neighbours::PairLists, pair_rates: &[PairRates], i: usize) -> Real {
+    lists.per_slot(pair_rates, i).iter().map(|r| r.out).sum()
 }
 
 /// ∇P^c (Eq 6.2, difference form), ∇P^p alike, and particle `i`'s pore

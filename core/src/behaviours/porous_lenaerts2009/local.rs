@@ -24,10 +24,10 @@
 //! owners on the ghosts, and the sub-steps' bound is the largest over every
 //! rank's own fast particles, so every rank takes the same sub-steps.
 
-use super::evaluation::{participant, pore_velocity};
-use super::{Flow, PorousLenaerts2009, MAX_FILL_SHARE, MAX_OUTFLOW_SHARE_PER_STEP, MAX_SUB_STEPS};
+use super::evaluation::{participant, pore_velocity, total_outflow};
+use super::{sub_step_bound_s, Flow, PorousLenaerts2009, MAX_SUB_STEPS};
 use crate::pipeline::StepContext;
-use crate::{Real, Vec3};
+use crate::Real;
 use rayon::prelude::*;
 
 /// Which pairs one sub-step of an exchange moves mass over.
@@ -74,11 +74,17 @@ pub(super) fn fill_at<T: Copy + Send + Sync>(
     values.resize(n, reset);
     match rows {
         None => values.par_iter_mut().enumerate().for_each(|(i, v)| *v = f(i)),
-        Some(rows) => {
-            let computed: Vec<T> = rows.par_iter().map(|&i| f(i as usize)).collect();
-            for (&i, v) in rows.iter().zip(computed) {
-                values[i as usize] = v;
-            }
+        Some(rows) => for_rows(rows, |i| Some(f(i)), |i, v| values[i] = v),
+    }
+}
+
+/// `compute(i)` for each of `rows` in parallel, then `apply(i, value)` in
+/// order where it gave one.
+fn for_rows<T: Send>(rows: &[u32], compute: impl Fn(usize) -> Option<T> + Sync, mut apply: impl FnMut(usize, T)) {
+    let computed: Vec<Option<T>> = rows.par_iter().map(|&i| compute(i as usize)).collect();
+    for (&i, value) in rows.iter().zip(computed) {
+        if let Some(value) = value {
+            apply(i as usize, value);
         }
     }
 }
@@ -107,17 +113,15 @@ impl PorousLenaerts2009 {
         (self.fast, self.region) = (fast, region);
     }
 
-    /// Particle `i`'s longest sub-step by its own rates (∞ when it neither
-    /// gives nor fills).
-    fn own_sub_step_bound_s(&self, lists: &crate::neighbours::PairLists, i: usize) -> Real {
-        (MAX_OUTFLOW_SHARE_PER_STEP / self.outflow_rates(i).0).min(MAX_FILL_SHARE / self.fill_rate(lists, i))
-    }
-
     /// The fast particles (own bound shorter than `dt`) and their region.
     pub(super) fn mark_fast(&mut self, dt: Real, ctx: &mut StepContext) {
         let (n, lists) = (ctx.particles.len(), ctx.neighbours);
+        let mut fast = std::mem::take(&mut self.fast);
+        fast.clear();
         let this = &*self;
-        let fast: Vec<bool> = (0..n).into_par_iter().map(|i| this.own_sub_step_bound_s(lists, i) < dt).collect();
+        fast.par_extend(
+            (0..n).into_par_iter().map(|i| sub_step_bound_s(this.outflow_rates(i).0, this.fill_rate(lists, i)) < dt),
+        );
         self.fast = fast;
         ctx.refresh_ghosts(&mut [], &mut [], &mut [&mut self.fast]);
         let fast = &self.fast;
@@ -133,15 +137,12 @@ impl PorousLenaerts2009 {
     /// How the region's particles that exchanged take part now.
     pub(super) fn refresh_participants(&mut self, ctx: &StepContext, region: &[u32]) {
         let (table, solid_density, change) = (&self.table, &self.solid_density, &self.change);
-        let fresh: Vec<_> = region
-            .par_iter()
-            .map(|&i| (change[i as usize] != 0.0).then(|| participant(i as usize, table, solid_density, ctx)))
-            .collect();
-        for (&i, part) in region.iter().zip(fresh) {
-            if let Some(part) = part {
-                self.participants[i as usize] = part;
-            }
-        }
+        let participants = &mut self.participants;
+        for_rows(
+            region,
+            |i| (change[i] != 0.0).then(|| participant(i, table, solid_density, ctx)),
+            |i, part| participants[i] = part,
+        );
     }
 
     /// The pore velocities of the region's particles beside an exchange, the
@@ -152,21 +153,13 @@ impl PorousLenaerts2009 {
     pub(super) fn refresh_rates(&mut self, ctx: &mut StepContext, fast: &[bool], region: &[u32]) {
         let (lists, change) = (ctx.neighbours, &self.change);
         let exchanged = |i: usize| change[i] != 0.0;
-        let near: Vec<bool> = region
-            .par_iter()
-            .map(|&i| exchanged(i as usize) || lists.of(i as usize).0.iter().any(|&j| exchanged(j as usize)))
-            .collect();
-        for (&i, near) in region.iter().zip(near) {
-            self.near[i as usize] = near;
-        }
+        let near = &mut self.near;
+        for_rows(region, |i| Some(exchanged(i) || lists.of(i).0.iter().any(|&j| exchanged(j as usize))), |i, is| {
+            near[i] = is
+        });
         let (parts, near) = (&self.participants, &self.near);
-        let velocities: Vec<Option<(Vec3, Vec3)>> =
-            region.par_iter().map(|&i| near[i as usize].then(|| pore_velocity(i as usize, parts, ctx))).collect();
-        for (&i, v) in region.iter().zip(velocities) {
-            if let Some((vp, expulsion)) = v {
-                (self.pore_velocity[i as usize], self.expulsion_velocity[i as usize]) = (vp, expulsion);
-            }
-        }
+        let (pore, expulsion) = (&mut self.pore_velocity, &mut self.expulsion_velocity);
+        for_rows(region, |i| near[i].then(|| pore_velocity(i, parts, ctx)), |i, v| (pore[i], expulsion[i]) = v);
         let p = &*ctx.particles;
         let flow = Flow { parts, x: &p.x, h: &p.h, pore_velocity: &self.pore_velocity };
         lists.par_fill_rows(&mut self.pair_rates, region, |i, rates| {
@@ -179,14 +172,8 @@ impl PorousLenaerts2009 {
         });
         // Every pair of a fast particle is fast: its total outflow is theirs.
         let fast_rows: Vec<u32> = region.iter().copied().filter(|&i| fast[i as usize]).collect();
-        let pair_rates = &self.pair_rates;
-        let totals: Vec<Real> = fast_rows
-            .par_iter()
-            .map(|&i| lists.per_slot(pair_rates, i as usize).iter().map(|r| r.out).sum())
-            .collect();
-        for (&i, total) in fast_rows.iter().zip(totals) {
-            self.total_out[i as usize] = total;
-        }
+        let (pair_rates, total_out) = (&self.pair_rates, &mut self.total_out);
+        for_rows(&fast_rows, |i| Some(total_outflow(lists, pair_rates, i)), |i, total| total_out[i] = total);
         let owned = ctx.decomposition.as_deref().map(|d| d.owned());
         let this = &*self;
         let (outflow, fill): (Real, Real) = fast_rows
@@ -195,7 +182,6 @@ impl PorousLenaerts2009 {
             .filter(|&i| owned.is_none_or(|o| o[i]))
             .map(|i| (this.outflow_rates(i).0, this.fill_rate(lists, i)))
             .reduce(|| (0.0, 0.0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
-        (self.max_outflow_rate, self.max_fill_rate) = (outflow, fill);
-        self.bounds_over_ranks(ctx);
+        (self.max_outflow_rate, self.max_fill_rate) = (ctx.max_over_ranks(outflow), ctx.max_over_ranks(fill));
     }
 }

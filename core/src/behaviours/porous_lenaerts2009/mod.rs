@@ -290,6 +290,12 @@ const RATE_HOLDING_SHARE: Real = 0.1;
 /// A fluid particle this close above its floor is absorbed whole.
 const FLOOR_TOLERANCE: Real = 1e-3;
 
+/// The longest sub-step for an outflow rate over what is held and a fill
+/// rate over the capacity (1/s; ∞ when both are 0).
+fn sub_step_bound_s(outflow_rate: Real, fill_rate: Real) -> Real {
+    (MAX_OUTFLOW_SHARE_PER_STEP / outflow_rate).min(MAX_FILL_SHARE / fill_rate)
+}
+
 /// How a particle takes part in the exchange this step.
 #[derive(Clone, Copy, Debug, Default)]
 struct Participant {
@@ -451,7 +457,7 @@ impl PorousLenaerts2009 {
     /// inflow [`MAX_FILL_SHARE`] of its capacity: the bound the mechanical
     /// step had before the exchange was sub-stepped.
     fn sub_step_bound_s(&self) -> Real {
-        (MAX_OUTFLOW_SHARE_PER_STEP / self.max_outflow_rate).min(MAX_FILL_SHARE / self.max_fill_rate)
+        sub_step_bound_s(self.max_outflow_rate, self.max_fill_rate)
     }
 
     /// The longest interval one evaluation of the rates covers: the fastest
