@@ -29,6 +29,7 @@ pub mod moist_column;
 pub mod momentum;
 pub mod obstacle_dam_break;
 pub mod plate;
+pub mod porous_1d;
 pub mod porous_cost;
 pub mod porous_mass;
 pub mod porous_sinking;
