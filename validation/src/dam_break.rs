@@ -1,8 +1,11 @@
 //! `dam_break` case: the canonical dam break (VALIDATION.md), surge front
 //! against Martin & Moyce (1952, n² = 2) and Koshizuka & Oka (1996).
 //!
-//! Front z: the largest x of fluid within two particle layers of the floor,
-//! plus half a spacing (the particle's extent). Z = z/a, T = t √(2g/a), a = 0.5 m.
+//! Front z: the edge of the crowd of fluid within two particle layers of the
+//! floor (the farthest such particle with at least [`FRONT_CROWD`] others
+//! within 2 dx behind it, as `granular_collapse` takes its deposit's: one
+//! sprayed particle does not move it), plus half a spacing (the particle's
+//! extent). Until issue 40 it was the farthest single particle. Z = z/a, T = t √(2g/a), a = 0.5 m.
 //! Error: RMS of (Z_sim − Z_exp)/Z_exp over the reference points with Z ≤ 3.6
 //! (the far wall is at Z = 4), Z_sim interpolated linearly in T.
 
@@ -11,6 +14,9 @@ use soak_core::particles::Phase;
 use soak_core::scene::{builtin_text, Scene, SceneError};
 use soak_core::{Real, Simulation};
 use std::time::Instant;
+
+/// Fluid particles within 2 dx behind the front particle, at least.
+pub const FRONT_CROWD: usize = 5;
 
 /// Column width a (m).
 pub const COLUMN_WIDTH_M: Real = 0.5;
@@ -178,6 +184,8 @@ pub fn run_case() -> Result<CaseReport, String> {
         [
             Check::bounded("front_rms_rel_error_mm", r.rms_martin_moyce, FRONT_RMS_BOUND),
             Check::bounded("front_rms_rel_error_ko", r.rms_koshizuka_oka, FRONT_RMS_BOUND_KO),
+            Check::reported("front_mean_signed_error_mm", mean_signed_error(&r.front, MARTIN_MOYCE)),
+            Check::reported("front_mean_signed_error_ko", mean_signed_error(&r.front, KOSHIZUKA_OKA)),
             Check::bounded("escaped_particles", r.escaped as Real, 0.0),
         ]
         .into_iter()
@@ -190,12 +198,22 @@ pub fn run_case() -> Result<CaseReport, String> {
 pub fn front_z(sim: &Simulation) -> Real {
     let dx = sim.settings.particle_spacing_m;
     let p = &sim.particles;
-    p.x.iter()
-        .zip(&p.phase)
-        .filter(|(x, phase)| **phase == Phase::Fluid && x.y < 2.0 * dx)
-        .map(|(x, _)| x.x)
-        .fold(Real::MIN, Real::max)
-        + 0.5 * dx
+    let near_floor = p.x.iter().zip(&p.phase).filter(|(x, phase)| **phase == Phase::Fluid && x.y < 2.0 * dx);
+    super::fronts::crowd_edge(near_floor.map(|(x, _)| x.x), FRONT_CROWD, 2.0 * dx) + 0.5 * dx
+}
+
+/// Mean of (Z_sim − Z_ref)/Z_ref over the points [`rms_relative_error`]
+/// scores: positive where the front runs ahead of the reference.
+pub fn mean_signed_error(front: &[(Real, Real)], reference: &[(Real, Real)]) -> Real {
+    let errors: Option<Vec<Real>> = reference
+        .iter()
+        .filter(|(_, z)| *z <= 3.6)
+        .map(|&(t, z)| interpolate(front, t).map(|sim_z| (sim_z - z) / z))
+        .collect();
+    match errors {
+        Some(e) if !e.is_empty() => e.iter().sum::<Real>() / e.len() as Real,
+        _ => Real::NAN,
+    }
 }
 
 /// RMS of (Z_sim − Z_ref)/Z_ref over the reference points with Z ≤ 3.6 that the run covers.

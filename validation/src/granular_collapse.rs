@@ -142,10 +142,7 @@ fn frictionless_front(a: Real, dx: Real, t_s: Real) -> Result<(Real, u64), Strin
 
 /// The deposit's front and top (m), each to the particle's outer edge.
 fn deposit(sim: &Simulation, dx: Real) -> (Real, Real) {
-    let mut xs: Vec<Real> = sim.particles.x.iter().map(|x| x.x).collect();
-    xs.sort_by(Real::total_cmp);
-    let front =
-        (FRONT_CROWD..xs.len()).rev().find(|&k| xs[k] - xs[k - FRONT_CROWD] <= 2.0 * dx).map_or(Real::NAN, |k| xs[k]);
+    let front = super::fronts::crowd_edge(sim.particles.x.iter().map(|x| x.x), FRONT_CROWD, 2.0 * dx);
     let top = sim.particles.x.iter().map(|x| x.y).fold(Real::NEG_INFINITY, Real::max);
     (front + 0.5 * dx, top + 0.5 * dx)
 }

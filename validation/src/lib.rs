@@ -15,6 +15,7 @@ pub mod controls;
 pub mod dam_break;
 pub mod floating;
 pub mod fluid_transitions;
+pub mod fronts;
 pub mod funnel_sag;
 pub mod granular_collapse;
 pub mod granular_stability;
