@@ -154,8 +154,14 @@ pub fn storage_factor(sim: &Simulation, dx: Real) -> Real {
 }
 
 /// a of the model's 1-D equation (∫S dy = a √τ, [`super::porous_1d`]): the
-/// Richardson limit of three grids, and the finest grid's relative distance from it.
+/// Richardson limit of three grids, and the finest grid's relative distance
+/// from it. Solved once per process (about 5 s), however many spacings run.
 pub fn continuum_sorptivity() -> (Real, Real) {
+    static SOLVED: std::sync::OnceLock<(Real, Real)> = std::sync::OnceLock::new();
+    *SOLVED.get_or_init(richardson_sorptivity)
+}
+
+fn richardson_sorptivity() -> (Real, Real) {
     let [coarse, mid, fine] =
         [200, 400, 800].map(|cells| super::porous_1d::sorptivity(CAPILLARY_EXPONENT, SATURATION_EXPONENT, cells));
     // The observed order; the grids converge from above at about 0.75.
@@ -259,7 +265,7 @@ pub fn run_at(dx: Real) -> Result<CaseReport, String> {
             Check::reported("continuum_prefactor_kg_m2_s05", reference),
             Check::reported("continuum_prefactor_error", (prefactor / reference - 1.0).abs()),
             Check::reported("continuum_prefactor_signed", prefactor / reference - 1.0),
-            Check::reported("washburn_lattice_ratio", prefactor / (washburn_prefactor() * lattice.sqrt())),
+            Check::reported("washburn_lattice_ratio", prefactor / (washburn_prefactor() * (storage * lattice).sqrt())),
         ],
     )
     .simulated(sim.time_s()))

@@ -205,32 +205,30 @@ pub fn front_z(sim: &Simulation) -> Real {
 /// Mean of (Z_sim − Z_ref)/Z_ref over the points [`rms_relative_error`]
 /// scores: positive where the front runs ahead of the reference.
 pub fn mean_signed_error(front: &[(Real, Real)], reference: &[(Real, Real)]) -> Real {
-    let errors: Option<Vec<Real>> = reference
-        .iter()
-        .filter(|(_, z)| *z <= 3.6)
-        .map(|&(t, z)| interpolate(front, t).map(|sim_z| (sim_z - z) / z))
-        .collect();
-    match errors {
-        Some(e) if !e.is_empty() => e.iter().sum::<Real>() / e.len() as Real,
-        _ => Real::NAN,
-    }
+    mean_over_reference(front, reference, |e| e)
 }
 
 /// RMS of (Z_sim − Z_ref)/Z_ref over the reference points with Z ≤ 3.6 that the run covers.
 pub fn rms_relative_error(front: &[(Real, Real)], reference: &[(Real, Real)]) -> Real {
-    // Every reference point must be covered: a run that stops early (or a
-    // front that never leaves T = 0) is not scored on the points it missed.
+    mean_over_reference(front, reference, |e| e * e).sqrt()
+}
+
+/// The mean of `f` of each relative error (Z_sim − Z_ref)/Z_ref over the
+/// reference points with Z ≤ 3.6. Every one must be covered: a run that
+/// stops early (or a front that never leaves T = 0) is not scored on the
+/// points it missed, it scores NaN.
+fn mean_over_reference(front: &[(Real, Real)], reference: &[(Real, Real)], f: impl Fn(Real) -> Real) -> Real {
     let mut sum = 0.0;
     let mut n = 0usize;
     for &(t, z) in reference.iter().filter(|(_, z)| *z <= 3.6) {
         let Some(sim_z) = interpolate(front, t) else { return Real::NAN };
-        sum += ((sim_z - z) / z).powi(2);
+        sum += f((sim_z - z) / z);
         n += 1;
     }
     if n == 0 {
         return Real::NAN;
     }
-    (sum / n as Real).sqrt()
+    sum / n as Real
 }
 
 fn interpolate(curve: &[(Real, Real)], t: Real) -> Option<Real> {
